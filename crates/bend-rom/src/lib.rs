@@ -1,0 +1,1 @@
+//! bend-rom (in progress).

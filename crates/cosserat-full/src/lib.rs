@@ -1,0 +1,1 @@
+//! cosserat-full (in progress).

@@ -1,0 +1,1 @@
+//! drag-muscle (in progress).

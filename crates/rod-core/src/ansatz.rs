@@ -1,0 +1,336 @@
+//! Curvature ansatz: an N-parameter family of curvature profiles phi(s; q), its integral
+//! Theta(s; q) = int_0^s phi(sigma; q) d sigma, and their q-derivatives.
+//!
+//! The paper's family (eq. fn-phi) is [`Lorentzian`]: phi(s; mu, eps) = k eps / (1 + (eps (s -
+//! mu))^2) with a fixed gain k, every derivative of the Appendix ("Rod model") in closed form.
+//! [`LorentzianGain`] is the same profile with the gain k as a third parameter (used by the fit
+//! with `--fit-k`).
+
+use crate::error::RodError;
+use crate::quadrature::GaussLegendre;
+
+/// Value, gradient and Hessian in q of a scalar function of (s; q).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jet<const N: usize> {
+    /// f(s; q).
+    pub value: f64,
+    /// df/dq_i.
+    pub grad: [f64; N],
+    /// d^2 f / dq_i dq_j (symmetric).
+    pub hess: [[f64; N]; N],
+}
+
+impl<const N: usize> Jet<N> {
+    /// The zero jet.
+    pub const ZERO: Self = Self {
+        value: 0.0,
+        grad: [0.0; N],
+        hess: [[0.0; N]; N],
+    };
+
+    /// self - other, component-wise.
+    #[inline]
+    pub fn sub(&self, other: &Self) -> Self {
+        let mut out = *self;
+        out.value -= other.value;
+        for i in 0..N {
+            out.grad[i] -= other.grad[i];
+            for j in 0..N {
+                out.hess[i][j] -= other.hess[i][j];
+            }
+        }
+        out
+    }
+
+    /// self + w * other, component-wise.
+    #[inline]
+    pub fn add_scaled(&mut self, w: f64, other: &Self) {
+        self.value += w * other.value;
+        for i in 0..N {
+            self.grad[i] += w * other.grad[i];
+            for j in 0..N {
+                self.hess[i][j] += w * other.hess[i][j];
+            }
+        }
+    }
+}
+
+/// An N-parameter curvature family phi(s; q) [1/m], s in [0, L0] [m].
+///
+/// Implementors give the curvature and its q-derivatives ([`CurvatureAnsatz::curvature_jet`]);
+/// the integral Theta(s; q) = int_0^s phi and its q-derivatives ([`CurvatureAnsatz::angle_jet`])
+/// default to Gauss-Legendre quadrature of the curvature jet and should be overridden where a
+/// closed form exists. Models (the ROM) and the fit see only this trait.
+pub trait CurvatureAnsatz<const N: usize>: Send + Sync {
+    /// Names of the parameters, e.g. `["mu", "eps"]`.
+    fn names(&self) -> [&'static str; N];
+
+    /// phi(s; q) [1/m].
+    fn value(&self, s: f64, q: &[f64; N]) -> f64 {
+        self.curvature_jet(s, q).value
+    }
+
+    /// phi(s; q) and its gradient dphi/dq.
+    fn value_grad(&self, s: f64, q: &[f64; N]) -> (f64, [f64; N]) {
+        let j = self.curvature_jet(s, q);
+        (j.value, j.grad)
+    }
+
+    /// phi, dphi/dq and d^2 phi/dq^2 at s.
+    fn curvature_jet(&self, s: f64, q: &[f64; N]) -> Jet<N>;
+
+    /// Theta(s; q) = int_0^s phi(sigma; q) d sigma [rad] and its first and second q-derivatives.
+    ///
+    /// Default: composite Gauss-Legendre (16 panels x 8 nodes) of the curvature jet on [0, s].
+    fn angle_jet(&self, s: f64, q: &[f64; N]) -> Jet<N> {
+        integrate_jet(|x| self.curvature_jet(x, q), 0.0, s, 16)
+    }
+
+    /// Theta(s; q) [rad].
+    fn angle(&self, s: f64, q: &[f64; N]) -> f64 {
+        self.angle_jet(s, q).value
+    }
+
+    /// Checks that q lies in the family's domain (default: every component finite).
+    fn check(&self, q: &[f64; N]) -> Result<(), RodError> {
+        for (name, v) in self.names().iter().zip(q.iter()) {
+            crate::error::finite(name, *v)?;
+        }
+        Ok(())
+    }
+}
+
+/// int_a^b of a jet-valued function by composite 8-point Gauss-Legendre on `panels` panels.
+pub fn integrate_jet<const N: usize>(
+    f: impl Fn(f64) -> Jet<N>,
+    a: f64,
+    b: f64,
+    panels: usize,
+) -> Jet<N> {
+    let gl = GaussLegendre::new(8);
+    let mut acc = Jet::<N>::ZERO;
+    let panels = panels.max(1);
+    let h = (b - a) / panels as f64;
+    for p in 0..panels {
+        let lo = a + h * p as f64;
+        for (x, w) in gl.nodes().iter().zip(gl.weights()) {
+            let s = lo + 0.5 * h * (x + 1.0);
+            acc.add_scaled(0.5 * h * w, &f(s));
+        }
+    }
+    acc
+}
+
+/// The paper's curvature ansatz (eq. fn-phi): phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2),
+/// q = (mu [m], eps [1/m]), with fixed gain k [-].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Lorentzian {
+    /// The gain k [-] (paper: 1.2 in simulations, 1.65 for the experiment).
+    pub k: f64,
+}
+
+impl Lorentzian {
+    /// A Lorentzian with gain `k` (> 0, finite).
+    pub fn new(k: f64) -> Result<Self, RodError> {
+        crate::error::positive("k", k)?;
+        Ok(Self { k })
+    }
+}
+
+/// Closed-form curvature jet of k eps / (1 + eps^2 x^2), x = s - mu, in (mu, eps), with the
+/// gain as a parameter: returns (phi, [phi_mu, phi_eps], [[..]]) (Appendix "Rod model").
+#[inline]
+fn lorentz_curv(k: f64, s: f64, mu: f64, eps: f64) -> Jet<2> {
+    let x = s - mu;
+    let ex2 = eps * eps * x * x;
+    let d = 1.0 + ex2;
+    let d2 = d * d;
+    let d3 = d2 * d;
+    let phi = k * eps / d;
+    // phi_mu = phi^2 2 eps x / k ; phi_eps = phi/eps - phi^2 2 x^2 / k
+    let phi_mu = 2.0 * k * eps * eps * eps * x / d2;
+    let phi_eps = k * (1.0 - ex2) / d2;
+    let phi_mumu = 2.0 * k * eps * eps * eps * (3.0 * ex2 - 1.0) / d3;
+    let phi_mueps = 2.0 * k * eps * eps * x * (3.0 - ex2) / d3;
+    let phi_epseps = -2.0 * k * eps * x * x * (3.0 - ex2) / d3;
+    Jet {
+        value: phi,
+        grad: [phi_mu, phi_eps],
+        hess: [[phi_mumu, phi_mueps], [phi_mueps, phi_epseps]],
+    }
+}
+
+/// Antiderivative F(s) = k atan(eps (s - mu)) and its (mu, eps)-derivatives:
+/// F_mu = -phi, F_eps = phi (s - mu)/eps, F_mumu = -phi_mu, F_mueps = -phi_eps,
+/// F_epseps = phi_eps (s-mu)/eps - phi (s-mu)/eps^2 = -2 k eps x^3 / D^2.
+#[inline]
+fn lorentz_antideriv(k: f64, s: f64, mu: f64, eps: f64) -> Jet<2> {
+    let x = s - mu;
+    let ex = eps * x;
+    let d = 1.0 + ex * ex;
+    let phi = k * eps / d;
+    let phi_eps = k * (1.0 - ex * ex) / (d * d);
+    let phi_mu = 2.0 * k * eps * eps * ex / (d * d);
+    let f = k * ex.atan();
+    let f_mu = -phi;
+    let f_eps = k * x / d;
+    let f_mumu = -phi_mu;
+    let f_mueps = -phi_eps;
+    let f_epseps = -2.0 * k * eps * x * x * x / (d * d);
+    Jet {
+        value: f,
+        grad: [f_mu, f_eps],
+        hess: [[f_mumu, f_mueps], [f_mueps, f_epseps]],
+    }
+}
+
+fn check_mu_eps(mu: f64, eps: f64) -> Result<(), RodError> {
+    crate::error::finite("mu", mu)?;
+    crate::error::positive("eps", eps)?;
+    Ok(())
+}
+
+impl CurvatureAnsatz<2> for Lorentzian {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+
+    #[inline]
+    fn value(&self, s: f64, q: &[f64; 2]) -> f64 {
+        let x = q[1] * (s - q[0]);
+        self.k * q[1] / (1.0 + x * x)
+    }
+
+    #[inline]
+    fn value_grad(&self, s: f64, q: &[f64; 2]) -> (f64, [f64; 2]) {
+        let (mu, eps) = (q[0], q[1]);
+        let x = s - mu;
+        let ex2 = eps * eps * x * x;
+        let d = 1.0 + ex2;
+        let d2 = d * d;
+        (
+            self.k * eps / d,
+            [2.0 * self.k * eps * eps * eps * x / d2, self.k * (1.0 - ex2) / d2],
+        )
+    }
+
+    #[inline]
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        lorentz_curv(self.k, s, q[0], q[1])
+    }
+
+    /// Closed form: Theta = k [atan(eps (s - mu)) + atan(eps mu)], Theta_q = F_q(s) - F_q(0).
+    #[inline]
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        lorentz_antideriv(self.k, s, q[0], q[1]).sub(&lorentz_antideriv(self.k, 0.0, q[0], q[1]))
+    }
+
+    #[inline]
+    fn angle(&self, s: f64, q: &[f64; 2]) -> f64 {
+        self.k * ((q[1] * (s - q[0])).atan() + (q[1] * q[0]).atan())
+    }
+
+    fn check(&self, q: &[f64; 2]) -> Result<(), RodError> {
+        check_mu_eps(q[0], q[1])
+    }
+}
+
+/// The Lorentzian with its gain as a third parameter: q = (mu [m], eps [1/m], k [-]),
+/// phi = k eps / (1 + (eps (s - mu))^2).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LorentzianGain;
+
+/// Lifts a 2-parameter Lorentzian jet at unit gain to the 3-parameter (mu, eps, k) jet at gain k
+/// (phi is linear in k).
+#[inline]
+fn lift_gain(unit: Jet<2>, k: f64) -> Jet<3> {
+    let mut j = Jet::<3>::ZERO;
+    j.value = k * unit.value;
+    for a in 0..2 {
+        j.grad[a] = k * unit.grad[a];
+        for b in 0..2 {
+            j.hess[a][b] = k * unit.hess[a][b];
+        }
+        j.hess[a][2] = unit.grad[a];
+        j.hess[2][a] = unit.grad[a];
+    }
+    j.grad[2] = unit.value;
+    j
+}
+
+impl CurvatureAnsatz<3> for LorentzianGain {
+    fn names(&self) -> [&'static str; 3] {
+        ["mu", "eps", "k"]
+    }
+
+    #[inline]
+    fn curvature_jet(&self, s: f64, q: &[f64; 3]) -> Jet<3> {
+        lift_gain(lorentz_curv(1.0, s, q[0], q[1]), q[2])
+    }
+
+    #[inline]
+    fn angle_jet(&self, s: f64, q: &[f64; 3]) -> Jet<3> {
+        let unit =
+            lorentz_antideriv(1.0, s, q[0], q[1]).sub(&lorentz_antideriv(1.0, 0.0, q[0], q[1]));
+        lift_gain(unit, q[2])
+    }
+
+    fn check(&self, q: &[f64; 3]) -> Result<(), RodError> {
+        check_mu_eps(q[0], q[1])?;
+        crate::error::positive("k", q[2])?;
+        Ok(())
+    }
+}
+
+/// Affine curvature kappa(s) = q0 + q1 s (a second family, to show that models are generic;
+/// Theta = q0 s + q1 s^2 / 2 in closed form).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AffineCurvature;
+
+impl CurvatureAnsatz<2> for AffineCurvature {
+    fn names(&self) -> [&'static str; 2] {
+        ["kappa0", "kappa1"]
+    }
+
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Jet {
+            value: q[0] + q[1] * s,
+            grad: [1.0, s],
+            hess: [[0.0; 2]; 2],
+        }
+    }
+
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Jet {
+            value: q[0] * s + 0.5 * q[1] * s * s,
+            grad: [s, 0.5 * s * s],
+            hess: [[0.0; 2]; 2],
+        }
+    }
+}
+
+/// Constant curvature kappa(s) = q0 (one parameter).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ConstantCurvature;
+
+impl CurvatureAnsatz<1> for ConstantCurvature {
+    fn names(&self) -> [&'static str; 1] {
+        ["kappa0"]
+    }
+
+    fn curvature_jet(&self, _s: f64, q: &[f64; 1]) -> Jet<1> {
+        Jet {
+            value: q[0],
+            grad: [1.0],
+            hess: [[0.0]],
+        }
+    }
+
+    fn angle_jet(&self, s: f64, q: &[f64; 1]) -> Jet<1> {
+        Jet {
+            value: q[0] * s,
+            grad: [s],
+            hess: [[0.0]],
+        }
+    }
+}

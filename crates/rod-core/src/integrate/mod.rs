@@ -1,0 +1,239 @@
+//! Integrators, and the traits that separate them from models.
+//!
+//! Models never know integrators and integrators never know models:
+//!
+//! - a [`SplitSystem`] (the full rod, separable test models) implements its own
+//!   [`SplitSystem::drift`] (positions and angles from velocities) and [`SplitSystem::kick`]
+//!   (velocities from forces, at the stage time `t`); a splitting stepper ([`Splitting`]:
+//!   position Verlet, PEFRL) is only a coefficient table that calls them. A model can therefore
+//!   integrate what is stiff and linear exactly inside its kick, v <- exp(-lambda h) v +
+//!   phi1(lambda h) h a_other (see [`phi1`]), and book the dissipated energy of that sub-step;
+//! - an [`OdeSystem`] (the ROM, test models) implements `rhs(t, y, dy)` and optional event
+//!   functions; [`OdeStepper`]s (`rk4`, `dopri5`) integrate it, sampling an [`Observer`] on a
+//!   fixed output grid.
+//!
+//! Stepper ids (interface.md): `position-verlet`, `pefrl`, `rk4`, `dopri5`.
+
+pub mod dopri5;
+pub mod rk4;
+pub mod test_models;
+
+pub use dopri5::{Dopri5, Dopri5Options};
+pub use rk4::Rk4;
+
+use std::ops::ControlFlow;
+
+/// A system split into a kinetic part (drift) and a force part (kick), as a splitting
+/// integrator needs: H = T(p) + V(q) with the non-conservative forces in the kick.
+pub trait SplitSystem {
+    /// Advances positions and angles by `h` [s] with the current velocities (the flow of T).
+    fn drift(&mut self, h: f64);
+    /// Advances velocities by `h` [s] with the forces at stage time `t` [s] and the current
+    /// positions (the flow of V plus forcing; stiff linear damping may be integrated exactly).
+    fn kick(&mut self, t: f64, h: f64);
+}
+
+/// A one-step integrator of [`SplitSystem`]s.
+pub trait SplitStepper {
+    /// Stepper id, e.g. `position-verlet`.
+    fn id(&self) -> &'static str;
+    /// Classical order of accuracy.
+    fn order(&self) -> u32;
+    /// Number of kicks (force evaluations) per step.
+    fn kicks_per_step(&self) -> usize;
+    /// Advances `sys` from `t` to `t + dt`.
+    fn step<S: SplitSystem + ?Sized>(&self, sys: &mut S, t: f64, dt: f64);
+}
+
+/// A symmetric drift-kick splitting given by its coefficient table:
+/// drift(a_0 dt), kick(b_0 dt), drift(a_1 dt), ..., kick(b_{m-1} dt), drift(a_m dt),
+/// each kick at the stage time t + (a_0 + ... + a_i) dt.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Splitting {
+    /// Stepper id.
+    pub id: &'static str,
+    /// Order of accuracy.
+    pub order: u32,
+    /// Drift coefficients a_0..a_m (sum 1).
+    pub drift: &'static [f64],
+    /// Kick coefficients b_0..b_{m-1} (sum 1).
+    pub kick: &'static [f64],
+}
+
+const PEFRL_XI: f64 = 0.178_617_895_844_809_1;
+const PEFRL_LAMBDA: f64 = -0.212_341_831_062_605_4;
+const PEFRL_CHI: f64 = -0.066_264_582_669_818_49;
+
+/// Position Verlet (drift-kick-drift, second order, one kick per step).
+pub const POSITION_VERLET: Splitting = Splitting {
+    id: "position-verlet",
+    order: 2,
+    drift: &[0.5, 0.5],
+    kick: &[1.0],
+};
+
+/// PEFRL: the position-extended Forest-Ruth-like fourth-order scheme of Omelyan, Mryglod and
+/// Folk (2002), four kicks per step.
+pub const PEFRL: Splitting = Splitting {
+    id: "pefrl",
+    order: 4,
+    drift: &[
+        PEFRL_XI,
+        PEFRL_CHI,
+        1.0 - 2.0 * (PEFRL_CHI + PEFRL_XI),
+        PEFRL_CHI,
+        PEFRL_XI,
+    ],
+    kick: &[
+        0.5 - PEFRL_LAMBDA,
+        PEFRL_LAMBDA,
+        PEFRL_LAMBDA,
+        0.5 - PEFRL_LAMBDA,
+    ],
+};
+
+impl Splitting {
+    /// The splitting scheme with the given id (`position-verlet` or `pefrl`).
+    pub fn from_id(id: &str) -> Option<Self> {
+        match id {
+            "position-verlet" => Some(POSITION_VERLET),
+            "pefrl" => Some(PEFRL),
+            _ => None,
+        }
+    }
+}
+
+impl SplitStepper for Splitting {
+    fn id(&self) -> &'static str {
+        self.id
+    }
+
+    fn order(&self) -> u32 {
+        self.order
+    }
+
+    fn kicks_per_step(&self) -> usize {
+        self.kick.len()
+    }
+
+    #[inline]
+    fn step<S: SplitSystem + ?Sized>(&self, sys: &mut S, t: f64, dt: f64) {
+        let mut c = 0.0;
+        for i in 0..self.kick.len() {
+            sys.drift(self.drift[i] * dt);
+            c += self.drift[i];
+            sys.kick(t + c * dt, self.kick[i] * dt);
+        }
+        sys.drift(self.drift[self.kick.len()] * dt);
+    }
+}
+
+/// phi1(z) = (1 - exp(-z)) / z, with phi1(0) = 1 (series for |z| < 1e-4), z >= 0.
+///
+/// The exact solution of v' = -lambda v + a over a step h is
+/// v(h) = exp(-lambda h) v(0) + phi1(lambda h) h a.
+#[inline]
+pub fn phi1(z: f64) -> f64 {
+    if z.abs() < 1e-4 {
+        1.0 - 0.5 * z + z * z / 6.0 - z * z * z / 24.0
+    } else {
+        -(-z).exp_m1() / z
+    }
+}
+
+/// A first-order system y' = f(t, y), with optional event functions g_k(t, y) whose sign change
+/// (from positive to non-positive) stops an integration.
+pub trait OdeSystem {
+    /// Dimension of y.
+    fn dim(&self) -> usize;
+    /// dy = f(t, y). Must not allocate (called in hot loops).
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]);
+    /// Number of event functions (default 0).
+    fn n_events(&self) -> usize {
+        0
+    }
+    /// Event functions g_k(t, y); an event fires where g_k changes from > 0 to <= 0.
+    fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+}
+
+/// Receives output samples (t, y). Returning `ControlFlow::Break(())` stops the integration.
+pub trait Observer {
+    /// One output sample.
+    fn observe(&mut self, t: f64, y: &[f64]) -> ControlFlow<()>;
+}
+
+impl<F: FnMut(f64, &[f64]) -> ControlFlow<()>> Observer for F {
+    fn observe(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
+        self(t, y)
+    }
+}
+
+/// An observer that discards every sample.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn observe(&mut self, _t: f64, _y: &[f64]) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+/// Why an ODE integration stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum OdeStop {
+    /// Reached t_end.
+    Completed,
+    /// Event function `index` changed sign; `t` is its located root [s].
+    Event {
+        /// Index of the event function.
+        index: usize,
+        /// Time of the event [s].
+        t: f64,
+    },
+    /// The adaptive step fell below its floor `h_min` [s].
+    StepSizeFloor {
+        /// The step size that was refused [s].
+        h: f64,
+    },
+    /// The state or its derivative became NaN or infinite.
+    NonFinite,
+    /// The maximum number of steps was taken.
+    MaxSteps,
+    /// The observer asked to stop.
+    Observer,
+}
+
+/// Statistics and outcome of an ODE integration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OdeReport {
+    /// Why it stopped.
+    pub stop: OdeStop,
+    /// Last time reached [s] (the event time for an event).
+    pub t_reached: f64,
+    /// State at `t_reached`.
+    pub y: Vec<f64>,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps (adaptive only).
+    pub rejected: usize,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: usize,
+}
+
+/// A first-order integrator that samples an observer on the output grid
+/// t0, t0 + dt_out, t0 + 2 dt_out, ... (t_end and the stop time included).
+pub trait OdeStepper {
+    /// Stepper id, e.g. `dopri5`.
+    fn id(&self) -> &'static str;
+    /// Integrates `sys` from (t0, y0) to t_end.
+    fn integrate<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &self,
+        sys: &mut S,
+        t0: f64,
+        y0: &[f64],
+        t_end: f64,
+        dt_out: f64,
+        obs: &mut O,
+    ) -> OdeReport;
+}

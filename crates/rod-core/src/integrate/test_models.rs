@@ -1,0 +1,1 @@
+//! Test models with closed-form solutions (to be completed).

@@ -1,0 +1,27 @@
+//! # rod-core
+//!
+//! The shared base of the bendprop workspace (see `docs/architecture` in the repository):
+//!
+//! - [`params`]: plain, validated parameter structs in SI units, with the paper's Table I as
+//!   [`params::PaperParams::paper`];
+//! - [`geometry`]: the tapered arm, r(s) = r_tip s/L0 + r_base (1 - s/L0), A = pi r^2,
+//!   I = A^2 / (4 pi), and the rigidities EA, GA, EI;
+//! - [`frame`], [`kinematics`]: the planar material frame Q(theta) = [a b], material-frame
+//!   velocity components, curvature -> angle -> centreline (paper eq. pos-orien) and the inverse
+//!   map from a discrete centreline to strains (nu1, nu2, kappa);
+//! - [`ansatz`]: the [`ansatz::CurvatureAnsatz`] trait for an N-parameter curvature family and
+//!   the paper's Lorentzian phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2);
+//! - [`quadrature`]: composite Gauss-Legendre rules and cumulative integrals on [0, L0];
+//! - [`integrate`]: the traits that separate models from integrators, and the steppers
+//!   (position Verlet, PEFRL, RK4, adaptive Dormand-Prince 5(4)).
+
+pub mod ansatz;
+pub mod error;
+pub mod frame;
+pub mod geometry;
+pub mod integrate;
+pub mod kinematics;
+pub mod params;
+pub mod quadrature;
+
+pub use error::RodError;

@@ -1,0 +1,5 @@
+//! The `bendprop` command line (in progress).
+
+fn main() {
+    println!("bendprop: command line in progress");
+}
