@@ -1,0 +1,374 @@
+//! A small bounded Levenberg-Marquardt solver for N <= 4 parameters.
+//!
+//! Minimises F(q) = 1/2 sum_i w_i r_i(q)^2 over a box lower <= q <= upper. Parameters flagged
+//! `log` are optimised in u = ln q (so that they stay > 0 and their steps are relative); the
+//! others in u = q. Each iteration solves the damped normal equations
+//!
+//! (J^T W J + lambda D) h = -J^T W r,   D = diag(J^T W J) (Marquardt's scaling),
+//!
+//! by a fixed-size Cholesky factorisation (nalgebra `SMatrix<f64, N, N>`: the systems are 2x2 to
+//! 4x4, where a stack-allocated, fully unrolled factorisation beats any dynamic-size library;
+//! faer's strength is large dense and sparse problems), projects u + h onto the box, and accepts
+//! the step by the gain ratio rho = actual / predicted reduction, with Nielsen's damping update
+//! (lambda *= max(1/3, 1 - (2 rho - 1)^3) on success, lambda *= nu, nu *= 2 on failure).
+
+use crate::error::FitError;
+use nalgebra::{SMatrix, SVector};
+
+/// Box bounds on the N parameters of a fit, and which ones are optimised on a log scale.
+///
+/// A `log` parameter must have a lower bound > 0; it then stays strictly positive during the
+/// whole solve (the solver works with ln q).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds<const N: usize> {
+    /// Lower bounds (may be `f64::NEG_INFINITY` for a linear parameter).
+    pub lower: [f64; N],
+    /// Upper bounds (may be `f64::INFINITY`).
+    pub upper: [f64; N],
+    /// Optimise q_i through ln q_i (requires lower_i > 0).
+    pub log: [bool; N],
+}
+
+impl<const N: usize> Bounds<N> {
+    /// No bounds, all parameters linear.
+    pub fn unbounded() -> Self {
+        Self {
+            lower: [f64::NEG_INFINITY; N],
+            upper: [f64::INFINITY; N],
+            log: [false; N],
+        }
+    }
+
+    /// Checks that lower < upper (or equal: a fixed parameter), no NaN, and lower > 0 for log
+    /// parameters.
+    pub fn validate(&self, names: &[&'static str; N]) -> Result<(), FitError> {
+        for i in 0..N {
+            let (lo, hi) = (self.lower[i], self.upper[i]);
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                return Err(FitError::BadParameter {
+                    name: names[i],
+                    value: lo,
+                    reason: "lower bound must be <= upper bound (and not NaN)",
+                });
+            }
+            if self.log[i] && !(lo > 0.0 && lo.is_finite()) {
+                return Err(FitError::BadParameter {
+                    name: names[i],
+                    value: lo,
+                    reason: "a log-scale parameter needs a finite lower bound > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// q clamped into the box.
+    pub fn clamp(&self, q: &[f64; N]) -> [f64; N] {
+        let mut out = *q;
+        for i in 0..N {
+            out[i] = q[i].clamp(self.lower[i], self.upper[i]);
+        }
+        out
+    }
+
+    /// Whether q_i lies on (within 1e-9 relative of) its lower or upper bound, per parameter.
+    pub fn active(&self, q: &[f64; N]) -> [bool; N] {
+        let mut out = [false; N];
+        for i in 0..N {
+            let tol = 1e-9 * q[i].abs().max(1e-300);
+            out[i] = (q[i] - self.lower[i]).abs() <= tol || (self.upper[i] - q[i]).abs() <= tol;
+        }
+        out
+    }
+}
+
+/// Tolerances of the Levenberg-Marquardt solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LmOptions {
+    /// Maximum number of iterations (default 100).
+    pub max_iter: usize,
+    /// Stop when the step |h|_inf <= xtol (|u|_inf + xtol) in solver coordinates (default
+    /// 1e-10: mu relative to its size, ln eps absolute, i.e. eps relative).
+    pub xtol: f64,
+    /// Stop when the actual and predicted relative reductions of F are <= ftol (default 1e-15).
+    pub ftol: f64,
+    /// Stop when max_j |g_j| / sqrt(2 F (J^T W J)_jj) <= gtol: the largest cosine between the
+    /// residual and a Jacobian column (MINPACK's gtol, default 1e-12).
+    pub gtol: f64,
+}
+
+impl Default for LmOptions {
+    fn default() -> Self {
+        Self {
+            max_iter: 100,
+            xtol: 1e-10,
+            ftol: 1e-15,
+            gtol: 1e-12,
+        }
+    }
+}
+
+impl LmOptions {
+    /// Refuses non-positive or non-finite tolerances and zero iterations.
+    pub fn validate(&self) -> Result<(), FitError> {
+        if self.max_iter == 0 {
+            return Err(FitError::BadOption {
+                field: "max_iter",
+                value: 0.0,
+                reason: "at least one iteration",
+            });
+        }
+        for (field, v) in [("xtol", self.xtol), ("ftol", self.ftol), ("gtol", self.gtol)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(FitError::BadOption {
+                    field,
+                    value: v,
+                    reason: "must be finite and >= 0",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why the solver stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
+pub enum StopReason {
+    /// The step fell below `xtol`.
+    SmallStep,
+    /// The relative reduction of F fell below `ftol`.
+    SmallReduction,
+    /// The gradient is orthogonal to the residual within `gtol` (or F = 0 exactly).
+    SmallGradient,
+    /// `max_iter` iterations without meeting a tolerance (not converged).
+    MaxIterations,
+    /// The damping grew beyond 1e30 without an acceptable step (not converged).
+    Stalled,
+}
+
+impl StopReason {
+    /// True for the tolerance-based stops.
+    pub fn converged(self) -> bool {
+        matches!(
+            self,
+            StopReason::SmallStep | StopReason::SmallReduction | StopReason::SmallGradient
+        )
+    }
+}
+
+/// A least-squares problem: F(q) = 1/2 sum w r^2 with its normal equations.
+pub(crate) trait Problem<const N: usize> {
+    /// Returns F(q) and fills J^T W J and g = J^T W r (derivatives in q); None if not finite.
+    fn eval(
+        &mut self,
+        q: &[f64; N],
+        jtj: &mut SMatrix<f64, N, N>,
+        g: &mut SVector<f64, N>,
+    ) -> Option<f64>;
+}
+
+/// The solver's output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LmOutcome<const N: usize> {
+    pub q: [f64; N],
+    pub cost: f64,
+    pub iterations: usize,
+    pub stop: StopReason,
+    /// J^T W J at q (in q coordinates).
+    pub jtj: SMatrix<f64, N, N>,
+}
+
+fn to_u<const N: usize>(q: &[f64; N], b: &Bounds<N>) -> [f64; N] {
+    let mut u = *q;
+    for i in 0..N {
+        if b.log[i] {
+            u[i] = q[i].ln();
+        }
+    }
+    u
+}
+
+fn to_q<const N: usize>(u: &[f64; N], b: &Bounds<N>) -> [f64; N] {
+    let mut q = *u;
+    for i in 0..N {
+        if b.log[i] {
+            q[i] = u[i].exp();
+        }
+        q[i] = q[i].clamp(b.lower[i], b.upper[i]);
+    }
+    q
+}
+
+/// Bounds in u coordinates.
+fn u_bounds<const N: usize>(b: &Bounds<N>) -> ([f64; N], [f64; N]) {
+    let mut lo = b.lower;
+    let mut hi = b.upper;
+    for i in 0..N {
+        if b.log[i] {
+            lo[i] = b.lower[i].ln();
+            hi[i] = b.upper[i].ln();
+        }
+    }
+    (lo, hi)
+}
+
+/// Evaluates and converts the normal equations to u coordinates (dq/du = q for log params).
+fn eval_u<const N: usize, P: Problem<N>>(
+    p: &mut P,
+    q: &[f64; N],
+    b: &Bounds<N>,
+    a_q: &mut SMatrix<f64, N, N>,
+    a_u: &mut SMatrix<f64, N, N>,
+    g_u: &mut SVector<f64, N>,
+) -> Option<f64> {
+    let mut g = SVector::<f64, N>::zeros();
+    let f = p.eval(q, a_q, &mut g)?;
+    let mut d = [1.0; N];
+    for i in 0..N {
+        if b.log[i] {
+            d[i] = q[i];
+        }
+    }
+    for i in 0..N {
+        g_u[i] = g[i] * d[i];
+        for j in 0..N {
+            a_u[(i, j)] = a_q[(i, j)] * d[i] * d[j];
+        }
+    }
+    if f.is_finite() && g_u.iter().all(|v| v.is_finite()) && a_u.iter().all(|v| v.is_finite()) {
+        Some(f)
+    } else {
+        None
+    }
+}
+
+/// Runs bounded Levenberg-Marquardt from q0 (clamped into the box).
+pub(crate) fn solve<const N: usize, P: Problem<N>>(
+    p: &mut P,
+    q0: &[f64; N],
+    b: &Bounds<N>,
+    opts: &LmOptions,
+) -> Result<LmOutcome<N>, FitError> {
+    let q0 = b.clamp(q0);
+    let (ulo, uhi) = u_bounds(b);
+    let mut u = to_u(&q0, b);
+    let mut q = q0;
+    let mut a_q = SMatrix::<f64, N, N>::zeros();
+    let mut a = SMatrix::<f64, N, N>::zeros();
+    let mut g = SVector::<f64, N>::zeros();
+    let mut f = eval_u(p, &q, b, &mut a_q, &mut a, &mut g).ok_or_else(|| {
+        FitError::NonFiniteModel {
+            params: q0.to_vec(),
+        }
+    })?;
+    let max_diag = (0..N).map(|i| a[(i, i)]).fold(0.0, f64::max);
+    let mut lambda = 1e-3 * max_diag.max(1e-300);
+    let mut nu = 2.0;
+    let mut a_q_t = SMatrix::<f64, N, N>::zeros();
+    let mut a_t = SMatrix::<f64, N, N>::zeros();
+    let mut g_t = SVector::<f64, N>::zeros();
+    let mut stop = StopReason::MaxIterations;
+    let mut iterations = 0;
+    for it in 1..=opts.max_iter {
+        iterations = it;
+        // Gradient test (scale-free cosine).
+        if f == 0.0 {
+            stop = StopReason::SmallGradient;
+            break;
+        }
+        let mut gmax: f64 = 0.0;
+        for j in 0..N {
+            let den = (2.0 * f * a[(j, j)]).sqrt();
+            if den > 0.0 {
+                gmax = gmax.max(g[j].abs() / den);
+            }
+        }
+        if gmax <= opts.gtol {
+            stop = StopReason::SmallGradient;
+            break;
+        }
+        // Damped normal equations.
+        let floor = 1e-15 * (0..N).map(|i| a[(i, i)]).fold(0.0, f64::max).max(1e-300);
+        let mut m = a;
+        for i in 0..N {
+            m[(i, i)] += lambda * a[(i, i)].max(floor);
+        }
+        let h = match m.cholesky() {
+            Some(c) => c.solve(&(-g)),
+            None => {
+                lambda *= nu;
+                nu *= 2.0;
+                if lambda > 1e30 {
+                    stop = StopReason::Stalled;
+                    break;
+                }
+                continue;
+            }
+        };
+        // Projected step.
+        let mut u_new = u;
+        let mut hh = SVector::<f64, N>::zeros();
+        let mut hmax: f64 = 0.0;
+        let mut umax: f64 = 0.0;
+        for i in 0..N {
+            u_new[i] = (u[i] + h[i]).clamp(ulo[i], uhi[i]);
+            hh[i] = u_new[i] - u[i];
+            hmax = hmax.max(hh[i].abs());
+            umax = umax.max(u[i].abs());
+        }
+        if hmax <= opts.xtol * (umax + opts.xtol) {
+            stop = StopReason::SmallStep;
+            break;
+        }
+        let pred = -(hh.dot(&g)) - 0.5 * (hh.transpose() * a * hh)[(0, 0)];
+        let q_new = to_q(&u_new, b);
+        let f_new = eval_u(p, &q_new, b, &mut a_q_t, &mut a_t, &mut g_t);
+        let accepted = match f_new {
+            Some(fn_) => {
+                let actual = f - fn_;
+                let rho = if pred > 0.0 {
+                    actual / pred
+                } else if actual > 0.0 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                if rho > 0.0 {
+                    let small = actual <= opts.ftol * f && pred <= opts.ftol * f;
+                    u = u_new;
+                    q = q_new;
+                    f = fn_;
+                    a_q = a_q_t;
+                    a = a_t;
+                    g = g_t;
+                    lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+                    nu = 2.0;
+                    if small {
+                        stop = StopReason::SmallReduction;
+                        break;
+                    }
+                    true
+                } else {
+                    false
+                }
+            }
+            None => false,
+        };
+        if !accepted {
+            lambda *= nu;
+            nu *= 2.0;
+            if lambda > 1e30 {
+                stop = StopReason::Stalled;
+                break;
+            }
+        }
+    }
+    Ok(LmOutcome {
+        q,
+        cost: f,
+        iterations,
+        stop,
+        jtj: a_q,
+    })
+}

@@ -1,0 +1,152 @@
+//! Sampled curvature profiles with quadrature weights.
+
+use crate::error::FitError;
+use rod_core::quadrature::trapezoid_weights;
+
+/// A sampled curvature profile (s_i [m], kappa_i [1/m]) with quadrature weights w_i [m], so that
+/// sum_i w_i f(s_i) approximates int f ds over the sampled arm (the paper's eq. fit-kappa in
+/// discrete form).
+///
+/// Built by [`Samples::new`] (trapezoid weights from the s column, for uniform or Voronoi
+/// grids) or [`Samples::with_weights`] (weights of the grid the samples came from, e.g. Gauss
+/// nodes of a composite rule). Both validate the input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Samples {
+    s: Vec<f64>,
+    kappa: Vec<f64>,
+    weights: Vec<f64>,
+}
+
+impl Samples {
+    /// Samples with trapezoid weights (rod_core::quadrature::trapezoid_weights) computed from
+    /// `s`. Refuses mismatched lengths, fewer than 2 samples, non-finite values, and `s` that
+    /// does not increase strictly (unsorted or repeated).
+    pub fn new(s: Vec<f64>, kappa: Vec<f64>) -> Result<Self, FitError> {
+        check_columns(&s, &kappa)?;
+        let weights = trapezoid_weights(&s);
+        Ok(Self { s, kappa, weights })
+    }
+
+    /// Samples with given quadrature weights [m] (finite, >= 0, not all zero).
+    pub fn with_weights(s: Vec<f64>, kappa: Vec<f64>, weights: Vec<f64>) -> Result<Self, FitError> {
+        check_columns(&s, &kappa)?;
+        if weights.len() != s.len() {
+            return Err(FitError::LengthMismatch {
+                a: "s",
+                len_a: s.len(),
+                b: "weights",
+                len_b: weights.len(),
+            });
+        }
+        for (i, &w) in weights.iter().enumerate() {
+            if !w.is_finite() || w < 0.0 {
+                return Err(FitError::BadWeight { index: i, value: w });
+            }
+        }
+        if weights.iter().all(|&w| w == 0.0) {
+            return Err(FitError::BadWeight {
+                index: 0,
+                value: 0.0,
+            });
+        }
+        Ok(Self { s, kappa, weights })
+    }
+
+    /// Arc lengths [m], strictly increasing.
+    pub fn s(&self) -> &[f64] {
+        &self.s
+    }
+
+    /// Curvatures [1/m].
+    pub fn kappa(&self) -> &[f64] {
+        &self.kappa
+    }
+
+    /// Quadrature weights [m].
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.s.len()
+    }
+
+    /// Never true for validated samples (at least 2).
+    pub fn is_empty(&self) -> bool {
+        self.s.is_empty()
+    }
+
+    /// The sampled span s_last - s_first [m] (> 0).
+    pub fn span(&self) -> f64 {
+        self.s[self.s.len() - 1] - self.s[0]
+    }
+
+    /// sum_i w_i [m]: the length the quadrature integrates over.
+    pub fn total_weight(&self) -> f64 {
+        self.weights.iter().sum()
+    }
+
+    /// Replaces the curvature column (same length, finite), keeping s and the weights: for a
+    /// time series on a fixed grid.
+    pub fn set_kappa(&mut self, kappa: &[f64]) -> Result<(), FitError> {
+        if kappa.len() != self.s.len() {
+            return Err(FitError::LengthMismatch {
+                a: "s",
+                len_a: self.s.len(),
+                b: "kappa",
+                len_b: kappa.len(),
+            });
+        }
+        for (i, &k) in kappa.iter().enumerate() {
+            if !k.is_finite() {
+                return Err(FitError::NotFinite {
+                    field: "kappa",
+                    index: i,
+                    value: k,
+                });
+            }
+        }
+        self.kappa.copy_from_slice(kappa);
+        Ok(())
+    }
+}
+
+fn check_columns(s: &[f64], kappa: &[f64]) -> Result<(), FitError> {
+    if s.len() != kappa.len() {
+        return Err(FitError::LengthMismatch {
+            a: "s",
+            len_a: s.len(),
+            b: "kappa",
+            len_b: kappa.len(),
+        });
+    }
+    if s.len() < 2 {
+        return Err(FitError::TooFewPoints {
+            what: "samples",
+            got: s.len(),
+            need: 2,
+        });
+    }
+    for (field, col) in [("s", s), ("kappa", kappa)] {
+        for (i, &v) in col.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(FitError::NotFinite {
+                    field,
+                    index: i,
+                    value: v,
+                });
+            }
+        }
+    }
+    for i in 1..s.len() {
+        if s[i] <= s[i - 1] {
+            return Err(FitError::NotIncreasing {
+                index: i,
+                value: s[i],
+                previous: s[i - 1],
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,204 @@
+//! Cubic smoothing splines (Reinsch) with the smoothing parameter chosen by generalised
+//! cross-validation (GCV), for the `spline` route of [`fit_points`](crate::fit_points).
+//!
+//! For knots t_1 < ... < t_n and data y, the natural cubic spline g minimising
+//! sum_i (y_i - g(t_i))^2 + lambda int g''^2 dt has values g = y - lambda Q gamma at the knots and
+//! second derivatives gamma at the interior knots, (R + lambda Q^T Q) gamma = Q^T y, with the
+//! banded Q (n x (n-2)) and R ((n-2) x (n-2)) of Green & Silverman (1994), Sec. 2.3. The
+//! influence matrix is A = (I + lambda K)^-1, K = Q R^-1 Q^T; with K = U diag(d) U^T once, GCV
+//! V(lambda) = (RSS / n) / (1 - tr A / n)^2 costs O(n) per lambda.
+
+use crate::error::FitError;
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+
+/// A natural cubic spline given by its knots, values and second derivatives at the knots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CubicSpline {
+    t: Vec<f64>,
+    g: Vec<f64>,
+    m: Vec<f64>,
+}
+
+impl CubicSpline {
+    /// Knots.
+    pub fn knots(&self) -> &[f64] {
+        &self.t
+    }
+
+    /// Values at the knots.
+    pub fn values(&self) -> &[f64] {
+        &self.g
+    }
+
+    fn interval(&self, x: f64) -> usize {
+        let n = self.t.len();
+        match self.t.binary_search_by(|v| v.total_cmp(&x)) {
+            Ok(i) => i.min(n - 2),
+            Err(i) => i.saturating_sub(1).min(n - 2),
+        }
+    }
+
+    /// (g, g', g'') at x (linear extrapolation beyond the end knots, as a natural spline).
+    pub fn eval(&self, x: f64) -> (f64, f64, f64) {
+        let i = self.interval(x);
+        let (a, b) = (self.t[i], self.t[i + 1]);
+        let h = b - a;
+        let (mi, mj) = (self.m[i], self.m[i + 1]);
+        let (gi, gj) = (self.g[i], self.g[i + 1]);
+        let (u, v) = (b - x, x - a);
+        let ci = gi / h - mi * h / 6.0;
+        let cj = gj / h - mj * h / 6.0;
+        let g = mi * u * u * u / (6.0 * h) + mj * v * v * v / (6.0 * h) + ci * u + cj * v;
+        let d1 = -mi * u * u / (2.0 * h) + mj * v * v / (2.0 * h) - ci + cj;
+        let d2 = (mi * u + mj * v) / h;
+        (g, d1, d2)
+    }
+}
+
+/// A smoother for several data columns on shared knots: the eigen-decomposition of K.
+#[derive(Debug, Clone)]
+pub struct SmoothingSpline {
+    t: Vec<f64>,
+    q: DMatrix<f64>,
+    r: DMatrix<f64>,
+    eig: SymmetricEigen<f64, nalgebra::Dyn>,
+}
+
+impl SmoothingSpline {
+    /// Prepares the smoother for strictly increasing knots `t` (at least 3).
+    pub fn new(t: &[f64]) -> Result<Self, FitError> {
+        let n = t.len();
+        if n < 3 {
+            return Err(FitError::TooFewPoints {
+                what: "spline knots",
+                got: n,
+                need: 3,
+            });
+        }
+        for i in 1..n {
+            if !(t[i] > t[i - 1]) {
+                return Err(FitError::NotIncreasing {
+                    index: i,
+                    value: t[i],
+                    previous: t[i - 1],
+                });
+            }
+        }
+        let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut q = DMatrix::<f64>::zeros(n, n - 2);
+        let mut r = DMatrix::<f64>::zeros(n - 2, n - 2);
+        for j in 0..n - 2 {
+            // interior knot i = j + 1
+            q[(j, j)] = 1.0 / h[j];
+            q[(j + 1, j)] = -1.0 / h[j] - 1.0 / h[j + 1];
+            q[(j + 2, j)] = 1.0 / h[j + 1];
+            r[(j, j)] = (h[j] + h[j + 1]) / 3.0;
+            if j + 1 < n - 2 {
+                r[(j, j + 1)] = h[j + 1] / 6.0;
+                r[(j + 1, j)] = h[j + 1] / 6.0;
+            }
+        }
+        let rinv_qt = r
+            .clone()
+            .cholesky()
+            .ok_or(FitError::BadOption {
+                field: "knots",
+                value: n as f64,
+                reason: "spline matrix R not positive definite",
+            })?
+            .solve(&q.transpose());
+        let k = &q * rinv_qt;
+        let k = (&k + k.transpose()) * 0.5;
+        let eig = SymmetricEigen::new(k);
+        Ok(Self {
+            t: t.to_vec(),
+            q,
+            r,
+            eig,
+        })
+    }
+
+    /// GCV score (RSS / n) / (1 - tr A / n)^2 summed over the columns, at lambda.
+    pub fn gcv(&self, cols: &[&[f64]], lambda: f64) -> f64 {
+        let n = self.t.len() as f64;
+        let d = &self.eig.eigenvalues;
+        let tr: f64 = d.iter().map(|&dk| 1.0 / (1.0 + lambda * dk.max(0.0))).sum();
+        let mut rss = 0.0;
+        for y in cols {
+            let z = self.eig.eigenvectors.transpose() * DVector::from_column_slice(y);
+            for (zk, &dk) in z.iter().zip(d.iter()) {
+                let f = lambda * dk.max(0.0) / (1.0 + lambda * dk.max(0.0));
+                rss += (f * zk) * (f * zk);
+            }
+        }
+        let den = 1.0 - tr / n;
+        (rss / n) / (den * den)
+    }
+
+    /// The smoothing parameter minimising the summed GCV score: a log grid over the range set
+    /// by the eigenvalues of K, refined by golden-section search.
+    pub fn gcv_lambda(&self, cols: &[&[f64]]) -> f64 {
+        let d = &self.eig.eigenvalues;
+        let dmax = d.iter().copied().fold(0.0, f64::max).max(1e-300);
+        let dmin = d
+            .iter()
+            .copied()
+            .filter(|&v| v > 1e-9 * dmax)
+            .fold(f64::INFINITY, f64::min);
+        let lo = (1e-4 / dmax).log10();
+        let hi = (1e4 / dmin.min(dmax)).log10();
+        let n = 120;
+        let mut best = (lo, f64::INFINITY);
+        for i in 0..=n {
+            let x = lo + (hi - lo) * i as f64 / n as f64;
+            let v = self.gcv(cols, 10f64.powf(x));
+            if v < best.1 {
+                best = (x, v);
+            }
+        }
+        let step = (hi - lo) / n as f64;
+        let (mut a, mut b) = (best.0 - step, best.0 + step);
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..40 {
+            let c = b - phi * (b - a);
+            let e = a + phi * (b - a);
+            if self.gcv(cols, 10f64.powf(c)) < self.gcv(cols, 10f64.powf(e)) {
+                b = e;
+            } else {
+                a = c;
+            }
+        }
+        10f64.powf(0.5 * (a + b))
+    }
+
+    /// The smoothing spline of `y` at smoothing parameter `lambda` (>= 0).
+    pub fn fit(&self, y: &[f64], lambda: f64) -> Result<CubicSpline, FitError> {
+        let n = self.t.len();
+        if y.len() != n {
+            return Err(FitError::LengthMismatch {
+                a: "knots",
+                len_a: n,
+                b: "values",
+                len_b: y.len(),
+            });
+        }
+        let yv = DVector::from_column_slice(y);
+        let m = &self.r + self.q.transpose() * &self.q * lambda;
+        let gamma = m
+            .cholesky()
+            .ok_or(FitError::BadOption {
+                field: "lambda",
+                value: lambda,
+                reason: "smoothing system not positive definite",
+            })?
+            .solve(&(self.q.transpose() * &yv));
+        let g = &yv - &self.q * &gamma * lambda;
+        let mut mm = vec![0.0; n];
+        mm[1..n - 1].copy_from_slice(gamma.as_slice());
+        Ok(CubicSpline {
+            t: self.t.clone(),
+            g: g.as_slice().to_vec(),
+            m: mm,
+        })
+    }
+}
