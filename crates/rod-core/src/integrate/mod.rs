@@ -15,11 +15,14 @@
 //! Stepper ids (interface.md): `position-verlet`, `pefrl`, `rk4`, `dopri5`.
 
 pub mod dopri5;
+mod output;
 pub mod rk4;
 pub mod test_models;
 
 pub use dopri5::{Dopri5, Dopri5Options};
 pub use rk4::Rk4;
+
+use crate::error::RodError;
 
 use std::ops::ControlFlow;
 
@@ -128,6 +131,54 @@ impl SplitStepper for Splitting {
     }
 }
 
+/// Outcome of [`advance_split`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitRun {
+    /// Steps taken.
+    pub steps: usize,
+    /// Kicks (force evaluations) done: steps times [`SplitStepper::kicks_per_step`].
+    pub kicks: usize,
+}
+
+/// Advances a split system from `t0` to `t_end` with fixed steps `dt` [s] (the last step
+/// shortened to land on `t_end` exactly; a remainder below 1e-10 dt is merged into the last
+/// step). Step k starts at t0 + k dt (no accumulated round-off in t).
+///
+/// Errors: `dt` not finite and > 0, `t0`/`t_end` not finite, or `t_end < t0`.
+pub fn advance_split<St: SplitStepper + ?Sized, S: SplitSystem + ?Sized>(
+    stepper: &St,
+    sys: &mut S,
+    t0: f64,
+    t_end: f64,
+    dt: f64,
+) -> Result<SplitRun, RodError> {
+    crate::error::positive("dt", dt)?;
+    crate::error::finite("t0", t0)?;
+    crate::error::finite("t_end", t_end)?;
+    if t_end < t0 {
+        return Err(RodError::OutOfRange {
+            field: "t_end",
+            value: t_end,
+            range: "[t0, inf)",
+        });
+    }
+    let mut steps = 0usize;
+    let mut t = t0;
+    while t < t_end {
+        let mut t_next = t0 + (steps + 1) as f64 * dt;
+        if t_next >= t_end - 1e-10 * dt {
+            t_next = t_end;
+        }
+        stepper.step(sys, t, t_next - t);
+        steps += 1;
+        t = t_next;
+    }
+    Ok(SplitRun {
+        steps,
+        kicks: steps * stepper.kicks_per_step(),
+    })
+}
+
 /// phi1(z) = (1 - exp(-z)) / z, with phi1(0) = 1 (series for |z| < 1e-4), z >= 0.
 ///
 /// The exact solution of v' = -lambda v + a over a step h is
@@ -202,6 +253,11 @@ pub enum OdeStop {
     MaxSteps,
     /// The observer asked to stop.
     Observer,
+    /// The call was refused before any step: invalid stepper settings (e.g. `dt <= 0`,
+    /// `rtol <= 0`), a non-finite or reversed time span (`t_end < t0`), `dt_out` not > 0, a
+    /// non-finite `y0`, or `y0.len() != sys.dim()`. The report then holds (t0, y0) and no
+    /// observer sample was delivered.
+    InvalidInput,
 }
 
 /// Statistics and outcome of an ODE integration.
@@ -223,6 +279,20 @@ pub struct OdeReport {
 
 /// A first-order integrator that samples an observer on the output grid
 /// t0, t0 + dt_out, t0 + 2 dt_out, ... (t_end and the stop time included).
+///
+/// Contract shared by [`Rk4`] and [`Dopri5`]:
+/// - integration runs forward only (`t_end >= t0`); `dt_out > 0` (`f64::INFINITY` gives only
+///   the first and last samples);
+/// - the sample at t0 is always delivered first; grid samples strictly before the stop time
+///   come from the stepper's interpolant (they never shorten or force a step); the final state
+///   (t_end, the event time, or the last finite/accepted state for the other stops) is always
+///   delivered last, once;
+/// - an event fires where some g_k changes from > 0 at the start of a step to <= 0 at its end;
+///   its time is the root of g_k on the interpolant, found by Brent's method to about 1e-13
+///   relative in t. A sign change that reverts within one step is not seen;
+/// - `OdeReport::rhs_evals` counts every call of [`OdeSystem::rhs`], including the initial
+///   step-size guess of `dopri5` and the final-point derivative of `rk4`; event-function
+///   calls are not counted.
 pub trait OdeStepper {
     /// Stepper id, e.g. `dopri5`.
     fn id(&self) -> &'static str;
