@@ -63,7 +63,10 @@ impl Schedule {
             Schedule::Constant { value } => *value,
             Schedule::Affine { intercept, slope } => intercept + slope * t,
             Schedule::Table { t: ts, value } => {
-                let n = ts.len();
+                // A validated table has equal lengths; an unvalidated one is read up to the
+                // shorter of the two (never an out-of-bounds panic).
+                let n = ts.len().min(value.len());
+                let ts = &ts[..n];
                 if n == 0 {
                     return 0.0;
                 }
@@ -86,7 +89,8 @@ impl Schedule {
             Schedule::Constant { .. } => 0.0,
             Schedule::Affine { slope, .. } => *slope,
             Schedule::Table { t: ts, value } => {
-                let n = ts.len();
+                let n = ts.len().min(value.len());
+                let ts = &ts[..n];
                 if n < 2 || t < ts[0] || t >= ts[n - 1] {
                     return 0.0;
                 }
@@ -222,6 +226,15 @@ impl StiffeningWave {
             1.0 / (1.0 + x.exp())
         }
     }
+
+    /// -f'(x) = f(x) (1 - f(x)) = e^{-|x|} / (1 + e^{-|x|})^2 for f = [`StiffeningWave::switch`],
+    /// evaluated without overflow for any x (in [0, 1/4], -> 0 for |x| -> inf).
+    #[inline]
+    pub fn switch_slope(x: f64) -> f64 {
+        let e = (-x.abs()).exp();
+        let d = 1.0 + e;
+        e / (d * d)
+    }
 }
 
 impl Activation for StiffeningWave {
@@ -232,7 +245,8 @@ impl Activation for StiffeningWave {
     }
 
     /// du/dt = beta' f + beta a alpha' f (1 - f), f = 1/(1 + exp(a (s - alpha))); beta' is 0
-    /// where beta is clamped.
+    /// where beta is clamped. a f (1 - f) is formed first, so a huge steepness gives 0 away from
+    /// the front rather than inf * 0 = NaN.
     #[inline]
     fn du_dt(&self, s: f64, t: f64) -> f64 {
         let x = self.steepness * (s - self.alpha.eval(t));
@@ -243,6 +257,7 @@ impl Activation for StiffeningWave {
         } else {
             0.0
         };
-        db * f + self.magnitude(t) * self.steepness * self.alpha.rate(t) * f * (1.0 - f)
+        let front = self.steepness * Self::switch_slope(x);
+        db * f + self.magnitude(t) * self.alpha.rate(t) * front
     }
 }

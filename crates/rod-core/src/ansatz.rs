@@ -81,9 +81,11 @@ pub trait CurvatureAnsatz<const N: usize>: Send + Sync {
 
     /// Theta(s; q) = int_0^s phi(sigma; q) d sigma [rad] and its first and second q-derivatives.
     ///
-    /// Default: composite Gauss-Legendre (16 panels x 8 nodes) of the curvature jet on [0, s].
+    /// Default: adaptive Gauss-Legendre quadrature of the curvature jet on [0, s]
+    /// ([`integrate_jet_adaptive`] with relative tolerance [`ANGLE_JET_TOL`]), so that a sharp
+    /// profile is resolved without tuning.
     fn angle_jet(&self, s: f64, q: &[f64; N]) -> Jet<N> {
-        integrate_jet(|x| self.curvature_jet(x, q), 0.0, s, 16)
+        integrate_jet_adaptive(|x| self.curvature_jet(x, q), 0.0, s, ANGLE_JET_TOL)
     }
 
     /// Theta(s; q) [rad].
@@ -119,6 +121,141 @@ pub fn integrate_jet<const N: usize>(
         }
     }
     acc
+}
+
+/// Relative tolerance of the default [`CurvatureAnsatz::angle_jet`].
+pub const ANGLE_JET_TOL: f64 = 1e-12;
+
+/// Component-wise |j|.
+fn abs_jet<const N: usize>(j: &Jet<N>) -> Jet<N> {
+    let mut out = *j;
+    out.value = out.value.abs();
+    for i in 0..N {
+        out.grad[i] = out.grad[i].abs();
+        for k in 0..N {
+            out.hess[i][k] = out.hess[i][k].abs();
+        }
+    }
+    out
+}
+
+/// One 8-point Gauss-Legendre panel on [a, b]: (int f, int |f|) component-wise.
+fn gauss_panel<const N: usize>(
+    f: &impl Fn(f64) -> Jet<N>,
+    gl: &GaussLegendre,
+    a: f64,
+    b: f64,
+) -> (Jet<N>, Jet<N>) {
+    let h2 = 0.5 * (b - a);
+    let mut acc = Jet::<N>::ZERO;
+    let mut abs = Jet::<N>::ZERO;
+    for (x, w) in gl.nodes().iter().zip(gl.weights()) {
+        let j = f(a + h2 * (x + 1.0));
+        acc.add_scaled(h2 * w, &j);
+        abs.add_scaled(h2 * w, &abs_jet(&j));
+    }
+    (acc, abs)
+}
+
+/// True when every component of `fine - coarse` is within `budget` times the matching
+/// component of `scale` (plus a round-off floor).
+fn jet_converged<const N: usize>(
+    fine: &Jet<N>,
+    coarse: &Jet<N>,
+    scale: &Jet<N>,
+    budget: f64,
+) -> bool {
+    let floor = 16.0 * f64::EPSILON;
+    let ok = |d: f64, s: f64| d.abs() <= (budget + floor) * s;
+    let d = fine.sub(coarse);
+    if !ok(d.value, scale.value) {
+        return false;
+    }
+    for i in 0..N {
+        if !ok(d.grad[i], scale.grad[i]) {
+            return false;
+        }
+        for k in 0..N {
+            if !ok(d.hess[i][k], scale.hess[i][k]) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// int_a^b of a jet-valued function, adaptively: 16 initial 8-point Gauss-Legendre panels, each
+/// bisected until a panel and its two halves agree, component by component, to `tol` times the
+/// component's int |f| (a share proportional to the panel's length; at most 30 bisections).
+/// `b < a` gives minus the integral over [b, a]; non-finite bounds or `a == b` give the zero jet.
+pub fn integrate_jet_adaptive<const N: usize>(
+    f: impl Fn(f64) -> Jet<N>,
+    a: f64,
+    b: f64,
+    tol: f64,
+) -> Jet<N> {
+    if !(a.is_finite() && b.is_finite()) || b - a == 0.0 {
+        return Jet::ZERO;
+    }
+    if b < a {
+        return Jet::ZERO.sub(&integrate_jet_adaptive(f, b, a, tol));
+    }
+    let tol = if tol.is_finite() && tol > 0.0 {
+        tol
+    } else {
+        ANGLE_JET_TOL
+    };
+    let gl = GaussLegendre::new(8);
+    const PANELS: usize = 16;
+    let h = (b - a) / PANELS as f64;
+    let mut coarse = Vec::with_capacity(PANELS);
+    let mut scale = Jet::<N>::ZERO;
+    for p in 0..PANELS {
+        let lo = a + h * p as f64;
+        let hi = if p + 1 == PANELS { b } else { lo + h };
+        let (c, abs) = gauss_panel(&f, &gl, lo, hi);
+        scale.add_scaled(1.0, &abs);
+        coarse.push((lo, hi, c));
+    }
+    let total = b - a;
+    let mut acc = Jet::<N>::ZERO;
+    for (lo, hi, c) in coarse {
+        acc.add_scaled(
+            1.0,
+            &refine_jet(&f, &gl, lo, hi, c, &scale, tol / total, 30),
+        );
+    }
+    acc
+}
+
+fn refine_jet<const N: usize>(
+    f: &impl Fn(f64) -> Jet<N>,
+    gl: &GaussLegendre,
+    a: f64,
+    b: f64,
+    coarse: Jet<N>,
+    scale: &Jet<N>,
+    tol_per_length: f64,
+    depth: u32,
+) -> Jet<N> {
+    let m = 0.5 * (a + b);
+    let (left, _) = gauss_panel(f, gl, a, m);
+    let (right, _) = gauss_panel(f, gl, m, b);
+    let mut fine = left;
+    fine.add_scaled(1.0, &right);
+    if depth == 0
+        || m <= a
+        || m >= b
+        || jet_converged(&fine, &coarse, scale, tol_per_length * (b - a))
+    {
+        return fine;
+    }
+    let mut out = refine_jet(f, gl, a, m, left, scale, tol_per_length, depth - 1);
+    out.add_scaled(
+        1.0,
+        &refine_jet(f, gl, m, b, right, scale, tol_per_length, depth - 1),
+    );
+    out
 }
 
 /// The paper's curvature ansatz (eq. fn-phi): phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2),
@@ -210,7 +347,10 @@ impl CurvatureAnsatz<2> for Lorentzian {
         let d2 = d * d;
         (
             self.k * eps / d,
-            [2.0 * self.k * eps * eps * eps * x / d2, self.k * (1.0 - ex2) / d2],
+            [
+                2.0 * self.k * eps * eps * eps * x / d2,
+                self.k * (1.0 - ex2) / d2,
+            ],
         )
     }
 

@@ -39,7 +39,10 @@ impl Frame {
     /// Material components of a lab vector: (v1, v2) = Q^T v, so that v = v1 a + v2 b.
     #[inline]
     pub fn to_material(&self, v: [f64; 2]) -> [f64; 2] {
-        [self.c * v[0] + self.s * v[1], -self.s * v[0] + self.c * v[1]]
+        [
+            self.c * v[0] + self.s * v[1],
+            -self.s * v[0] + self.c * v[1],
+        ]
     }
 
     /// Lab vector from material components: v = Q (v1, v2) = v1 a + v2 b.

@@ -214,23 +214,21 @@ impl CompositeGauss {
 
     /// Cumulative integral at the nodes, out[j] = int_a^{x_j} f, from values[j] = f(x_j):
     /// exact panel sums plus the in-panel integration matrix (spectrally accurate for smooth f).
-    /// `values` and `out` must have [`CompositeGauss::len`] entries (extra entries are ignored).
+    /// `values` and `out` should have [`CompositeGauss::len`] entries; only the whole panels
+    /// present in both are processed (extra entries are ignored, nothing panics).
     pub fn cumulative(&self, values: &[f64], out: &mut [f64]) {
         let n = self.order;
         let h2 = 0.5 * (self.b - self.a) / self.panels as f64;
         let mut base = 0.0;
-        for p in 0..self.panels {
-            let v = &values[p * n..(p + 1) * n];
-            let o = &mut out[p * n..(p + 1) * n];
-            for j in 0..n {
-                let row = &self.cum[j * n..(j + 1) * n];
-                let mut acc = 0.0;
-                for i in 0..n {
-                    acc += row[i] * v[i];
-                }
-                o[j] = base + h2 * acc;
+        for ((v, o), w) in values
+            .chunks_exact(n)
+            .zip(out.chunks_exact_mut(n))
+            .zip(self.weights.chunks_exact(n))
+        {
+            for (oj, row) in o.iter_mut().zip(self.cum.chunks_exact(n)) {
+                let acc: f64 = row.iter().zip(v).map(|(c, vi)| c * vi).sum();
+                *oj = base + h2 * acc;
             }
-            let w = &self.weights[p * n..(p + 1) * n];
             base += v.iter().zip(w).map(|(a, b)| a * b).sum::<f64>();
         }
     }
@@ -243,13 +241,15 @@ impl CompositeGauss {
 }
 
 /// Cumulative trapezoid integral of samples (x_i, f_i): out[0] = 0,
-/// out[i] = out[i-1] + (x_i - x_{i-1}) (f_i + f_{i-1}) / 2.
+/// out[i] = out[i-1] + (x_i - x_{i-1}) (f_i + f_{i-1}) / 2, for i below the shortest of the
+/// three slices (nothing panics on unequal lengths).
 pub fn cumulative_trapezoid(x: &[f64], f: &[f64], out: &mut [f64]) {
-    if x.is_empty() {
+    let n = x.len().min(f.len()).min(out.len());
+    if n == 0 {
         return;
     }
     out[0] = 0.0;
-    for i in 1..x.len() {
+    for i in 1..n {
         out[i] = out[i - 1] + 0.5 * (x[i] - x[i - 1]) * (f[i] + f[i - 1]);
     }
 }
