@@ -1,0 +1,558 @@
+//! The discrete planar Cosserat rod: coefficients, the discrete potential V(q), its exact
+//! gradient, and the split (drift / kick) dynamics with exactly integrated linear damping.
+//!
+//! Discrete potential (elastic + rigidity, paper Proposition 1), with u_e = u(s_e, t) and
+//! u_i = u(s_i, t):
+//!
+//! V(q; u) = sum_e 1/2 (EA_e (1 + zeta1 u_e) (nu1_e - 1)^2 + GA_e nu2_e^2) dl0
+//!         + sum_{i=1}^{N-1} 1/2 EI_i (1 + zeta2 u_i) kappa_i^2 dl0,
+//!
+//! nu_e = Q(theta_e)^T (r_{e+1} - r_e) / dl0, kappa_i = (theta_i - theta_{i-1}) / dl0, with
+//! EA_e, GA_e at the element centre and EI_i at the node (rod-core geometry). V^e is the part
+//! with u = 0, V^r = V - V^e. The forces and couples are -dV/dq exactly:
+//!
+//! - element internal force, lab frame: n_e = Q(theta_e) (n1, n2), n1 = EA_e (1 + zeta1 u_e)
+//!   (nu1 - 1), n2 = GA_e nu2; node e receives +n_e, node e + 1 receives -n_e;
+//! - shear-stretch couple on element e: dl0 (n2 nu1 - n1 nu2) (= -dV/dtheta_e through Q);
+//! - bending moment at internal node i: m_i = EI_i (1 + zeta2 u_i) kappa_i; element e receives
+//!   m_{e+1} - m_e (m_0 = m_N = 0).
+//!
+//! Kinetic energy T = sum_i 1/2 m_i |v_i|^2 + sum_e 1/2 J_e omega_e^2 with lumped node masses
+//! m_i = 1/2 (rho A(s_{i-1/2}) + rho A(s_{i+1/2})) dl0 and element inertias J_e = rho I(s_e) dl0.
+
+use crate::boundary::{ClampedBase, FIRST_FREE_ELEMENT, FIRST_FREE_NODE};
+use crate::config::FullModelConfig;
+use crate::error::FullError;
+use crate::forcing::{damping_lumps, drag_half_coefficients, ActivationField, KickFactors};
+use crate::state::RodState;
+use drag_muscle::Activation;
+use rod_core::integrate::SplitSystem;
+use rod_core::params::RodParams;
+
+/// Energies of the rod at one instant [J].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Energies {
+    /// Kinetic energy T.
+    pub kinetic: f64,
+    /// Elastic potential V^e (u = 0 rigidities).
+    pub elastic: f64,
+    /// Rigidity potential V^r(q; u(t)) (Proposition 1).
+    pub rigidity: f64,
+}
+
+/// Cumulative energy bookkeeping since the start of the run [J].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EnergyLedger {
+    /// Energy dissipated by linear damping (>= 0), exact for each kick sub-step.
+    pub dissipated_damping: f64,
+    /// Energy dissipated by drag, -sum F_drag . int v over the kick sub-steps.
+    pub dissipated_drag: f64,
+    /// Muscle work: sum over kicks of h dV^r/dt(q, t_k) at fixed q (the stage-time quadrature of
+    /// int dV^r/dt dt that the splitting itself implies when t is drifted as a coordinate).
+    pub muscle_work: f64,
+}
+
+const CACHE_SLOTS: usize = 4;
+const RESYNC_EVERY: u64 = 1024;
+const TAYLOR_MAX_ANGLE: f64 = 0.05;
+
+/// The discretised rod with its forcing, implementing [`SplitSystem`].
+#[derive(Debug)]
+pub struct FullRod {
+    n: usize,
+    dl0: f64,
+    inv_dl0: f64,
+    rod: RodParams,
+    clamp: ClampedBase,
+    // Element coefficients (N).
+    ea: Vec<f64>,
+    ga: Vec<f64>,
+    zeta1_ea: Vec<f64>,
+    drag_c1: Vec<f64>,
+    drag_c2: Vec<f64>,
+    elem_inertia: Vec<f64>,
+    elem_damp: Vec<f64>,
+    // Node coefficients (N + 1); ei / zeta2_ei used at internal nodes 1..N-1 only.
+    node_mass: Vec<f64>,
+    node_damp: Vec<f64>,
+    ei: Vec<f64>,
+    zeta2_ei: Vec<f64>,
+    tip_force: [f64; 2],
+    state: RodState,
+    activation: ActivationField,
+    // Scratch (allocated once).
+    nx: Vec<f64>,
+    ny: Vec<f64>,
+    fdx: Vec<f64>,
+    fdy: Vec<f64>,
+    moment: Vec<f64>,
+    tau_shear: Vec<f64>,
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    gdx: Vec<f64>,
+    gdy: Vec<f64>,
+    tau: Vec<f64>,
+    cache: Vec<KickFactors>,
+    cache_next: usize,
+    ledger: EnergyLedger,
+    drifts: u64,
+}
+
+impl FullRod {
+    /// The rod of a validated configuration, in its initial state (curvature from
+    /// `config.initial`, activation from `config.activation`).
+    pub fn new(config: &FullModelConfig) -> Result<Self, FullError> {
+        let init = config.initial.clone();
+        Self::with_curvature(config, move |s| init.eval(s))
+    }
+
+    /// As [`FullRod::new`] but with any initial curvature function kappa(s) [1/m] (the
+    /// configuration's `initial` is ignored).
+    pub fn with_curvature(
+        config: &FullModelConfig,
+        kappa: impl Fn(f64) -> f64,
+    ) -> Result<Self, FullError> {
+        config.validate()?;
+        let n = config.n_elements;
+        let rod = config.rod;
+        let dl0 = rod.length / n as f64;
+        let clamp = ClampedBase {
+            theta0: config.theta0,
+        };
+        let state = clamp.initial_state(n, dl0, &kappa)?;
+        let s_elem = |e: usize| (e as f64 + 0.5) * dl0;
+        let zeta1 = config.muscle.zeta1;
+        let zeta2 = config.muscle.zeta2;
+        let ea: Vec<f64> = (0..n).map(|e| rod.ea(s_elem(e))).collect();
+        let ga = (0..n).map(|e| rod.ga(s_elem(e))).collect();
+        let zeta1_ea = ea.iter().map(|v| zeta1 * v).collect();
+        let ei: Vec<f64> = (0..=n)
+            .map(|i| {
+                if i == 0 || i == n {
+                    0.0
+                } else {
+                    rod.ei(i as f64 * dl0)
+                }
+            })
+            .collect();
+        let zeta2_ei = ei.iter().map(|v| zeta2 * v).collect();
+        let [drag_c1, drag_c2] = drag_half_coefficients(&config.drag, &rod, n);
+        let (mut node_damp, mut elem_damp) = damping_lumps(&config.damping, &rod, n);
+        let mut node_mass = vec![0.0; n + 1];
+        let mut elem_inertia = vec![0.0; n];
+        for e in 0..n {
+            let m = rod.rho_a(s_elem(e)) * dl0;
+            node_mass[e] += 0.5 * m;
+            node_mass[e + 1] += 0.5 * m;
+            elem_inertia[e] = rod.rho_i(s_elem(e)) * dl0;
+        }
+        // Clamped degrees of freedom: zero mass marks them in the kick factors.
+        node_mass[0] = 0.0;
+        node_damp[0] = 0.0;
+        elem_inertia[0] = 0.0;
+        elem_damp[0] = 0.0;
+        let activation = match &config.activation {
+            Some(w) => ActivationField::wave(w.clone(), n, dl0),
+            None => ActivationField::none(n, dl0),
+        };
+        Ok(Self {
+            n,
+            dl0,
+            inv_dl0: 1.0 / dl0,
+            rod,
+            clamp,
+            ea,
+            ga,
+            zeta1_ea,
+            drag_c1,
+            drag_c2,
+            elem_inertia,
+            elem_damp,
+            node_mass,
+            node_damp,
+            ei,
+            zeta2_ei,
+            tip_force: config.tip_force,
+            state,
+            activation,
+            nx: vec![0.0; n + 1],
+            ny: vec![0.0; n + 1],
+            fdx: vec![0.0; n + 1],
+            fdy: vec![0.0; n + 1],
+            moment: vec![0.0; n + 1],
+            tau_shear: vec![0.0; n],
+            fx: vec![0.0; n + 1],
+            fy: vec![0.0; n + 1],
+            gdx: vec![0.0; n + 1],
+            gdy: vec![0.0; n + 1],
+            tau: vec![0.0; n],
+            cache: Vec::with_capacity(CACHE_SLOTS),
+            cache_next: 0,
+            ledger: EnergyLedger::default(),
+            drifts: 0,
+        })
+    }
+
+    /// Replaces the activation by any law u(s, t) (evaluated pointwise at each stage: slower
+    /// than the built-in stiffening wave).
+    pub fn set_activation(&mut self, act: Box<dyn Activation>) {
+        self.activation = ActivationField::custom(act, self.n, self.dl0);
+    }
+
+    /// Number of elements N.
+    pub fn n_elements(&self) -> usize {
+        self.n
+    }
+
+    /// Reference element length dl0 = L0 / N [m].
+    pub fn dl0(&self) -> f64 {
+        self.dl0
+    }
+
+    /// The rod parameters.
+    pub fn params(&self) -> &RodParams {
+        &self.rod
+    }
+
+    /// The state.
+    pub fn state(&self) -> &RodState {
+        &self.state
+    }
+
+    /// Mutable state (for tests and custom initial conditions). Keep frames in sync with the
+    /// angles ([`RodState::sync_frames`]); the clamp is re-imposed by [`FullRod::apply_clamp`].
+    pub fn state_mut(&mut self) -> &mut RodState {
+        &mut self.state
+    }
+
+    /// Re-imposes the clamped base on the state.
+    pub fn apply_clamp(&mut self) {
+        self.clamp.apply(&mut self.state);
+    }
+
+    /// Cumulative dissipation and muscle work.
+    pub fn ledger(&self) -> EnergyLedger {
+        self.ledger
+    }
+
+    /// Resets the ledger to zero.
+    pub fn reset_ledger(&mut self) {
+        self.ledger = EnergyLedger::default();
+    }
+
+    /// The constant dead load on the tip [N].
+    pub fn tip_force(&self) -> [f64; 2] {
+        self.tip_force
+    }
+
+    /// Arc lengths of the internal nodes s_i = i dl0, i = 1..N-1 [m] (where curvature lives).
+    pub fn internal_arc_lengths(&self) -> Vec<f64> {
+        (1..self.n).map(|i| i as f64 * self.dl0).collect()
+    }
+
+    /// Voronoi lengths of the internal nodes [m] (all dl0 on the uniform grid): the quadrature
+    /// weights of int kappa^2 ds that the potential uses, for the (mu, eps) projection.
+    pub fn voronoi_weights(&self) -> Vec<f64> {
+        vec![self.dl0; self.n - 1]
+    }
+
+    /// Arc lengths of the nodes s_i = i dl0, i = 0..=N [m].
+    pub fn node_arc_lengths(&self) -> Vec<f64> {
+        (0..=self.n).map(|i| i as f64 * self.dl0).collect()
+    }
+
+    /// Lumped node masses [kg] (node 0, clamped, reported as 0).
+    pub fn node_masses(&self) -> &[f64] {
+        &self.node_mass
+    }
+
+    /// Element rotational inertias J_e = rho I(s_e) dl0 [kg m^2] (element 0, clamped, as 0).
+    pub fn element_inertias(&self) -> &[f64] {
+        &self.elem_inertia
+    }
+
+    /// Largest damping rates (max_i c_i / m_i over nodes, max_e c_e / J_e over elements) [1/s].
+    pub fn max_damping_rates(&self) -> [f64; 2] {
+        let rate = |c: &[f64], m: &[f64]| {
+            c.iter()
+                .zip(m)
+                .filter(|(_, m)| **m > 0.0)
+                .map(|(c, m)| c / m)
+                .fold(0.0, f64::max)
+        };
+        [
+            rate(&self.node_damp, &self.node_mass),
+            rate(&self.elem_damp, &self.elem_inertia),
+        ]
+    }
+
+    /// Energies at time `t` [s] (V^r with u(t)).
+    pub fn energies(&mut self, t: f64) -> Energies {
+        self.activation.update(t);
+        let st = &self.state;
+        let dl0 = self.dl0;
+        let mut kinetic = 0.0;
+        for i in FIRST_FREE_NODE..=self.n {
+            kinetic += 0.5 * self.node_mass[i] * (st.vx[i] * st.vx[i] + st.vy[i] * st.vy[i]);
+        }
+        for e in FIRST_FREE_ELEMENT..self.n {
+            kinetic += 0.5 * self.elem_inertia[e] * st.omega[e] * st.omega[e];
+        }
+        let (mut elastic, mut rigidity) = (0.0, 0.0);
+        for e in 0..self.n {
+            let [nu1, nu2] = st.element_strain(e, dl0);
+            let e1 = nu1 - 1.0;
+            elastic += 0.5 * (self.ea[e] * e1 * e1 + self.ga[e] * nu2 * nu2) * dl0;
+            rigidity += 0.5 * self.zeta1_ea[e] * self.activation.u_elem[e] * e1 * e1 * dl0;
+        }
+        for i in 1..self.n {
+            let k = st.curvature(i, dl0);
+            elastic += 0.5 * self.ei[i] * k * k * dl0;
+            rigidity += 0.5 * self.zeta2_ei[i] * self.activation.u_node[i] * k * k * dl0;
+        }
+        Energies {
+            kinetic,
+            elastic,
+            rigidity,
+        }
+    }
+
+    /// Total potential V = V^e + V^r at time `t` [J] (the function whose gradient the forces are).
+    pub fn potential(&mut self, t: f64) -> f64 {
+        let e = self.energies(t);
+        e.elastic + e.rigidity
+    }
+
+    /// Forces at time `t` with the current state: node forces (fx, fy) [N] (N + 1 entries, node 0
+    /// reported as 0) and element couples tau [N m] (N entries, element 0 as 0). Internal
+    /// (= -dV/dq), drag and tip load together; with zero velocity and zero tip load they are
+    /// exactly -dV/dq. Returns also dV^r/dt at fixed q [W].
+    pub fn generalized_forces(&mut self, t: f64) -> (&[f64], &[f64], &[f64], f64) {
+        let pw = self.compute_forces(t);
+        (&self.fx, &self.fy, &self.tau, pw)
+    }
+
+    /// Fills fx, fy (total), gdx, gdy (drag part) and tau; returns dV^r/dt at fixed q.
+    fn compute_forces(&mut self, t: f64) -> f64 {
+        let n = self.n;
+        let dl0 = self.dl0;
+        let inv = self.inv_dl0;
+        self.activation.update(t);
+        let u_e = &self.activation.u_elem[..n];
+        let du_e = &self.activation.du_elem[..n];
+        let u_n = &self.activation.u_node[..=n];
+        let du_n = &self.activation.du_node[..=n];
+        let st = &self.state;
+        let (x, y) = (&st.x[..=n], &st.y[..=n]);
+        let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
+        let (fc, fs) = (&st.c[..n], &st.s[..n]);
+        let theta = &st.theta[..n];
+        let (ea, ga, z1) = (&self.ea[..n], &self.ga[..n], &self.zeta1_ea[..n]);
+        let (c1, c2) = (&self.drag_c1[..n], &self.drag_c2[..n]);
+        let (nx, ny) = (&mut self.nx[..=n], &mut self.ny[..=n]);
+        let (fdx, fdy) = (&mut self.fdx[..=n], &mut self.fdy[..=n]);
+        let tau_s = &mut self.tau_shear[..n];
+        let mut pw_stretch = 0.0;
+        for e in 0..n {
+            let dx = x[e + 1] - x[e];
+            let dy = y[e + 1] - y[e];
+            let (c, s) = (fc[e], fs[e]);
+            let nu1 = (c * dx + s * dy) * inv;
+            let nu2 = (c * dy - s * dx) * inv;
+            let e1 = nu1 - 1.0;
+            let n1 = (ea[e] + z1[e] * u_e[e]) * e1;
+            let n2 = ga[e] * nu2;
+            nx[e] = c * n1 - s * n2;
+            ny[e] = s * n1 + c * n2;
+            tau_s[e] = dl0 * (n2 * nu1 - n1 * nu2);
+            pw_stretch += z1[e] * e1 * e1 * du_e[e];
+            // Drag from the node-average velocity, in the element frame.
+            let wx = vx[e] + vx[e + 1];
+            let wy = vy[e] + vy[e + 1];
+            let w1 = c * wx + s * wy;
+            let w2 = c * wy - s * wx;
+            let f1 = -c1[e] * w1.abs() * w1;
+            let f2 = -c2[e] * w2.abs() * w2;
+            fdx[e] = c * f1 - s * f2;
+            fdy[e] = s * f1 + c * f2;
+        }
+        nx[n] = 0.0;
+        ny[n] = 0.0;
+        fdx[n] = 0.0;
+        fdy[n] = 0.0;
+        let (ei, z2) = (&self.ei[..=n], &self.zeta2_ei[..=n]);
+        let moment = &mut self.moment[..=n];
+        let mut pw_bend = 0.0;
+        moment[0] = 0.0;
+        moment[n] = 0.0;
+        for i in 1..n {
+            let k = (theta[i] - theta[i - 1]) * inv;
+            moment[i] = (ei[i] + z2[i] * u_n[i]) * k;
+            pw_bend += z2[i] * k * k * du_n[i];
+        }
+        let (fx, fy) = (&mut self.fx[..=n], &mut self.fy[..=n]);
+        let (gdx, gdy) = (&mut self.gdx[..=n], &mut self.gdy[..=n]);
+        fx[0] = 0.0;
+        fy[0] = 0.0;
+        gdx[0] = 0.0;
+        gdy[0] = 0.0;
+        for i in 1..=n {
+            let dxg = fdx[i - 1] + fdx[i];
+            let dyg = fdy[i - 1] + fdy[i];
+            gdx[i] = dxg;
+            gdy[i] = dyg;
+            fx[i] = nx[i] - nx[i - 1] + dxg;
+            fy[i] = ny[i] - ny[i - 1] + dyg;
+        }
+        fx[n] += self.tip_force[0];
+        fy[n] += self.tip_force[1];
+        let tau = &mut self.tau[..n];
+        tau[0] = 0.0;
+        for e in 1..n {
+            tau[e] = tau_s[e] + moment[e + 1] - moment[e];
+        }
+        0.5 * dl0 * (pw_stretch + pw_bend)
+    }
+
+    fn factors_index(&mut self, h: f64) -> usize {
+        if let Some(k) = self.cache.iter().position(|f| f.h.to_bits() == h.to_bits()) {
+            return k;
+        }
+        let f = KickFactors::new(
+            h,
+            &self.node_mass,
+            &self.node_damp,
+            &self.elem_inertia,
+            &self.elem_damp,
+        );
+        if self.cache.len() < CACHE_SLOTS {
+            self.cache.push(f);
+            self.cache.len() - 1
+        } else {
+            let k = self.cache_next;
+            self.cache[k] = f;
+            self.cache_next = (k + 1) % CACHE_SLOTS;
+            k
+        }
+    }
+
+    /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes.
+    pub fn strain_extremes(&self) -> [f64; 3] {
+        let st = &self.state;
+        let mut m = [0.0f64; 3];
+        for e in 0..self.n {
+            let [nu1, nu2] = st.element_strain(e, self.dl0);
+            m[0] = m[0].max((nu1 - 1.0).abs());
+            m[1] = m[1].max(nu2.abs());
+        }
+        for i in 1..self.n {
+            m[2] = m[2].max((st.theta[i] - st.theta[i - 1]).abs());
+        }
+        m
+    }
+}
+
+impl SplitSystem for FullRod {
+    /// r_i += h v_i (nodes 1..N), theta_e += h omega_e and the frame rotated by the angle
+    /// h omega_e (elements 1..N-1): cos/sin of that small angle from a Taylor polynomial (exact
+    /// to round-off for |h omega| <= 0.05, else sin_cos); frames are recomputed from the
+    /// angles every 1024 drifts to stop round-off drift.
+    fn drift(&mut self, h: f64) {
+        let n = self.n;
+        let st = &mut self.state;
+        {
+            let (x, y) = (&mut st.x[..=n], &mut st.y[..=n]);
+            let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
+            for i in FIRST_FREE_NODE..=n {
+                x[i] += h * vx[i];
+                y[i] += h * vy[i];
+            }
+        }
+        let omega = &st.omega[..n];
+        let wmax = omega[FIRST_FREE_ELEMENT..]
+            .iter()
+            .fold(0.0f64, |m, w| m.max((w * h).abs()));
+        let theta = &mut st.theta[..n];
+        let (fc, fs) = (&mut st.c[..n], &mut st.s[..n]);
+        if wmax <= TAYLOR_MAX_ANGLE {
+            for e in FIRST_FREE_ELEMENT..n {
+                let a = omega[e] * h;
+                theta[e] += a;
+                let a2 = a * a;
+                let sn = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)));
+                let cs = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
+                let (c0, s0) = (fc[e], fs[e]);
+                fc[e] = c0 * cs - s0 * sn;
+                fs[e] = s0 * cs + c0 * sn;
+            }
+        } else {
+            for e in FIRST_FREE_ELEMENT..n {
+                theta[e] += omega[e] * h;
+                let (sn, cs) = theta[e].sin_cos();
+                fc[e] = cs;
+                fs[e] = sn;
+            }
+        }
+        self.drifts += 1;
+        if self.drifts % RESYNC_EVERY == 0 {
+            st.sync_frames();
+        }
+    }
+
+    /// Velocities from the forces at stage time `t`, with the linear damping integrated
+    /// exactly: v <- E v + P F, int v = Q v + R F ([`KickFactors`]); books the damping
+    /// dissipation F . int v - dT, the drag dissipation -F_drag . int v and the muscle work
+    /// h dV^r/dt.
+    fn kick(&mut self, t: f64, h: f64) {
+        let pw = self.compute_forces(t);
+        self.ledger.muscle_work += h * pw;
+        let k = self.factors_index(h);
+        let n = self.n;
+        let f = &self.cache[k];
+        let st = &mut self.state;
+        let (vx, vy) = (&mut st.vx[..=n], &mut st.vy[..=n]);
+        let (fx, fy) = (&self.fx[..=n], &self.fy[..=n]);
+        let (gdx, gdy) = (&self.gdx[..=n], &self.gdy[..=n]);
+        let m = &self.node_mass[..=n];
+        let (ke, kp, kq, kr) = (
+            &f.node_e[..=n],
+            &f.node_p[..=n],
+            &f.node_q[..=n],
+            &f.node_r[..=n],
+        );
+        let mut d_damp = 0.0;
+        let mut d_drag = 0.0;
+        for i in FIRST_FREE_NODE..=n {
+            let (v0x, v0y) = (vx[i], vy[i]);
+            let (fxi, fyi) = (fx[i], fy[i]);
+            let nvx = ke[i] * v0x + kp[i] * fxi;
+            let nvy = ke[i] * v0y + kp[i] * fyi;
+            let ivx = kq[i] * v0x + kr[i] * fxi;
+            let ivy = kq[i] * v0y + kr[i] * fyi;
+            d_damp += fxi * ivx + fyi * ivy
+                - 0.5 * m[i] * ((nvx - v0x) * (nvx + v0x) + (nvy - v0y) * (nvy + v0y));
+            d_drag -= gdx[i] * ivx + gdy[i] * ivy;
+            vx[i] = nvx;
+            vy[i] = nvy;
+        }
+        let omega = &mut st.omega[..n];
+        let tau = &self.tau[..n];
+        let jm = &self.elem_inertia[..n];
+        let (ee, ep, eq, er) = (
+            &f.elem_e[..n],
+            &f.elem_p[..n],
+            &f.elem_q[..n],
+            &f.elem_r[..n],
+        );
+        for e in FIRST_FREE_ELEMENT..n {
+            let w0 = omega[e];
+            let te = tau[e];
+            let nw = ee[e] * w0 + ep[e] * te;
+            let iw = eq[e] * w0 + er[e] * te;
+            d_damp += te * iw - 0.5 * jm[e] * (nw - w0) * (nw + w0);
+            omega[e] = nw;
+        }
+        self.ledger.dissipated_damping += d_damp;
+        self.ledger.dissipated_drag += d_drag;
+    }
+}

@@ -1,0 +1,347 @@
+//! The run loop: fixed-step splitting, in-memory samples on the output grid, divergence
+//! detection, interruption, wall time.
+
+use crate::config::FullModelConfig;
+use crate::error::FullError;
+use crate::rod::FullRod;
+use rod_core::integrate::SplitStepper;
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Which divergence was detected.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Divergence {
+    /// A position, velocity, angle or frame became NaN or infinite.
+    NonFinite,
+    /// A strain left its bound ([`crate::config::DivergenceBounds`]).
+    StrainBound {
+        /// `stretch` (|nu1 - 1|), `shear` (|nu2|) or `bend` (|kappa| dl0).
+        quantity: &'static str,
+        /// The value found.
+        value: f64,
+        /// The bound.
+        bound: f64,
+    },
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum StopReason {
+    /// Reached t_end.
+    Completed,
+    /// Diverged at time `t` [s] (detected at the end of the step reaching `t`); the samples end
+    /// with the last good one.
+    Diverged {
+        /// What was detected.
+        kind: Divergence,
+        /// Time of detection [s].
+        t: f64,
+    },
+    /// The interrupt flag was set or the observer asked to stop.
+    Interrupted,
+}
+
+impl StopReason {
+    /// `completed`, `diverged` or `interrupted` (interface.md `stop_reason`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            StopReason::Completed => "completed",
+            StopReason::Diverged { .. } => "diverged",
+            StopReason::Interrupted => "interrupted",
+        }
+    }
+
+    /// Human-readable detail (interface.md `stop_detail`).
+    pub fn detail(&self) -> String {
+        match self {
+            StopReason::Completed => "reached t_end".into(),
+            StopReason::Interrupted => "interrupted".into(),
+            StopReason::Diverged {
+                kind: Divergence::NonFinite,
+                t,
+            } => format!("non-finite state at t = {t} s"),
+            StopReason::Diverged {
+                kind:
+                    Divergence::StrainBound {
+                        quantity,
+                        value,
+                        bound,
+                    },
+                t,
+            } => format!("strain bound: {quantity} strain {value} > {bound} at t = {t} s"),
+        }
+    }
+}
+
+/// One output sample of a full-rod run (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FullSample {
+    /// Time t [s].
+    pub t: f64,
+    /// Curvature kappa_i at the internal nodes i = 1..N-1 [1/m] (arc lengths in
+    /// [`FullRun::s_internal`]).
+    pub kappa: Vec<f64>,
+    /// Node x positions [m] (N + 1, base first).
+    pub x: Vec<f64>,
+    /// Node y positions [m] (N + 1).
+    pub y: Vec<f64>,
+    /// Tip position (x_N, y_N) [m].
+    pub tip: [f64; 2],
+    /// kappa at the internal node of largest |kappa| [1/m].
+    pub peak_kappa: f64,
+    /// Arc length of that node [m].
+    pub s_peak: f64,
+    /// Kinetic energy T [J].
+    pub kinetic: f64,
+    /// Elastic potential V^e [J].
+    pub elastic: f64,
+    /// Rigidity potential V^r(q; u(t)) [J].
+    pub rigidity: f64,
+    /// Energy dissipated by linear damping since t = 0 [J].
+    pub dissipated_damping: f64,
+    /// Energy dissipated by drag since t = 0 [J].
+    pub dissipated_drag: f64,
+    /// Work of the activation since t = 0, int dV^r/dt dt at fixed q [J].
+    pub muscle_work: f64,
+    /// Work of the tip dead load since t = 0, F . (r_tip(t) - r_tip(0)) [J].
+    pub external_work: f64,
+}
+
+impl FullSample {
+    /// E = T + V^e + V^r [J].
+    pub fn energy(&self) -> f64 {
+        self.kinetic + self.elastic + self.rigidity
+    }
+
+    /// Damping plus drag dissipation [J].
+    pub fn dissipated(&self) -> f64 {
+        self.dissipated_damping + self.dissipated_drag
+    }
+
+    /// Energy-balance residual (E(t) - E(0)) - (W_muscle + W_ext - D) against the first sample
+    /// `first` [J]; zero for exact bookkeeping, O(dt^p) for a splitting of order p.
+    pub fn balance_residual(&self, first: &FullSample) -> f64 {
+        (self.energy() - first.energy())
+            - (self.muscle_work - first.muscle_work + self.external_work - first.external_work)
+            + (self.dissipated() - first.dissipated())
+    }
+}
+
+/// Result of [`simulate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FullRun {
+    /// Arc lengths of the internal nodes s_i = i dl0 [m] (N - 1), where kappa lives.
+    pub s_internal: Vec<f64>,
+    /// Voronoi lengths of the internal nodes [m] (N - 1): quadrature weights for the
+    /// (mu, eps) projection of the curvature.
+    pub weights: Vec<f64>,
+    /// Arc lengths of the nodes s_i = i dl0 [m] (N + 1).
+    pub s_nodes: Vec<f64>,
+    /// Samples on the output grid, t = 0 first; the last one is the last good state.
+    pub samples: Vec<FullSample>,
+    /// Why the run stopped.
+    pub stop: StopReason,
+    /// Time of the last sample [s].
+    pub t_reached: f64,
+    /// Steps taken (including a diverging one).
+    pub steps: usize,
+    /// Force evaluations (kicks) done.
+    pub kicks: usize,
+    /// Wall time of the step loop including in-memory sampling [s].
+    pub wall_seconds: f64,
+}
+
+impl FullRun {
+    /// For each time in `times`, the index of the sample nearest to it (times outside
+    /// [0, t_reached] by more than half a step of the sample grid are skipped).
+    pub fn snapshot_indices(&self, times: &[f64]) -> Vec<usize> {
+        let mut out = Vec::new();
+        if self.samples.is_empty() {
+            return out;
+        }
+        let tol = if self.samples.len() > 1 {
+            0.5 * (self.samples[1].t - self.samples[0].t)
+        } else {
+            0.0
+        };
+        for &t in times {
+            if t < -tol || t > self.t_reached + tol {
+                continue;
+            }
+            let j = self.samples.partition_point(|s| s.t < t);
+            let best = [j.saturating_sub(1), j.min(self.samples.len() - 1)]
+                .into_iter()
+                .min_by(|&a, &b| {
+                    (self.samples[a].t - t)
+                        .abs()
+                        .total_cmp(&(self.samples[b].t - t).abs())
+                })
+                .unwrap_or(0);
+            out.push(best);
+        }
+        out
+    }
+
+    /// Largest peak curvature over the samples [1/m].
+    pub fn max_peak_kappa(&self) -> f64 {
+        self.samples
+            .iter()
+            .map(|s| s.peak_kappa)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// Takes a sample of `rod` at time `t`.
+pub fn sample(rod: &mut FullRod, t: f64, tip0: [f64; 2]) -> FullSample {
+    let e = rod.energies(t);
+    let ledger = rod.ledger();
+    let f = rod.tip_force();
+    let dl0 = rod.dl0();
+    let n = rod.n_elements();
+    let st = rod.state();
+    let kappa: Vec<f64> = (1..n).map(|i| st.curvature(i, dl0)).collect();
+    let (mut peak_kappa, mut s_peak) = (0.0, 0.0);
+    let mut best = -1.0;
+    for (j, k) in kappa.iter().enumerate() {
+        if k.abs() > best {
+            best = k.abs();
+            peak_kappa = *k;
+            s_peak = (j + 1) as f64 * dl0;
+        }
+    }
+    let tip = [st.x[n], st.y[n]];
+    FullSample {
+        t,
+        kappa,
+        x: st.x.clone(),
+        y: st.y.clone(),
+        tip,
+        peak_kappa,
+        s_peak,
+        kinetic: e.kinetic,
+        elastic: e.elastic,
+        rigidity: e.rigidity,
+        dissipated_damping: ledger.dissipated_damping,
+        dissipated_drag: ledger.dissipated_drag,
+        muscle_work: ledger.muscle_work,
+        external_work: f[0] * (tip[0] - tip0[0]) + f[1] * (tip[1] - tip0[1]),
+    }
+}
+
+fn check(rod: &FullRod, config: &FullModelConfig) -> Option<Divergence> {
+    if !rod.state().is_finite() {
+        return Some(Divergence::NonFinite);
+    }
+    let [st, sh, bd] = rod.strain_extremes();
+    let b = &config.bounds;
+    let hit = |quantity, value: f64, bound: f64| {
+        (value > bound).then_some(Divergence::StrainBound {
+            quantity,
+            value,
+            bound,
+        })
+    };
+    hit("stretch", st, b.max_stretch)
+        .or_else(|| hit("shear", sh, b.max_shear))
+        .or_else(|| hit("bend", bd, b.max_bend_angle))
+}
+
+/// Runs `config` from its initial state; see [`simulate_rod`].
+pub fn simulate(
+    config: &FullModelConfig,
+    observer: &mut dyn FnMut(&FullSample) -> ControlFlow<()>,
+    interrupt: &AtomicBool,
+) -> Result<FullRun, FullError> {
+    let rod = FullRod::new(config)?;
+    simulate_rod(rod, config, observer, interrupt)
+}
+
+/// Runs `rod` (already built, e.g. with a custom curvature or activation) with the stepper,
+/// dt, t_end, output interval and bounds of `config`, from t = 0.
+///
+/// Step k runs from k dt to min((k + 1) dt, t_end). A sample is taken at t = 0 and after every
+/// step that reaches the next multiple of `output_interval` (to 1e-9 dt), and at t_end. The
+/// state is checked for divergence every `bounds.check_every` steps and before every sample;
+/// a divergence stops the run, keeping the samples taken so far (the last good one last). The
+/// interrupt flag is read every `check_every` steps; the observer sees every sample and may
+/// stop the run (`ControlFlow::Break`, reported as interrupted).
+pub fn simulate_rod(
+    mut rod: FullRod,
+    config: &FullModelConfig,
+    observer: &mut dyn FnMut(&FullSample) -> ControlFlow<()>,
+    interrupt: &AtomicBool,
+) -> Result<FullRun, FullError> {
+    config.validate()?;
+    let stepper = config.stepper.splitting();
+    let dt = config.dt;
+    let t_end = config.t_end;
+    let dt_out = config.output_interval;
+    let check_every = config.bounds.check_every;
+    let n = rod.n_elements();
+    let tip0 = [rod.state().x[n], rod.state().y[n]];
+    let expected = (t_end / dt_out).ceil() as usize + 2;
+    let mut samples = Vec::with_capacity(expected.min(1 << 20));
+    let start = Instant::now();
+    let first = sample(&mut rod, 0.0, tip0);
+    let mut stop = StopReason::Completed;
+    let stopped_by_observer = observer(&first).is_break();
+    samples.push(first);
+    let mut steps = 0usize;
+    let mut t = 0.0;
+    let mut next_out = 1usize;
+    if stopped_by_observer {
+        stop = StopReason::Interrupted;
+    } else {
+        while t < t_end {
+            let mut t_next = (steps + 1) as f64 * dt;
+            if t_next >= t_end - 1e-10 * dt {
+                t_next = t_end;
+            }
+            stepper.step(&mut rod, t, t_next - t);
+            steps += 1;
+            t = t_next;
+            let last = t >= t_end;
+            let due = last || t >= next_out as f64 * dt_out - 1e-9 * dt;
+            if due || steps % check_every == 0 {
+                if let Some(kind) = check(&rod, config) {
+                    stop = StopReason::Diverged { kind, t };
+                    break;
+                }
+                if interrupt.load(Ordering::Relaxed) {
+                    stop = StopReason::Interrupted;
+                    let s = sample(&mut rod, t, tip0);
+                    samples.push(s);
+                    break;
+                }
+            }
+            if due {
+                let s = sample(&mut rod, t, tip0);
+                let flow = observer(&s);
+                samples.push(s);
+                while next_out as f64 * dt_out <= t + 1e-9 * dt {
+                    next_out += 1;
+                }
+                if flow.is_break() {
+                    stop = StopReason::Interrupted;
+                    break;
+                }
+            }
+        }
+    }
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let t_reached = samples.last().map_or(0.0, |s| s.t);
+    Ok(FullRun {
+        s_internal: rod.internal_arc_lengths(),
+        weights: rod.voronoi_weights(),
+        s_nodes: rod.node_arc_lengths(),
+        samples,
+        stop,
+        t_reached,
+        steps,
+        kicks: steps * stepper.kicks_per_step(),
+        wall_seconds,
+    })
+}
