@@ -1,0 +1,647 @@
+//! Figures (plotters, SVG; PNG beside them with the cargo feature `png`).
+//!
+//! Text layout uses the ab_glyph backend with the DejaVu Sans font embedded in the binary
+//! (assets/DejaVuSans.ttf, licence in assets/LICENSE-DejaVu.txt), so no system font library is
+//! needed on the build machine.
+
+use crate::error::{CliError, CliResult};
+use crate::output::{temp_path, write_atomic};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// Registers the embedded font as `sans-serif` (all styles). Idempotent.
+pub fn register_fonts() {
+    for st in [
+        FontStyle::Normal,
+        FontStyle::Bold,
+        FontStyle::Italic,
+        FontStyle::Oblique,
+    ] {
+        let _ = plotters::style::register_font("sans-serif", st, FONT);
+    }
+}
+
+/// Refuses `--png` in a build without the `png` feature.
+pub fn check_png(png: bool) -> CliResult<()> {
+    if png && !cfg!(feature = "png") {
+        return Err(CliError::usage(
+            "--png",
+            "this bendprop was built without PNG support; rebuild with \
+             `cargo build --release --features png` (SVG figures are always written)",
+        ));
+    }
+    Ok(())
+}
+
+/// Something that draws itself on a drawing area of any backend.
+pub trait Figure {
+    /// Pixel size (width, height).
+    fn size(&self) -> (u32, u32) {
+        (900, 650)
+    }
+    /// Draws on `root`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Writes `fig` to `svg_path` (atomically) and, with `png`, to the same name with `.png`.
+pub fn write_figure<F: Figure>(svg_path: &Path, fig: &F, png: bool) -> CliResult<()> {
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, fig.size()).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| fig_err(svg_path, e))?;
+        fig.draw(&root)
+            .map_err(|e| CliError::Run(format!("{}: {e}", svg_path.display())))?;
+        root.present().map_err(|e| fig_err(svg_path, e))?;
+    }
+    write_atomic(svg_path, buf.as_bytes())?;
+    if png {
+        write_png(svg_path, fig)?;
+    }
+    Ok(())
+}
+
+fn fig_err(p: &Path, e: impl std::fmt::Display) -> CliError {
+    CliError::Run(format!("{}: figure: {e}", p.display()))
+}
+
+#[cfg(feature = "png")]
+fn write_png<F: Figure>(svg_path: &Path, fig: &F) -> CliResult<()> {
+    let png_path = svg_path.with_extension("png");
+    let tmp = temp_path(&png_path, ".png");
+    {
+        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| fig_err(&png_path, e))?;
+        fig.draw(&root)
+            .map_err(|e| CliError::Run(format!("{}: {e}", png_path.display())))?;
+        root.present().map_err(|e| fig_err(&png_path, e))?;
+    }
+    std::fs::rename(&tmp, &png_path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        CliError::io(&png_path, e)
+    })
+}
+
+#[cfg(not(feature = "png"))]
+fn write_png<F: Figure>(svg_path: &Path, _fig: &F) -> CliResult<()> {
+    let _ = temp_path(svg_path, "");
+    check_png(true)
+}
+
+/// A line series of a panel.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label (empty: no legend entry).
+    pub label: String,
+    /// Points (x, y).
+    pub pts: Vec<(f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+    /// Dashed line.
+    pub dashed: bool,
+    /// Line width [px].
+    pub width: u32,
+}
+
+impl Series {
+    /// A solid series.
+    pub fn solid(label: impl Into<String>, pts: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self {
+            label: label.into(),
+            pts,
+            color,
+            dashed: false,
+            width: 2,
+        }
+    }
+
+    /// A dashed series.
+    pub fn dashed(label: impl Into<String>, pts: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self {
+            dashed: true,
+            ..Self::solid(label, pts, color)
+        }
+    }
+}
+
+/// Colours of the two models and of the activation front.
+pub const ROM_COLOR: RGBColor = RGBColor(214, 39, 40);
+/// Full model colour.
+pub const FULL_COLOR: RGBColor = RGBColor(31, 119, 180);
+/// alpha(t) colour.
+pub const ALPHA_COLOR: RGBColor = RGBColor(90, 90, 90);
+
+/// Viridis colour map, x in [0, 1].
+pub fn viridis(x: f64) -> RGBColor {
+    const T: [(u8, u8, u8); 9] = [
+        (68, 1, 84),
+        (71, 44, 122),
+        (59, 81, 139),
+        (44, 113, 142),
+        (33, 144, 141),
+        (39, 173, 129),
+        (92, 200, 99),
+        (170, 220, 50),
+        (253, 231, 37),
+    ];
+    let x = if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let p = x * (T.len() - 1) as f64;
+    let i = (p.floor() as usize).min(T.len() - 2);
+    let w = p - i as f64;
+    let lerp = |a: u8, b: u8| (a as f64 + w * (b as f64 - a as f64)).round() as u8;
+    RGBColor(
+        lerp(T[i].0, T[i + 1].0),
+        lerp(T[i].1, T[i + 1].1),
+        lerp(T[i].2, T[i + 1].2),
+    )
+}
+
+fn finite_range(vals: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo.is_finite() {
+        Some((lo, hi))
+    } else {
+        None
+    }
+}
+
+fn padded(r: Option<(f64, f64)>, frac: f64) -> (f64, f64) {
+    let (lo, hi) = r.unwrap_or((0.0, 1.0));
+    let span = hi - lo;
+    if span <= 1e-300 {
+        let d = if lo.abs() > 0.0 { 0.1 * lo.abs() } else { 1.0 };
+        (lo - d, hi + d)
+    } else {
+        (lo - frac * span, hi + frac * span)
+    }
+}
+
+/// Panel options.
+pub struct Panel<'a> {
+    /// Caption.
+    pub title: &'a str,
+    /// x label with unit.
+    pub xlabel: &'a str,
+    /// y label with unit.
+    pub ylabel: &'a str,
+    /// Equal scaling of x and y (rod shapes).
+    pub equal_aspect: bool,
+    /// Legend position.
+    pub legend: Option<SeriesLabelPosition>,
+    /// Fixed x range.
+    pub xrange: Option<(f64, f64)>,
+    /// Fixed y range.
+    pub yrange: Option<(f64, f64)>,
+}
+
+impl<'a> Panel<'a> {
+    /// A panel with title and axis labels, legend upper right.
+    pub fn new(title: &'a str, xlabel: &'a str, ylabel: &'a str) -> Self {
+        Self {
+            title,
+            xlabel,
+            ylabel,
+            equal_aspect: false,
+            legend: Some(SeriesLabelPosition::UpperRight),
+            xrange: None,
+            yrange: None,
+        }
+    }
+}
+
+/// Draws a line panel.
+pub fn draw_lines<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    series: &[Series],
+) -> Result<(), String> {
+    let (mut x0, mut x1) = p.xrange.unwrap_or_else(|| {
+        padded(
+            finite_range(series.iter().flat_map(|s| s.pts.iter().map(|q| q.0))),
+            0.02,
+        )
+    });
+    let (mut y0, mut y1) = p.yrange.unwrap_or_else(|| {
+        padded(
+            finite_range(series.iter().flat_map(|s| s.pts.iter().map(|q| q.1))),
+            0.06,
+        )
+    });
+    let (w, h) = area.dim_in_pixel();
+    let (xla, yla, cap) = (50u32, 75u32, 34u32);
+    if p.equal_aspect {
+        let pw = (w.saturating_sub(yla + 30)).max(10) as f64;
+        let ph = (h.saturating_sub(xla + cap + 20)).max(10) as f64;
+        let sx = (x1 - x0) / pw;
+        let sy = (y1 - y0) / ph;
+        let s = sx.max(sy);
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        x0 = cx - 0.5 * s * pw;
+        x1 = cx + 0.5 * s * pw;
+        y0 = cy - 0.5 * s * ph;
+        y1 = cy + 0.5 * s * ph;
+    }
+    let mut chart = ChartBuilder::on(area)
+        .caption(p.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(xla)
+        .y_label_area_size(yla)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(p.xlabel)
+        .y_desc(p.ylabel)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let mut any_label = false;
+    for s in series {
+        let pts: Vec<(f64, f64)> = s
+            .pts
+            .iter()
+            .copied()
+            .filter(|q| q.0.is_finite() && q.1.is_finite())
+            .collect();
+        let style = ShapeStyle {
+            color: s.color.to_rgba(),
+            filled: false,
+            stroke_width: s.width,
+        };
+        let anno = if s.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                .map_err(|e| e.to_string())?
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(|e| e.to_string())?
+        };
+        if !s.label.is_empty() {
+            any_label = true;
+            let c = s.color;
+            let dashed = s.dashed;
+            anno.label(s.label.clone()).legend(move |(x, y)| {
+                let st = ShapeStyle {
+                    color: c.to_rgba(),
+                    filled: false,
+                    stroke_width: 2,
+                };
+                if dashed {
+                    PathElement::new(vec![(x, y), (x + 8, y)], st)
+                } else {
+                    PathElement::new(vec![(x, y), (x + 22, y)], st)
+                }
+            });
+        }
+    }
+    if let (true, Some(pos)) = (any_label, p.legend.clone()) {
+        chart
+            .configure_series_labels()
+            .position(pos)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Rod shapes at snapshot times.
+pub struct ShapeFig<'a> {
+    /// Title.
+    pub title: String,
+    /// Snapshots (t, x, y).
+    pub snaps: Vec<(f64, &'a [f64], &'a [f64])>,
+}
+
+fn time_series_labels(n: usize) -> impl Fn(usize) -> bool {
+    let every = n.div_ceil(6).max(1);
+    move |i| i % every == 0 || i + 1 == n
+}
+
+impl Figure for ShapeFig<'_> {
+    fn size(&self) -> (u32, u32) {
+        (900, 750)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let n = self.snaps.len();
+        let lab = time_series_labels(n);
+        let t_max = self.snaps.last().map(|s| s.0).unwrap_or(1.0).max(1e-300);
+        let series: Vec<Series> = self
+            .snaps
+            .iter()
+            .enumerate()
+            .map(|(i, (t, x, y))| {
+                let label = if lab(i) {
+                    format!("t = {t:.2} s")
+                } else {
+                    String::new()
+                };
+                Series::solid(
+                    label,
+                    x.iter().zip(y.iter()).map(|(a, b)| (*a, *b)).collect(),
+                    viridis(t / t_max * 0.92),
+                )
+            })
+            .collect();
+        let mut p = Panel::new(&self.title, "x [m]", "y [m]");
+        p.equal_aspect = true;
+        p.legend = Some(SeriesLabelPosition::LowerRight);
+        draw_lines(root, &p, &series)
+    }
+}
+
+/// Curvature snapshots.
+pub struct CurvatureFig<'a> {
+    /// Title.
+    pub title: String,
+    /// Snapshots (t, s, kappa).
+    pub snaps: Vec<(f64, &'a [f64], &'a [f64])>,
+}
+
+impl Figure for CurvatureFig<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let n = self.snaps.len();
+        let lab = time_series_labels(n);
+        let t_max = self.snaps.last().map(|s| s.0).unwrap_or(1.0).max(1e-300);
+        let series: Vec<Series> = self
+            .snaps
+            .iter()
+            .enumerate()
+            .map(|(i, (t, s, k))| {
+                let label = if lab(i) {
+                    format!("t = {t:.2} s")
+                } else {
+                    String::new()
+                };
+                Series::solid(
+                    label,
+                    s.iter().zip(k.iter()).map(|(a, b)| (*a, *b)).collect(),
+                    viridis(t / t_max * 0.92),
+                )
+            })
+            .collect();
+        let p = Panel::new(&self.title, "arc length s [m]", "curvature kappa [1/m]");
+        draw_lines(root, &p, &series)
+    }
+}
+
+/// (mu, eps) over time, one or two models, with alpha(t).
+pub struct StatesFig {
+    /// Title.
+    pub title: String,
+    /// (label, colour, dashed, points (t, mu, eps)).
+    pub runs: Vec<(String, RGBColor, bool, Vec<(f64, f64, f64)>)>,
+    /// alpha(t) [m] samples, if activated.
+    pub alpha: Option<Vec<(f64, f64)>>,
+}
+
+impl Figure for StatesFig {
+    fn size(&self) -> (u32, u32) {
+        (900, 800)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (top, rest) = root.split_vertically(36);
+        top.draw(&Text::new(
+            self.title.clone(),
+            (20, 8),
+            ("sans-serif", 20).into_font(),
+        ))
+        .map_err(|e| e.to_string())?;
+        let areas = rest.split_evenly((2, 1));
+        let mut mu_series: Vec<Series> = Vec::new();
+        let mut eps_series: Vec<Series> = Vec::new();
+        for (label, c, dashed, pts) in &self.runs {
+            let mk = |pts: Vec<(f64, f64)>| Series {
+                label: label.clone(),
+                pts,
+                color: *c,
+                dashed: *dashed,
+                width: 2,
+            };
+            mu_series.push(mk(pts.iter().map(|p| (p.0, p.1)).collect()));
+            eps_series.push(mk(pts.iter().map(|p| (p.0, p.2)).collect()));
+        }
+        if let Some(a) = &self.alpha {
+            mu_series.push(Series::dashed(
+                "alpha(t), activation front",
+                a.clone(),
+                ALPHA_COLOR,
+            ));
+        }
+        let mut p = Panel::new("bend centre mu(t)", "t [s]", "mu [m]");
+        p.legend = Some(SeriesLabelPosition::UpperLeft);
+        draw_lines(&areas[0], &p, &mu_series)?;
+        let mut p = Panel::new("bend sharpness eps(t)", "t [s]", "eps [1/m]");
+        p.legend = Some(SeriesLabelPosition::UpperRight);
+        draw_lines(&areas[1], &p, &eps_series)
+    }
+}
+
+/// Heat map of min eps over (v0/L0, beta0) with the eps_bend contour.
+pub struct PhaseFig {
+    /// Title.
+    pub title: String,
+    /// v0/L0 grid values [1/s] (columns).
+    pub v0: Vec<f64>,
+    /// beta0 grid values [-] (rows).
+    pub beta0: Vec<f64>,
+    /// min eps [1/m], index [iv * beta0.len() + ib]; NaN where missing.
+    pub min_eps: Vec<f64>,
+    /// Contour level [1/m].
+    pub eps_bend: f64,
+}
+
+fn edges(v: &[f64]) -> Vec<f64> {
+    let n = v.len();
+    if n == 1 {
+        let d = if v[0].abs() > 0.0 {
+            0.1 * v[0].abs()
+        } else {
+            0.5
+        };
+        return vec![v[0] - d, v[0] + d];
+    }
+    let mut e = Vec::with_capacity(n + 1);
+    e.push(v[0] - 0.5 * (v[1] - v[0]));
+    for i in 0..n - 1 {
+        e.push(0.5 * (v[i] + v[i + 1]));
+    }
+    e.push(v[n - 1] + 0.5 * (v[n - 1] - v[n - 2]));
+    e
+}
+
+/// Marching-squares segments of the level `c` of `f[i][j]` on the grid (x_i, y_j).
+pub fn contour_segments(
+    x: &[f64],
+    y: &[f64],
+    f: impl Fn(usize, usize) -> f64,
+    c: f64,
+) -> Vec<[(f64, f64); 2]> {
+    let mut segs = Vec::new();
+    if x.len() < 2 || y.len() < 2 {
+        return segs;
+    }
+    for i in 0..x.len() - 1 {
+        for j in 0..y.len() - 1 {
+            let corners = [
+                (x[i], y[j], f(i, j)),
+                (x[i + 1], y[j], f(i + 1, j)),
+                (x[i + 1], y[j + 1], f(i + 1, j + 1)),
+                (x[i], y[j + 1], f(i, j + 1)),
+            ];
+            if corners.iter().any(|q| !q.2.is_finite()) {
+                continue;
+            }
+            let mut pts = Vec::new();
+            for k in 0..4 {
+                let a = corners[k];
+                let b = corners[(k + 1) % 4];
+                if (a.2 - c) * (b.2 - c) < 0.0 || (a.2 == c && b.2 != c) {
+                    let w = (c - a.2) / (b.2 - a.2);
+                    pts.push((a.0 + w * (b.0 - a.0), a.1 + w * (b.1 - a.1)));
+                }
+            }
+            if pts.len() == 2 {
+                segs.push([pts[0], pts[1]]);
+            } else if pts.len() == 4 {
+                segs.push([pts[0], pts[1]]);
+                segs.push([pts[2], pts[3]]);
+            }
+        }
+    }
+    segs
+}
+
+impl Figure for PhaseFig {
+    fn size(&self) -> (u32, u32) {
+        (950, 700)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (main, bar) = root.split_horizontally(800);
+        let xe = edges(&self.v0);
+        let ye = edges(&self.beta0);
+        let nb = self.beta0.len();
+        let (lo, hi) = padded(finite_range(self.min_eps.iter().copied()), 0.0);
+        let norm = |v: f64| (v - lo) / (hi - lo);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(&self.title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(50)
+            .y_label_area_size(65)
+            .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("activation speed v0/L0 [1/s]")
+            .y_desc("activation magnitude beta0 [-]")
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let mut rects = Vec::new();
+        for iv in 0..self.v0.len() {
+            for ib in 0..nb {
+                let v = self.min_eps[iv * nb + ib];
+                let color = if v.is_finite() {
+                    viridis(norm(v)).filled()
+                } else {
+                    RGBColor(200, 200, 200).filled()
+                };
+                rects.push(Rectangle::new(
+                    [(xe[iv], ye[ib]), (xe[iv + 1], ye[ib + 1])],
+                    color,
+                ));
+            }
+        }
+        chart.draw_series(rects).map_err(|e| e.to_string())?;
+        let segs = contour_segments(
+            &self.v0,
+            &self.beta0,
+            |i, j| self.min_eps[i * nb + j],
+            self.eps_bend,
+        );
+        let style = ShapeStyle {
+            color: RGBColor(255, 255, 255).to_rgba(),
+            filled: false,
+            stroke_width: 3,
+        };
+        let mut first = true;
+        for s in segs {
+            let a = chart
+                .draw_series(std::iter::once(PathElement::new(vec![s[0], s[1]], style)))
+                .map_err(|e| e.to_string())?;
+            if first {
+                first = false;
+                let lbl = format!("eps_bend = {} 1/m", self.eps_bend);
+                a.label(lbl).legend(move |(x, y)| {
+                    PathElement::new(
+                        vec![(x, y), (x + 22, y)],
+                        ShapeStyle {
+                            color: RGBColor(0, 0, 0).to_rgba(),
+                            filled: false,
+                            stroke_width: 3,
+                        },
+                    )
+                });
+            }
+        }
+        if !first {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(160, 160, 160))
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
+        // Colour bar.
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(46)
+            .margin_bottom(62)
+            .margin_right(10)
+            .y_label_area_size(55)
+            .caption("min eps [1/m]", ("sans-serif", 14))
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(|e| e.to_string())?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let n = 100;
+        cb.draw_series((0..n).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / n as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+            Rectangle::new([(0.0, a), (1.0, b)], viridis(norm(0.5 * (a + b))).filled())
+        }))
+        .map_err(|e| e.to_string())?;
+        if self.eps_bend > lo && self.eps_bend < hi {
+            cb.draw_series(std::iter::once(PathElement::new(
+                vec![(0.0, self.eps_bend), (1.0, self.eps_bend)],
+                style,
+            )))
+            .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+}

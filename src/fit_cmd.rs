@@ -1,0 +1,336 @@
+//! `bendprop fit curvature` and `bendprop fit points`: the fit crate on user files.
+
+use crate::csv_in::Table;
+use crate::error::{CliError, CliResult};
+use crate::output::{num, write_atomic, FIT_HEADER};
+use clap::{Args, ValueEnum};
+use fit::{FitResult, ProjectOptions, Samples};
+use rod_core::ansatz::{Lorentzian, LorentzianGain};
+use std::path::{Path, PathBuf};
+
+/// Gain used when neither `--k` nor `--fit-k` is given (the paper's simulations).
+pub const DEFAULT_K: f64 = 1.2;
+
+/// Gain options shared by both fits.
+#[derive(Args, Debug, Clone)]
+pub struct GainArgs {
+    /// Fixed gain k of phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2) [-] (default 1.2).
+    #[arg(long, value_name = "GAIN", conflicts_with = "fit_k")]
+    pub k: Option<f64>,
+    /// Fit the gain k as a third parameter.
+    #[arg(long)]
+    pub fit_k: bool,
+}
+
+impl GainArgs {
+    /// The fixed gain (validated), or None with `--fit-k`.
+    pub fn fixed(&self) -> CliResult<Option<f64>> {
+        if self.fit_k {
+            return Ok(None);
+        }
+        let k = self.k.unwrap_or(DEFAULT_K);
+        if !(k.is_finite() && k > 0.0) {
+            return Err(CliError::usage(
+                "--k",
+                format!("gain must be finite and > 0, got {k}"),
+            ));
+        }
+        Ok(Some(k))
+    }
+}
+
+/// `fit curvature` arguments.
+#[derive(Args, Debug, Clone)]
+pub struct CurvatureArgs {
+    /// CSV with header `s,kappa` (one profile) or `t,s,kappa` (one profile per t).
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub gain: GainArgs,
+    /// Output CSV (default: stdout); header t,mu,eps,k,residual_rms.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: Option<PathBuf>,
+}
+
+/// Reconstruction method of `fit points`.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MethodArg {
+    /// Fit the ansatz's centreline to the points (default; recovers eps to ~1 %).
+    Model,
+    /// Smoothing spline -> curvature -> projection (for profiles the ansatz cannot describe).
+    Spline,
+}
+
+/// `fit points` arguments.
+#[derive(Args, Debug, Clone)]
+pub struct PointsArgs {
+    /// CSV with header `t,x,y`: labeled centreline points of each frame, base first.
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub gain: GainArgs,
+    /// Arc length L of the arm [m].
+    #[arg(long, default_value_t = 0.2, value_name = "L")]
+    pub length: f64,
+    /// Reconstruction method.
+    #[arg(long, value_enum, default_value_t = MethodArg::Model)]
+    pub method: MethodArg,
+    /// Output folder: fit.csv, curvature.csv, shape.csv.
+    #[arg(long, default_value = "out/fit-points", value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// One profile read from a file: time (None for a single profile), rows, first line.
+struct Profile {
+    t: Option<f64>,
+    s: Vec<f64>,
+    kappa: Vec<f64>,
+    first_row: usize,
+}
+
+fn read_profiles(path: &Path) -> CliResult<(Table, Vec<Profile>)> {
+    let tab = Table::read(path)?;
+    let has_t = tab.index("t").is_some();
+    let cs = tab.require("s")?;
+    let ck = tab.require("kappa")?;
+    let ct = tab.index("t");
+    if tab.rows.is_empty() {
+        return Err(CliError::input(path, Some(1), None, "no data rows"));
+    }
+    let mut profiles: Vec<Profile> = Vec::new();
+    for r in 0..tab.rows.len() {
+        let t = match ct {
+            Some(c) => Some(tab.num(r, c)?),
+            None => None,
+        };
+        let s = tab.num(r, cs)?;
+        let k = tab.num(r, ck)?;
+        let new = match profiles.last() {
+            None => true,
+            Some(p) => has_t && p.t != t,
+        };
+        if new {
+            if let (Some(p), Some(tn)) = (profiles.last(), t) {
+                if p.t.is_some_and(|tp| tn < tp) {
+                    return Err(tab.err(
+                        r,
+                        ct,
+                        format!(
+                            "times must not decrease: t = {tn} after t = {}",
+                            p.t.unwrap_or(0.0)
+                        ),
+                    ));
+                }
+            }
+            profiles.push(Profile {
+                t,
+                s: Vec::new(),
+                kappa: Vec::new(),
+                first_row: r,
+            });
+        }
+        let p = profiles.last_mut().expect("just pushed");
+        if let Some(&prev) = p.s.last() {
+            if s <= prev {
+                return Err(tab.err(
+                    r,
+                    Some(cs),
+                    format!("s must increase strictly within a profile: {s} after {prev}"),
+                ));
+            }
+        }
+        if s < 0.0 {
+            return Err(tab.err(r, Some(cs), format!("arc length must be >= 0, got {s}")));
+        }
+        p.s.push(s);
+        p.kappa.push(k);
+    }
+    for p in &profiles {
+        if p.s.len() < 4 {
+            return Err(tab.err(
+                p.first_row,
+                Some(cs),
+                format!(
+                    "too few points: the profile{} has {} samples, need at least 4",
+                    p.t.map(|t| format!(" at t = {t}")).unwrap_or_default(),
+                    p.s.len()
+                ),
+            ));
+        }
+    }
+    Ok((tab, profiles))
+}
+
+fn fit_row(t: Option<f64>, r: &Result<(f64, f64, f64, f64), String>) -> String {
+    let ts = t.map(num).unwrap_or_default();
+    match r {
+        Ok((mu, eps, k, res)) => format!(
+            "{ts},{},{},{},{}\n",
+            num(*mu),
+            num(*eps),
+            num(*k),
+            num(*res)
+        ),
+        Err(_) => format!("{ts},NaN,NaN,NaN,NaN\n"),
+    }
+}
+
+/// `bendprop fit curvature`.
+pub fn curvature(a: &CurvatureArgs) -> CliResult<i32> {
+    let k = a.gain.fixed()?;
+    let (_tab, profiles) = read_profiles(&a.file)?;
+    let mut frames = Vec::with_capacity(profiles.len());
+    for p in &profiles {
+        frames.push(
+            Samples::new(p.s.clone(), p.kappa.clone()).map_err(|e| {
+                CliError::input(&a.file, Some(p.first_row + 2), None, e.to_string())
+            })?,
+        );
+    }
+    let opts = ProjectOptions::default();
+    let results: Vec<Result<(f64, f64, f64, f64), String>> = match k {
+        Some(k) => {
+            let ans = Lorentzian::new(k).map_err(|e| CliError::usage("--k", e.to_string()))?;
+            fit::project_series(&ans, &frames, &opts)
+                .into_iter()
+                .map(|r| to_row2(r, k))
+                .collect()
+        }
+        None => fit::project_series(&LorentzianGain, &frames, &opts)
+            .into_iter()
+            .map(to_row3)
+            .collect(),
+    };
+    let mut text = String::from(FIT_HEADER);
+    text.push('\n');
+    let mut failed = 0;
+    for (p, r) in profiles.iter().zip(&results) {
+        if let Err(e) = r {
+            failed += 1;
+            eprintln!(
+                "bendprop: warning: {}{}: {e}",
+                a.file.display(),
+                p.t.map(|t| format!(", profile t = {t}"))
+                    .unwrap_or_default()
+            );
+        }
+        text.push_str(&fit_row(p.t, r));
+    }
+    match &a.out {
+        Some(path) => write_atomic(path, text.as_bytes())?,
+        None => print!("{text}"),
+    }
+    if failed == profiles.len() {
+        return Err(CliError::Run(format!(
+            "{}: no profile could be fitted",
+            a.file.display()
+        )));
+    }
+    Ok(0)
+}
+
+fn to_row2(r: Result<FitResult<2>, fit::FitError>, k: f64) -> Result<(f64, f64, f64, f64), String> {
+    match r {
+        Ok(f) if f.converged => Ok((f.params[0], f.params[1], k, f.residual_rms)),
+        Ok(f) => Err(format!("did not converge ({:?})", f.stop)),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+fn to_row3(r: Result<FitResult<3>, fit::FitError>) -> Result<(f64, f64, f64, f64), String> {
+    match r {
+        Ok(f) if f.converged => Ok((f.params[0], f.params[1], f.params[2], f.residual_rms)),
+        Ok(f) => Err(format!("did not converge ({:?})", f.stop)),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// Labeled points of one frame.
+pub struct Frame {
+    /// Frame time [s].
+    pub t: f64,
+    /// x [m].
+    pub x: Vec<f64>,
+    /// y [m].
+    pub y: Vec<f64>,
+    /// Row index of the first point.
+    pub first_row: usize,
+}
+
+/// Reads `t,x,y` frames (consecutive rows with equal t), validating every cell.
+pub fn read_frames(path: &Path) -> CliResult<(Table, Vec<Frame>)> {
+    let tab = Table::read(path)?;
+    let ct = tab.require("t")?;
+    let cx = tab.require("x")?;
+    let cy = tab.require("y")?;
+    if tab.rows.is_empty() {
+        return Err(CliError::input(path, Some(1), None, "no data rows"));
+    }
+    let mut frames: Vec<Frame> = Vec::new();
+    for r in 0..tab.rows.len() {
+        let t = tab.num(r, ct)?;
+        let x = tab.num(r, cx)?;
+        let y = tab.num(r, cy)?;
+        if frames.last().map_or(true, |f| f.t != t) {
+            if let Some(f) = frames.last() {
+                if t < f.t {
+                    return Err(tab.err(
+                        r,
+                        Some(ct),
+                        format!("times must not decrease: t = {t} after t = {}", f.t),
+                    ));
+                }
+            }
+            frames.push(Frame {
+                t,
+                x: Vec::new(),
+                y: Vec::new(),
+                first_row: r,
+            });
+        }
+        let f = frames.last_mut().expect("just pushed");
+        if let (Some(&px), Some(&py)) = (f.x.last(), f.y.last()) {
+            if px == x && py == y {
+                return Err(tab.err(
+                    r,
+                    Some(cx),
+                    format!("point ({x}, {y}) repeats the previous point of the frame"),
+                ));
+            }
+        }
+        f.x.push(x);
+        f.y.push(y);
+    }
+    for f in &frames {
+        if f.x.len() < 4 {
+            return Err(tab.err(
+                f.first_row,
+                Some(ct),
+                format!(
+                    "too few points: frame t = {} has {} points, need at least 4",
+                    f.t,
+                    f.x.len()
+                ),
+            ));
+        }
+    }
+    Ok((tab, frames))
+}
+
+/// `bendprop fit points`.
+pub fn points(a: &PointsArgs) -> CliResult<i32> {
+    let k = a.gain.fixed()?;
+    if !(a.length.is_finite() && a.length > 0.0) {
+        return Err(CliError::usage(
+            "--length",
+            format!("arm length must be finite and > 0 m, got {}", a.length),
+        ));
+    }
+    let (_tab, frames) = read_frames(&a.file)?;
+    crate::models::fit_points_frames(
+        &frames,
+        k,
+        a.length,
+        a.method == MethodArg::Spline,
+        &a.out,
+        &a.file,
+    )
+}

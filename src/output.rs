@@ -1,0 +1,172 @@
+//! Output writers: every file is written to a temporary name in its own folder and renamed
+//! into place, so a failed or interrupted run never leaves a half-written file.
+
+use crate::error::{CliError, CliResult};
+use crate::run::{RunResult, Sample};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Header of states.csv (interface.md, exact).
+pub const STATES_HEADER: &str =
+    "t,mu,eps,peak_kappa,s_peak,tip_x,tip_y,kinetic,elastic,muscle,dissipated,muscle_work";
+/// Header of curvature.csv.
+pub const CURVATURE_HEADER: &str = "t,s,kappa";
+/// Header of shape.csv.
+pub const SHAPE_HEADER: &str = "t,s,x,y";
+/// Header of phase.csv.
+pub const PHASE_HEADER: &str = "v0_over_L0,beta0,min_eps,t_reached,stop_reason";
+/// Header of the fit output.
+pub const FIT_HEADER: &str = "t,mu,eps,k,residual_rms";
+
+/// Temporary sibling name of `path` (hidden, unique per process).
+pub fn temp_path(path: &Path, suffix: &str) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "out".into());
+    path.with_file_name(format!(".{name}.tmp{}{suffix}", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
+        }
+    }
+    let tmp = temp_path(path, "");
+    let res = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        Ok(())
+    })();
+    if let Err(e) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(CliError::io(path, e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        CliError::io(path, e)
+    })
+}
+
+/// Creates the output folder.
+pub fn ensure_dir(dir: &Path) -> CliResult<()> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))
+}
+
+/// A float as CSV text: shortest round-trip representation, `NaN`/`inf` kept readable.
+#[inline]
+pub fn num(x: f64) -> String {
+    // `{:?}` of f64 is the shortest text that parses back to the same value (exponent form
+    // for very small and very large magnitudes).
+    format!("{x:?}")
+}
+
+fn push_row(out: &mut String, vals: &[f64]) {
+    for (i, v) in vals.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push_str(&num(*v));
+    }
+    out.push('\n');
+}
+
+/// states.csv text of `samples`.
+pub fn states_csv(samples: &[Sample]) -> String {
+    let mut o = String::with_capacity(samples.len() * 200 + 100);
+    o.push_str(STATES_HEADER);
+    o.push('\n');
+    for s in samples {
+        push_row(
+            &mut o,
+            &[
+                s.t,
+                s.mu,
+                s.eps,
+                s.peak_kappa,
+                s.s_peak,
+                s.tip_x,
+                s.tip_y,
+                s.kinetic,
+                s.elastic,
+                s.muscle,
+                s.dissipated,
+                s.muscle_work,
+            ],
+        );
+    }
+    o
+}
+
+/// curvature.csv text of the run's snapshots.
+pub fn curvature_csv(run: &RunResult) -> String {
+    let mut o = String::new();
+    o.push_str(CURVATURE_HEADER);
+    o.push('\n');
+    for snap in &run.snapshots {
+        for (s, k) in snap.s_kappa.iter().zip(&snap.kappa) {
+            push_row(&mut o, &[snap.t, *s, *k]);
+        }
+    }
+    o
+}
+
+/// shape.csv text of the run's snapshots.
+pub fn shape_csv(run: &RunResult) -> String {
+    let mut o = String::new();
+    o.push_str(SHAPE_HEADER);
+    o.push('\n');
+    for snap in &run.snapshots {
+        for ((s, x), y) in snap.s_shape.iter().zip(&snap.x).zip(&snap.y) {
+            push_row(&mut o, &[snap.t, *s, *x, *y]);
+        }
+    }
+    o
+}
+
+/// summary.json of a run (interface.md keys, plus model-specific extras).
+pub fn summary_json(run: &RunResult, output_seconds: f64) -> serde_json::Value {
+    let max_peak = run
+        .samples
+        .iter()
+        .map(|s| s.peak_kappa)
+        .filter(|x| x.is_finite())
+        .fold(f64::NAN, f64::max);
+    let mut m = serde_json::Map::new();
+    m.insert("model".into(), run.model.into());
+    m.insert("scenario".into(), run.scenario.clone().into());
+    m.insert("t_end".into(), json_num(run.t_end));
+    m.insert("t_reached".into(), json_num(run.t_reached));
+    m.insert("stop_reason".into(), run.stop.id().into());
+    m.insert("stop_detail".into(), run.stop_detail.clone().into());
+    m.insert("steps".into(), run.steps.into());
+    m.insert("wall_seconds".into(), json_num(run.wall_seconds));
+    m.insert(
+        "projection_seconds".into(),
+        json_num(run.projection_seconds),
+    );
+    m.insert("output_seconds".into(), json_num(output_seconds));
+    m.insert("max_peak_kappa".into(), json_num(max_peak));
+    m.insert("samples".into(), run.samples.len().into());
+    for (k, v) in &run.extra {
+        m.insert(k.clone(), v.clone());
+    }
+    serde_json::Value::Object(m)
+}
+
+/// A float as JSON (null when not finite).
+pub fn json_num(x: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(x)
+        .map(serde_json::Value::Number)
+        .unwrap_or(serde_json::Value::Null)
+}
+
+/// Pretty JSON bytes with a trailing newline.
+pub fn json_bytes(v: &serde_json::Value) -> Vec<u8> {
+    let mut b = serde_json::to_vec_pretty(v).unwrap_or_default();
+    b.push(b'\n');
+    b
+}

@@ -1,0 +1,28 @@
+//! `bendprop scenario list|show`.
+
+use crate::error::CliResult;
+use crate::scenario;
+
+/// Prints the built-in scenario names with their descriptions.
+pub fn list() -> CliResult<i32> {
+    for n in scenario::BUILTIN_NAMES {
+        let sc = scenario::builtin(n).expect("built-in name");
+        println!("{n:<20} {}", sc.description);
+    }
+    Ok(0)
+}
+
+/// Prints the built-in scenario `name` as TOML.
+pub fn show(name: &str) -> CliResult<i32> {
+    let sc = scenario::builtin_or_err(name).map_err(|_| {
+        crate::error::CliError::usage(
+            "scenario show",
+            format!(
+                "unknown scenario `{name}`; built-in scenarios: {}",
+                scenario::BUILTIN_NAMES.join(", ")
+            ),
+        )
+    })?;
+    print!("{}", scenario::to_toml(&sc));
+    Ok(0)
+}

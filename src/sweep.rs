@@ -1,0 +1,572 @@
+//! `bendprop sweep` and `bendprop sweep-merge`: the ROM's control-parameter map (paper Fig.
+//! control-param), sharded for batch arrays, with its heat-map figure.
+//!
+//! Cells are numbered index = i_v0 * n_beta0 + i_beta0 (0-based); `--shard K/N` runs the cells
+//! with index % N == K. Each cell's result depends only on its (v0, beta0), never on `--jobs`
+//! or `--shard`.
+
+use crate::csv_in::Table;
+use crate::error::{CliError, CliResult};
+use crate::figures::{self, PhaseFig};
+use crate::output::{json_bytes, json_num, num, write_atomic, PHASE_HEADER};
+use crate::run::{install_interrupt_handler, interrupt_flag, interrupted};
+use crate::scenario::{self, Scenario};
+use clap::Args;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// A grid `A:B:N`: N values from A to B inclusive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    /// First value.
+    pub a: f64,
+    /// Last value.
+    pub b: f64,
+    /// Number of values (>= 1).
+    pub n: usize,
+}
+
+impl Grid {
+    /// The values a + (b - a) i / (n - 1).
+    pub fn values(&self) -> Vec<f64> {
+        if self.n == 1 {
+            return vec![self.a];
+        }
+        (0..self.n)
+            .map(|i| self.a + (self.b - self.a) * i as f64 / (self.n - 1) as f64)
+            .collect()
+    }
+
+    /// `A:B:N` text.
+    pub fn text(&self) -> String {
+        format!("{}:{}:{}", num(self.a), num(self.b), self.n)
+    }
+}
+
+fn parse_grid(flag: &str, s: &str) -> CliResult<Grid> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let bad = |why: String| {
+        CliError::usage(
+            flag,
+            format!("`{s}`: {why} (expected A:B:N, e.g. 0.1:2.0:20)"),
+        )
+    };
+    if parts.len() != 3 {
+        return Err(bad("need three fields".into()));
+    }
+    let a: f64 = parts[0]
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("`{}` is not a number", parts[0])))?;
+    let b: f64 = parts[1]
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("`{}` is not a number", parts[1])))?;
+    let n: usize = parts[2]
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("`{}` is not a positive count", parts[2])))?;
+    if !(a.is_finite() && b.is_finite()) {
+        return Err(bad("bounds must be finite".into()));
+    }
+    if n == 0 {
+        return Err(bad("N must be at least 1".into()));
+    }
+    if n > 1 && b < a {
+        return Err(bad("B must be >= A".into()));
+    }
+    Ok(Grid { a, b, n })
+}
+
+/// `sweep` arguments.
+#[derive(Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// Grid of v0/L0 [1/s], A to B inclusive with N points.
+    #[arg(long, default_value = "0.1:2.0:20", value_name = "A:B:N")]
+    pub v0: String,
+    /// Grid of beta0 [-], A to B inclusive with N points.
+    #[arg(long, default_value = "0:1:21", value_name = "A:B:N")]
+    pub beta0: String,
+    /// Fixed horizon T [s] instead of t = L0/v0 (front at the tip).
+    #[arg(long, value_name = "T")]
+    pub t_end: Option<f64>,
+    /// Run only the cells with index % N == K (0-based), e.g. 3/8.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Threads on this machine (default: all cores).
+    #[arg(long, value_name = "J")]
+    pub jobs: Option<usize>,
+    /// Output folder.
+    #[arg(long, default_value = "out/sweep", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Critical eps_bend [1/m] drawn as a contour (paper: 57).
+    #[arg(long, default_value_t = 57.0, value_name = "EPS")]
+    pub eps_bend: f64,
+    /// Base scenario TOML (default: the built-in bend-propagation scenario); its activation is
+    /// replaced by alpha = v0 t, beta = beta0.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Also write phase.png (needs the cargo feature `png`).
+    #[arg(long)]
+    pub png: bool,
+}
+
+fn parse_shard(s: &str) -> CliResult<(usize, usize)> {
+    let bad = |why: &str| {
+        CliError::usage(
+            "--shard",
+            format!("`{s}`: {why} (expected K/N with 0 <= K < N)"),
+        )
+    };
+    let (k, n) = s.split_once('/').ok_or_else(|| bad("missing `/`"))?;
+    let k: usize = k.trim().parse().map_err(|_| bad("K is not a count"))?;
+    let n: usize = n.trim().parse().map_err(|_| bad("N is not a count"))?;
+    if n == 0 || k >= n {
+        return Err(bad("need 0 <= K < N"));
+    }
+    Ok((k, n))
+}
+
+/// One cell's outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    /// v0/L0 [1/s].
+    pub v0_over_l0: f64,
+    /// beta0 [-].
+    pub beta0: f64,
+    /// min eps over the horizon [1/m] (NaN if no sample).
+    pub min_eps: f64,
+    /// Time reached [s].
+    pub t_reached: f64,
+    /// Stop reason id.
+    pub stop_reason: String,
+}
+
+/// Computes one cell with the ROM (see interface.md "Output of sweep").
+fn compute_cell(
+    base: &bend_rom::RomConfig,
+    v0_over_l0: f64,
+    beta0: f64,
+    t_end: Option<f64>,
+) -> Cell {
+    let mut cfg = base.clone();
+    let l0 = cfg.rod.length;
+    let v0 = v0_over_l0 * l0;
+    cfg.activation = Some(drag_muscle::StiffeningWave {
+        alpha: drag_muscle::Schedule::Affine {
+            intercept: 0.0,
+            slope: v0,
+        },
+        beta: drag_muscle::Schedule::Constant { value: beta0 },
+        steepness: base
+            .activation
+            .as_ref()
+            .map_or(drag_muscle::activation::PAPER_STEEPNESS, |w| w.steepness),
+    });
+    cfg.t_end = match t_end {
+        Some(t) => t,
+        None if v0 > 0.0 => l0 / v0,
+        None => 0.0,
+    };
+    let fail = |reason: String| Cell {
+        v0_over_l0,
+        beta0,
+        min_eps: f64::NAN,
+        t_reached: 0.0,
+        stop_reason: reason,
+    };
+    if let Err(e) = cfg.validate() {
+        return fail(format!("invalid: {e}").replace(',', ";"));
+    }
+    match bend_rom::simulate_rom(&cfg, interrupt_flag()) {
+        Ok(r) => Cell {
+            v0_over_l0,
+            beta0,
+            min_eps: r
+                .samples
+                .iter()
+                .map(|s| s.q[1])
+                .filter(|e| e.is_finite())
+                .fold(f64::NAN, f64::min),
+            t_reached: r.t_reached,
+            stop_reason: r.stop.id().to_string(),
+        },
+        Err(e) => fail(format!("error: {e}").replace(',', ";")),
+    }
+}
+
+fn base_scenario(config: Option<&Path>) -> CliResult<Scenario> {
+    match config {
+        Some(p) => scenario::load(p),
+        None => Ok(scenario::builtin("bend-propagation").expect("built-in")),
+    }
+}
+
+fn phase_csv(cells: &[Cell]) -> String {
+    let mut o = String::from(PHASE_HEADER);
+    o.push('\n');
+    for c in cells {
+        o.push_str(&format!(
+            "{},{},{},{},{}\n",
+            num(c.v0_over_l0),
+            num(c.beta0),
+            num(c.min_eps),
+            num(c.t_reached),
+            c.stop_reason
+        ));
+    }
+    o
+}
+
+fn write_map(
+    dir: &Path,
+    v0: &[f64],
+    beta0: &[f64],
+    cells: &[Cell],
+    eps_bend: f64,
+    title: String,
+    png: bool,
+) -> CliResult<()> {
+    write_atomic(&dir.join("phase.csv"), phase_csv(cells).as_bytes())?;
+    let nb = beta0.len();
+    let mut grid = vec![f64::NAN; v0.len() * nb];
+    for c in cells {
+        let iv = v0.iter().position(|&x| x == c.v0_over_l0);
+        let ib = beta0.iter().position(|&x| x == c.beta0);
+        if let (Some(iv), Some(ib)) = (iv, ib) {
+            grid[iv * nb + ib] = c.min_eps;
+        }
+    }
+    let fig = PhaseFig {
+        title,
+        v0: v0.to_vec(),
+        beta0: beta0.to_vec(),
+        min_eps: grid,
+        eps_bend,
+    };
+    figures::write_figure(&dir.join("phase.svg"), &fig, png)
+}
+
+fn check_eps_bend(e: f64) -> CliResult<()> {
+    if !(e.is_finite() && e > 0.0) {
+        return Err(CliError::usage(
+            "--eps-bend",
+            format!("must be finite and > 0, got {e}"),
+        ));
+    }
+    Ok(())
+}
+
+/// `bendprop sweep`.
+pub fn run(a: &SweepArgs) -> CliResult<i32> {
+    figures::check_png(a.png)?;
+    let gv = parse_grid("--v0", &a.v0)?;
+    let gb = parse_grid("--beta0", &a.beta0)?;
+    check_eps_bend(a.eps_bend)?;
+    if let Some(t) = a.t_end {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(CliError::usage(
+                "--t-end",
+                format!("horizon must be finite and > 0 s, got {t}"),
+            ));
+        }
+    }
+    let (k, n) = match &a.shard {
+        Some(s) => parse_shard(s)?,
+        None => (0, 1),
+    };
+    if a.jobs == Some(0) {
+        return Err(CliError::usage("--jobs", "need at least 1 thread"));
+    }
+    let sc = base_scenario(a.config.as_deref())?;
+    let base = crate::models::rom_config(&sc);
+    let v0 = gv.values();
+    let beta0 = gb.values();
+    if v0.iter().any(|&v| v <= 0.0) && a.t_end.is_none() {
+        return Err(CliError::usage(
+            "--v0",
+            "v0/L0 <= 0 has no front-at-tip horizon; give positive values or --t-end",
+        ));
+    }
+    let nb = beta0.len();
+    let todo: Vec<(usize, f64, f64)> = (0..v0.len() * nb)
+        .filter(|i| i % n == k)
+        .map(|i| (i, v0[i / nb], beta0[i % nb]))
+        .collect();
+    install_interrupt_handler();
+    let done = AtomicUsize::new(0);
+    let total = todo.len();
+    let show = std::io::stderr().is_terminal();
+    let t0 = Instant::now();
+    let work = || -> Vec<Cell> {
+        use rayon::prelude::*;
+        todo.par_iter()
+            .map(|&(_, v, b)| {
+                let c = compute_cell(&base, v, b, a.t_end);
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if show && (d % 4 == 0 || d == total) {
+                    eprint!(
+                        "\rsweep: {d}/{total} cells ({:.1} s)",
+                        t0.elapsed().as_secs_f64()
+                    );
+                }
+                c
+            })
+            .collect()
+    };
+    let cells = match a.jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j)
+            .build()
+            .map_err(|e| CliError::Run(format!("thread pool: {e}")))?
+            .install(work),
+        None => work(),
+    };
+    if show {
+        eprintln!();
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let was_interrupted = interrupted();
+    crate::output::ensure_dir(&a.out)?;
+    let title = format!(
+        "min eps over the horizon (ROM, {}){}",
+        sc.name,
+        if n > 1 {
+            format!(", shard {k}/{n}")
+        } else {
+            String::new()
+        }
+    );
+    write_map(&a.out, &v0, &beta0, &cells, a.eps_bend, title, a.png)?;
+    let mut counts = serde_json::Map::new();
+    for c in &cells {
+        let e = counts
+            .entry(c.stop_reason.clone())
+            .or_insert(serde_json::Value::from(0u64));
+        *e = serde_json::Value::from(e.as_u64().unwrap_or(0) + 1);
+    }
+    let summary = serde_json::json!({
+        "kind": "sweep",
+        "scenario": sc.name,
+        "v0_over_L0": {"a": json_num(gv.a), "b": json_num(gv.b), "n": gv.n},
+        "beta0": {"a": json_num(gb.a), "b": json_num(gb.b), "n": gb.n},
+        "t_end": a.t_end.map(json_num).unwrap_or(serde_json::Value::Null),
+        "horizon": if a.t_end.is_some() { "fixed t_end" } else { "L0/v0 (front at the tip) or ROM stop" },
+        "shard": {"k": k, "n": n},
+        "cells": cells.len(),
+        "cells_total": v0.len() * nb,
+        "eps_bend": json_num(a.eps_bend),
+        "stop_reasons": counts,
+        "interrupted": was_interrupted,
+        "wall_seconds": json_num(wall),
+        "cells_per_second": json_num(cells.len() as f64 / wall.max(1e-12)),
+        "jobs": a.jobs.unwrap_or_else(rayon::current_num_threads),
+    });
+    write_atomic(&a.out.join("summary.json"), &json_bytes(&summary))?;
+    eprintln!(
+        "bendprop: sweep {} cells in {:.2} s ({:.1} cells/s) -> {}",
+        cells.len(),
+        wall,
+        cells.len() as f64 / wall.max(1e-12),
+        a.out.display()
+    );
+    if was_interrupted {
+        return Ok(crate::error::EXIT_INTERRUPTED);
+    }
+    Ok(0)
+}
+
+fn read_shard(dir: &Path) -> CliResult<(serde_json::Value, Vec<(Cell, usize)>, PathBuf)> {
+    let sp = dir.join("summary.json");
+    let text = std::fs::read_to_string(&sp)
+        .map_err(|e| CliError::input(&sp, None, None, format!("cannot read shard summary: {e}")))?;
+    let summary: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| CliError::input(&sp, Some(e.line()), None, format!("not valid JSON: {e}")))?;
+    if summary.get("kind").and_then(|k| k.as_str()) != Some("sweep") {
+        return Err(CliError::input(
+            &sp,
+            None,
+            Some("kind"),
+            "not the summary of a `bendprop sweep`",
+        ));
+    }
+    let pp = dir.join("phase.csv");
+    let tab = Table::read(&pp)?;
+    if tab.header.join(",") != PHASE_HEADER {
+        return Err(CliError::input(
+            &pp,
+            Some(1),
+            None,
+            format!(
+                "header must be `{PHASE_HEADER}`, found `{}`",
+                tab.header.join(",")
+            ),
+        ));
+    }
+    let mut cells = Vec::new();
+    for r in 0..tab.rows.len() {
+        let v = tab.num(r, 0)?;
+        let b = tab.num(r, 1)?;
+        let cell = &tab.rows[r][2];
+        let me: f64 = cell
+            .parse()
+            .map_err(|_| tab.err(r, Some(2), format!("`{cell}` is not a number")))?;
+        let tr = tab.num(r, 3)?;
+        cells.push((
+            Cell {
+                v0_over_l0: v,
+                beta0: b,
+                min_eps: me,
+                t_reached: tr,
+                stop_reason: tab.rows[r][4].clone(),
+            },
+            tab.lines[r],
+        ));
+    }
+    Ok((summary, cells, pp))
+}
+
+/// `bendprop sweep-merge DIR... --out DIR`.
+pub fn merge(dirs: &[PathBuf], out: &Path, eps_bend: f64, png: bool) -> CliResult<i32> {
+    figures::check_png(png)?;
+    check_eps_bend(eps_bend)?;
+    let mut shards = Vec::new();
+    for d in dirs {
+        shards.push((d.clone(), read_shard(d)?));
+    }
+    let key = |s: &serde_json::Value| {
+        serde_json::json!([s["scenario"], s["v0_over_L0"], s["beta0"], s["t_end"]])
+    };
+    let (first_dir, (s0, _, _)) = &shards[0];
+    let k0 = key(s0);
+    for (d, (s, _, _)) in &shards[1..] {
+        if key(s) != k0 {
+            return Err(CliError::input(
+                &d.join("summary.json"),
+                None,
+                None,
+                format!(
+                    "shard grid/horizon/scenario {} differs from {} in {}",
+                    key(s),
+                    k0,
+                    first_dir.display()
+                ),
+            ));
+        }
+    }
+    let grid = |v: &serde_json::Value, flag: &str| -> CliResult<Grid> {
+        let g = Grid {
+            a: v["a"].as_f64().unwrap_or(f64::NAN),
+            b: v["b"].as_f64().unwrap_or(f64::NAN),
+            n: v["n"].as_u64().unwrap_or(0) as usize,
+        };
+        if !(g.a.is_finite() && g.b.is_finite() && g.n > 0) {
+            return Err(CliError::input(
+                &first_dir.join("summary.json"),
+                None,
+                Some(flag),
+                "malformed grid",
+            ));
+        }
+        Ok(g)
+    };
+    let gv = grid(&s0["v0_over_L0"], "v0_over_L0")?;
+    let gb = grid(&s0["beta0"], "beta0")?;
+    let v0 = gv.values();
+    let beta0 = gb.values();
+    let nb = beta0.len();
+    let mut slots: Vec<Option<(Cell, PathBuf, usize)>> = vec![None; v0.len() * nb];
+    for (d, (_, cells, pp)) in &shards {
+        for (c, line) in cells {
+            let iv = v0.iter().position(|&x| x == c.v0_over_l0);
+            let ib = beta0.iter().position(|&x| x == c.beta0);
+            let (Some(iv), Some(ib)) = (iv, ib) else {
+                return Err(CliError::input(
+                    pp,
+                    Some(*line),
+                    Some("v0_over_L0"),
+                    format!(
+                        "cell (v0/L0 = {}, beta0 = {}) is not on the grid {} x {}",
+                        c.v0_over_l0,
+                        c.beta0,
+                        gv.text(),
+                        gb.text()
+                    ),
+                ));
+            };
+            let slot = &mut slots[iv * nb + ib];
+            if let Some((_, pd, pl)) = slot {
+                return Err(CliError::input(
+                    pp,
+                    Some(*line),
+                    None,
+                    format!(
+                        "overlapping shards: cell (v0/L0 = {}, beta0 = {}) also in {} line {}",
+                        c.v0_over_l0,
+                        c.beta0,
+                        pd.display(),
+                        pl
+                    ),
+                ));
+            }
+            *slot = Some((c.clone(), d.join("phase.csv"), *line));
+        }
+    }
+    let missing: Vec<String> = slots
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.is_none())
+        .map(|(i, _)| format!("(v0/L0 = {}, beta0 = {})", v0[i / nb], beta0[i % nb]))
+        .collect();
+    if !missing.is_empty() {
+        return Err(CliError::usage(
+            "sweep-merge",
+            format!(
+                "{} of {} cells missing, e.g. {}; pass every shard folder",
+                missing.len(),
+                slots.len(),
+                missing
+                    .iter()
+                    .take(5)
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    let cells: Vec<Cell> = slots.into_iter().flatten().map(|s| s.0).collect();
+    crate::output::ensure_dir(out)?;
+    let scen = s0["scenario"].as_str().unwrap_or("?").to_string();
+    write_map(
+        out,
+        &v0,
+        &beta0,
+        &cells,
+        eps_bend,
+        format!("min eps over the horizon (ROM, {scen})"),
+        png,
+    )?;
+    let mut summary = s0.clone();
+    summary["shard"] = serde_json::json!({"k": 0, "n": 1});
+    summary["cells"] = serde_json::json!(cells.len());
+    summary["eps_bend"] = json_num(eps_bend);
+    summary["merged_from"] = serde_json::json!(dirs
+        .iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>());
+    let wall: f64 = shards
+        .iter()
+        .filter_map(|(_, (s, _, _))| s["wall_seconds"].as_f64())
+        .sum();
+    summary["wall_seconds"] = json_num(wall);
+    write_atomic(&out.join("summary.json"), &json_bytes(&summary))?;
+    eprintln!(
+        "bendprop: merged {} shards, {} cells -> {}",
+        dirs.len(),
+        cells.len(),
+        out.display()
+    );
+    Ok(0)
+}
