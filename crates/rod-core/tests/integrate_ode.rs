@@ -158,7 +158,7 @@ fn samples_never_force_steps() {
 }
 
 /// A boxed run of a stepper on the falling body.
-type Runner = Box<dyn Fn(&mut FallingBody, &mut Record) -> OdeReport>;
+type Runner<'a> = Box<dyn Fn(&mut FallingBody, &mut Record) -> OdeReport + 'a>;
 
 /// A falling body thrown upwards hits the ground at t* = (v0 + sqrt(v0^2 + 2 g h0))/g: both
 /// steppers locate the event within 1e-10 s (the trajectory is quadratic, so both
@@ -169,7 +169,7 @@ fn event_location_falling_body() {
     let mut body = FallingBody::new(9.81).unwrap();
     let (h0, v0) = (2.0, 3.0);
     let t_star = body.impact_time(h0, v0);
-    let steppers: [(&str, Runner); 3] = [
+    let steppers: [(&str, Runner<'_>); 3] = [
         (
             "rk4",
             Box::new(|b, r| {
