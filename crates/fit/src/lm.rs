@@ -118,7 +118,11 @@ impl LmOptions {
                 reason: "at least one iteration",
             });
         }
-        for (field, v) in [("xtol", self.xtol), ("ftol", self.ftol), ("gtol", self.gtol)] {
+        for (field, v) in [
+            ("xtol", self.xtol),
+            ("ftol", self.ftol),
+            ("gtol", self.gtol),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(FitError::BadOption {
                     field,
@@ -257,11 +261,10 @@ pub(crate) fn solve<const N: usize, P: Problem<N>>(
     let mut a_q = SMatrix::<f64, N, N>::zeros();
     let mut a = SMatrix::<f64, N, N>::zeros();
     let mut g = SVector::<f64, N>::zeros();
-    let mut f = eval_u(p, &q, b, &mut a_q, &mut a, &mut g).ok_or_else(|| {
-        FitError::NonFiniteModel {
+    let mut f =
+        eval_u(p, &q, b, &mut a_q, &mut a, &mut g).ok_or_else(|| FitError::NonFiniteModel {
             params: q0.to_vec(),
-        }
-    })?;
+        })?;
     let max_diag = (0..N).map(|i| a[(i, i)]).fold(0.0, f64::max);
     let mut lambda = 1e-3 * max_diag.max(1e-300);
     let mut nu = 2.0;

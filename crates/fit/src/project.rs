@@ -124,12 +124,15 @@ pub fn lorentz_guess(samples: &Samples) -> LorentzGuess {
     let kap = samples.kappa();
     let n = s.len();
     let span = samples.span();
-    let (imax, kmax) = kap
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |acc, (i, v)| if v > acc.1 { (i, v) } else { acc });
-    if !(kmax > 0.0) {
+    let (imax, kmax) =
+        kap.iter()
+            .copied()
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |acc, (i, v)| if v > acc.1 { (i, v) } else { acc },
+            );
+    if kmax.is_nan() || kmax <= 0.0 {
         return LorentzGuess {
             mu: s[0] + 0.5 * span,
             eps: 1.0 / span,
@@ -146,7 +149,11 @@ pub fn lorentz_guess(samples: &Samples) -> LorentzGuess {
     }
     while r - l + 1 < 3 {
         let left = if l > 0 { kap[l - 1] } else { f64::NEG_INFINITY };
-        let right = if r + 1 < n { kap[r + 1] } else { f64::NEG_INFINITY };
+        let right = if r + 1 < n {
+            kap[r + 1]
+        } else {
+            f64::NEG_INFINITY
+        };
         if left <= 0.0 && right <= 0.0 {
             break;
         }
@@ -349,7 +356,7 @@ pub fn significant_peaks(samples: &Samples, min_prominence: f64) -> Vec<(f64, f6
     let n = k.len();
     let kmax = k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let mut out = Vec::new();
-    if !(kmax > 0.0) {
+    if kmax.is_nan() || kmax <= 0.0 {
         return out;
     }
     for i in 0..n {
@@ -397,7 +404,9 @@ fn check_single_bend(samples: &Samples, opts: &ProjectOptions) -> Result<(), Fit
     }
     let kmax = k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if kmax <= 0.0 {
-        return Err(FitError::NotABend(NotABend::NonPositive { max_kappa: kmax }));
+        return Err(FitError::NotABend(NotABend::NonPositive {
+            max_kappa: kmax,
+        }));
     }
     let peaks = significant_peaks(samples, opts.min_prominence);
     if peaks.len() > 1 {

@@ -75,8 +75,17 @@ impl SmoothingSpline {
                 need: 3,
             });
         }
+        for (i, v) in t.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(FitError::NotFinite {
+                    field: "knots",
+                    index: i,
+                    value: *v,
+                });
+            }
+        }
         for i in 1..n {
-            if !(t[i] > t[i - 1]) {
+            if t[i] <= t[i - 1] {
                 return Err(FitError::NotIncreasing {
                     index: i,
                     value: t[i],

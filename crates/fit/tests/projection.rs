@@ -71,7 +71,10 @@ fn gauss_weights_recover() {
     let kap: Vec<f64> = cg.nodes().iter().map(|&s| a.value(s, &q)).collect();
     let smp = Samples::with_weights(cg.nodes().to_vec(), kap, cg.weights().to_vec()).unwrap();
     let r = project(&a, &smp, &ProjectOptions::default(), None).unwrap();
-    assert!(rel(r.params[0], q[0]) < 1e-10 && rel(r.params[1], q[1]) < 1e-10, "{r:?}");
+    assert!(
+        rel(r.params[0], q[0]) < 1e-10 && rel(r.params[1], q[1]) < 1e-10,
+        "{r:?}"
+    );
 }
 
 /// The weighted objective approximates the paper's integral: a non-Lorentzian profile projected
@@ -116,12 +119,19 @@ fn noise_matches_linearised_covariance() {
     let (mut v_mu, mut v_eps, mut rms) = (0.0, 0.0, 0.0);
     let mut noisy = clean.clone();
     for _ in 0..trials {
-        let kap: Vec<f64> = clean.kappa().iter().map(|v| v + sigma * rng.normal()).collect();
+        let kap: Vec<f64> = clean
+            .kappa()
+            .iter()
+            .map(|v| v + sigma * rng.normal())
+            .collect();
         noisy.set_kappa(&kap).unwrap();
         let r = project(&a, &noisy, &ProjectOptions::default(), None).unwrap();
         assert!(r.converged);
         let (dm, de) = (r.params[0] - mu, r.params[1] - eps);
-        assert!(dm.abs() < 5.0 * sd_mu && de.abs() < 5.0 * sd_eps, "{dm} {de}");
+        assert!(
+            dm.abs() < 5.0 * sd_mu && de.abs() < 5.0 * sd_eps,
+            "{dm} {de}"
+        );
         v_mu += dm * dm;
         v_eps += de * de;
         rms += r.residual_rms;
@@ -174,8 +184,17 @@ fn series_warm_start() {
 fn flat_profile_is_not_a_bend() {
     let s = grid(50, L0);
     let smp = Samples::new(s, vec![0.0; 50]).unwrap();
-    let e = project(&Lorentzian { k: 1.2 }, &smp, &ProjectOptions::default(), None).unwrap_err();
-    assert!(matches!(e, FitError::NotABend(NotABend::Flat { .. })), "{e}");
+    let e = project(
+        &Lorentzian { k: 1.2 },
+        &smp,
+        &ProjectOptions::default(),
+        None,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, FitError::NotABend(NotABend::Flat { .. })),
+        "{e}"
+    );
 }
 
 #[test]
@@ -184,7 +203,10 @@ fn negative_profile_is_not_a_bend() {
     let neg: Vec<f64> = smp.kappa().iter().map(|v| -v).collect();
     let smp = Samples::new(smp.s().to_vec(), neg).unwrap();
     let e = project(&LorentzianGain, &smp, &ProjectOptions::default(), None).unwrap_err();
-    assert!(matches!(e, FitError::NotABend(NotABend::NonPositive { .. })), "{e}");
+    assert!(
+        matches!(e, FitError::NotABend(NotABend::NonPositive { .. })),
+        "{e}"
+    );
     assert!(e.to_string().contains("-kappa"));
 }
 
@@ -220,7 +242,13 @@ fn pure_noise_is_not_a_bend() {
     let s = grid(100, L0);
     let kap: Vec<f64> = s.iter().map(|_| rng.normal()).collect();
     let smp = Samples::new(s, kap).unwrap();
-    let e = project(&Lorentzian { k: 1.2 }, &smp, &ProjectOptions::default(), None).unwrap_err();
+    let e = project(
+        &Lorentzian { k: 1.2 },
+        &smp,
+        &ProjectOptions::default(),
+        None,
+    )
+    .unwrap_err();
     assert!(matches!(e, FitError::NotABend(_)), "{e}");
 }
 
@@ -229,18 +257,48 @@ fn pure_noise_is_not_a_bend() {
 fn noisy_bend_is_a_bend() {
     let mut rng = Rng::new(5);
     let clean = lorentz_samples(100, 0.12, 50.0, 1.2);
-    let kap: Vec<f64> = clean.kappa().iter().map(|v| v + 3.0 * rng.normal()).collect();
+    let kap: Vec<f64> = clean
+        .kappa()
+        .iter()
+        .map(|v| v + 3.0 * rng.normal())
+        .collect();
     let smp = Samples::new(clean.s().to_vec(), kap).unwrap();
-    let r = project(&Lorentzian { k: 1.2 }, &smp, &ProjectOptions::default(), None).unwrap();
+    let r = project(
+        &Lorentzian { k: 1.2 },
+        &smp,
+        &ProjectOptions::default(),
+        None,
+    )
+    .unwrap();
     assert!(r.converged && (r.params[0] - 0.12).abs() < 2e-3, "{r:?}");
 }
 
 #[test]
 fn bad_input_is_named() {
     let e = Samples::new(vec![0.0, 0.1, f64::NAN], vec![1.0, 2.0, 3.0]).unwrap_err();
-    assert!(matches!(e, FitError::NotFinite { field: "s", index: 2, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            FitError::NotFinite {
+                field: "s",
+                index: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = Samples::new(vec![0.0, 0.1, 0.2], vec![1.0, f64::INFINITY, 3.0]).unwrap_err();
-    assert!(matches!(e, FitError::NotFinite { field: "kappa", index: 1, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            FitError::NotFinite {
+                field: "kappa",
+                index: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = Samples::new(vec![0.0, 0.2, 0.1], vec![1.0, 2.0, 3.0]).unwrap_err();
     assert!(matches!(e, FitError::NotIncreasing { index: 2, .. }), "{e}");
     assert!(e.to_string().contains("s[2] = 0.1"), "{e}");
@@ -255,7 +313,17 @@ fn bad_input_is_named() {
     // Fewer samples than parameters.
     let smp = Samples::new(vec![0.0, 0.1], vec![1.0, 2.0]).unwrap();
     let e = project(&LorentzianGain, &smp, &ProjectOptions::default(), None).unwrap_err();
-    assert!(matches!(e, FitError::TooFewPoints { got: 2, need: 3, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            FitError::TooFewPoints {
+                got: 2,
+                need: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
     // Non-finite initial guess.
     let smp = lorentz_samples(20, 0.1, 30.0, 1.2);
     let e = project(
@@ -265,7 +333,10 @@ fn bad_input_is_named() {
         Some([f64::NAN, 1.0]),
     )
     .unwrap_err();
-    assert!(matches!(e, FitError::BadParameter { name: "mu", .. }), "{e}");
+    assert!(
+        matches!(e, FitError::BadParameter { name: "mu", .. }),
+        "{e}"
+    );
 }
 
 /// Any ansatz: the affine family is fitted exactly (one Gauss-Newton step), no shape check.
@@ -276,5 +347,8 @@ fn generic_ansatz_affine() {
     let smp = Samples::new(s, kap).unwrap();
     let r = project(&AffineCurvature, &smp, &ProjectOptions::default(), None).unwrap();
     assert!(r.converged);
-    assert!((r.params[0] + 3.0).abs() < 1e-10 && (r.params[1] - 40.0).abs() < 1e-9, "{r:?}");
+    assert!(
+        (r.params[0] + 3.0).abs() < 1e-10 && (r.params[1] - 40.0).abs() < 1e-9,
+        "{r:?}"
+    );
 }
