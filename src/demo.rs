@@ -7,7 +7,7 @@ use crate::run::RunResult;
 use crate::scenario;
 use std::path::Path;
 
-fn at(run: &RunResult, t: f64) -> Option<(f64, f64)> {
+fn at(run: &RunResult, t: f64) -> Option<(f64, f64, f64)> {
     let s = run
         .samples
         .iter()
@@ -15,13 +15,15 @@ fn at(run: &RunResult, t: f64) -> Option<(f64, f64)> {
     if (s.t - t).abs() > 0.01 {
         return None;
     }
-    Some((s.mu, s.eps))
+    Some((s.mu, s.eps, s.peak_kappa))
 }
 
-fn max_peak(run: &RunResult) -> (f64, f64) {
+/// Largest peak curvature after `t_min` (the initial bend is sharper than what follows) and
+/// its time.
+fn max_peak(run: &RunResult, t_min: f64) -> (f64, f64) {
     run.samples
         .iter()
-        .filter(|s| s.peak_kappa.is_finite())
+        .filter(|s| s.peak_kappa.is_finite() && s.t > t_min)
         .map(|s| (s.peak_kappa, s.t))
         .fold((f64::NAN, f64::NAN), |a, b| {
             if a.0.is_nan() || b.0 > a.0 {
@@ -39,9 +41,9 @@ pub fn run(out: &Path, png: bool) -> CliResult<i32> {
     let (rom, full, d) = compare_into(&sc, out, png)?;
     let runs = [("ROM", &rom), ("full (projected)", &full)];
     println!("bendprop demo: {} ({})", sc.name, sc.description);
-    println!("{:<28}{:>20}{:>20}", "", runs[0].0, runs[1].0);
+    println!("{:<36}{:>20}{:>20}", "", runs[0].0, runs[1].0);
     let row = |label: &str, f: &dyn Fn(&RunResult) -> String| {
-        println!("{label:<28}{:>20}{:>20}", f(runs[0].1), f(runs[1].1));
+        println!("{label:<36}{:>20}{:>20}", f(runs[0].1), f(runs[1].1));
     };
     row("stop reason", &|r| r.stop.id().to_string());
     row("stop time [s]", &|r| format!("{:.4}", r.t_reached));
@@ -55,6 +57,9 @@ pub fn run(out: &Path, png: bool) -> CliResult<i32> {
         });
         row(&format!("eps({t}) [1/m]"), &|r| {
             at(r, t).map_or("-".into(), |v| format!("{:.2}", v.1))
+        });
+        row(&format!("peak kappa({t}) [1/m]"), &|r| {
+            at(r, t).map_or("-".into(), |v| format!("{:.2}", v.2))
         });
     }
     row("integration wall time [s]", &|r| {

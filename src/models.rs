@@ -2,10 +2,17 @@
 //! [`RunResult`].
 
 use crate::error::{CliError, CliResult};
+use crate::run::Snapshot;
 use crate::run::{ansatz_snapshot, interrupt_flag, snapshot_indices, RunResult, Sample, Stop};
+use crate::scenario::FullStepper;
 use crate::scenario::{RomIntegrator, Scenario};
 use bend_rom::{AnsatzChoice, EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
+use cosserat_full::{DivergenceBounds, FullModelConfig, InitialCurvature, StepperId};
+use fit::{ProjectOptions, Samples};
+use rod_core::ansatz::Lorentzian;
+use std::ops::ControlFlow;
 use std::path::Path;
+use std::time::Instant;
 
 /// Which model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -127,12 +134,142 @@ pub fn run_rom(sc: &Scenario) -> CliResult<RunResult> {
     })
 }
 
-/// One full-model run, projected onto (mu, eps) at every sample.
+/// The full-model configuration of a scenario.
+pub fn full_config(sc: &Scenario) -> FullModelConfig {
+    let n = &sc.numerics;
+    FullModelConfig {
+        rod: sc.rod,
+        drag: sc.drag,
+        damping: sc.damping_params(),
+        muscle: sc.muscle,
+        n_elements: n.n_elements,
+        theta0: sc.initial.theta0,
+        initial: InitialCurvature::Lorentzian {
+            k: sc.initial.k,
+            mu: sc.initial.mu0,
+            eps: sc.initial.eps0,
+        },
+        activation: sc.activation.clone(),
+        stepper: match n.full_stepper {
+            FullStepper::PositionVerlet => StepperId::PositionVerlet,
+            FullStepper::Pefrl => StepperId::Pefrl,
+        },
+        dt: n.dt_full,
+        t_end: sc.t_end,
+        output_interval: sc.output_interval,
+        snapshot_times: sc.snapshot_times.clone(),
+        bounds: DivergenceBounds::default(),
+        tip_force: [0.0, 0.0],
+    }
+}
+
+fn full_stop(s: &cosserat_full::StopReason) -> Stop {
+    match s {
+        cosserat_full::StopReason::Completed => Stop::Completed,
+        cosserat_full::StopReason::Interrupted => Stop::Interrupted,
+        _ => Stop::Diverged,
+    }
+}
+
+/// One full-model run, projected onto (mu, eps) at every sample (warm-started least squares
+/// with the scenario's gain k and the rod's Voronoi weights; `projection_seconds` apart).
 pub fn run_full(sc: &Scenario) -> CliResult<RunResult> {
-    let _ = sc;
-    Err(CliError::Run(
-        "the full model (cosserat-full) is not available in this build yet".into(),
-    ))
+    let cfg = full_config(sc);
+    cfg.validate()
+        .map_err(|e| CliError::Run(format!("full-model configuration: {e}")))?;
+    let r = cosserat_full::simulate(&cfg, &mut |_| ControlFlow::Continue(()), interrupt_flag())
+        .map_err(|e| CliError::Run(format!("full-model run failed: {e}")))?;
+    let t0 = Instant::now();
+    let ans = Lorentzian::new(sc.initial.k)
+        .map_err(|e| CliError::Run(format!("projection gain: {e}")))?;
+    let mut frames = Vec::with_capacity(r.samples.len());
+    let mut bad_frames = 0usize;
+    for s in &r.samples {
+        match Samples::with_weights(r.s_internal.clone(), s.kappa.clone(), r.weights.clone()) {
+            Ok(f) => frames.push(Some(f)),
+            Err(_) => {
+                bad_frames += 1;
+                frames.push(None);
+            }
+        }
+    }
+    let good: Vec<Samples> = frames.iter().flatten().cloned().collect();
+    let fits = fit::project_series(&ans, &good, &ProjectOptions::default());
+    let mut fit_iter = fits.into_iter();
+    let mut failures = bad_frames;
+    let mut mu_eps = Vec::with_capacity(frames.len());
+    for f in &frames {
+        let q = match f {
+            None => [f64::NAN; 2],
+            Some(_) => match fit_iter.next() {
+                Some(Ok(fr)) if fr.converged => fr.params,
+                _ => {
+                    failures += 1;
+                    [f64::NAN; 2]
+                }
+            },
+        };
+        mu_eps.push(q);
+    }
+    let projection_seconds = t0.elapsed().as_secs_f64();
+    let samples: Vec<Sample> = r
+        .samples
+        .iter()
+        .zip(&mu_eps)
+        .map(|(s, q)| Sample {
+            t: s.t,
+            mu: q[0],
+            eps: q[1],
+            peak_kappa: s.peak_kappa,
+            s_peak: s.s_peak,
+            tip_x: s.tip[0],
+            tip_y: s.tip[1],
+            kinetic: s.kinetic,
+            elastic: s.elastic,
+            muscle: s.rigidity,
+            dissipated: s.dissipated(),
+            muscle_work: s.muscle_work,
+        })
+        .collect();
+    let snapshots = r
+        .snapshot_indices(&sc.snapshot_times)
+        .into_iter()
+        .map(|i| {
+            let s = &r.samples[i];
+            Snapshot {
+                t: s.t,
+                s_kappa: r.s_internal.clone(),
+                kappa: s.kappa.clone(),
+                s_shape: r.s_nodes.clone(),
+                x: s.x.clone(),
+                y: s.y.clone(),
+            }
+        })
+        .collect();
+    Ok(RunResult {
+        model: "full",
+        scenario: sc.name.clone(),
+        t_end: sc.t_end,
+        t_reached: r.t_reached,
+        samples,
+        snapshots,
+        stop: full_stop(&r.stop),
+        stop_detail: if r.stop == cosserat_full::StopReason::Completed {
+            String::new()
+        } else {
+            r.stop.detail()
+        },
+        steps: r.steps as u64,
+        wall_seconds: r.wall_seconds,
+        projection_seconds,
+        extra: vec![
+            ("stepper".into(), cfg.stepper.id().into()),
+            ("dt".into(), crate::output::json_num(cfg.dt)),
+            ("n_elements".into(), cfg.n_elements.into()),
+            ("kicks".into(), r.kicks.into()),
+            ("projection_failures".into(), failures.into()),
+        ],
+    })
 }
 
 /// `fit points` on validated frames: writes DIR/fit.csv, DIR/curvature.csv, DIR/shape.csv.
