@@ -47,10 +47,10 @@ pub fn run(out: &Path, png: bool) -> CliResult<i32> {
     };
     row("stop reason", &|r| r.stop.id().to_string());
     row("stop time [s]", &|r| format!("{:.4}", r.t_reached));
-    row("max peak curvature [1/m]", &|r| {
-        format!("{:.2}", max_peak(r).0)
+    row("max peak curvature, t > 0.1 s [1/m]", &|r| {
+        format!("{:.2}", max_peak(r, 0.1).0)
     });
-    row("  at t [s]", &|r| format!("{:.3}", max_peak(r).1));
+    row("  at t [s]", &|r| format!("{:.3}", max_peak(r, 0.1).1));
     for t in [0.25, 0.5, 0.75, 1.0] {
         row(&format!("mu({t}) [mm]"), &|r| {
             at(r, t).map_or("-".into(), |v| format!("{:.2}", 1e3 * v.0))
