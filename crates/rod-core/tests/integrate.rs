@@ -125,8 +125,9 @@ fn every_stepper_on_every_model() {
             let s = with_dt(id, dt);
             let r = run(s, m.as_mut(), t);
             let e = err(r.y, exact);
-            // Global error ~ C T (omega dt)^p with omega dt ~ 0.03 and modest C.
-            let bound = 10.0 * (2.0 * std::f64::consts::PI / 200.0_f64).powi(order) * 10.0;
+            // Smoke bound: global error ~ C (omega dt)^p with omega dt = 2 pi / 200 and C <= 100
+            // (the order tests below are the sharp check).
+            let bound = 100.0 * (2.0 * std::f64::consts::PI / 200.0_f64).powi(order);
             assert!(
                 e < bound,
                 "{} on {}: error {e:e} >= {bound:e}",
@@ -346,5 +347,31 @@ fn damped_oscillator_energy_balance_closes_at_the_schemes_order() {
             "{}: balance order {p:.3} {gaps:?}",
             s.id
         );
+    }
+}
+
+/// Cost of dopri5 on the pendulum over ten periods (the figure quoted in the docs; printed
+/// with `--nocapture`): the error against the exact period stays within 1000 rtol, and the
+/// accounting identity rhs_evals = 2 + 6 (steps + rejected) holds.
+#[test]
+fn dopri5_pendulum_ten_periods_cost() {
+    let mut m = Pendulum::new(2.0, 1.2, 0.5).unwrap();
+    let t = 10.0 * m.period();
+    let exact = m.exact(t).unwrap();
+    for (rtol, atol) in [(1e-6, 1e-9), (1e-9, 1e-12)] {
+        let s = Dopri5::new(rtol, atol).unwrap();
+        let y0 = m.initial_state();
+        let start = std::time::Instant::now();
+        let rep = s.integrate(&mut m, 0.0, &y0, t, f64::INFINITY, &mut NoObserver);
+        let wall = start.elapsed().as_secs_f64();
+        let e = err([rep.y[0], rep.y[1]], exact);
+        eprintln!(
+            "dopri5 pendulum 10 periods rtol {rtol:e} atol {atol:e}: steps {} rejected {} \
+             rhs_evals {} error {e:e} wall {wall:e} s (test profile, one run)",
+            rep.steps, rep.rejected, rep.rhs_evals
+        );
+        assert_eq!(rep.stop, OdeStop::Completed);
+        assert_eq!(rep.rhs_evals, 2 + 6 * (rep.steps + rep.rejected));
+        assert!(e < 1e3 * rtol, "{e:e}");
     }
 }
