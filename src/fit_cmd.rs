@@ -84,6 +84,7 @@ struct Profile {
     s: Vec<f64>,
     kappa: Vec<f64>,
     first_row: usize,
+    line: usize,
 }
 
 fn read_profiles(path: &Path) -> CliResult<(Table, Vec<Profile>)> {
@@ -125,6 +126,7 @@ fn read_profiles(path: &Path) -> CliResult<(Table, Vec<Profile>)> {
                 s: Vec::new(),
                 kappa: Vec::new(),
                 first_row: r,
+                line: tab.lines[r],
             });
         }
         let p = profiles.last_mut().expect("just pushed");
@@ -181,7 +183,7 @@ pub fn curvature(a: &CurvatureArgs) -> CliResult<i32> {
     for p in &profiles {
         frames.push(
             Samples::new(p.s.clone(), p.kappa.clone()).map_err(|e| {
-                CliError::input(&a.file, Some(p.first_row + 2), None, e.to_string())
+                CliError::input(&a.file, Some(p.line), None, e.to_string())
             })?,
         );
     }
@@ -253,6 +255,8 @@ pub struct Frame {
     pub y: Vec<f64>,
     /// Row index of the first point.
     pub first_row: usize,
+    /// 1-based line of the first point.
+    pub line: usize,
 }
 
 /// Reads `t,x,y` frames (consecutive rows with equal t), validating every cell.
@@ -284,6 +288,7 @@ pub fn read_frames(path: &Path) -> CliResult<(Table, Vec<Frame>)> {
                 x: Vec::new(),
                 y: Vec::new(),
                 first_row: r,
+                line: tab.lines[r],
             });
         }
         let f = frames.last_mut().expect("just pushed");

@@ -273,6 +273,8 @@ pub fn run_full(sc: &Scenario) -> CliResult<RunResult> {
 }
 
 /// `fit points` on validated frames: writes DIR/fit.csv, DIR/curvature.csv, DIR/shape.csv.
+/// Frames are independent (fitted in parallel); a frame that cannot be fitted keeps its row
+/// with NaN and a warning on stderr; if no frame can be fitted the exit code is 1.
 pub fn fit_points_frames(
     frames: &[crate::fit_cmd::Frame],
     k: Option<f64>,
@@ -281,9 +283,94 @@ pub fn fit_points_frames(
     out: &Path,
     file: &Path,
 ) -> CliResult<i32> {
-    let _ = (frames, k, length, spline, out);
-    Err(CliError::Run(format!(
-        "{}: fit points is not available in this build yet",
-        file.display()
-    )))
+    use crate::output::{num, write_atomic, CURVATURE_HEADER, FIT_HEADER, SHAPE_HEADER};
+    use rayon::prelude::*;
+    let opts = fit::PointsOptions {
+        length,
+        gain: match k {
+            Some(k) => fit::Gain::Fixed(k),
+            None => fit::Gain::Fit,
+        },
+        method: if spline {
+            fit::Method::Spline
+        } else {
+            fit::Method::Model
+        },
+        ..fit::PointsOptions::default()
+    };
+    let results: Vec<Result<fit::PointsFit, fit::FitError>> = frames
+        .par_iter()
+        .map(|f| {
+            let pts: Vec<(f64, f64)> = f.x.iter().copied().zip(f.y.iter().copied()).collect();
+            fit::fit_points(&pts, &opts)
+        })
+        .collect();
+    let mut fit_csv = format!("{FIT_HEADER}\n");
+    let mut curv = format!("{CURVATURE_HEADER}\n");
+    let mut shape = format!("{SHAPE_HEADER}\n");
+    let mut ok = 0usize;
+    for (f, r) in frames.iter().zip(&results) {
+        let t = num(f.t);
+        match r {
+            Ok(p) => {
+                ok += 1;
+                if p.at_bound {
+                    eprintln!(
+                        "bendprop: warning: {}, frame t = {}: a parameter ended on its bound \
+                         (the points do not hold one bend inside the arm)",
+                        file.display(),
+                        f.t
+                    );
+                }
+                if !p.converged {
+                    eprintln!(
+                        "bendprop: warning: {}, frame t = {}: the solver did not converge",
+                        file.display(),
+                        f.t
+                    );
+                }
+                fit_csv.push_str(&format!(
+                    "{t},{},{},{},{}\n",
+                    num(p.mu),
+                    num(p.eps),
+                    num(p.k),
+                    num(p.residual_rms)
+                ));
+                for i in 0..p.s.len() {
+                    curv.push_str(&format!("{t},{},{}\n", num(p.s[i]), num(p.kappa[i])));
+                    shape.push_str(&format!(
+                        "{t},{},{},{}\n",
+                        num(p.s[i]),
+                        num(p.x[i]),
+                        num(p.y[i])
+                    ));
+                }
+            }
+            Err(e) => {
+                eprintln!(
+                    "bendprop: warning: {}, frame t = {} (line {}): {e}",
+                    file.display(),
+                    f.t,
+                    f.line
+                );
+                fit_csv.push_str(&format!("{t},NaN,NaN,NaN,NaN\n"));
+            }
+        }
+    }
+    if ok == 0 {
+        return Err(CliError::Run(format!(
+            "{}: no frame could be reconstructed",
+            file.display()
+        )));
+    }
+    crate::output::ensure_dir(out)?;
+    write_atomic(&out.join("curvature.csv"), curv.as_bytes())?;
+    write_atomic(&out.join("shape.csv"), shape.as_bytes())?;
+    write_atomic(&out.join("fit.csv"), fit_csv.as_bytes())?;
+    eprintln!(
+        "bendprop: fit points: {ok} of {} frames reconstructed -> {}",
+        frames.len(),
+        out.display()
+    );
+    Ok(0)
 }
