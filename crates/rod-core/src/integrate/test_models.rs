@@ -458,7 +458,8 @@ mod tests {
         let direct = (1.0 - 2.0 * phi1(z) + phi1(2.0 * z)) / z;
         let series = psi(1.0 - 1e-12);
         assert!((direct - series).abs() < 1e-12, "{direct} {series}");
-        assert!((psi(1e-6) - 1e-6 / 3.0).abs() < 1e-17);
+        // Two series terms; the third, 7 z^3 / 60, is 1.2e-19.
+        assert!((psi(1e-6) - (1e-6 / 3.0 - 1e-12 / 4.0)).abs() < 1e-18);
         let direct = (phi1(z) - phi1(2.0 * z)) / z;
         assert!((direct - chi(1.0 - 1e-12)).abs() < 1e-12);
         assert!((chi(1e-9) - 0.5).abs() < 1e-9);
