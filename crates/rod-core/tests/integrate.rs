@@ -375,3 +375,37 @@ fn dopri5_pendulum_ten_periods_cost() {
         assert!(e < 1e3 * rtol, "{e:e}");
     }
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// For any kick (damping c h from 0 to 3, any state), the booked dissipation equals
+        /// the Gauss quadrature of c v(tau)^2 over the exact sub-flow, and the kinetic-energy
+        /// balance of the kick closes: (v1^2 - v0^2)/2 = a int v dtau - D_h.
+        #[test]
+        fn kick_booking_for_any_state(
+            z in 0.0f64..3.0,
+            q in -2.0f64..2.0,
+            p in -2.0f64..2.0,
+            h in 0.01f64..0.5,
+        ) {
+            let c = z / h;
+            let omega = 0.6 * c + 0.5; // underdamped: c < 2 omega
+            let mut m = DampedOscillator::new(omega, c, q, p).unwrap();
+            let a = -omega * omega * q;
+            m.kick(0.0, h);
+            let v = |tau: f64| (-c * tau).exp() * p + tau * phi1(c * tau) * a;
+            let quad = CompositeGauss::new(0.0, h, 4, 8).unwrap();
+            let d_ref = quad.integrate(|tau| c * v(tau) * v(tau));
+            let scale = (p * p + a * a * h * h).max(1e-300);
+            prop_assert!((m.dissipated - d_ref).abs() <= 1e-13 * scale);
+            let work = a * quad.integrate(v);
+            let balance = 0.5 * (m.p * m.p - p * p) - (work - m.dissipated);
+            prop_assert!(balance.abs() <= 1e-13 * scale, "{}", balance);
+        }
+    }
+}

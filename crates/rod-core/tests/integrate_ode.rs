@@ -560,3 +560,44 @@ fn invalid_input_is_refused_without_panic() {
     assert_eq!(rep.stop, OdeStop::Completed);
     assert_eq!(rec.0.len(), 1);
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// For any throw (height, upward speed, gravity) and any step, both steppers stop at
+        /// the exact impact time within 1e-10 relative, and every grid sample before it lies
+        /// on the exact parabola.
+        #[test]
+        fn impact_is_located_for_any_throw(
+            h0 in 0.1f64..50.0,
+            v0 in -10.0f64..10.0,
+            g in 1.0f64..20.0,
+            dt in 0.01f64..0.5,
+            dt_out in 0.01f64..0.3,
+        ) {
+            let mut body = FallingBody::new(g).unwrap();
+            let t_star = body.impact_time(h0, v0);
+            for which in 0..2 {
+                let mut rec = Record::default();
+                let rep = if which == 0 {
+                    Rk4::new(dt).unwrap().integrate(&mut body, 0.0, &[h0, v0], 1e3, dt_out, &mut rec)
+                } else {
+                    Dopri5::default().integrate(&mut body, 0.0, &[h0, v0], 1e3, dt_out, &mut rec)
+                };
+                let t = match rep.stop {
+                    OdeStop::Event { index: 0, t } => t,
+                    other => return Err(TestCaseError::fail(format!("{other:?}"))),
+                };
+                prop_assert!((t - t_star).abs() <= 1e-10 * t_star, "{} vs {}", t, t_star);
+                for (ts, y) in &rec.0 {
+                    let exact = h0 + v0 * ts - 0.5 * g * ts * ts;
+                    prop_assert!((y[0] - exact).abs() < 1e-9 * (1.0 + h0), "{} {}", y[0], exact);
+                }
+            }
+        }
+    }
+}
