@@ -265,8 +265,8 @@ pub(crate) fn solve<const N: usize, P: Problem<N>>(
         eval_u(p, &q, b, &mut a_q, &mut a, &mut g).ok_or_else(|| FitError::NonFiniteModel {
             params: q0.to_vec(),
         })?;
-    let max_diag = (0..N).map(|i| a[(i, i)]).fold(0.0, f64::max);
-    let mut lambda = 1e-3 * max_diag.max(1e-300);
+    // Damping relative to diag(J^T W J) (dimensionless).
+    let mut lambda = 1e-3;
     let mut nu = 2.0;
     let mut a_q_t = SMatrix::<f64, N, N>::zeros();
     let mut a_t = SMatrix::<f64, N, N>::zeros();
