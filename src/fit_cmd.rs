@@ -15,7 +15,12 @@ pub const DEFAULT_K: f64 = 1.2;
 #[derive(Args, Debug, Clone)]
 pub struct GainArgs {
     /// Fixed gain k of phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2) [-] (default 1.2).
-    #[arg(long, value_name = "GAIN", conflicts_with = "fit_k")]
+    #[arg(
+        long,
+        value_name = "GAIN",
+        conflicts_with = "fit_k",
+        allow_hyphen_values = true
+    )]
     pub k: Option<f64>,
     /// Fit the gain k as a third parameter.
     #[arg(long)]
@@ -68,7 +73,12 @@ pub struct PointsArgs {
     #[command(flatten)]
     pub gain: GainArgs,
     /// Arc length L of the arm [m].
-    #[arg(long, default_value_t = 0.2, value_name = "L")]
+    #[arg(
+        long,
+        default_value_t = 0.2,
+        value_name = "L",
+        allow_hyphen_values = true
+    )]
     pub length: f64,
     /// Reconstruction method.
     #[arg(long, value_enum, default_value_t = MethodArg::Model)]
@@ -182,9 +192,8 @@ pub fn curvature(a: &CurvatureArgs) -> CliResult<i32> {
     let mut frames = Vec::with_capacity(profiles.len());
     for p in &profiles {
         frames.push(
-            Samples::new(p.s.clone(), p.kappa.clone()).map_err(|e| {
-                CliError::input(&a.file, Some(p.line), None, e.to_string())
-            })?,
+            Samples::new(p.s.clone(), p.kappa.clone())
+                .map_err(|e| CliError::input(&a.file, Some(p.line), None, e.to_string()))?,
         );
     }
     let opts = ProjectOptions::default();

@@ -50,7 +50,7 @@ enum Cmd {
         #[command(flatten)]
         src: ScenarioArgs,
         /// Override the scenario's horizon t_end [s].
-        #[arg(long, value_name = "T")]
+        #[arg(long, value_name = "T", allow_hyphen_values = true)]
         t_end: Option<f64>,
         /// Output folder (default out/<model>-<scenario name>).
         #[arg(long)]
@@ -63,7 +63,7 @@ enum Cmd {
         #[command(flatten)]
         src: ScenarioArgs,
         /// Override the scenario's horizon t_end [s].
-        #[arg(long, value_name = "T")]
+        #[arg(long, value_name = "T", allow_hyphen_values = true)]
         t_end: Option<f64>,
         /// Output folder (default out/compare-<scenario name>).
         #[arg(long)]
@@ -83,7 +83,7 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
         /// Critical eps_bend [1/m] drawn as a contour.
-        #[arg(long, default_value_t = 57.0)]
+        #[arg(long, default_value_t = 57.0, allow_hyphen_values = true)]
         eps_bend: f64,
         #[command(flatten)]
         fig: FigArgs,

@@ -84,13 +84,23 @@ fn parse_grid(flag: &str, s: &str) -> CliResult<Grid> {
 #[derive(Args, Debug, Clone)]
 pub struct SweepArgs {
     /// Grid of v0/L0 [1/s], A to B inclusive with N points.
-    #[arg(long, default_value = "0.1:2.0:20", value_name = "A:B:N")]
+    #[arg(
+        long,
+        default_value = "0.1:2.0:20",
+        value_name = "A:B:N",
+        allow_hyphen_values = true
+    )]
     pub v0: String,
     /// Grid of beta0 [-], A to B inclusive with N points.
-    #[arg(long, default_value = "0:1:21", value_name = "A:B:N")]
+    #[arg(
+        long,
+        default_value = "0:1:21",
+        value_name = "A:B:N",
+        allow_hyphen_values = true
+    )]
     pub beta0: String,
     /// Fixed horizon T [s] instead of t = L0/v0 (front at the tip).
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
     pub t_end: Option<f64>,
     /// Run only the cells with index % N == K (0-based), e.g. 3/8.
     #[arg(long, value_name = "K/N")]
@@ -102,7 +112,12 @@ pub struct SweepArgs {
     #[arg(long, default_value = "out/sweep", value_name = "DIR")]
     pub out: PathBuf,
     /// Critical eps_bend [1/m] drawn as a contour (paper: 57).
-    #[arg(long, default_value_t = 57.0, value_name = "EPS")]
+    #[arg(
+        long,
+        default_value_t = 57.0,
+        value_name = "EPS",
+        allow_hyphen_values = true
+    )]
     pub eps_bend: f64,
     /// Base scenario TOML (default: the built-in bend-propagation scenario); its activation is
     /// replaced by alpha = v0 t, beta = beta0.
