@@ -12,19 +12,25 @@
 //!   [`project_series`] warm-starts a time series, [`project_batch`] runs frames in parallel;
 //! - [`fit_points`]: (mu, eps[, k]) and a smooth centreline from 8-40 labeled points, by fitting
 //!   the ansatz's centreline to the points ([`Method::Model`], default) or through a smoothing
-//!   spline and its curvature ([`Method::Spline`]).
+//!   spline and its curvature ([`Method::Spline`]);
+//! - [`project_lorentz`] / [`project_lorentz_series`]: the paper's Lorentzian with a fixed or
+//!   fitted gain ([`Gain`]) behind one call (what `bendprop fit curvature` needs);
+//! - [`synthetic::labeled_points`]: seeded synthetic labeled arms for demos and figures.
 //!
 //! Depends on rod-core only.
 
 pub mod error;
 pub mod lm;
+pub mod lorentz;
 pub mod points;
 pub mod project;
 pub mod samples;
 pub mod spline;
+pub mod synthetic;
 
 pub use error::{FitError, NotABend};
 pub use lm::{Bounds, LmOptions, StopReason};
+pub use lorentz::{project_lorentz, project_lorentz_series, LorentzFit};
 pub use points::{fit_points, Gain, Method, PointsFit, PointsOptions};
 pub use project::{
     lorentz_guess, parameter_covariance, project, project_batch, project_series, project_warm,
