@@ -24,8 +24,26 @@ fn main() {
         d if d.starts_with("mass:") => {
             DampingParams::mass_proportional(d[5..].parse().unwrap_or(1.0), &cfg.rod)
         }
+        "none" => DampingParams::none(),
         _ => DampingParams::table_i_literal(),
     };
+    if std::env::var("NODRAG").is_ok() {
+        cfg.drag = rod_core::params::DragParams::none();
+    }
+    if let Ok(n) = std::env::var("N") {
+        cfg.n_elements = n.parse().expect("N");
+    }
+    if std::env::var("LOOSE").is_ok() {
+        cfg.bounds.max_stretch = 1e9;
+        cfg.bounds.max_shear = 1e9;
+        cfg.bounds.max_bend_angle = 1e9;
+    }
+    if std::env::var("UNIFORM").is_ok() {
+        cfg.rod.tip_radius = cfg.rod.base_radius;
+    }
+    if let Ok(t) = std::env::var("T_END") {
+        cfg.t_end = t.parse().expect("T_END");
+    }
     cfg = cfg.with_stepper(stepper, dt);
     let run = simulate(
         &cfg,
@@ -52,7 +70,12 @@ fn main() {
         "E0={e0:.6e} J, max |balance residual| = {worst:.3e} J ({:.3e} of E0)",
         worst / e0
     );
-    for s in run.samples.iter().step_by(50) {
+    for s in run.samples.iter().step_by(
+        std::env::var("EVERY")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(50),
+    ) {
         println!(
             "t={:.3} peak={:8.3} s_peak={:.4} tip=({:.4},{:.4}) T={:.3e} Ve={:.3e} Vr={:.3e} Dd={:.3e} Dg={:.3e} W={:.3e} res={:.2e}",
             s.t, s.peak_kappa, s.s_peak, s.tip[0], s.tip[1], s.kinetic, s.elastic, s.rigidity,

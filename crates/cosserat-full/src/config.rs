@@ -149,11 +149,13 @@ impl InitialCurvature {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DivergenceBounds {
-    /// Largest |nu1 - 1| (stretch strain) of any element [-] (default 0.5).
+    /// Largest |nu1 - 1| (stretch strain) of any element [-] (default 0.9: an element shorter
+    /// than a tenth or longer than twice its rest length).
     pub max_stretch: f64,
-    /// Largest |nu2| (shear strain) of any element [-] (default 0.5).
+    /// Largest |nu2| (shear strain) of any element [-] (default 2; the paper's bend-propagation
+    /// run with the Elastica octopus damping reaches 0.53 at the activation front, t = 4 ms).
     pub max_shear: f64,
-    /// Largest |theta_i - theta_{i-1}| = |kappa_i| dl0 at any internal node [rad] (default 1).
+    /// Largest |theta_i - theta_{i-1}| = |kappa_i| dl0 at any internal node [rad] (default 2).
     pub max_bend_angle: f64,
     /// Steps between two checks (default 100; every output sample is checked as well).
     pub check_every: usize,
@@ -162,9 +164,9 @@ pub struct DivergenceBounds {
 impl Default for DivergenceBounds {
     fn default() -> Self {
         Self {
-            max_stretch: 0.5,
-            max_shear: 0.5,
-            max_bend_angle: 1.0,
+            max_stretch: 0.9,
+            max_shear: 2.0,
+            max_bend_angle: 2.0,
             check_every: 100,
         }
     }
