@@ -14,11 +14,11 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum NotABend {
     /// The profile is flat: max |kappa| (L0 the sampled length) turns the arm by less than the
-    /// tolerance `min_turning` [rad].
+    /// tolerance `min_turning` \[rad\].
     Flat {
         /// max_i |kappa_i| [1/m].
         max_abs_kappa: f64,
-        /// max_i |kappa_i| times the sampled length [rad].
+        /// max_i |kappa_i| times the sampled length \[rad\].
         turning: f64,
     },
     /// No sample is positive (an all-negative bend: fit -kappa, i.e. flip the arm's side).
@@ -29,7 +29,7 @@ pub enum NotABend {
     /// More than one significant local maximum (prominence above `min_prominence` of the
     /// highest peak): a two-bump profile.
     MultiplePeaks {
-        /// (s [m], kappa [1/m]) of each significant peak, ascending in s.
+        /// (s \[m\], kappa [1/m]) of each significant peak, ascending in s.
         peaks: Vec<(f64, f64)>,
     },
     /// The fitted bend explains less than `min_explained` of the weighted sum of squares of
@@ -112,9 +112,9 @@ pub enum FitError {
     NotIncreasing {
         /// Index of the offending entry (0-based, >= 1).
         index: usize,
-        /// s[index].
+        /// s\[index\].
         value: f64,
-        /// s[index - 1].
+        /// s\[index - 1\].
         previous: f64,
     },
     /// A quadrature weight is negative, non-finite, or all weights are zero.
@@ -131,7 +131,7 @@ pub enum FitError {
     ZeroLength {
         /// What length ("s range", "length").
         what: &'static str,
-        /// The value [m].
+        /// The value \[m\].
         value: f64,
     },
     /// Two consecutive labeled points coincide (zero chord).
@@ -139,9 +139,9 @@ pub enum FitError {
     RepeatedPoint {
         /// Index of the first of the two points.
         index: usize,
-        /// x [m].
+        /// x \[m\].
         x: f64,
-        /// y [m].
+        /// y \[m\].
         y: f64,
     },
     /// An option is out of range.

@@ -6,7 +6,7 @@
 //!
 //! - [`Samples`]: a sampled profile (s_i, kappa_i) with quadrature weights w_i (trapezoid from
 //!   the s column, or given, e.g. Gauss weights), validated;
-//! - [`project`]: min_q sum_i w_i (kappa_i - phi(s_i; q))^2 for any [`FitAnsatz`] (any
+//! - [`project`](fn@crate::project): min_q sum_i w_i (kappa_i - phi(s_i; q))^2 for any [`FitAnsatz`] (any
 //!   `rod_core` [`CurvatureAnsatz`](rod_core::ansatz::CurvatureAnsatz) with an initial guess
 //!   and bounds), by bounded Levenberg-Marquardt with the analytic Jacobian;
 //!   [`project_series`] warm-starts a time series, [`project_batch`] runs frames in parallel;

@@ -11,7 +11,7 @@ use rod_core::ansatz::{Lorentzian, LorentzianGain};
 /// A projection onto phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2) with k fixed or fitted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LorentzFit {
-    /// Bend centre mu [m].
+    /// Bend centre mu \[m\].
     pub mu: f64,
     /// Bend sharpness eps [1/m].
     pub eps: f64,
@@ -50,7 +50,7 @@ impl LorentzFit {
 
 /// Projects one profile onto the Lorentzian with `gain` fixed or fitted, warm-started from
 /// `warm` = (mu, eps, k) when given (k is ignored for a fixed gain), with the cold-start
-/// fallback of [`project_warm`]. Errors as [`project`](crate::project), and
+/// fallback of [`project_warm`]. Errors as [`project`](fn@crate::project), and
 /// [`FitError::BadOption`] for a fixed gain that is not finite and > 0.
 pub fn project_lorentz(
     samples: &Samples,

@@ -1,6 +1,6 @@
 //! Arm reconstruction from labeled centreline points (the paper's Fig. reconstruct).
 //!
-//! Input: one frame of 8-40 noisy, unevenly spaced points (x_i, y_i) [m], ordered from base to
+//! Input: one frame of 8-40 noisy, unevenly spaced points (x_i, y_i) \[m\], ordered from base to
 //! tip, base first. Output: (mu, eps[, k]) of phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2),
 //! a smooth arc-length-parametrised centreline, theta(s) and kappa(s).
 //!
@@ -22,7 +22,7 @@
 //!   noisy data, and recovers (mu, eps) to about 1 % from two dozen points with 0.5 mm noise.
 //! - [`Method::Spline`]: cubic smoothing splines x(t), y(t) of the points in chord length t
 //!   (rescaled to L), smoothing chosen by GCV, curvature kappa = (x' y'' - y' x'') / |r'|^3 on a
-//!   fine grid in arc length, then [`project`](crate::project). Use it for shapes the ansatz
+//!   fine grid in arc length, then [`project`](fn@crate::project). Use it for shapes the ansatz
 //!   cannot describe (two bends, a curl at the tip), to look at kappa(s) without assuming a
 //!   shape; its curvature is biased (two derivatives of smoothed noisy data flatten and widen
 //!   the peak, eps errors of 20-170 % at 0.5 mm noise), so do not read eps from it when the
@@ -58,7 +58,7 @@ pub enum Method {
 /// Options of [`fit_points`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointsOptions {
-    /// Arc length L of the arm [m] (default 0.2). The model centreline spans [0, L]; the spline
+    /// Arc length L of the arm \[m\] (default 0.2). The model centreline spans [0, L]; the spline
     /// route rescales the chord length of the points to L.
     pub length: f64,
     /// Gain (default `Fixed(1.2)`, as the CLI when neither `--k` nor `--fit-k` is given).
@@ -102,17 +102,17 @@ impl Default for PointsOptions {
 pub struct PointsFit {
     /// The method used.
     pub method: Method,
-    /// Bend centre mu [m].
+    /// Bend centre mu \[m\].
     pub mu: f64,
     /// Bend sharpness eps [1/m].
     pub eps: f64,
     /// Gain k [-] (the fixed one, or fitted).
     pub k: f64,
-    /// Base angle theta0 [rad].
+    /// Base angle theta0 \[rad\].
     pub theta0: f64,
-    /// The base r_0 = first labeled point [m].
+    /// The base r_0 = first labeled point \[m\].
     pub base: [f64; 2],
-    /// RMS distance of the labeled points i >= 1 to the reconstructed centreline [m] (model:
+    /// RMS distance of the labeled points i >= 1 to the reconstructed centreline \[m\] (model:
     /// the fitted model curve; spline: the smoothing spline).
     pub residual_rms: f64,
     /// Spline route: RMS of the curvature projection [1/m]; None for the model route.
@@ -121,13 +121,13 @@ pub struct PointsFit {
     pub iterations: usize,
     /// Whether the final solver met a tolerance.
     pub converged: bool,
-    /// Arc length of the output centreline [m], uniform.
+    /// Arc length of the output centreline \[m\], uniform.
     pub s: Vec<f64>,
-    /// x(s) [m].
+    /// x(s) \[m\].
     pub x: Vec<f64>,
-    /// y(s) [m].
+    /// y(s) \[m\].
     pub y: Vec<f64>,
-    /// theta(s) [rad].
+    /// theta(s) \[rad\].
     pub theta: Vec<f64>,
     /// Reconstructed curvature kappa(s) [1/m] (model: phi(s); spline: the spline's curvature).
     pub kappa: Vec<f64>,
@@ -751,7 +751,7 @@ fn fit_model<A: CurvatureAnsatz<N>, const N: usize, const P: usize>(
     })
 }
 
-/// Centreline r(s) = base + int_0^s (cos theta, sin theta) at sorted s (s[0] = 0) from the
+/// Centreline r(s) = base + int_0^s (cos theta, sin theta) at sorted s (s_0 = 0) from the
 /// angle theta(s), by 8-point Gauss-Legendre on 2 sub-intervals of each interval.
 pub fn integrate_centreline(
     theta: &dyn Fn(f64) -> f64,

@@ -12,11 +12,11 @@ use rod_core::ansatz::{
 
 /// What the fit needs from an ansatz beyond [`CurvatureAnsatz`]: an automatic initial guess,
 /// parameter bounds, and whether the family describes a single bend (which switches on the
-/// shape checks of [`project`]).
+/// shape checks of [`project`](fn@crate::project)).
 ///
 /// Every method has a default, so any ansatz becomes fittable with `impl FitAnsatz<N> for
 /// MyAnsatz {}` (initial guess q = 0, no bounds, no shape check); pass an explicit initial
-/// guess to [`project`] when q = 0 is a poor start.
+/// guess to [`project`](fn@crate::project) when q = 0 is a poor start.
 pub trait FitAnsatz<const N: usize>: CurvatureAnsatz<N> {
     /// A starting point for the solver from the samples (default: q = 0).
     fn initial_guess(&self, samples: &Samples) -> [f64; N] {
@@ -30,7 +30,7 @@ pub trait FitAnsatz<const N: usize>: CurvatureAnsatz<N> {
         Bounds::unbounded()
     }
 
-    /// True for single-bend families (positive, one maximum): [`project`] then refuses flat,
+    /// True for single-bend families (positive, one maximum): [`project`](fn@crate::project) then refuses flat,
     /// non-positive and multi-peak profiles with [`FitError::NotABend`] (default false).
     fn single_bend(&self) -> bool {
         false
@@ -102,7 +102,7 @@ impl FitAnsatz<1> for ConstantCurvature {}
 /// Initial guess of the Lorentzian parameters read off the profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LorentzGuess {
-    /// Bend centre [m].
+    /// Bend centre \[m\].
     pub mu: f64,
     /// Bend sharpness [1/m] (1/eps is the half-width at half maximum).
     pub eps: f64,
@@ -218,14 +218,14 @@ pub fn lorentz_guess(samples: &Samples) -> LorentzGuess {
     }
 }
 
-/// Options of [`project`].
+/// Options of [`project`](fn@crate::project).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProjectOptions {
     /// Solver tolerances.
     pub lm: LmOptions,
     /// Run the single-bend shape checks for single-bend families (default true).
     pub check_shape: bool,
-    /// A profile with max |kappa| times the sampled length below this [rad] is flat (default
+    /// A profile with max |kappa| times the sampled length below this \[rad\] is flat (default
     /// 1e-6 rad).
     pub min_turning: f64,
     /// A local maximum is significant when its prominence exceeds this fraction of the highest
@@ -439,7 +439,7 @@ pub fn project<A: FitAnsatz<N>, const N: usize>(
     project_with_bounds(ansatz, samples, opts, initial, &bounds)
 }
 
-/// [`project`] with explicit bounds.
+/// [`project`](fn@crate::project) with explicit bounds.
 pub fn project_with_bounds<A: FitAnsatz<N>, const N: usize>(
     ansatz: &A,
     samples: &Samples,

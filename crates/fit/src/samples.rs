@@ -3,7 +3,7 @@
 use crate::error::FitError;
 use rod_core::quadrature::trapezoid_weights;
 
-/// A sampled curvature profile (s_i [m], kappa_i [1/m]) with quadrature weights w_i [m], so that
+/// A sampled curvature profile (s_i \[m\], kappa_i [1/m]) with quadrature weights w_i \[m\], so that
 /// sum_i w_i f(s_i) approximates int f ds over the sampled arm (the paper's eq. fit-kappa in
 /// discrete form).
 ///
@@ -27,7 +27,7 @@ impl Samples {
         Ok(Self { s, kappa, weights })
     }
 
-    /// Samples with given quadrature weights [m] (finite, >= 0, not all zero).
+    /// Samples with given quadrature weights \[m\] (finite, >= 0, not all zero).
     pub fn with_weights(s: Vec<f64>, kappa: Vec<f64>, weights: Vec<f64>) -> Result<Self, FitError> {
         check_columns(&s, &kappa)?;
         if weights.len() != s.len() {
@@ -52,7 +52,7 @@ impl Samples {
         Ok(Self { s, kappa, weights })
     }
 
-    /// Arc lengths [m], strictly increasing.
+    /// Arc lengths \[m\], strictly increasing.
     pub fn s(&self) -> &[f64] {
         &self.s
     }
@@ -62,7 +62,7 @@ impl Samples {
         &self.kappa
     }
 
-    /// Quadrature weights [m].
+    /// Quadrature weights \[m\].
     pub fn weights(&self) -> &[f64] {
         &self.weights
     }
@@ -77,12 +77,12 @@ impl Samples {
         self.s.is_empty()
     }
 
-    /// The sampled span s_last - s_first [m] (> 0).
+    /// The sampled span s_last - s_first \[m\] (> 0).
     pub fn span(&self) -> f64 {
         self.s[self.s.len() - 1] - self.s[0]
     }
 
-    /// sum_i w_i [m]: the length the quadrature integrates over.
+    /// sum_i w_i \[m\]: the length the quadrature integrates over.
     pub fn total_weight(&self) -> f64 {
         self.weights.iter().sum()
     }

@@ -4,11 +4,11 @@ use crate::error::FitError;
 use rod_core::ansatz::{CurvatureAnsatz, Lorentzian};
 use rod_core::kinematics::centreline_from_curvature;
 
-/// Labeled points of a synthetic arm of length `length` [m] holding the bend
-/// phi(s; mu, eps) with gain k and base angle `theta0` [rad], base at the origin: the base plus
+/// Labeled points of a synthetic arm of length `length` \[m\] holding the bend
+/// phi(s; mu, eps) with gain k and base angle `theta0` \[rad\], base at the origin: the base plus
 /// `n - 1` unevenly spaced points (arc lengths jittered by +-17.5 % of the spacing, the last at
 /// the tip), positions from rod-core's centreline (paper eq. pos-orien), plus Gaussian noise of
-/// standard deviation `sigma` [m] on every coordinate (seeded SplitMix64 + Box-Muller, so the
+/// standard deviation `sigma` \[m\] on every coordinate (seeded SplitMix64 + Box-Muller, so the
 /// same seed gives the same points everywhere).
 pub fn labeled_points(
     mu: f64,

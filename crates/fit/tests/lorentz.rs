@@ -20,7 +20,9 @@ fn fixed_and_fitted_gain() {
     let smp = samples(0.07, 60.0, 1.65);
     let o = ProjectOptions::default();
     let f = project_lorentz(&smp, Gain::Fixed(1.65), &o, None).unwrap();
-    assert!((f.mu - 0.07).abs() < 1e-10 && (f.eps - 60.0).abs() < 1e-8 && f.k == 1.65);
+    assert!(
+        (f.mu - 0.07).abs() < 1e-10 && (f.eps - 60.0).abs() < 1e-8 && (f.k - 1.65).abs() < 1e-15
+    );
     let g = project_lorentz(&smp, Gain::Fit, &o, None).unwrap();
     assert!(
         (g.k - 1.65).abs() < 1e-8 && (g.eps - 60.0).abs() < 1e-7,
