@@ -34,6 +34,11 @@ const CENTRELINE_ORDER: usize = 10;
 /// (output interval or initial panel) / 2^40.
 const CENTRELINE_MAX_DEPTH: u32 = 40;
 
+/// Budget of panel evaluations of one [`centreline_from_curvature`] call (an integrand that never
+/// converges, e.g. a discontinuous curvature at a huge tolerance, stops refining here: ~2e7
+/// curvature evaluations).
+const CENTRELINE_MAX_PANELS: usize = 2_000_000;
+
 /// The centreline of an inextensible, unshearable rod (paper eq. pos-orien) with curvature
 /// `kappa(s)` [1/m] and base angle `theta0` [rad], base at the origin, sampled at the sorted arc
 /// lengths `s` [m] (strictly increasing, s[0] >= 0):
@@ -84,6 +89,7 @@ pub fn centreline_from_curvature_tol(
         rule: &rule,
         tol_r: tol,
         tol_theta: tol / span,
+        evals: std::cell::Cell::new(0),
     };
     let h0 = span / 32.0;
     let mut out = Centreline {
@@ -187,11 +193,14 @@ struct Walker<'a, K: Fn(f64) -> f64> {
     rule: &'a PanelRule,
     tol_r: f64,
     tol_theta: f64,
+    /// Panels evaluated so far (bounded by [`CENTRELINE_MAX_PANELS`]).
+    evals: std::cell::Cell<usize>,
 }
 
 impl<K: Fn(f64) -> f64> Walker<'_, K> {
     /// Increments (dtheta, dx, dy) over [a, b] from the angle `th_a` at a, by one panel.
     fn panel(&self, a: f64, b: f64, th_a: f64) -> (f64, f64, f64) {
+        self.evals.set(self.evals.get() + 1);
         let n = self.rule.xi.len();
         let h2 = 0.5 * (b - a);
         let (mut dx, mut dy) = (0.0, 0.0);
@@ -250,7 +259,11 @@ impl<K: Fn(f64) -> f64> Walker<'_, K> {
         let floor_th = 8.0 * f64::EPSILON * (fine.0.abs() + left.0.abs() + right.0.abs());
         let ok = err_r <= (self.tol_r * len).max(8.0 * f64::EPSILON * len)
             && err_th <= (self.tol_theta * len).max(floor_th);
-        if ok || depth == 0 || m <= a || m >= b {
+        // Accept when converged, at the depth or budget limits, or when the integrand is not
+        // finite (NaN would never converge; it propagates to the result instead).
+        let finite = fine.0.is_finite() && fine.1.is_finite() && fine.2.is_finite();
+        let spent = self.evals.get() >= CENTRELINE_MAX_PANELS;
+        if ok || !finite || spent || depth == 0 || m <= a || m >= b {
             return PanelEnd {
                 theta: start.theta + fine.0,
                 x: start.x + fine.1,

@@ -9,6 +9,9 @@
 //! = 2.2e-10 |g| / sigma. We accept |FD - exact| <= 1e-7 (|exact| + max |g(q +- h)| / sigma),
 //! about 450 times the round-off bound and far below the size of any sign or factor error.
 
+// Exact comparisons are intended where a value is an input (Table I) or exactly representable.
+#![allow(clippy::float_cmp)]
+
 use proptest::prelude::*;
 use rod_core::ansatz::{
     integrate_jet, AffineCurvature, ConstantCurvature, CurvatureAnsatz, Jet, Lorentzian,

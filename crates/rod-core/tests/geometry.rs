@@ -1,0 +1,62 @@
+//! Tapered-arm geometry and rigidities (paper Section IV): r(s) linear from r_base to r_tip,
+//! A = pi r^2, I = A^2 / (4 pi), rho A, rho I, EA, GA, EI, and the paper's shear modulus.
+
+use proptest::prelude::*;
+use rod_core::params::RodParams;
+use std::f64::consts::PI;
+
+fn rod() -> impl Strategy<Value = RodParams> {
+    (
+        0.01..2.0f64,
+        1e-4..0.1f64,
+        1e-4..0.1f64,
+        100.0..5000.0f64,
+        1e2..1e9f64,
+        -0.99..0.5f64,
+    )
+        .prop_map(|(l, rb, rt, rho, e, nu)| RodParams::new(l, rb, rt, rho, e, nu).unwrap())
+}
+
+proptest! {
+    #[test]
+    fn radius_interpolates_base_to_tip(p in rod(), x in 0.0..=1.0f64) {
+        let rel = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1e-300);
+        prop_assert!(rel(p.radius(0.0), p.base_radius));
+        prop_assert!(rel(p.radius(p.length), p.tip_radius));
+        let s = x * p.length;
+        let r = p.tip_radius * x + p.base_radius * (1.0 - x);
+        prop_assert!(rel(p.radius(s), r));
+        prop_assert!(rel(p.radius_ratio(s), r / p.base_radius));
+        prop_assert!(rel(p.radius_ratio(0.0), 1.0));
+    }
+
+    #[test]
+    fn section_quantities(p in rod(), x in 0.0..=1.0f64) {
+        let rel = |a: f64, b: f64| (a - b).abs() <= 1e-13 * b.abs();
+        let s = x * p.length;
+        let r = p.radius(s);
+        let a = p.area(s);
+        prop_assert!(rel(a, PI * r * r));
+        prop_assert!(rel(p.second_moment(s), a * a / (4.0 * PI)));
+        // I = A^2/(4 pi) is the disc's pi r^4 / 4.
+        prop_assert!(rel(p.second_moment(s), PI * r.powi(4) / 4.0));
+        prop_assert!(rel(p.rho_a(s), p.density * a));
+        prop_assert!(rel(p.rho_i(s), p.density * p.second_moment(s)));
+        prop_assert!(rel(p.ea(s), p.youngs_modulus * a));
+        prop_assert!(rel(p.ei(s), p.youngs_modulus * p.second_moment(s)));
+        prop_assert!(rel(p.ga(s), p.shear_modulus() * a));
+        prop_assert!(rel(p.shear_modulus(), (4.0 / 3.0) * p.youngs_modulus / (2.0 * (1.0 + p.poisson_ratio))));
+    }
+}
+
+/// The paper's numbers: G = (4/3) 10 kPa / 3 = 4444.4 Pa; at the base A = pi 1e-4 m^2.
+#[test]
+fn paper_geometry() {
+    let p = RodParams::paper();
+    assert!((p.shear_modulus() - 40_000.0 / 9.0).abs() < 1e-9);
+    assert!((p.area(0.0) - PI * 1e-4).abs() < 1e-18);
+    assert!((p.second_moment(0.0) - PI * 1e-8 / 4.0).abs() < 1e-22);
+    assert!((p.radius(0.1) - 0.0055).abs() < 1e-15);
+    assert!((p.radius_ratio(0.2) - 0.1).abs() < 1e-15);
+    assert!((p.rho_a(0.0) - 1042.0 * PI * 1e-4).abs() < 1e-15);
+}
