@@ -579,7 +579,7 @@ impl Figure for PhaseFig {
             self.eps_bend,
         );
         let style = ShapeStyle {
-            color: RGBColor(255, 255, 255).to_rgba(),
+            color: RGBColor(0, 0, 0).to_rgba(),
             filled: false,
             stroke_width: 3,
         };
