@@ -18,6 +18,7 @@ pub mod dopri5;
 mod output;
 pub mod rk4;
 pub mod test_models;
+pub mod work_precision;
 
 pub use dopri5::{Dopri5, Dopri5Options};
 pub use rk4::Rk4;
