@@ -31,7 +31,7 @@ pub mod synthetic;
 pub use error::{FitError, NotABend};
 pub use lm::{Bounds, LmOptions, StopReason};
 pub use lorentz::{project_lorentz, project_lorentz_series, LorentzFit};
-pub use points::{fit_points, Gain, Method, PointsFit, PointsOptions};
+pub use points::{fit_points, points_misfit, Gain, Method, PointsFit, PointsOptions};
 pub use project::{
     lorentz_guess, parameter_covariance, project, project_batch, project_series, project_warm,
     project_with_bounds, FitAnsatz, FitResult, LorentzGuess, ProjectOptions,

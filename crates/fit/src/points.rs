@@ -906,6 +906,41 @@ fn fit_spline(
     })
 }
 
+/// RMS distance [m] of the labeled points i >= 1 to the centreline of phi(s; mu, eps) with gain
+/// k and base angle theta0 [rad], base at the first point, arc length `opts.length` (the
+/// objective of [`Method::Model`] at given parameters: e.g. to score a simulated arm, or a fit,
+/// against labeled data).
+pub fn points_misfit(
+    points: &[(f64, f64)],
+    params: [f64; 4],
+    opts: &PointsOptions,
+) -> Result<f64, FitError> {
+    opts.validate()?;
+    check_points(points, 2)?;
+    let [mu, eps, k, theta0] = params;
+    let a = Lorentzian::new(k)?;
+    a.check(&[mu, eps])?;
+    rod_core::error::finite("theta0", theta0)?;
+    let base = [points[0].0, points[0].1];
+    let rel: Vec<[f64; 2]> = points[1..]
+        .iter()
+        .map(|&(x, y)| [x - base[0], y - base[1]])
+        .collect();
+    let mut prob = PointsProblem::<Lorentzian, 2, 3> {
+        ansatz: &a,
+        pts: &rel,
+        curve: ModelCurve::new(opts.length, opts.panels),
+    };
+    let mut jtj = SMatrix::<f64, 3, 3>::zeros();
+    let mut g = SVector::<f64, 3>::zeros();
+    let f = prob
+        .eval(&[mu, eps, theta0], &mut jtj, &mut g)
+        .ok_or(FitError::NonFiniteModel {
+            params: params.to_vec(),
+        })?;
+    Ok((2.0 * f / rel.len() as f64).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -277,3 +277,28 @@ fn bad_points_are_named() {
         "{e}"
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// The solver finds the least-squares minimum: over the physical range, with 0.5 mm noise,
+    /// the fitted point misfit is never above the misfit of the true parameters (so any
+    /// parameter error is the information limit of the data, not a solver miss), and
+    /// `points_misfit` at the fitted parameters reproduces the reported residual.
+    #[test]
+    fn model_fit_beats_truth(
+        mu in 0.02..0.18f64,
+        eps in 10.0..300.0f64,
+        k in 1.0..1.8f64,
+        th0 in -1.0..1.0f64,
+        seed in 0u64..1000,
+    ) {
+        let pts = fit::synthetic::labeled_points(mu, eps, k, th0, L, 24, 5e-4, seed).unwrap();
+        let o = PointsOptions { gain: Gain::Fixed(k), ..Default::default() };
+        let r = fit_points(&pts, &o).unwrap();
+        let truth = fit::points_misfit(&pts, [mu, eps, k, th0], &o).unwrap();
+        proptest::prop_assert!(r.residual_rms <= truth * (1.0 + 1e-9), "fit {} truth {}", r.residual_rms, truth);
+        let again = fit::points_misfit(&pts, [r.mu, r.eps, r.k, r.theta0], &o).unwrap();
+        proptest::prop_assert!((again - r.residual_rms).abs() <= 1e-12 + 1e-9 * r.residual_rms);
+    }
+}
