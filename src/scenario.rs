@@ -73,7 +73,8 @@ pub enum DampingPreset {
 }
 
 impl DampingPreset {
-    fn id(self) -> &'static str {
+    /// The TOML id, e.g. `table-i-literal`.
+    pub fn id(self) -> &'static str {
         match self {
             DampingPreset::TableILiteral => "table-i-literal",
             DampingPreset::ElasticaOctopus => "elastica-octopus",

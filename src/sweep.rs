@@ -346,8 +346,9 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
     let was_interrupted = interrupted();
     crate::output::ensure_dir(&a.out)?;
     let title = format!(
-        "min eps over the horizon (ROM, {}){}",
+        "min eps over the horizon (ROM, {}, damping {}){}",
         sc.name,
+        sc.damping.preset.id(),
         if n > 1 {
             format!(", shard {k}/{n}")
         } else {
@@ -365,6 +366,7 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
     let summary = serde_json::json!({
         "kind": "sweep",
         "scenario": sc.name,
+        "damping": sc.damping.preset.id(),
         "v0_over_L0": {"a": json_num(gv.a), "b": json_num(gv.b), "n": gv.n},
         "beta0": {"a": json_num(gb.a), "b": json_num(gb.b), "n": gb.n},
         "t_end": a.t_end.map(json_num).unwrap_or(serde_json::Value::Null),
@@ -452,7 +454,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path, eps_bend: f64, png: bool) -> CliResul
         shards.push((d.clone(), read_shard(d)?));
     }
     let key = |s: &serde_json::Value| {
-        serde_json::json!([s["scenario"], s["v0_over_L0"], s["beta0"], s["t_end"]])
+        serde_json::json!([
+            s["scenario"],
+            s["damping"],
+            s["v0_over_L0"],
+            s["beta0"],
+            s["t_end"]
+        ])
     };
     let (first_dir, (s0, _, _)) = &shards[0];
     let k0 = key(s0);
@@ -553,7 +561,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, eps_bend: f64, png: bool) -> CliResul
     }
     let cells: Vec<Cell> = slots.into_iter().flatten().map(|s| s.0).collect();
     crate::output::ensure_dir(out)?;
-    let scen = s0["scenario"].as_str().unwrap_or("?").to_string();
+    let scen = format!(
+        "{}, damping {}",
+        s0["scenario"].as_str().unwrap_or("?"),
+        s0["damping"].as_str().unwrap_or("?")
+    );
     write_map(
         out,
         &v0,
@@ -563,7 +575,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path, eps_bend: f64, png: bool) -> CliResul
         format!("min eps over the horizon (ROM, {scen})"),
         png,
     )?;
+    let mut counts = serde_json::Map::new();
+    for c in &cells {
+        let e = counts
+            .entry(c.stop_reason.clone())
+            .or_insert(serde_json::Value::from(0u64));
+        *e = serde_json::Value::from(e.as_u64().unwrap_or(0) + 1);
+    }
     let mut summary = s0.clone();
+    summary["stop_reasons"] = serde_json::Value::Object(counts);
     summary["shard"] = serde_json::json!({"k": 0, "n": 1});
     summary["cells"] = serde_json::json!(cells.len());
     summary["eps_bend"] = json_num(eps_bend);
