@@ -1,1 +1,34 @@
-//! bend-rom (in progress).
+//! # bend-rom
+//!
+//! The reduced-order model of bend propagation (paper Section III and Appendix A), generic over
+//! any [`rod_core::ansatz::CurvatureAnsatz`] with N coordinates (the paper's Lorentzian
+//! phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2) is the default; nothing assumes N = 2).
+//!
+//! - [`model`]: kinematics at the quadrature nodes, M(q) and dM/dq, V^e, V^r and their
+//!   gradients, the drag and damping Rayleigh functions and their generalised forces;
+//! - [`dynamics`]: the equations of motion in Euler-Lagrange and Hamiltonian (eq. rom) form as
+//!   a [`rod_core::integrate::OdeSystem`], with the det M event and typed faults;
+//! - [`config`]: the serde run configuration and the paper's scenarios;
+//! - [`simulate`]: a whole run with per-sample outputs and a typed stop reason;
+//! - [`sweep`]: the control-parameter map (paper Fig. control-param), parallel and shardable.
+//!
+//! ```no_run
+//! use bend_rom::{simulate_rom, RomConfig};
+//! use std::sync::atomic::AtomicBool;
+//! let run = simulate_rom(&RomConfig::paper_bend_propagation(), &AtomicBool::new(false)).unwrap();
+//! println!("{} at t = {} s", run.stop.id(), run.t_reached);
+//! ```
+
+pub mod config;
+pub mod dynamics;
+pub mod error;
+pub mod linalg;
+pub mod model;
+pub mod simulate;
+pub mod sweep;
+
+pub use config::{AnsatzChoice, EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
+pub use dynamics::{Fault, RomSystem};
+pub use error::RomError;
+pub use model::{Configuration, RomModel, RomPhysics, Velocity};
+pub use simulate::{simulate_rom, simulate_with, Divergence, RomRun, RomSample, StopReason};

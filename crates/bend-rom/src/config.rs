@@ -1,0 +1,339 @@
+//! Run configuration of the reduced-order model: plain serde data in SI units, validated once.
+//!
+//! [`RomConfig::paper_bend_propagation`] and [`RomConfig::paper_unfolding`] are the paper's two
+//! scenarios (Section IV, Table I with the damping read literally).
+
+use crate::error::RomError;
+use drag_muscle::StiffeningWave;
+use rod_core::ansatz::{AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian};
+use rod_core::error::{finite, non_negative, positive};
+use rod_core::integrate::{Dopri5, Dopri5Options, Rk4};
+use rod_core::params::{DampingParams, DragParams, MuscleParams, RodParams};
+use rod_core::RodError;
+use serde::{Deserialize, Serialize};
+
+/// Which curvature family the model runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AnsatzChoice {
+    /// The paper's phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2), q = (mu [m], eps [1/m]).
+    Lorentzian {
+        /// Gain k [-] (paper: 1.2; 1.65 for the experiment).
+        k: f64,
+    },
+    /// kappa(s) = q0 + q1 s, q = (kappa0 [1/m], kappa1 [1/m^2]).
+    Affine,
+    /// kappa(s) = q0, q = (kappa0 [1/m]).
+    Constant,
+}
+
+impl AnsatzChoice {
+    /// Number of generalised coordinates N.
+    pub fn dim(&self) -> usize {
+        match self {
+            AnsatzChoice::Lorentzian { .. } | AnsatzChoice::Affine => 2,
+            AnsatzChoice::Constant => 1,
+        }
+    }
+
+    /// Parameter names, e.g. `["mu", "eps"]`.
+    pub fn names(&self) -> Vec<&'static str> {
+        match self {
+            AnsatzChoice::Lorentzian { k } => Lorentzian { k: *k }.names().to_vec(),
+            AnsatzChoice::Affine => AffineCurvature.names().to_vec(),
+            AnsatzChoice::Constant => ConstantCurvature.names().to_vec(),
+        }
+    }
+}
+
+/// Composite Gauss-Legendre rule on [0, L0]: `panels` equal panels of `order` nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadratureConfig {
+    /// Number of equal panels (>= 1).
+    pub panels: usize,
+    /// Gauss-Legendre nodes per panel (>= 1).
+    pub order: usize,
+}
+
+impl Default for QuadratureConfig {
+    /// 16 panels x 10 nodes (160 nodes): the quadrature study (docs) finds it reproduces the
+    /// 64 x 10 rule to ~1e-10 on the paper's bend-propagation run.
+    fn default() -> Self {
+        Self {
+            panels: 16,
+            order: 10,
+        }
+    }
+}
+
+/// The time integrator of a ROM run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum IntegratorConfig {
+    /// Adaptive Dormand-Prince 5(4) with dense output; the det M event is located on the
+    /// interpolant.
+    Dopri5 {
+        /// Relative tolerance (default 1e-8).
+        rtol: f64,
+        /// Absolute tolerance (default 1e-10; the energy accumulators are scaled to O(1)).
+        atol: f64,
+        /// Step-size floor [s] (default 1e-12): a smaller step stops the run as diverged.
+        h_min: f64,
+        /// Maximum number of accepted + rejected steps (default 10^7).
+        max_steps: usize,
+    },
+    /// Classical fixed-step RK4 (Table I: dt = 1e-3 s).
+    Rk4 {
+        /// Step [s].
+        dt: f64,
+    },
+}
+
+impl Default for IntegratorConfig {
+    fn default() -> Self {
+        Self::dopri5(1e-8, 1e-10)
+    }
+}
+
+impl IntegratorConfig {
+    /// Dopri5 with the given tolerances and the default floor and step budget.
+    pub fn dopri5(rtol: f64, atol: f64) -> Self {
+        IntegratorConfig::Dopri5 {
+            rtol,
+            atol,
+            h_min: 1e-12,
+            max_steps: 10_000_000,
+        }
+    }
+
+    /// RK4 at Table I's dt = 1e-3 s.
+    pub fn rk4_paper() -> Self {
+        IntegratorConfig::Rk4 { dt: 1e-3 }
+    }
+
+    /// Stepper id (`dopri5` or `rk4`, interface.md).
+    pub fn id(&self) -> &'static str {
+        match self {
+            IntegratorConfig::Dopri5 { .. } => "dopri5",
+            IntegratorConfig::Rk4 { .. } => "rk4",
+        }
+    }
+
+    /// Positive finite tolerances, floor and step.
+    pub fn validate(&self) -> Result<(), RodError> {
+        match self {
+            IntegratorConfig::Dopri5 {
+                rtol,
+                atol,
+                h_min,
+                max_steps,
+            } => {
+                positive("rtol", *rtol)?;
+                positive("atol", *atol)?;
+                positive("h_min", *h_min)?;
+                if *max_steps == 0 {
+                    return Err(RodError::BadCount {
+                        field: "max_steps",
+                        value: 0,
+                        reason: "at least one step",
+                    });
+                }
+            }
+            IntegratorConfig::Rk4 { dt } => {
+                positive("dt", *dt)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The rod-core Dopri5 stepper for a run of length `span` [s] (h_max = span).
+    pub fn dopri5_stepper(rtol: f64, atol: f64, h_min: f64, max_steps: usize, span: f64) -> Dopri5 {
+        Dopri5 {
+            opts: Dopri5Options {
+                rtol,
+                atol,
+                h_init: None,
+                h_min,
+                h_max: span.max(h_min),
+                max_steps,
+            },
+        }
+    }
+
+    /// The rod-core RK4 stepper.
+    pub fn rk4_stepper(dt: f64) -> Rk4 {
+        Rk4 { dt }
+    }
+}
+
+/// Form of the equations of motion integrated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EquationForm {
+    /// y = (q, qdot): M(q) qddot = -h(q, qdot) - dV/dq - dD/dqdot (default, cheapest).
+    #[default]
+    EulerLagrange,
+    /// y = (q, p), p = M(q) qdot: the paper's eq. (rom).
+    Hamiltonian,
+}
+
+/// Everything a ROM run needs (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RomConfig {
+    /// Curvature family.
+    pub ansatz: AnsatzChoice,
+    /// Rod geometry and material (Table I).
+    pub rod: RodParams,
+    /// Fluid drag (Table I).
+    pub drag: DragParams,
+    /// Linear damping profiles (Table I read literally by default).
+    pub damping: DampingParams,
+    /// Muscle rigidity factors (only zeta2 acts on the inextensible ROM).
+    pub muscle: MuscleParams,
+    /// Base orientation theta0 [rad].
+    pub theta0: f64,
+    /// Muscle activation; `None` (absent in TOML) is no activation.
+    #[serde(default)]
+    pub activation: Option<StiffeningWave>,
+    /// Initial coordinates q(0) (N entries, units of the ansatz).
+    pub q0: Vec<f64>,
+    /// Initial rates qdot(0) (N entries; 0 if absent).
+    #[serde(default)]
+    pub qdot0: Vec<f64>,
+    /// Quadrature on [0, L0].
+    #[serde(default)]
+    pub quadrature: QuadratureConfig,
+    /// Stop threshold on det M(q) (paper: 1e-16).
+    #[serde(default = "default_det_threshold")]
+    pub det_threshold: f64,
+    /// Time integrator.
+    #[serde(default)]
+    pub integrator: IntegratorConfig,
+    /// Equation form integrated.
+    #[serde(default)]
+    pub form: EquationForm,
+    /// End time [s].
+    pub t_end: f64,
+    /// Output sampling interval [s] (default 1e-3).
+    #[serde(default = "default_output_interval")]
+    pub output_interval: f64,
+}
+
+fn default_det_threshold() -> f64 {
+    1e-16
+}
+
+fn default_output_interval() -> f64 {
+    1e-3
+}
+
+impl RomConfig {
+    /// The paper's passive unfolding (Section IV-A): k = 1.2, mu(0) = 0.2 L0, eps(0) = 20/L0,
+    /// theta0 = pi/6, no activation, Table I drag and damping (literal), t_end = 5 s.
+    pub fn paper_unfolding() -> Self {
+        let rod = RodParams::paper();
+        Self {
+            ansatz: AnsatzChoice::Lorentzian { k: 1.2 },
+            rod,
+            drag: DragParams::paper(),
+            damping: DampingParams::table_i_literal(),
+            muscle: MuscleParams::paper(),
+            theta0: std::f64::consts::FRAC_PI_6,
+            activation: None,
+            q0: vec![0.2 * rod.length, 20.0 / rod.length],
+            qdot0: vec![0.0, 0.0],
+            quadrature: QuadratureConfig::default(),
+            det_threshold: default_det_threshold(),
+            integrator: IntegratorConfig::default(),
+            form: EquationForm::EulerLagrange,
+            t_end: 5.0,
+            output_interval: default_output_interval(),
+        }
+    }
+
+    /// The paper's bend propagation (Section IV-A): as [`RomConfig::paper_unfolding`] with the
+    /// stiffening wave alpha = (0.2 + 0.8 t) L0, beta = 0.5, a = 200 1/m, t_end = 1.25 s.
+    pub fn paper_bend_propagation() -> Self {
+        let mut c = Self::paper_unfolding();
+        c.activation = Some(StiffeningWave::paper_bend_propagation(c.rod.length));
+        c.t_end = 1.25;
+        c
+    }
+
+    /// Number of generalised coordinates of the chosen ansatz.
+    pub fn dim(&self) -> usize {
+        self.ansatz.dim()
+    }
+
+    /// Validates every field: parameters, ansatz gain, vector lengths (an empty `qdot0` means
+    /// zeros), the initial state in the ansatz's domain, quadrature counts, threshold >= 0,
+    /// integrator settings, t_end >= 0, output interval > 0.
+    pub fn validate(&self) -> Result<(), RomError> {
+        self.rod.validate()?;
+        self.drag.validate()?;
+        self.damping.validate()?;
+        self.muscle.validate()?;
+        finite("theta0", self.theta0)?;
+        if let Some(w) = &self.activation {
+            w.validate()?;
+        }
+        let n = self.dim();
+        if self.q0.len() != n {
+            return Err(RomError::Dimension {
+                field: "q0",
+                expected: n,
+                got: self.q0.len(),
+            });
+        }
+        if !self.qdot0.is_empty() && self.qdot0.len() != n {
+            return Err(RomError::Dimension {
+                field: "qdot0",
+                expected: n,
+                got: self.qdot0.len(),
+            });
+        }
+        for v in &self.qdot0 {
+            finite("qdot0", *v)?;
+        }
+        match self.ansatz {
+            AnsatzChoice::Lorentzian { k } => {
+                let a = Lorentzian::new(k)?;
+                a.check(&[self.q0[0], self.q0[1]])?;
+            }
+            AnsatzChoice::Affine => AffineCurvature.check(&[self.q0[0], self.q0[1]])?,
+            AnsatzChoice::Constant => ConstantCurvature.check(&[self.q0[0]])?,
+        }
+        if self.quadrature.panels == 0 {
+            return Err(RodError::BadCount {
+                field: "quadrature.panels",
+                value: 0,
+                reason: "at least one panel",
+            }
+            .into());
+        }
+        if self.quadrature.order == 0 {
+            return Err(RodError::BadCount {
+                field: "quadrature.order",
+                value: 0,
+                reason: "at least one node per panel",
+            }
+            .into());
+        }
+        non_negative("det_threshold", self.det_threshold)?;
+        self.integrator.validate()?;
+        non_negative("t_end", self.t_end)?;
+        positive("output_interval", self.output_interval)?;
+        Ok(())
+    }
+
+    /// qdot(0) as N entries (zeros when `qdot0` is empty).
+    pub fn qdot0_full(&self) -> Vec<f64> {
+        if self.qdot0.is_empty() {
+            vec![0.0; self.dim()]
+        } else {
+            self.qdot0.clone()
+        }
+    }
+}

@@ -1,0 +1,273 @@
+//! Equations of motion as a first-order [`OdeSystem`], in Euler-Lagrange or Hamiltonian form.
+//!
+//! State layout (dimension 2N + 2):
+//!
+//! - Euler-Lagrange: y = (q, qdot, W_d / E_ref, W_m / E_ref),
+//!   M(q) qddot = -h(q, qdot) - dV^e/dq - dV^r/dq - dD_l/dqdot - dD_d/dqdot, with
+//!   h = (dM/dt) qdot - dT/dq (see [`crate::model::Velocity::coriolis`]); this is the paper's
+//!   d/dt dL/dqdot - dL/dq = -dD_l/dqdot - dD_d/dqdot with L = T - V^e - V^r.
+//! - Hamiltonian (eq. rom): y = (q, p, W_d / E_ref, W_m / E_ref), p = M(q) qdot,
+//!   qdot = M^{-1} p, pdot = -dT~/dq - dV^e/dq - dD_l/dqdot - dD_d/dqdot + F(u),
+//!   F(u) = -dV^r/dq, and -dT~/dq |_p = +dT/dq |_qdot.
+//!
+//! Both append two energy accumulators, W_d' = (dD/dqdot) . qdot (dissipated power) and
+//! W_m' = dV^r/dt |_q (muscle power), scaled by 1/E_ref so that the integrator's error control
+//! sees them at O(1); then T + V^e + V^r + W_d - W_m is conserved to integrator tolerance.
+//!
+//! Event 0 is g = det M(q) - threshold (the paper's stop). A state outside the ansatz's domain
+//! ([`CurvatureAnsatz::check`], e.g. eps <= 0) or a non-finite state makes the right-hand side
+//! NaN and records a [`Fault`], which the run maps to a typed stop.
+
+use crate::config::EquationForm;
+use crate::linalg::{determinant, solve};
+use crate::model::{Configuration, RomModel, Sweep, Velocity};
+use rod_core::ansatz::CurvatureAnsatz;
+use rod_core::integrate::OdeSystem;
+
+/// Why a right-hand side could not be evaluated.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Fault {
+    /// The coordinates left the ansatz's domain (e.g. eps <= 0); the message of
+    /// [`CurvatureAnsatz::check`].
+    Domain {
+        /// Time [s].
+        t: f64,
+        /// The check's message.
+        reason: String,
+    },
+    /// The state was NaN or infinite.
+    NonFinite {
+        /// Time [s].
+        t: f64,
+    },
+    /// M(q) could not be factorised (numerically singular).
+    SingularSolve {
+        /// Time [s].
+        t: f64,
+    },
+}
+
+/// The ROM as an [`OdeSystem`] (see the module docs for the state layout).
+#[derive(Debug, Clone)]
+pub struct RomSystem<A: CurvatureAnsatz<N>, const N: usize> {
+    model: RomModel<A, N>,
+    form: EquationForm,
+    energy_scale: f64,
+    fault: Option<Fault>,
+    det_cache: Option<([f64; N], f64)>,
+    rhs_evals: usize,
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
+    /// Dimension of the state, 2N + 2.
+    pub const DIM: usize = 2 * N + 2;
+
+    /// The system of `model` in `form`, with energy reference `energy_scale` [J] (> 0; the
+    /// accumulators are integrated as W / energy_scale; non-positive values are replaced by 1).
+    pub fn new(model: RomModel<A, N>, form: EquationForm, energy_scale: f64) -> Self {
+        let energy_scale = if energy_scale.is_finite() && energy_scale > 0.0 {
+            energy_scale
+        } else {
+            1.0
+        };
+        Self {
+            model,
+            form,
+            energy_scale,
+            fault: None,
+            det_cache: None,
+            rhs_evals: 0,
+        }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &RomModel<A, N> {
+        &self.model
+    }
+
+    /// The model, mutably (for evaluations outside an integration).
+    pub fn model_mut(&mut self) -> &mut RomModel<A, N> {
+        &mut self.model
+    }
+
+    /// The equation form.
+    pub fn form(&self) -> EquationForm {
+        self.form
+    }
+
+    /// The energy reference E_ref [J].
+    pub fn energy_scale(&self) -> f64 {
+        self.energy_scale
+    }
+
+    /// The first fault recorded since the last [`RomSystem::clear_fault`].
+    pub fn fault(&self) -> Option<&Fault> {
+        self.fault.as_ref()
+    }
+
+    /// Forgets the recorded fault.
+    pub fn clear_fault(&mut self) {
+        self.fault = None;
+    }
+
+    /// Right-hand sides evaluated so far.
+    pub fn rhs_evals(&self) -> usize {
+        self.rhs_evals
+    }
+
+    /// The initial state y0 for (q0, qdot0), accumulators 0 (p0 = M(q0) qdot0 in Hamiltonian
+    /// form).
+    pub fn initial_state(&mut self, q0: &[f64; N], qd0: &[f64; N]) -> Vec<f64> {
+        let mut y = vec![0.0; Self::DIM];
+        y[..N].copy_from_slice(q0);
+        match self.form {
+            EquationForm::EulerLagrange => y[N..2 * N].copy_from_slice(qd0),
+            EquationForm::Hamiltonian => {
+                let m = self.model.mass_matrix(q0);
+                for i in 0..N {
+                    y[N + i] = (0..N).map(|j| m[(i, j)] * qd0[j]).sum();
+                }
+            }
+        }
+        y
+    }
+
+    /// Splits a state into (q, qdot), solving M qdot = p in Hamiltonian form (None if M is
+    /// singular there), after a configuration pass at (t, q) whose result is returned too.
+    pub fn decode(&mut self, t: f64, y: &[f64]) -> Option<([f64; N], [f64; N], Configuration<N>)> {
+        let mut q = [0.0; N];
+        q.copy_from_slice(&y[..N]);
+        let mut v = [0.0; N];
+        v.copy_from_slice(&y[N..2 * N]);
+        let cfg = self.model.configuration_pass(t, &q);
+        let qd = match self.form {
+            EquationForm::EulerLagrange => v,
+            EquationForm::Hamiltonian => solve(&cfg.mass, &v)?,
+        };
+        Some((q, qd, cfg))
+    }
+
+    /// Configuration and velocity terms at state y (for outputs and tests): (q, qdot, config,
+    /// velocity). None if M is singular in Hamiltonian form.
+    pub fn terms(
+        &mut self,
+        t: f64,
+        y: &[f64],
+    ) -> Option<([f64; N], [f64; N], Configuration<N>, Velocity<N>)> {
+        let (q, qd, cfg) = self.decode(t, y)?;
+        let vel = self.model.velocity_sweep(&qd, Sweep::Lagrange);
+        Some((q, qd, cfg, vel))
+    }
+
+    /// Dissipated energy and muscle work [J] stored in state y.
+    pub fn accumulators(&self, y: &[f64]) -> (f64, f64) {
+        (
+            y[2 * N] * self.energy_scale,
+            y[2 * N + 1] * self.energy_scale,
+        )
+    }
+
+    fn fail(&mut self, f: Fault, dy: &mut [f64]) {
+        if self.fault.is_none() {
+            self.fault = Some(f);
+        }
+        dy.iter_mut().for_each(|d| *d = f64::NAN);
+    }
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> OdeSystem for RomSystem<A, N> {
+    fn dim(&self) -> usize {
+        Self::DIM
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.rhs_evals += 1;
+        if !y.iter().all(|v| v.is_finite()) {
+            self.fail(Fault::NonFinite { t }, dy);
+            return;
+        }
+        let mut q = [0.0; N];
+        q.copy_from_slice(&y[..N]);
+        if let Err(e) = self.model.ansatz().check(&q) {
+            self.fail(
+                Fault::Domain {
+                    t,
+                    reason: e.to_string(),
+                },
+                dy,
+            );
+            return;
+        }
+        let mut v = [0.0; N];
+        v.copy_from_slice(&y[N..2 * N]);
+        let cfg = self.model.configuration_pass(t, &q);
+        self.det_cache = Some((q, determinant(&cfg.mass)));
+        let mut rhs = [0.0; N];
+        let (qd, acc, vel) = match self.form {
+            EquationForm::EulerLagrange => {
+                let vel = self.model.velocity_sweep(&v, Sweep::Lagrange);
+                for i in 0..N {
+                    rhs[i] = -(vel.coriolis[i]
+                        + cfg.grad_elastic[i]
+                        + cfg.grad_muscle[i]
+                        + vel.drag_force[i]
+                        + vel.damping_force[i]);
+                }
+                match solve(&cfg.mass, &rhs) {
+                    Some(qdd) => (v, qdd, vel),
+                    None => {
+                        self.fail(Fault::SingularSolve { t }, dy);
+                        return;
+                    }
+                }
+            }
+            EquationForm::Hamiltonian => {
+                let qd = match solve(&cfg.mass, &v) {
+                    Some(x) => x,
+                    None => {
+                        self.fail(Fault::SingularSolve { t }, dy);
+                        return;
+                    }
+                };
+                let vel = self.model.velocity_sweep(&qd, Sweep::Hamilton);
+                for i in 0..N {
+                    rhs[i] = vel.dt_dq[i]
+                        - cfg.grad_elastic[i]
+                        - cfg.grad_muscle[i]
+                        - vel.drag_force[i]
+                        - vel.damping_force[i];
+                }
+                (qd, rhs, vel)
+            }
+        };
+        dy[..N].copy_from_slice(&qd);
+        dy[N..2 * N].copy_from_slice(&acc);
+        let inv = 1.0 / self.energy_scale;
+        dy[2 * N] = vel.dissipated_power * inv;
+        dy[2 * N + 1] = cfg.muscle_power * inv;
+    }
+
+    fn n_events(&self) -> usize {
+        1
+    }
+
+    fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        let mut q = [0.0; N];
+        q.copy_from_slice(&y[..N]);
+        if !q.iter().all(|v| v.is_finite()) {
+            // Not a mass-matrix event: the non-finite stop reports it.
+            g[0] = 1.0;
+            return;
+        }
+        let det = match &self.det_cache {
+            Some((qc, d)) if qc.iter().zip(&q).all(|(a, b)| a.to_bits() == b.to_bits()) => *d,
+            _ => self.model.det_mass(&q),
+        };
+        g[0] = if det.is_finite() {
+            det - self.model.det_threshold()
+        } else {
+            1.0
+        };
+    }
+}

@@ -1,0 +1,704 @@
+//! The reduced-order model over a curvature ansatz (paper Section III and Appendix A).
+//!
+//! With q in R^N the ansatz coordinates, the rod is inextensible and unshearable and
+//!
+//! - theta(s) = theta0 + Theta(s; q), Theta = int_0^s phi (eq. pos-orien),
+//! - P(s; q) = int_0^s (cos theta, sin theta), P_qi = int_0^s (-sin theta, cos theta) Theta_qi
+//!   (Appendix "Rod model"),
+//! - P_t = P_q qdot, Theta_t = Theta_q qdot.
+//!
+//! Every integral over [0, L0] is a composite Gauss-Legendre sum over the nodes s_j with weights
+//! w_j; the cumulative integrals (P_q and the velocity-dependent ones) use the in-panel
+//! integration matrix of [`rod_core::quadrature::CompositeGauss`], so the discrete P_q is the
+//! exact q-derivative of the discrete P and every energy identity holds to round-off.
+//!
+//! One right-hand side is two sweeps over the nodes:
+//! [`RomModel::configuration_pass`] (ansatz jets, one sin/cos per node, activation, P_q by one
+//! fused cumulative sum, M, V^e, V^r, dV/dq, dV^r/dt) and a velocity sweep without
+//! transcendental calls (the Coriolis / centrifugal terms, drag, damping), see
+//! [`RomModel::velocity_pass`].
+
+use crate::config::RomConfig;
+use crate::error::RomError;
+use drag_muscle::{LinearDamping, QuadraticDrag, StiffeningWave};
+use nalgebra::SMatrix;
+use rod_core::ansatz::CurvatureAnsatz;
+use rod_core::params::RodParams;
+use rod_core::quadrature::CompositeGauss;
+
+/// Per-node cache of the configuration sweep.
+#[derive(Debug, Clone, Copy)]
+struct Node<const N: usize> {
+    /// Theta_q.
+    th_q: [f64; N],
+    /// Theta_qq.
+    th_qq: [[f64; N]; N],
+    /// phi.
+    phi: f64,
+    /// phi_q.
+    phi_q: [f64; N],
+    /// cos theta, sin theta.
+    c: f64,
+    s: f64,
+    /// P_q (lab components).
+    p_q: [[f64; 2]; N],
+}
+
+impl<const N: usize> Node<N> {
+    const ZERO: Self = Self {
+        th_q: [0.0; N],
+        th_qq: [[0.0; N]; N],
+        phi: 0.0,
+        phi_q: [0.0; N],
+        c: 1.0,
+        s: 0.0,
+        p_q: [[0.0; 2]; N],
+    };
+}
+
+/// Result of the configuration sweep at (t, q).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Configuration<const N: usize> {
+    /// Mass matrix M(q) = int rho A P_qi . P_qj + rho I Theta_qi Theta_qj ds (eq. mass-2).
+    pub mass: SMatrix<f64, N, N>,
+    /// Elastic energy V^e = 1/2 int EI phi^2 ds [J].
+    pub elastic: f64,
+    /// Rigidity energy V^r = 1/2 int zeta2 EI phi^2 u ds [J] (eq.
+    /// muscle_rigidity_energy_reduced).
+    pub muscle: f64,
+    /// dV^e/dq = int EI phi phi_q ds.
+    pub grad_elastic: [f64; N],
+    /// dV^r/dq = int zeta2 EI u phi phi_q ds (so F(u) = -dV^r/dq).
+    pub grad_muscle: [f64; N],
+    /// Muscle power dV^r/dt at fixed q = 1/2 int zeta2 EI phi^2 du/dt ds [W].
+    pub muscle_power: f64,
+    /// Tip position P(L0) = int_0^L0 (cos theta, sin theta) ds [m] (base at the origin).
+    pub tip: [f64; 2],
+}
+
+/// Velocity-dependent terms at (q, qdot), after a configuration sweep at q.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Velocity<const N: usize> {
+    /// Kinetic energy T = 1/2 int rho A |P_t|^2 + rho I Theta_t^2 ds = 1/2 qdot^T M qdot [J].
+    pub kinetic: f64,
+    /// Coriolis / centrifugal vector h = (dM/dt) qdot - dT/dq
+    /// = int rho A P_qi . (P_qq[qdot, qdot]) + rho I Theta_qi Theta_qq[qdot, qdot] ds.
+    pub coriolis: [f64; N],
+    /// dT/dq at fixed qdot = int rho A P_t . d(P_t)/dq + rho I Theta_t d(Theta_t)/dq ds
+    /// (only filled by the Hamiltonian sweep; equals +1/2 qdot^T (dM/dq) qdot).
+    pub dt_dq: [f64; N],
+    /// Drag force dD_d/dqdot = int P_q^T Q (c1 |v1| v1, c2 |v2| v2) ds (Appendix).
+    pub drag_force: [f64; N],
+    /// Damping force dD_l/dqdot = int c3 P_q^T P_t + c4 Theta_q Theta_t ds (Appendix).
+    pub damping_force: [f64; N],
+    /// Drag Rayleigh function D_d = int 1/3 (c1 |v1|^3 + c2 |v2|^3) ds [W].
+    pub drag_rayleigh: f64,
+    /// Damping Rayleigh function D_l = int 1/2 c3 |P_t|^2 + 1/2 c4 Theta_t^2 ds [W].
+    pub damping_rayleigh: f64,
+    /// Dissipated power (dD_d/dqdot + dD_l/dqdot) . qdot = 3 D_d + 2 D_l [W].
+    pub dissipated_power: f64,
+}
+
+/// Which velocity sweep to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Sweep {
+    /// Euler-Lagrange: h (2 cumulative channels).
+    Lagrange,
+    /// Hamiltonian: dT/dq (2N cumulative channels).
+    Hamilton,
+}
+
+/// Physical parameters a [`RomModel`] is built from (the physics part of a [`RomConfig`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RomPhysics {
+    /// Rod geometry and material.
+    pub rod: RodParams,
+    /// Drag law.
+    pub drag: QuadraticDrag,
+    /// Damping law.
+    pub damping: LinearDamping,
+    /// zeta2 [-].
+    pub zeta2: f64,
+    /// Base angle theta0 [rad].
+    pub theta0: f64,
+    /// Activation (None: u = 0).
+    pub activation: Option<StiffeningWave>,
+    /// det M threshold.
+    pub det_threshold: f64,
+}
+
+impl RomPhysics {
+    /// From a validated configuration.
+    pub fn from_config(c: &RomConfig) -> Result<Self, RomError> {
+        c.validate()?;
+        Ok(Self {
+            rod: c.rod,
+            drag: QuadraticDrag::new(&c.drag)?,
+            damping: LinearDamping::new(&c.damping)?,
+            zeta2: c.muscle.zeta2,
+            theta0: c.theta0,
+            activation: c.activation.clone(),
+            det_threshold: c.det_threshold,
+        })
+    }
+}
+
+/// The reduced-order model over the curvature ansatz `A` with N coordinates.
+///
+/// Holds the quadrature, the per-node coefficient profiles (rho A, rho I, EI, c1..c4) and the
+/// scratch buffers of one evaluation, so no evaluation allocates.
+#[derive(Debug, Clone)]
+pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
+    ansatz: A,
+    phys: RomPhysics,
+    quad: CompositeGauss,
+    w: Vec<f64>,
+    rho_a: Vec<f64>,
+    rho_i: Vec<f64>,
+    ei: Vec<f64>,
+    c1: Vec<f64>,
+    c2: Vec<f64>,
+    c3: Vec<f64>,
+    c4: Vec<f64>,
+    /// exp(a s_j), a the activation steepness.
+    exp_as: Vec<f64>,
+    nodes: Vec<Node<N>>,
+    chan: Vec<f64>,
+    cum: Vec<f64>,
+    base: Vec<f64>,
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
+    /// A model of `ansatz` with the physics and quadrature of `config` (its `ansatz`, `q0`,
+    /// integrator and times are not used here). Errors: invalid configuration.
+    pub fn new(ansatz: A, config: &RomConfig) -> Result<Self, RomError> {
+        let phys = RomPhysics::from_config(config)?;
+        Self::with_physics(
+            ansatz,
+            phys,
+            config.quadrature.panels,
+            config.quadrature.order,
+        )
+    }
+
+    /// A model from physics and a quadrature of `panels` x `order` Gauss nodes on [0, L0].
+    pub fn with_physics(
+        ansatz: A,
+        phys: RomPhysics,
+        panels: usize,
+        order: usize,
+    ) -> Result<Self, RomError> {
+        let rod = phys.rod;
+        let quad = CompositeGauss::new(0.0, rod.length, panels, order)?;
+        let n = quad.len();
+        let s = quad.nodes().to_vec();
+        let w = quad.weights().to_vec();
+        let steep = phys.activation.as_ref().map_or(0.0, |a| a.steepness);
+        let mut m = Self {
+            ansatz,
+            quad,
+            w,
+            rho_a: s.iter().map(|&x| rod.rho_a(x)).collect(),
+            rho_i: s.iter().map(|&x| rod.rho_i(x)).collect(),
+            ei: s.iter().map(|&x| rod.ei(x)).collect(),
+            c1: Vec::with_capacity(n),
+            c2: Vec::with_capacity(n),
+            c3: Vec::with_capacity(n),
+            c4: Vec::with_capacity(n),
+            exp_as: s.iter().map(|&x| (steep * x).exp()).collect(),
+            nodes: vec![Node::ZERO; n],
+            chan: vec![0.0; n * 2 * N.max(1)],
+            cum: vec![0.0; n * 2 * N.max(1)],
+            base: vec![0.0; 2 * N.max(1)],
+            phys,
+        };
+        for &x in &s {
+            let [c1, c2] = m.phys.drag.coefficients(rod.radius(x));
+            let [c3, c4] = m.phys.damping.coefficients(&rod, x);
+            m.c1.push(c1);
+            m.c2.push(c2);
+            m.c3.push(c3);
+            m.c4.push(c4);
+        }
+        Ok(m)
+    }
+
+    /// The ansatz.
+    pub fn ansatz(&self) -> &A {
+        &self.ansatz
+    }
+
+    /// The physical parameters.
+    pub fn physics(&self) -> &RomPhysics {
+        &self.phys
+    }
+
+    /// The quadrature rule on [0, L0].
+    pub fn quadrature(&self) -> &CompositeGauss {
+        &self.quad
+    }
+
+    /// Number of quadrature nodes.
+    pub fn n_nodes(&self) -> usize {
+        self.w.len()
+    }
+
+    /// The det M stop threshold.
+    pub fn det_threshold(&self) -> f64 {
+        self.phys.det_threshold
+    }
+
+    /// Activation u(s_j, t) and du/dt at every node is computed from
+    /// u = beta / (1 + exp(a s) exp(-a alpha)) with exp(a s_j) cached: returns
+    /// (beta, dbeta/dt, exp(-a alpha), a dalpha/dt).
+    #[inline]
+    fn wave_state(&self, t: f64) -> Option<(f64, f64, f64, f64)> {
+        let w = self.phys.activation.as_ref()?;
+        let alpha = w.alpha.eval(t);
+        let braw = w.beta.eval(t);
+        let beta = braw.clamp(0.0, 1.0);
+        let dbeta = if (0.0..=1.0).contains(&braw) {
+            w.beta.rate(t)
+        } else {
+            0.0
+        };
+        Some((
+            beta,
+            dbeta,
+            (-w.steepness * alpha).exp(),
+            w.steepness * w.alpha.rate(t),
+        ))
+    }
+
+    /// Activation u(s, t) [-] as the model evaluates it at node `j`.
+    #[inline]
+    fn activation_at(ws: Option<(f64, f64, f64, f64)>, exp_as: f64) -> (f64, f64) {
+        match ws {
+            None => (0.0, 0.0),
+            Some((beta, dbeta, ema, adot)) => {
+                let e = exp_as * ema;
+                // f = 1/(1 + e); e = inf gives f = 0, e = 0 gives f = 1 (no NaN).
+                let f = if e.is_finite() { 1.0 / (1.0 + e) } else { 0.0 };
+                (beta * f, dbeta * f + beta * adot * f * (1.0 - f))
+            }
+        }
+    }
+
+    /// Activation u and du/dt at every quadrature node at time t (for tests and outputs).
+    pub fn activation_profile(&self, t: f64) -> Vec<(f64, f64, f64)> {
+        let ws = self.wave_state(t);
+        self.quad
+            .nodes()
+            .iter()
+            .zip(&self.exp_as)
+            .map(|(&s, &e)| {
+                let (u, ut) = Self::activation_at(ws, e);
+                (s, u, ut)
+            })
+            .collect()
+    }
+
+    /// Fused cumulative integral of `nch` interleaved channels (layout [node][channel]).
+    fn cumulate(&mut self, nch: usize) {
+        let order = self.quad.order();
+        let panels = self.quad.panels();
+        let cmat = self.quad.cumulative_matrix();
+        let (a, b) = self.quad.interval();
+        let h2 = 0.5 * (b - a) / panels as f64;
+        let base = &mut self.base;
+        base.iter_mut().for_each(|b| *b = 0.0);
+        for p in 0..panels {
+            let off = p * order;
+            for j in 0..order {
+                let row = &cmat[j * order..(j + 1) * order];
+                let o = &mut self.cum[(off + j) * nch..(off + j + 1) * nch];
+                o.copy_from_slice(&base[..nch]);
+                for (i, r) in row.iter().enumerate() {
+                    let hr = h2 * r;
+                    let v = &self.chan[(off + i) * nch..(off + i + 1) * nch];
+                    for c in 0..nch {
+                        o[c] += hr * v[c];
+                    }
+                }
+            }
+            for i in 0..order {
+                let wi = self.w[off + i];
+                let v = &self.chan[(off + i) * nch..(off + i + 1) * nch];
+                for c in 0..nch {
+                    base[c] += wi * v[c];
+                }
+            }
+        }
+    }
+
+    /// Configuration sweep at (t, q): ansatz jets, frames, activation, P_q (cached per node) and
+    /// the configuration-only integrals. Must precede [`RomModel::velocity_pass`].
+    pub fn configuration_pass(&mut self, t: f64, q: &[f64; N]) -> Configuration<N> {
+        let n = self.w.len();
+        let ws = self.wave_state(t);
+        let theta0 = self.phys.theta0;
+        let zeta2 = self.phys.zeta2;
+        let nch = 2 * N;
+        let mut elastic = 0.0;
+        let mut muscle = 0.0;
+        let mut muscle_power = 0.0;
+        let mut grad_elastic = [0.0; N];
+        let mut grad_muscle = [0.0; N];
+        let mut tip = [0.0; 2];
+        for j in 0..n {
+            let s = self.quad.nodes()[j];
+            let th = self.ansatz.angle_jet(s, q);
+            let (phi, phi_q) = self.ansatz.value_grad(s, q);
+            let (sn, cs) = (theta0 + th.value).sin_cos();
+            let node = &mut self.nodes[j];
+            node.th_q = th.grad;
+            node.th_qq = th.hess;
+            node.phi = phi;
+            node.phi_q = phi_q;
+            node.c = cs;
+            node.s = sn;
+            let ch = &mut self.chan[j * nch..(j + 1) * nch];
+            for i in 0..N {
+                ch[2 * i] = -sn * th.grad[i];
+                ch[2 * i + 1] = cs * th.grad[i];
+            }
+            let (u, ut) = Self::activation_at(ws, self.exp_as[j]);
+            let w = self.w[j];
+            let wei = w * self.ei[j];
+            let e2 = 0.5 * wei * phi * phi;
+            elastic += e2;
+            muscle += zeta2 * u * e2;
+            muscle_power += zeta2 * ut * e2;
+            for i in 0..N {
+                let g = wei * phi * phi_q[i];
+                grad_elastic[i] += g;
+                grad_muscle[i] += zeta2 * u * g;
+            }
+            tip[0] += w * cs;
+            tip[1] += w * sn;
+        }
+        self.cumulate(nch);
+        let mut mass = SMatrix::<f64, N, N>::zeros();
+        for j in 0..n {
+            let node = &mut self.nodes[j];
+            let c = &self.cum[j * nch..(j + 1) * nch];
+            for i in 0..N {
+                node.p_q[i] = [c[2 * i], c[2 * i + 1]];
+            }
+            let wa = self.w[j] * self.rho_a[j];
+            let wi = self.w[j] * self.rho_i[j];
+            for a in 0..N {
+                for b in a..N {
+                    let v = wa
+                        * (node.p_q[a][0] * node.p_q[b][0] + node.p_q[a][1] * node.p_q[b][1])
+                        + wi * node.th_q[a] * node.th_q[b];
+                    mass[(a, b)] += v;
+                }
+            }
+        }
+        for a in 0..N {
+            for b in 0..a {
+                mass[(a, b)] = mass[(b, a)];
+            }
+        }
+        Configuration {
+            mass,
+            elastic,
+            muscle,
+            grad_elastic,
+            grad_muscle,
+            muscle_power,
+            tip,
+        }
+    }
+
+    /// Velocity sweep at qdot, using the node cache of the last
+    /// [`RomModel::configuration_pass`]. The Lagrange sweep fills `coriolis`
+    /// (h = int rho A P_q^T A + rho I Theta_q Theta_qq[qdot, qdot], with
+    /// A(s) = P_qq[qdot, qdot] = int_0^s Q (-Theta_t^2, Theta_qq[qdot, qdot]) by one 2-channel
+    /// cumulative sum); the Hamilton sweep fills `dt_dq` (2N channels
+    /// d(P_t)/dq_k = int_0^s Q (-Theta_qk Theta_t, (Theta_qq qdot)_k)).
+    pub(crate) fn velocity_sweep(&mut self, qd: &[f64; N], sweep: Sweep) -> Velocity<N> {
+        let n = self.w.len();
+        let nch = match sweep {
+            Sweep::Lagrange => 2,
+            Sweep::Hamilton => 2 * N,
+        };
+        for j in 0..n {
+            let node = &self.nodes[j];
+            let mut th_t = 0.0;
+            for i in 0..N {
+                th_t += node.th_q[i] * qd[i];
+            }
+            let ch = &mut self.chan[j * nch..(j + 1) * nch];
+            match sweep {
+                Sweep::Lagrange => {
+                    let mut qq = 0.0;
+                    for a in 0..N {
+                        let mut r = 0.0;
+                        for b in 0..N {
+                            r += node.th_qq[a][b] * qd[b];
+                        }
+                        qq += r * qd[a];
+                    }
+                    ch[0] = -node.c * th_t * th_t - node.s * qq;
+                    ch[1] = -node.s * th_t * th_t + node.c * qq;
+                }
+                Sweep::Hamilton => {
+                    for k in 0..N {
+                        let mut g = 0.0;
+                        for b in 0..N {
+                            g += node.th_qq[k][b] * qd[b];
+                        }
+                        let x = node.th_q[k] * th_t;
+                        ch[2 * k] = -node.c * x - node.s * g;
+                        ch[2 * k + 1] = -node.s * x + node.c * g;
+                    }
+                }
+            }
+        }
+        self.cumulate(nch);
+        let mut out = Velocity {
+            kinetic: 0.0,
+            coriolis: [0.0; N],
+            dt_dq: [0.0; N],
+            drag_force: [0.0; N],
+            damping_force: [0.0; N],
+            drag_rayleigh: 0.0,
+            damping_rayleigh: 0.0,
+            dissipated_power: 0.0,
+        };
+        for j in 0..n {
+            let node = &self.nodes[j];
+            let w = self.w[j];
+            let wa = w * self.rho_a[j];
+            let wi = w * self.rho_i[j];
+            let mut th_t = 0.0;
+            let mut pt = [0.0; 2];
+            for i in 0..N {
+                th_t += node.th_q[i] * qd[i];
+                pt[0] += node.p_q[i][0] * qd[i];
+                pt[1] += node.p_q[i][1] * qd[i];
+            }
+            let c = &self.cum[j * nch..(j + 1) * nch];
+            match sweep {
+                Sweep::Lagrange => {
+                    let mut qq = 0.0;
+                    for a in 0..N {
+                        let mut r = 0.0;
+                        for b in 0..N {
+                            r += node.th_qq[a][b] * qd[b];
+                        }
+                        qq += r * qd[a];
+                    }
+                    for i in 0..N {
+                        out.coriolis[i] += wa * (node.p_q[i][0] * c[0] + node.p_q[i][1] * c[1])
+                            + wi * node.th_q[i] * qq;
+                    }
+                }
+                Sweep::Hamilton => {
+                    for k in 0..N {
+                        let mut g = 0.0;
+                        for b in 0..N {
+                            g += node.th_qq[k][b] * qd[b];
+                        }
+                        out.dt_dq[k] +=
+                            wa * (pt[0] * c[2 * k] + pt[1] * c[2 * k + 1]) + wi * th_t * g;
+                    }
+                }
+            }
+            let pt2 = pt[0] * pt[0] + pt[1] * pt[1];
+            out.kinetic += 0.5 * (wa * pt2 + wi * th_t * th_t);
+            // Material-frame velocity (v1, v2) = Q^T P_t.
+            let v1 = node.c * pt[0] + node.s * pt[1];
+            let v2 = -node.s * pt[0] + node.c * pt[1];
+            let f1 = self.c1[j] * v1.abs() * v1;
+            let f2 = self.c2[j] * v2.abs() * v2;
+            let c3 = self.c3[j];
+            let c4 = self.c4[j];
+            for i in 0..N {
+                let m1 = node.c * node.p_q[i][0] + node.s * node.p_q[i][1];
+                let m2 = -node.s * node.p_q[i][0] + node.c * node.p_q[i][1];
+                out.drag_force[i] += w * (m1 * f1 + m2 * f2);
+                out.damping_force[i] += w
+                    * (c3 * (node.p_q[i][0] * pt[0] + node.p_q[i][1] * pt[1])
+                        + c4 * node.th_q[i] * th_t);
+            }
+            // D_d density 1/3 (c1 |v1|^3 + c2 |v2|^3) = 1/3 (f1 v1 + f2 v2).
+            out.drag_rayleigh += w * (f1 * v1 + f2 * v2) / 3.0;
+            out.damping_rayleigh += 0.5 * w * (c3 * pt2 + c4 * th_t * th_t);
+        }
+        let mut p = 0.0;
+        for i in 0..N {
+            p += (out.drag_force[i] + out.damping_force[i]) * qd[i];
+        }
+        out.dissipated_power = p;
+        out
+    }
+
+    /// Velocity terms of the Euler-Lagrange form (see [`Velocity::coriolis`]) at qdot, after a
+    /// configuration pass.
+    pub fn velocity_pass(&mut self, qd: &[f64; N]) -> Velocity<N> {
+        self.velocity_sweep(qd, Sweep::Lagrange)
+    }
+
+    /// Velocity terms of the Hamiltonian form (see [`Velocity::dt_dq`]) at qdot, after a
+    /// configuration pass.
+    pub fn velocity_pass_hamiltonian(&mut self, qd: &[f64; N]) -> Velocity<N> {
+        self.velocity_sweep(qd, Sweep::Hamilton)
+    }
+
+    /// Mass matrix M(q) (eq. mass-2) [units of q: kg for m-coordinates].
+    pub fn mass_matrix(&mut self, q: &[f64; N]) -> SMatrix<f64, N, N> {
+        self.configuration_pass(0.0, q).mass
+    }
+
+    /// det M(q).
+    pub fn det_mass(&mut self, q: &[f64; N]) -> f64 {
+        crate::linalg::determinant(&self.mass_matrix(q))
+    }
+
+    /// The mass-matrix derivatives dM/dq_k, k = 0..N (Appendix "Kinetic energy"):
+    /// (dM/dq_k)_ij = int rho A (P_qi,qk . P_qj + P_qi . P_qj,qk) plus
+    /// rho I (Theta_qi,qk Theta_qj + Theta_qi Theta_qj,qk) ds, with
+    /// P_qi,qj = int_0^s Q (-Theta_qi Theta_qj, Theta_qi,qj) (Appendix "Rod model").
+    ///
+    /// Not on the hot path (it allocates): the equations of motion use the contracted forms of
+    /// [`Velocity`].
+    pub fn mass_matrix_derivative(&mut self, q: &[f64; N]) -> [SMatrix<f64, N, N>; N] {
+        let _ = self.configuration_pass(0.0, q);
+        let n = self.w.len();
+        let nch = 2 * N * N;
+        let mut chan = vec![0.0; n * nch];
+        for j in 0..n {
+            let node = &self.nodes[j];
+            for a in 0..N {
+                for b in 0..N {
+                    let x = node.th_q[a] * node.th_q[b];
+                    let y = node.th_qq[a][b];
+                    let k = 2 * (a * N + b);
+                    chan[j * nch + k] = -node.c * x - node.s * y;
+                    chan[j * nch + k + 1] = -node.s * x + node.c * y;
+                }
+            }
+        }
+        let mut cum = vec![0.0; n * nch];
+        cumulate_generic(&self.quad, &self.w, &chan, &mut cum, nch);
+        let mut out = [SMatrix::<f64, N, N>::zeros(); N];
+        for j in 0..n {
+            let node = &self.nodes[j];
+            let wa = self.w[j] * self.rho_a[j];
+            let wi = self.w[j] * self.rho_i[j];
+            let pqq = |a: usize, b: usize| {
+                let k = j * nch + 2 * (a * N + b);
+                [cum[k], cum[k + 1]]
+            };
+            for k in 0..N {
+                for a in 0..N {
+                    for b in 0..N {
+                        let pak = pqq(a, k);
+                        let pbk = pqq(b, k);
+                        let pa = node.p_q[a];
+                        let pb = node.p_q[b];
+                        out[k][(a, b)] += wa
+                            * (pak[0] * pb[0] + pak[1] * pb[1] + pa[0] * pbk[0] + pa[1] * pbk[1])
+                            + wi * (node.th_qq[a][k] * node.th_q[b]
+                                + node.th_q[a] * node.th_qq[b][k]);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Curvature phi(s; q) at every quadrature node, for outputs: (s_j, phi_j).
+    pub fn curvature_at_nodes(&self, q: &[f64; N]) -> Vec<(f64, f64)> {
+        self.quad
+            .nodes()
+            .iter()
+            .map(|&s| (s, self.ansatz.value(s, q)))
+            .collect()
+    }
+
+    /// Largest |phi(s; q)| over [0, L0] and where: the nodes and both ends are scanned, then the
+    /// best bracket is refined by golden-section search (to ~1e-10 L0). Returns (phi at the
+    /// peak [1/m] (signed), s_peak [m]).
+    pub fn peak_curvature(&self, q: &[f64; N]) -> (f64, f64) {
+        let l = self.phys.rod.length;
+        let nodes = self.quad.nodes();
+        let mut grid = Vec::with_capacity(nodes.len() + 2);
+        grid.push(0.0);
+        grid.extend_from_slice(nodes);
+        grid.push(l);
+        let f = |s: f64| self.ansatz.value(s, q).abs();
+        let mut best = 0;
+        let mut best_v = f64::NEG_INFINITY;
+        for (i, &s) in grid.iter().enumerate() {
+            let v = f(s);
+            if v > best_v {
+                best_v = v;
+                best = i;
+            }
+        }
+        let lo0 = grid[best.saturating_sub(1)];
+        let hi0 = grid[(best + 1).min(grid.len() - 1)];
+        let (mut lo, mut hi) = (lo0, hi0);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let mut x1 = hi - g * (hi - lo);
+        let mut x2 = lo + g * (hi - lo);
+        let mut f1 = f(x1);
+        let mut f2 = f(x2);
+        for _ in 0..60 {
+            if hi - lo < 1e-12 * l {
+                break;
+            }
+            if f1 < f2 {
+                lo = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = lo + g * (hi - lo);
+                f2 = f(x2);
+            } else {
+                hi = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = hi - g * (hi - lo);
+                f1 = f(x1);
+            }
+        }
+        let sm = 0.5 * (lo + hi);
+        let s_best = if f(sm) > best_v { sm } else { grid[best] };
+        (self.ansatz.value(s_best, q), s_best)
+    }
+}
+
+/// Cumulative integral of `nch` interleaved channels on `quad` (allocation-free helper for the
+/// non-hot paths).
+fn cumulate_generic(quad: &CompositeGauss, w: &[f64], chan: &[f64], cum: &mut [f64], nch: usize) {
+    let order = quad.order();
+    let panels = quad.panels();
+    let cmat = quad.cumulative_matrix();
+    let (a, b) = quad.interval();
+    let h2 = 0.5 * (b - a) / panels as f64;
+    let mut base = vec![0.0; nch];
+    for p in 0..panels {
+        let off = p * order;
+        for j in 0..order {
+            let row = &cmat[j * order..(j + 1) * order];
+            let o = &mut cum[(off + j) * nch..(off + j + 1) * nch];
+            o.copy_from_slice(&base);
+            for (i, r) in row.iter().enumerate() {
+                let v = &chan[(off + i) * nch..(off + i + 1) * nch];
+                for c in 0..nch {
+                    o[c] += h2 * r * v[c];
+                }
+            }
+        }
+        for i in 0..order {
+            let v = &chan[(off + i) * nch..(off + i + 1) * nch];
+            for c in 0..nch {
+                base[c] += w[off + i] * v[c];
+            }
+        }
+    }
+}

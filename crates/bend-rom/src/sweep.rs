@@ -1,0 +1,1 @@
+//! Control-parameter maps (in progress).
