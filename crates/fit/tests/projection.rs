@@ -352,3 +352,21 @@ fn generic_ansatz_affine() {
         "{r:?}"
     );
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(100))]
+
+    /// Bends centred just beyond the base or the tip (a monotone tail on the arm) are
+    /// recovered too, from the automatic guess.
+    #[test]
+    fn recovery_of_centre_outside_the_arm(
+        mu in prop_oneof![-0.04..-0.001f64, 0.201..0.24f64],
+        eps in 10.0..200.0f64,
+    ) {
+        let smp = lorentz_samples(100, mu, eps, 1.2);
+        let r = project(&Lorentzian { k: 1.2 }, &smp, &ProjectOptions::default(), None).unwrap();
+        prop_assert!(r.converged, "{r:?}");
+        prop_assert!((r.params[0] - mu).abs() < 1e-8 * L0, "mu {} vs {mu}", r.params[0]);
+        prop_assert!(rel(r.params[1], eps) < 1e-7, "eps {} vs {eps}", r.params[1]);
+    }
+}
