@@ -402,12 +402,15 @@ impl Figure for CurvatureFig<'_> {
     }
 }
 
+/// One trajectory of [`StatesFig`]: (label, colour, dashed, points (t, mu, eps)).
+pub type StatesRun = (String, RGBColor, bool, Vec<(f64, f64, f64)>);
+
 /// (mu, eps) over time, one or two models, with alpha(t).
 pub struct StatesFig {
     /// Title.
     pub title: String,
     /// (label, colour, dashed, points (t, mu, eps)).
-    pub runs: Vec<(String, RGBColor, bool, Vec<(f64, f64, f64)>)>,
+    pub runs: Vec<StatesRun>,
     /// alpha(t) [m] samples, if activated.
     pub alpha: Option<Vec<(f64, f64)>>,
 }
@@ -488,6 +491,8 @@ fn edges(v: &[f64]) -> Vec<f64> {
 }
 
 /// Marching-squares segments of the level `c` of `f[i][j]` on the grid (x_i, y_j).
+// A corner exactly on the level counts as a crossing once (exact comparison intended).
+#[allow(clippy::float_cmp)]
 pub fn contour_segments(
     x: &[f64],
     y: &[f64],

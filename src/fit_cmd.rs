@@ -97,6 +97,9 @@ struct Profile {
     line: usize,
 }
 
+// Exact float equality is intended: grid values and frame times are keys, compared with
+// the values they were written from.
+#[allow(clippy::float_cmp)]
 fn read_profiles(path: &Path) -> CliResult<(Table, Vec<Profile>)> {
     let tab = Table::read(path)?;
     let has_t = tab.index("t").is_some();
@@ -269,6 +272,9 @@ pub struct Frame {
 }
 
 /// Reads `t,x,y` frames (consecutive rows with equal t), validating every cell.
+// Exact float equality is intended: grid values and frame times are keys, compared with
+// the values they were written from.
+#[allow(clippy::float_cmp)]
 pub fn read_frames(path: &Path) -> CliResult<(Table, Vec<Frame>)> {
     let tab = Table::read(path)?;
     let ct = tab.require("t")?;

@@ -235,6 +235,9 @@ fn phase_csv(cells: &[Cell]) -> String {
     o
 }
 
+// Exact float equality is intended: grid values and frame times are keys, compared with
+// the values they were written from.
+#[allow(clippy::float_cmp)]
 fn write_map(
     dir: &Path,
     v0: &[f64],
@@ -395,7 +398,10 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
     Ok(0)
 }
 
-fn read_shard(dir: &Path) -> CliResult<(serde_json::Value, Vec<(Cell, usize)>, PathBuf)> {
+/// A shard read back: its summary, its cells with their line numbers, its phase.csv path.
+type Shard = (serde_json::Value, Vec<(Cell, usize)>, PathBuf);
+
+fn read_shard(dir: &Path) -> CliResult<Shard> {
     let sp = dir.join("summary.json");
     let text = std::fs::read_to_string(&sp)
         .map_err(|e| CliError::input(&sp, None, None, format!("cannot read shard summary: {e}")))?;
@@ -446,6 +452,9 @@ fn read_shard(dir: &Path) -> CliResult<(serde_json::Value, Vec<(Cell, usize)>, P
 }
 
 /// `bendprop sweep-merge DIR... --out DIR`.
+// Exact float equality is intended: grid values and frame times are keys, compared with
+// the values they were written from.
+#[allow(clippy::float_cmp)]
 pub fn merge(dirs: &[PathBuf], out: &Path, eps_bend: f64, png: bool) -> CliResult<i32> {
     figures::check_png(png)?;
     check_eps_bend(eps_bend)?;

@@ -1,12 +1,520 @@
-//! `bendprop work-precision`: integrator error against cost (issue 7; filled in by its owner).
+//! `bendprop work-precision`: integrator error against cost for every stepper that suits a
+//! model (issue 7), on rod-core's generic harness ([`rod_core::integrate::work_precision`]).
+//!
+//! Models, error measures and settings (docs/benchmarks.md has the tables and the why):
+//!
+//! - `oscillator`: q'' = -omega^2 q, omega = 2 pi rad/s (T = 1 s), (q0, p0) = (1 m, 0),
+//!   samples at t = 1..10 s; error = max over samples of the state error max(|dq|, |dp|)
+//!   against the closed form. All four steppers.
+//! - `pendulum`: theta'' = -omega0^2 sin theta, omega0 = 2 rad/s, (theta0, p0) = (1.2 rad,
+//!   0.5 rad/s), samples at the exact multiples k T of its period (T = 4 K(k)/omega0), k = 1..10,
+//!   where the exact state is the initial one; same error. All four steppers.
+//! - `rom`: the paper's bend-propagation case (RomConfig::paper_bend_propagation, 1.25 s), samples
+//!   every 0.05 s; error = max over samples of |d mu| / max|mu_ref| and |d eps| / max|eps_ref|
+//!   (each coordinate relative to its own magnitude over the run). rk4 and dopri5.
+//! - `full`: the full rod on the same case over 0.05 s (FullModelConfig::bend_propagation),
+//!   samples every 5 ms; error = max over samples of the tip-position error / max|tip_ref| and
+//!   of the curvature error at the internal nodes / max|kappa_ref|. position-verlet and pefrl.
+//!
+//! Reference: dopri5 at rtol 1e-13 and 1e-14 for the first-order models (errors of the test
+//! models are measured against the closed form, the dopri5 reference is checked against it);
+//! position Verlet at dt = 1e-7 s and 5e-8 s for the full rod.
 
 use crate::error::{CliError, CliResult};
-use std::path::Path;
+use crate::figures::{self, Figure};
+use crate::output::write_atomic;
+use bend_rom::simulate::build_system;
+use bend_rom::{AnsatzChoice, RomConfig, RomSystem};
+use cosserat_full::{FullModelConfig, FullRod};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rod_core::ansatz::Lorentzian;
+use rod_core::integrate::test_models::{HarmonicOscillator, Pendulum, TestModel};
+use rod_core::integrate::work_precision::{
+    normalised_max_error, run_suite, Method, Ode, OdeProblem, Options, Problem, Reference, Split,
+    SplitProblem, Suite, TestProblem, WorkPrecisionError,
+};
+use rod_core::integrate::{PEFRL, POSITION_VERLET};
+use std::path::{Path, PathBuf};
 
-/// Runs the work-precision benchmark of `model` into `out` (not yet available: exit 1).
+/// dopri5 tolerances of the sweep (rtol; atol = 1e-3 rtol).
+pub const DOPRI5_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
+
+fn wp_err(e: WorkPrecisionError) -> CliError {
+    CliError::Run(format!("work-precision: {e}"))
+}
+
+type Methods<'a, P> = Vec<Box<dyn Method<P> + 'a>>;
+
+fn push_dopri5<P: OdeProblem + 'static>(m: &mut Methods<'_, P>) -> CliResult<()> {
+    for rtol in DOPRI5_RTOLS {
+        m.push(Box::new(Ode::dopri5(rtol, 1e-3 * rtol).map_err(wp_err)?));
+    }
+    Ok(())
+}
+
+fn push_rk4<P: OdeProblem + 'static>(m: &mut Methods<'_, P>, dts: &[f64]) -> CliResult<()> {
+    for &dt in dts {
+        m.push(Box::new(Ode::rk4(dt).map_err(wp_err)?));
+    }
+    Ok(())
+}
+
+fn ode_reference<P: OdeProblem + 'static>() -> CliResult<Reference<'static, P>> {
+    Ok(Reference::new(
+        Ode::dopri5(1e-13, 1e-16).map_err(wp_err)?,
+        Ode::dopri5(1e-14, 1e-17).map_err(wp_err)?,
+    ))
+}
+
+/// Every stepper on a closed-form test model sampled every `period` for ten periods, fixed
+/// steps dt = period / n.
+fn test_model_suite<M: TestModel + Clone + 'static>(
+    model: M,
+    repeats: usize,
+) -> CliResult<Suite> {
+    let period = model.period();
+    let problem = TestProblem::new(model, period, 10).map_err(wp_err)?;
+    let mut m: Methods<'_, TestProblem<M>> = Vec::new();
+    for n in [50.0, 100.0, 200.0, 400.0, 800.0] {
+        m.push(Box::new(Split::new(POSITION_VERLET, period / n).map_err(wp_err)?));
+    }
+    for n in [10.0, 20.0, 40.0, 80.0, 160.0] {
+        m.push(Box::new(Split::new(PEFRL, period / n).map_err(wp_err)?));
+    }
+    let rk4: Vec<f64> = [20.0, 40.0, 80.0, 160.0, 320.0]
+        .iter()
+        .map(|n| period / n)
+        .collect();
+    push_rk4(&mut m, &rk4)?;
+    push_dopri5(&mut m)?;
+    let reference = ode_reference()?;
+    run_suite(
+        &problem,
+        &m,
+        &reference,
+        &Options {
+            repeats,
+            ..Options::default()
+        },
+    )
+    .map_err(wp_err)
+}
+
+/// The oscillator suite (see the module docs).
+pub fn oscillator_suite(repeats: usize) -> CliResult<Suite> {
+    let osc = HarmonicOscillator::new(std::f64::consts::TAU, 1.0, 0.0)
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    test_model_suite(osc, repeats)
+}
+
+/// The pendulum suite (see the module docs).
+pub fn pendulum_suite(repeats: usize) -> CliResult<Suite> {
+    let p = Pendulum::new(2.0, 1.2, 0.5).map_err(|e| CliError::Run(e.to_string()))?;
+    test_model_suite(p, repeats)
+}
+
+/// The ROM on a configuration, observables (mu, eps) every `interval` [s].
+pub struct RomProblem {
+    /// The run configuration (its integrator and output settings are ignored).
+    pub config: RomConfig,
+    /// Lorentzian gain k.
+    pub k: f64,
+    /// Sample interval [s].
+    pub interval: f64,
+    /// Number of samples.
+    pub samples: usize,
+}
+
+impl RomProblem {
+    /// The paper's bend-propagation case over 1.25 s, samples every 0.05 s.
+    pub fn paper() -> CliResult<Self> {
+        let config = RomConfig::paper_bend_propagation();
+        let k = match config.ansatz {
+            AnsatzChoice::Lorentzian { k } => k,
+            _ => return Err(CliError::Run("ROM case is not Lorentzian".into())),
+        };
+        let samples = 25;
+        Ok(Self {
+            interval: config.t_end / samples as f64,
+            config,
+            k,
+            samples,
+        })
+    }
+}
+
+impl Problem for RomProblem {
+    fn name(&self) -> String {
+        "rom".into()
+    }
+    fn sample_interval(&self) -> f64 {
+        self.interval
+    }
+    fn n_samples(&self) -> usize {
+        self.samples
+    }
+    fn width(&self) -> usize {
+        2
+    }
+    fn error(&self, approx: &[f64], reference: &[f64]) -> f64 {
+        normalised_max_error(approx, reference, 2, &[0..1, 1..2])
+    }
+}
+
+impl OdeProblem for RomProblem {
+    type System = RomSystem<Lorentzian, 2>;
+    fn build_ode(&self) -> Result<(Self::System, Vec<f64>), WorkPrecisionError> {
+        let fail = |reason: String| WorkPrecisionError::Build {
+            problem: "rom".into(),
+            reason,
+        };
+        let ansatz = Lorentzian::new(self.k).map_err(|e| fail(e.to_string()))?;
+        build_system(ansatz, &self.config).map_err(|e| fail(e.to_string()))
+    }
+    fn observe_ode(&self, _t: f64, y: &[f64], out: &mut Vec<f64>) {
+        out.extend_from_slice(&y[..2]);
+    }
+}
+
+/// RK4 steps of the ROM suite [s] (Table I: 1e-3 s).
+pub const ROM_RK4_DTS: [f64; 5] = [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4];
+
+/// The ROM suite (see the module docs).
+pub fn rom_suite(repeats: usize) -> CliResult<Suite> {
+    let problem = RomProblem::paper()?;
+    let mut m: Methods<'_, RomProblem> = Vec::new();
+    push_rk4(&mut m, &ROM_RK4_DTS)?;
+    push_dopri5(&mut m)?;
+    let reference = ode_reference()?;
+    run_suite(
+        &problem,
+        &m,
+        &reference,
+        &Options {
+            repeats,
+            ..Options::default()
+        },
+    )
+    .map_err(wp_err)
+}
+
+/// The full rod on a configuration: observables tip (x, y) and the curvature at the internal
+/// nodes, every `interval` [s].
+pub struct FullProblem {
+    /// The run configuration (stepper, dt, t_end and output settings are ignored).
+    pub config: FullModelConfig,
+    /// Sample interval [s].
+    pub interval: f64,
+    /// Number of samples.
+    pub samples: usize,
+}
+
+impl FullProblem {
+    /// The paper's bend-propagation case over the first 0.05 s, samples every 5 ms.
+    pub fn paper_short() -> Self {
+        Self {
+            config: FullModelConfig::bend_propagation().with_t_end(0.05),
+            interval: 0.005,
+            samples: 10,
+        }
+    }
+}
+
+impl Problem for FullProblem {
+    fn name(&self) -> String {
+        "full".into()
+    }
+    fn sample_interval(&self) -> f64 {
+        self.interval
+    }
+    fn n_samples(&self) -> usize {
+        self.samples
+    }
+    fn width(&self) -> usize {
+        2 + self.config.n_elements - 1
+    }
+    fn error(&self, approx: &[f64], reference: &[f64]) -> f64 {
+        let w = self.width();
+        normalised_max_error(approx, reference, w, &[0..2, 2..w])
+    }
+}
+
+impl SplitProblem for FullProblem {
+    type System = FullRod;
+    fn build_split(&self) -> Result<FullRod, WorkPrecisionError> {
+        FullRod::new(&self.config).map_err(|e| WorkPrecisionError::Build {
+            problem: "full".into(),
+            reason: e.to_string(),
+        })
+    }
+    fn observe_split(&self, sys: &mut FullRod, _t: f64, out: &mut Vec<f64>) {
+        let n = sys.n_elements();
+        let dl0 = sys.dl0();
+        let st = sys.state();
+        out.push(st.x[n]);
+        out.push(st.y[n]);
+        out.extend((1..n).map(|i| st.curvature(i, dl0)));
+    }
+}
+
+/// Position-Verlet steps of the full-rod suite [s].
+pub const FULL_VERLET_DTS: [f64; 5] = [2e-5, 1e-5, 5e-6, 2.5e-6, 1.25e-6];
+/// PEFRL steps of the full-rod suite [s].
+pub const FULL_PEFRL_DTS: [f64; 5] = [2e-5, 1e-5, 5e-6, 2.5e-6, 1.25e-6];
+
+/// The full-rod suite (see the module docs).
+pub fn full_suite(repeats: usize) -> CliResult<Suite> {
+    let problem = FullProblem::paper_short();
+    let mut m: Methods<'_, FullProblem> = Vec::new();
+    for dt in FULL_VERLET_DTS {
+        m.push(Box::new(Split::new(POSITION_VERLET, dt).map_err(wp_err)?));
+    }
+    for dt in FULL_PEFRL_DTS {
+        m.push(Box::new(Split::new(PEFRL, dt).map_err(wp_err)?));
+    }
+    let reference = Reference::new(
+        Split::new(POSITION_VERLET, 1e-7).map_err(wp_err)?,
+        Split::new(POSITION_VERLET, 5e-8).map_err(wp_err)?,
+    );
+    run_suite(
+        &problem,
+        &m,
+        &reference,
+        &Options {
+            repeats,
+            ..Options::default()
+        },
+    )
+    .map_err(wp_err)
+}
+
+/// The suite of `model` (`oscillator`, `pendulum`, `rom`, `full`).
+pub fn suite(model: &str) -> CliResult<Suite> {
+    match model {
+        "oscillator" => oscillator_suite(5),
+        "pendulum" => pendulum_suite(5),
+        "rom" => rom_suite(3),
+        "full" => full_suite(3),
+        other => Err(CliError::usage(
+            "--model",
+            format!("unknown model `{other}` (oscillator, pendulum, rom, full)"),
+        )),
+    }
+}
+
+/// Colour of a stepper's series.
+fn stepper_color(id: &str) -> RGBColor {
+    match id {
+        "position-verlet" => RGBColor(31, 119, 180),
+        "pefrl" => RGBColor(44, 160, 44),
+        "rk4" => RGBColor(255, 127, 14),
+        "dopri5" => RGBColor(214, 39, 40),
+        _ => RGBColor(148, 103, 189),
+    }
+}
+
+/// Work-precision figure: error against wall time (left) and against right-hand-side
+/// evaluations (right), log-log, one series per stepper.
+pub struct WorkPrecisionFig<'a> {
+    /// The suite.
+    pub suite: &'a Suite,
+    /// Title.
+    pub title: String,
+}
+
+fn log_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for v in vals.filter(|v| v.is_finite() && *v > 0.0) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (1e-3, 1.0);
+    }
+    let (l, h) = (lo.log10().floor(), hi.log10().ceil());
+    let h = if h <= l { l + 1.0 } else { h };
+    (10f64.powf(l), 10f64.powf(h))
+}
+
+fn sci(v: f64) -> String {
+    let e = v.log10().round() as i32;
+    if (v / 10f64.powi(e) - 1.0).abs() < 1e-6 {
+        format!("1e{e}")
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
+impl WorkPrecisionFig<'_> {
+    fn panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        xlabel: &str,
+        cost: impl Fn(&rod_core::integrate::work_precision::Measurement) -> f64,
+    ) -> Result<(), String> {
+        let rows: Vec<_> = self
+            .suite
+            .rows
+            .iter()
+            .filter(|r| r.error.is_finite() && r.error > 0.0 && cost(r) > 0.0)
+            .collect();
+        let (x0, x1) = log_range(rows.iter().map(|r| cost(r)));
+        let (y0, y1) = log_range(rows.iter().map(|r| r.error));
+        let mut chart = ChartBuilder::on(area)
+            .margin(14)
+            .x_label_area_size(52)
+            .y_label_area_size(78)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc("error (model's measure, see docs)")
+            .x_label_formatter(&|v| sci(*v))
+            .y_label_formatter(&|v| sci(*v))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for id in self.suite.steppers() {
+            let c = stepper_color(&id);
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.stepper == id)
+                .map(|r| (cost(r), r.error))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let style = ShapeStyle {
+                color: c.to_rgba(),
+                filled: false,
+                stroke_width: 2,
+            };
+            chart
+                .draw_series(LineSeries::new(pts.clone(), style))
+                .map_err(|e| e.to_string())?
+                .label(id.clone())
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (22, 0)], style)
+                        + Circle::new((11, 0), 4, c.filled())
+                });
+            chart
+                .draw_series(pts.iter().map(|p| Circle::new(*p, 4, c.filled())))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())
+    }
+}
+
+impl Figure for WorkPrecisionFig<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1300, 620)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (top, rest) = root.split_vertically(40);
+        top.draw(&Text::new(
+            self.title.clone(),
+            (20, 10),
+            ("sans-serif", 20).into_font(),
+        ))
+        .map_err(|e| e.to_string())?;
+        let (left, right) = rest.split_horizontally(650);
+        self.panel(&left, "wall time [s] (median of repeats)", |r| {
+            r.wall_seconds
+        })?;
+        self.panel(&right, "right-hand-side evaluations (kicks)", |r| {
+            r.rhs_evals as f64
+        })
+    }
+}
+
+/// Writes `work_precision.csv` and `work_precision.svg` of `suite` into `dir`.
+pub fn write_outputs(dir: &Path, suite: &Suite) -> CliResult<()> {
+    write_atomic(&dir.join("work_precision.csv"), suite.to_csv().as_bytes())?;
+    figures::register_fonts();
+    let r = &suite.reference;
+    let title = format!(
+        "work-precision: {} (reference {} {:e}/{:e}: {}, ratio {:.1e})",
+        suite.model,
+        r.stepper,
+        r.fine_setting,
+        r.finer_setting,
+        if r.passed { "converged" } else { "NOT converged" },
+        r.ratio
+    );
+    let fig = WorkPrecisionFig { suite, title };
+    figures::write_figure(&dir.join("work_precision.svg"), &fig, false)
+}
+
+fn print_table(suite: &Suite) {
+    println!(
+        "{:<16} {:>11} {:>11} {:>10} {:>9} {:>11}",
+        "stepper", "setting", "error", "rhs_evals", "steps", "wall [s]"
+    );
+    for r in &suite.rows {
+        println!(
+            "{:<16} {:>11.3e} {:>11.3e} {:>10} {:>9} {:>11.3e}{}",
+            r.stepper,
+            r.setting,
+            r.error,
+            r.rhs_evals,
+            r.steps,
+            r.wall_seconds,
+            r.failure
+                .as_deref()
+                .map(|f| format!("  FAILED: {f}"))
+                .unwrap_or_default()
+        );
+    }
+    let c = &suite.reference;
+    println!(
+        "reference: {} at {:e} vs {:e}: difference {:.3e}{}; smallest error {:.3e}; ratio {:.3e} \
+         (must be <= {}): {}",
+        c.stepper,
+        c.fine_setting,
+        c.finer_setting,
+        c.fine_vs_finer,
+        c.finer_vs_exact
+            .map(|e| format!(", finer vs exact {e:.3e}"))
+            .unwrap_or_default(),
+        c.smallest_error,
+        c.ratio,
+        c.threshold,
+        if c.passed { "passed" } else { "FAILED" }
+    );
+}
+
+/// Runs the work-precision benchmark of `model` into `out` (default
+/// `out/work-precision-<model>`): writes `work_precision.csv` and `work_precision.svg`, prints
+/// the table and the reference check. Exit 0; a reference check that fails is reported and
+/// gives exit 1 (the files are still written).
 pub fn run(model: &str, out: Option<&Path>) -> CliResult<i32> {
-    let _ = out;
-    Err(CliError::Run(format!(
-        "work-precision --model {model}: not yet available in this build"
-    )))
+    let dir = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from(format!("out/work-precision-{model}")));
+    let suite = suite(model)?;
+    write_outputs(&dir, &suite)?;
+    print_table(&suite);
+    eprintln!(
+        "bendprop: work-precision {model}: {} rows -> {}",
+        suite.rows.len(),
+        dir.display()
+    );
+    if suite.reference.passed {
+        Ok(crate::error::EXIT_OK)
+    } else {
+        eprintln!("bendprop: work-precision {model}: the reference is not converged enough");
+        Ok(crate::error::EXIT_RUN)
+    }
 }

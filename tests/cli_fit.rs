@@ -51,7 +51,7 @@ fn fit_curvature_recovers_parameters() {
         (mu - 0.06).abs() < 1e-8 && (eps - 80.0).abs() < 1e-6,
         "{r:?}"
     );
-    assert_eq!(r[3].parse::<f64>().unwrap(), 1.2);
+    assert_eq!(r[3], "1.2", "the fixed gain is reported as given");
 
     let f = s.write("many.csv", &profile_csv(true));
     let o = run_in(
