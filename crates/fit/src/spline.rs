@@ -211,3 +211,67 @@ impl SmoothingSpline {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn knots() -> Vec<f64> {
+        (0..15)
+            .map(|i| 0.2 * (i as f64 + 0.3 * (i as f64 * 1.3).sin()) / 14.0)
+            .collect()
+    }
+
+    /// Straight lines are in the null space of the penalty: reproduced for every lambda, with
+    /// g'' = 0.
+    #[test]
+    fn lines_are_reproduced() {
+        let t = knots();
+        let y: Vec<f64> = t.iter().map(|x| 0.3 - 2.0 * x).collect();
+        let sm = SmoothingSpline::new(&t).unwrap();
+        for lambda in [0.0, 1e-6, 1.0, 1e6] {
+            let f = sm.fit(&y, lambda).unwrap();
+            for x in [0.0, 0.031, 0.1, 0.17] {
+                let (g, d1, d2) = f.eval(x);
+                assert!((g - (0.3 - 2.0 * x)).abs() < 1e-9, "{lambda}: {g}");
+                assert!((d1 + 2.0).abs() < 1e-7 && d2.abs() < 1e-5, "{d1} {d2}");
+            }
+        }
+    }
+
+    /// lambda -> 0 interpolates; the values, first and second derivatives are continuous at
+    /// the knots, and g'' = 0 at the ends (natural spline).
+    #[test]
+    fn small_lambda_interpolates_and_is_c2() {
+        let t = knots();
+        let y: Vec<f64> = t.iter().map(|x| (20.0 * x).sin()).collect();
+        let sm = SmoothingSpline::new(&t).unwrap();
+        let f = sm.fit(&y, 1e-14).unwrap();
+        for (i, &ti) in t.iter().enumerate() {
+            assert!((f.eval(ti).0 - y[i]).abs() < 1e-8);
+        }
+        for &ti in &t[1..t.len() - 1] {
+            let (a, b) = (f.eval(ti - 1e-9), f.eval(ti + 1e-9));
+            assert!(
+                (a.0 - b.0).abs() < 1e-7 && (a.1 - b.1).abs() < 1e-5 && (a.2 - b.2).abs() < 1e-3
+            );
+        }
+        assert!(f.eval(t[0]).2.abs() < 1e-9 && f.eval(t[t.len() - 1]).2.abs() < 1e-9);
+    }
+
+    /// lambda -> infinity gives the least-squares straight line.
+    #[test]
+    fn large_lambda_is_regression_line() {
+        let t = knots();
+        let y: Vec<f64> = t.iter().map(|x| (20.0 * x).sin()).collect();
+        let n = t.len() as f64;
+        let (mt, my) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+        let sxy: f64 = t.iter().zip(&y).map(|(a, b)| (a - mt) * (b - my)).sum();
+        let sxx: f64 = t.iter().map(|a| (a - mt) * (a - mt)).sum();
+        let slope = sxy / sxx;
+        let f = SmoothingSpline::new(&t).unwrap().fit(&y, 1e12).unwrap();
+        for &x in &t {
+            assert!((f.eval(x).0 - (my + slope * (x - mt))).abs() < 1e-6);
+        }
+    }
+}
