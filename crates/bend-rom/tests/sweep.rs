@@ -82,12 +82,7 @@ fn cells_do_not_depend_on_threads_or_shards() {
         let horizon = 1.0 / r.v0_over_l0;
         // The sweep's last sample is the state at the horizon itself: bracket it between the
         // unfolding run's samples just before and just after.
-        let before = unf
-            .samples
-            .iter()
-            .filter(|s| s.t <= horizon)
-            .last()
-            .unwrap();
+        let before = unf.samples.iter().rev().find(|s| s.t <= horizon).unwrap();
         let after = unf.samples.iter().find(|s| s.t >= horizon).unwrap();
         let (lo, hi) = (after.q[1], before.q[1]);
         assert!(
