@@ -1,6 +1,8 @@
 //! Tapered-arm geometry and section rigidities as functions of the arc length s [m].
 //!
-//! r(s) = r_tip s/L0 + r_base (1 - s/L0), A = pi r^2, I = A^2 / (4 pi) (paper Section IV).
+//! r(s) = r_tip s/L0 + r_base (1 - s/L0), A = pi r^2, I = A^2 / (4 pi) (paper Section IV), and
+//! the linear-elastic energy density W^e = 1/2 (EA (nu1 - 1)^2 + GA nu2^2 + EI kappa^2)
+//! (Section II-B).
 
 use crate::params::RodParams;
 use std::f64::consts::PI;
@@ -63,6 +65,26 @@ impl RodParams {
     #[inline]
     pub fn ei(&self, s: f64) -> f64 {
         self.youngs_modulus * self.second_moment(s)
+    }
+
+    /// Elastic stored-energy density of the linear-elastic rod (paper Section II-B),
+    /// W^e(s; nu1, nu2, kappa) = 1/2 (EA (nu1 - 1)^2 + GA nu2^2 + EI kappa^2) [J/m], at arc length
+    /// s [m] with stretch nu1 [-], shear nu2 [-] and curvature kappa [1/m].
+    #[inline]
+    pub fn elastic_energy_density(&self, s: f64, nu1: f64, nu2: f64, kappa: f64) -> f64 {
+        let e = nu1 - 1.0;
+        0.5 * (self.ea(s) * e * e + self.ga(s) * nu2 * nu2 + self.ei(s) * kappa * kappa)
+    }
+
+    /// The strain gradient of [`RodParams::elastic_energy_density`]: internal force and couple
+    /// in the material frame, (n1, n2, m) = (EA (nu1 - 1), GA nu2, EI kappa) [N, N, N m].
+    #[inline]
+    pub fn elastic_stress(&self, s: f64, nu1: f64, nu2: f64, kappa: f64) -> [f64; 3] {
+        [
+            self.ea(s) * (nu1 - 1.0),
+            self.ga(s) * nu2,
+            self.ei(s) * kappa,
+        ]
     }
 
     /// Radius ratio r(s)/r_base [-], the base of the damping profiles.

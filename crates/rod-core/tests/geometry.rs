@@ -60,3 +60,32 @@ fn paper_geometry() {
     assert!((p.radius_ratio(0.2) - 0.1).abs() < 1e-15);
     assert!((p.rho_a(0.0) - 1042.0 * PI * 1e-4).abs() < 1e-15);
 }
+
+proptest! {
+    /// W^e = 1/2 (EA (nu1 - 1)^2 + GA nu2^2 + EI kappa^2) and its strain gradient (the stresses)
+    /// against central differences (quadratic: no truncation error; round-off EPS |W| / h).
+    #[test]
+    fn elastic_energy_and_stress(
+        p in rod(), x in 0.0..=1.0f64, nu1 in 0.5..1.5f64, nu2 in -0.5..0.5f64,
+        kappa in -300.0..300.0f64,
+    ) {
+        let s = x * p.length;
+        let w = p.elastic_energy_density(s, nu1, nu2, kappa);
+        let expect = 0.5 * (p.ea(s) * (nu1 - 1.0).powi(2) + p.ga(s) * nu2 * nu2 + p.ei(s) * kappa * kappa);
+        prop_assert!((w - expect).abs() <= 1e-14 * expect.max(1e-300));
+        prop_assert_eq!(p.elastic_energy_density(s, 1.0, 0.0, 0.0), 0.0);
+        let g = p.elastic_stress(s, nu1, nu2, kappa);
+        let hs = [1e-6, 1e-6, 1e-6 * (1.0 + kappa.abs())];
+        for (i, h) in hs.into_iter().enumerate() {
+            let mut a = [nu1, nu2, kappa];
+            let mut b = a;
+            a[i] += h;
+            b[i] -= h;
+            let fd = (p.elastic_energy_density(s, a[0], a[1], a[2])
+                - p.elastic_energy_density(s, b[0], b[1], b[2]))
+                / (2.0 * h);
+            let tol = 1e-10 * g[i].abs() + 100.0 * f64::EPSILON * w / h + 1e-300;
+            prop_assert!((fd - g[i]).abs() <= tol, "component {i}: {} vs fd {fd}", g[i]);
+        }
+    }
+}
