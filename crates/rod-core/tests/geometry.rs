@@ -1,6 +1,9 @@
 //! Tapered-arm geometry and rigidities (paper Section IV): r(s) linear from r_base to r_tip,
 //! A = pi r^2, I = A^2 / (4 pi), rho A, rho I, EA, GA, EI, and the paper's shear modulus.
 
+// Exact comparisons are intended where a value is exactly representable.
+#![allow(clippy::float_cmp)]
+
 use proptest::prelude::*;
 use rod_core::params::RodParams;
 use std::f64::consts::PI;
