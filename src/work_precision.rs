@@ -29,16 +29,14 @@ use cosserat_full::{FullModelConfig, FullRod};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rod_core::ansatz::Lorentzian;
-use rod_core::integrate::test_models::{HarmonicOscillator, Pendulum, TestModel};
+use rod_core::integrate::test_models::{HarmonicOscillator, Pendulum};
 use rod_core::integrate::work_precision::{
-    normalised_max_error, run_suite, Method, Ode, OdeProblem, Options, Problem, Reference, Split,
-    SplitProblem, Suite, TestProblem, WorkPrecisionError,
+    dopri5_reference, dopri5_sweep, normalised_max_error, run_suite, test_model_suite, Measurement,
+    Method, Ode, OdeProblem, Options, Problem, Reference, Split, SplitProblem, Suite,
+    WorkPrecisionError,
 };
 use rod_core::integrate::{PEFRL, POSITION_VERLET};
 use std::path::{Path, PathBuf};
-
-/// dopri5 tolerances of the sweep (rtol; atol = 1e-3 rtol).
-pub const DOPRI5_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
 
 fn wp_err(e: WorkPrecisionError) -> CliError {
     CliError::Run(format!("work-precision: {e}"))
@@ -46,72 +44,24 @@ fn wp_err(e: WorkPrecisionError) -> CliError {
 
 type Methods<'a, P> = Vec<Box<dyn Method<P> + 'a>>;
 
-fn push_dopri5<P: OdeProblem + 'static>(m: &mut Methods<'_, P>) -> CliResult<()> {
-    for rtol in DOPRI5_RTOLS {
-        m.push(Box::new(Ode::dopri5(rtol, 1e-3 * rtol).map_err(wp_err)?));
+fn options(repeats: usize) -> Options {
+    Options {
+        repeats,
+        ..Options::default()
     }
-    Ok(())
-}
-
-fn push_rk4<P: OdeProblem + 'static>(m: &mut Methods<'_, P>, dts: &[f64]) -> CliResult<()> {
-    for &dt in dts {
-        m.push(Box::new(Ode::rk4(dt).map_err(wp_err)?));
-    }
-    Ok(())
-}
-
-fn ode_reference<P: OdeProblem + 'static>() -> CliResult<Reference<'static, P>> {
-    Ok(Reference::new(
-        Ode::dopri5(1e-13, 1e-16).map_err(wp_err)?,
-        Ode::dopri5(1e-14, 1e-17).map_err(wp_err)?,
-    ))
-}
-
-/// Every stepper on a closed-form test model sampled every `period` for ten periods, fixed
-/// steps dt = period / n.
-fn test_model_suite<M: TestModel + Clone + 'static>(
-    model: M,
-    repeats: usize,
-) -> CliResult<Suite> {
-    let period = model.period();
-    let problem = TestProblem::new(model, period, 10).map_err(wp_err)?;
-    let mut m: Methods<'_, TestProblem<M>> = Vec::new();
-    for n in [50.0, 100.0, 200.0, 400.0, 800.0] {
-        m.push(Box::new(Split::new(POSITION_VERLET, period / n).map_err(wp_err)?));
-    }
-    for n in [10.0, 20.0, 40.0, 80.0, 160.0] {
-        m.push(Box::new(Split::new(PEFRL, period / n).map_err(wp_err)?));
-    }
-    let rk4: Vec<f64> = [20.0, 40.0, 80.0, 160.0, 320.0]
-        .iter()
-        .map(|n| period / n)
-        .collect();
-    push_rk4(&mut m, &rk4)?;
-    push_dopri5(&mut m)?;
-    let reference = ode_reference()?;
-    run_suite(
-        &problem,
-        &m,
-        &reference,
-        &Options {
-            repeats,
-            ..Options::default()
-        },
-    )
-    .map_err(wp_err)
 }
 
 /// The oscillator suite (see the module docs).
 pub fn oscillator_suite(repeats: usize) -> CliResult<Suite> {
     let osc = HarmonicOscillator::new(std::f64::consts::TAU, 1.0, 0.0)
         .map_err(|e| CliError::Run(e.to_string()))?;
-    test_model_suite(osc, repeats)
+    test_model_suite(osc, 10, &options(repeats)).map_err(wp_err)
 }
 
 /// The pendulum suite (see the module docs).
 pub fn pendulum_suite(repeats: usize) -> CliResult<Suite> {
     let p = Pendulum::new(2.0, 1.2, 0.5).map_err(|e| CliError::Run(e.to_string()))?;
-    test_model_suite(p, repeats)
+    test_model_suite(p, 10, &options(repeats)).map_err(wp_err)
 }
 
 /// The ROM on a configuration, observables (mu, eps) every `interval` [s].
@@ -184,19 +134,12 @@ pub const ROM_RK4_DTS: [f64; 5] = [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4];
 pub fn rom_suite(repeats: usize) -> CliResult<Suite> {
     let problem = RomProblem::paper()?;
     let mut m: Methods<'_, RomProblem> = Vec::new();
-    push_rk4(&mut m, &ROM_RK4_DTS)?;
-    push_dopri5(&mut m)?;
-    let reference = ode_reference()?;
-    run_suite(
-        &problem,
-        &m,
-        &reference,
-        &Options {
-            repeats,
-            ..Options::default()
-        },
-    )
-    .map_err(wp_err)
+    for dt in ROM_RK4_DTS {
+        m.push(Box::new(Ode::rk4(dt).map_err(wp_err)?));
+    }
+    m.extend(dopri5_sweep().map_err(wp_err)?);
+    let reference = dopri5_reference().map_err(wp_err)?;
+    run_suite(&problem, &m, &reference, &options(repeats)).map_err(wp_err)
 }
 
 /// The full rod on a configuration: observables tip (x, y) and the curvature at the internal
@@ -277,16 +220,7 @@ pub fn full_suite(repeats: usize) -> CliResult<Suite> {
         Split::new(POSITION_VERLET, 1e-7).map_err(wp_err)?,
         Split::new(POSITION_VERLET, 5e-8).map_err(wp_err)?,
     );
-    run_suite(
-        &problem,
-        &m,
-        &reference,
-        &Options {
-            repeats,
-            ..Options::default()
-        },
-    )
-    .map_err(wp_err)
+    run_suite(&problem, &m, &reference, &options(repeats)).map_err(wp_err)
 }
 
 /// The suite of `model` (`oscillator`, `pendulum`, `rom`, `full`).
@@ -351,7 +285,7 @@ impl WorkPrecisionFig<'_> {
         &self,
         area: &DrawingArea<DB, Shift>,
         xlabel: &str,
-        cost: impl Fn(&rod_core::integrate::work_precision::Measurement) -> f64,
+        cost: impl Fn(&Measurement) -> f64,
     ) -> Result<(), String> {
         let rows: Vec<_> = self
             .suite
@@ -450,7 +384,11 @@ pub fn write_outputs(dir: &Path, suite: &Suite) -> CliResult<()> {
         r.stepper,
         r.fine_setting,
         r.finer_setting,
-        if r.passed { "converged" } else { "NOT converged" },
+        if r.passed {
+            "converged"
+        } else {
+            "NOT converged"
+        },
         r.ratio
     );
     let fig = WorkPrecisionFig { suite, title };

@@ -175,8 +175,9 @@ pub trait SplitProblem: Problem {
     type System: SplitSystem;
     /// A fresh system in its state at t0.
     fn build_split(&self) -> Result<Self::System, WorkPrecisionError>;
-    /// Appends the `width` observables of `sys` at time `t` [s] to `out`.
-    fn observe_split(&self, sys: &Self::System, t: f64, out: &mut Vec<f64>);
+    /// Appends the `width` observables of `sys` at time `t` [s] to `out` (mutable access, for
+    /// systems that finish lazy work before a read).
+    fn observe_split(&self, sys: &mut Self::System, t: f64, out: &mut Vec<f64>);
 }
 
 /// A problem whose model is a first-order [`OdeSystem`].
@@ -268,7 +269,7 @@ impl<P: SplitProblem + ?Sized, St: SplitStepper> Method<P> for Split<St> {
             }
             t = tk;
             let before = out.observables.len();
-            problem.observe_split(&sys, tk, &mut out.observables);
+            problem.observe_split(&mut sys, tk, &mut out.observables);
             if !out.observables[before..].iter().all(|v| v.is_finite()) {
                 out.failure = Some(format!("non-finite observables at t = {tk} s"));
                 break;
@@ -831,7 +832,7 @@ impl<M: TestModel + Clone> SplitProblem for TestProblem<M> {
         m.reset();
         Ok(m)
     }
-    fn observe_split(&self, sys: &M, _t: f64, out: &mut Vec<f64>) {
+    fn observe_split(&self, sys: &mut M, _t: f64, out: &mut Vec<f64>) {
         out.extend_from_slice(&sys.state());
     }
 }
@@ -847,4 +848,64 @@ impl<M: TestModel + Clone> OdeProblem for TestProblem<M> {
     fn observe_ode(&self, _t: f64, y: &[f64], out: &mut Vec<f64>) {
         out.extend_from_slice(&y[..2]);
     }
+}
+
+/// Steps per period of position Verlet in [`test_model_suite`].
+pub const VERLET_STEPS_PER_PERIOD: [f64; 5] = [50.0, 100.0, 200.0, 400.0, 800.0];
+/// Steps per period of PEFRL in [`test_model_suite`].
+pub const PEFRL_STEPS_PER_PERIOD: [f64; 5] = [10.0, 20.0, 40.0, 80.0, 160.0];
+/// Steps per period of RK4 in [`test_model_suite`] (on the pendulum, coarser steps are
+/// pre-asymptotic: the local slope is 3.2 between T/80 and T/160).
+pub const RK4_STEPS_PER_PERIOD: [f64; 4] = [160.0, 320.0, 640.0, 1280.0];
+/// Relative tolerances of DOPRI5 (absolute tolerance 1e-3 rtol) in [`test_model_suite`] and
+/// the bendprop ROM suite.
+pub const DOPRI5_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
+/// Relative tolerances (fine, finer) of the DOPRI5 reference of first-order problems
+/// (absolute tolerance 1e-3 rtol).
+pub const DOPRI5_REFERENCE_RTOLS: [f64; 2] = [1e-13, 1e-14];
+
+/// The methods DOPRI5 at every tolerance of [`DOPRI5_RTOLS`] (atol = 1e-3 rtol).
+pub fn dopri5_sweep<'a, P: OdeProblem + ?Sized + 'a>(
+) -> Result<Vec<Box<dyn Method<P> + 'a>>, WorkPrecisionError> {
+    let mut m: Vec<Box<dyn Method<P> + 'a>> = Vec::new();
+    for rtol in DOPRI5_RTOLS {
+        m.push(Box::new(Ode::dopri5(rtol, 1e-3 * rtol)?));
+    }
+    Ok(m)
+}
+
+/// The DOPRI5 reference at [`DOPRI5_REFERENCE_RTOLS`] (atol = 1e-3 rtol).
+pub fn dopri5_reference<'a, P: OdeProblem + ?Sized + 'a>(
+) -> Result<Reference<'a, P>, WorkPrecisionError> {
+    let [fine, finer] = DOPRI5_REFERENCE_RTOLS;
+    Ok(Reference::new(
+        Ode::dopri5(fine, 1e-3 * fine)?,
+        Ode::dopri5(finer, 1e-3 * finer)?,
+    ))
+}
+
+/// Every stepper on a closed-form test model sampled at the first `periods` multiples of its
+/// period T (the `oscillator` and `pendulum` suites of `bendprop work-precision`):
+/// position Verlet at dt = T/n for n in [`VERLET_STEPS_PER_PERIOD`], PEFRL for
+/// [`PEFRL_STEPS_PER_PERIOD`], RK4 for [`RK4_STEPS_PER_PERIOD`], DOPRI5 at [`DOPRI5_RTOLS`];
+/// errors against the closed form, reference check with [`dopri5_reference`].
+pub fn test_model_suite<M: TestModel + Clone + 'static>(
+    model: M,
+    periods: usize,
+    options: &Options,
+) -> Result<Suite, WorkPrecisionError> {
+    let period = model.period();
+    let problem = TestProblem::new(model, period, periods)?;
+    let mut m: Vec<Box<dyn Method<TestProblem<M>>>> = Vec::new();
+    for n in VERLET_STEPS_PER_PERIOD {
+        m.push(Box::new(Split::new(super::POSITION_VERLET, period / n)?));
+    }
+    for n in PEFRL_STEPS_PER_PERIOD {
+        m.push(Box::new(Split::new(super::PEFRL, period / n)?));
+    }
+    for n in RK4_STEPS_PER_PERIOD {
+        m.push(Box::new(Ode::rk4(period / n)?));
+    }
+    m.extend(dopri5_sweep()?);
+    run_suite(&problem, &m, &dopri5_reference()?, options)
 }
