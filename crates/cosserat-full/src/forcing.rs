@@ -152,21 +152,25 @@ impl ActivationField {
                 };
                 let ba = beta * a * wave.alpha.rate(t);
                 let g = (-a * alpha).exp().min(1e300);
-                for ((u, du), ex) in self
-                    .u_elem
-                    .iter_mut()
-                    .zip(self.du_elem.iter_mut())
-                    .zip(exp_elem)
-                {
-                    let f = 1.0 / (1.0 + ex * g);
-                    *u = beta * f;
-                    *du = db * f + ba * f * (1.0 - f);
-                }
-                for i in 1..n {
-                    let f = 1.0 / (1.0 + exp_node[i] * g);
-                    self.u_node[i] = beta * f;
-                    self.du_node[i] = db * f + ba * f * (1.0 - f);
-                }
+                wave_profile(
+                    &mut self.u_elem,
+                    &mut self.du_elem,
+                    exp_elem,
+                    g,
+                    beta,
+                    db,
+                    ba,
+                );
+                // Internal nodes 1..N-1.
+                wave_profile(
+                    &mut self.u_node[1..n],
+                    &mut self.du_node[1..n],
+                    &exp_node[1..n],
+                    g,
+                    beta,
+                    db,
+                    ba,
+                );
             }
             Kind::Custom(act) => {
                 for e in 0..n {
@@ -179,6 +183,16 @@ impl ActivationField {
                 }
             }
         }
+    }
+}
+
+/// u = beta f, du/dt = db f + ba f (1 - f) with f = 1 / (1 + e g) on equal-length slices.
+#[inline]
+fn wave_profile(u: &mut [f64], du: &mut [f64], e: &[f64], g: f64, beta: f64, db: f64, ba: f64) {
+    for ((u, du), e) in u.iter_mut().zip(du.iter_mut()).zip(e) {
+        let f = 1.0 / (1.0 + e * g);
+        *u = beta * f;
+        *du = db * f + ba * f * (1.0 - f);
     }
 }
 

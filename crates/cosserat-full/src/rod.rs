@@ -55,6 +55,14 @@ pub struct EnergyLedger {
 const CACHE_SLOTS: usize = 4;
 const RESYNC_EVERY: u64 = 1024;
 const TAYLOR_MAX_ANGLE: f64 = 0.05;
+// Taylor coefficients of sin and cos.
+const S3: f64 = -1.0 / 6.0;
+const S5: f64 = 1.0 / 120.0;
+const S7: f64 = -1.0 / 5040.0;
+const C2: f64 = -0.5;
+const C4: f64 = 1.0 / 24.0;
+const C6: f64 = -1.0 / 720.0;
+const C8: f64 = 1.0 / 40320.0;
 
 /// The discretised rod with its forcing, implementing [`SplitSystem`].
 #[derive(Debug)]
@@ -89,13 +97,17 @@ pub struct FullRod {
     tau_shear: Vec<f64>,
     fx: Vec<f64>,
     fy: Vec<f64>,
-    gdx: Vec<f64>,
-    gdy: Vec<f64>,
     tau: Vec<f64>,
+    e1sq: Vec<f64>,
+    k2: Vec<f64>,
+    work_damp: Vec<f64>,
+    work_drag: Vec<f64>,
     cache: Vec<KickFactors>,
     cache_next: usize,
     ledger: EnergyLedger,
     drifts: u64,
+    pending_drift: f64,
+    omega_max: f64,
 }
 
 impl FullRod {
@@ -183,13 +195,17 @@ impl FullRod {
             tau_shear: vec![0.0; n],
             fx: vec![0.0; n + 1],
             fy: vec![0.0; n + 1],
-            gdx: vec![0.0; n + 1],
-            gdy: vec![0.0; n + 1],
             tau: vec![0.0; n],
+            e1sq: vec![0.0; n],
+            k2: vec![0.0; n + 1],
+            work_damp: vec![0.0; n + 1],
+            work_drag: vec![0.0; n + 1],
             cache: Vec::with_capacity(CACHE_SLOTS),
             cache_next: 0,
             ledger: EnergyLedger::default(),
             drifts: 0,
+            pending_drift: 0.0,
+            omega_max: 0.0,
         })
     }
 
@@ -214,14 +230,18 @@ impl FullRod {
         &self.rod
     }
 
-    /// The state.
-    pub fn state(&self) -> &RodState {
+    /// The state (applies a pending drift first: consecutive drifts are fused and applied
+    /// lazily, at the next kick or read).
+    pub fn state(&mut self) -> &RodState {
+        self.flush_drift();
         &self.state
     }
 
     /// Mutable state (for tests and custom initial conditions). Keep frames in sync with the
     /// angles ([`RodState::sync_frames`]); the clamp is re-imposed by [`FullRod::apply_clamp`].
     pub fn state_mut(&mut self) -> &mut RodState {
+        self.flush_drift();
+        self.omega_max = f64::INFINITY;
         &mut self.state
     }
 
@@ -288,6 +308,7 @@ impl FullRod {
 
     /// Energies at time `t` [s] (V^r with u(t)).
     pub fn energies(&mut self, t: f64) -> Energies {
+        self.flush_drift();
         self.activation.update(t);
         let st = &self.state;
         let dl0 = self.dl0;
@@ -326,22 +347,36 @@ impl FullRod {
     /// Forces at time `t` with the current state: node forces (fx, fy) [N] (N + 1 entries, node 0
     /// reported as 0) and element couples tau [N m] (N entries, element 0 as 0). Internal
     /// (= -dV/dq), drag and tip load together; with zero velocity and zero tip load they are
-    /// exactly -dV/dq. Returns also dV^r/dt at fixed q [W].
+    /// exactly -dV/dq. Returns also dV^r/dt at fixed q [W]. Same code as the kick.
     pub fn generalized_forces(&mut self, t: f64) -> (&[f64], &[f64], &[f64], f64) {
-        let pw = self.compute_forces(t);
+        self.flush_drift();
+        let pw = self.element_pass(t);
+        let n = self.n;
+        self.fx[0] = 0.0;
+        self.fy[0] = 0.0;
+        for i in FIRST_FREE_NODE..=n {
+            let [fx, fy, _, _] = node_force(&self.nx, &self.ny, &self.fdx, &self.fdy, i);
+            self.fx[i] = fx;
+            self.fy[i] = fy;
+        }
+        self.tau[0] = 0.0;
+        for e in FIRST_FREE_ELEMENT..n {
+            self.tau[e] = element_couple(&self.tau_shear, &self.moment, e);
+        }
         (&self.fx, &self.fy, &self.tau, pw)
     }
 
-    /// Fills fx, fy (total), gdx, gdy (drag part) and tau; returns dV^r/dt at fixed q.
-    fn compute_forces(&mut self, t: f64) -> f64 {
+    /// Element and internal-node pass at stage time `t`: element internal forces n_e (lab
+    /// frame), half drag forces per element, shear-stretch couples and bending moments (see the
+    /// module docs). Returns dV^r/dt at fixed q [W]:
+    /// 1/2 dl0 (sum_e zeta1 EA_e (nu1 - 1)^2 du_e/dt + sum_i zeta2 EI_i kappa_i^2 du_i/dt).
+    fn element_pass(&mut self, t: f64) -> f64 {
         let n = self.n;
         let dl0 = self.dl0;
         let inv = self.inv_dl0;
         self.activation.update(t);
         let u_e = &self.activation.u_elem[..n];
-        let du_e = &self.activation.du_elem[..n];
         let u_n = &self.activation.u_node[..=n];
-        let du_n = &self.activation.du_node[..=n];
         let st = &self.state;
         let (x, y) = (&st.x[..=n], &st.y[..=n]);
         let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
@@ -352,7 +387,7 @@ impl FullRod {
         let (nx, ny) = (&mut self.nx[..=n], &mut self.ny[..=n]);
         let (fdx, fdy) = (&mut self.fdx[..=n], &mut self.fdy[..=n]);
         let tau_s = &mut self.tau_shear[..n];
-        let mut pw_stretch = 0.0;
+        let e1sq = &mut self.e1sq[..n];
         for e in 0..n {
             let dx = x[e + 1] - x[e];
             let dy = y[e + 1] - y[e];
@@ -365,7 +400,7 @@ impl FullRod {
             nx[e] = c * n1 - s * n2;
             ny[e] = s * n1 + c * n2;
             tau_s[e] = dl0 * (n2 * nu1 - n1 * nu2);
-            pw_stretch += z1[e] * e1 * e1 * du_e[e];
+            e1sq[e] = e1 * e1;
             // Drag from the node-average velocity, in the element frame.
             let wx = vx[e] + vx[e + 1];
             let wy = vy[e] + vy[e + 1];
@@ -376,42 +411,78 @@ impl FullRod {
             fdx[e] = c * f1 - s * f2;
             fdy[e] = s * f1 + c * f2;
         }
-        nx[n] = 0.0;
-        ny[n] = 0.0;
+        // The tip load as the boundary force n(L) = F_tip beyond the last element.
+        nx[n] = self.tip_force[0];
+        ny[n] = self.tip_force[1];
         fdx[n] = 0.0;
         fdy[n] = 0.0;
         let (ei, z2) = (&self.ei[..=n], &self.zeta2_ei[..=n]);
         let moment = &mut self.moment[..=n];
-        let mut pw_bend = 0.0;
+        let k2 = &mut self.k2[..=n];
         moment[0] = 0.0;
         moment[n] = 0.0;
         for i in 1..n {
             let k = (theta[i] - theta[i - 1]) * inv;
             moment[i] = (ei[i] + z2[i] * u_n[i]) * k;
-            pw_bend += z2[i] * k * k * du_n[i];
+            k2[i] = k * k;
         }
-        let (fx, fy) = (&mut self.fx[..=n], &mut self.fy[..=n]);
-        let (gdx, gdy) = (&mut self.gdx[..=n], &mut self.gdy[..=n]);
-        fx[0] = 0.0;
-        fy[0] = 0.0;
-        gdx[0] = 0.0;
-        gdy[0] = 0.0;
-        for i in 1..=n {
-            let dxg = fdx[i - 1] + fdx[i];
-            let dyg = fdy[i - 1] + fdy[i];
-            gdx[i] = dxg;
-            gdy[i] = dyg;
-            fx[i] = nx[i] - nx[i - 1] + dxg;
-            fy[i] = ny[i] - ny[i - 1] + dyg;
+        if self.activation.is_none() {
+            return 0.0;
         }
-        fx[n] += self.tip_force[0];
-        fy[n] += self.tip_force[1];
-        let tau = &mut self.tau[..n];
-        tau[0] = 0.0;
-        for e in 1..n {
-            tau[e] = tau_s[e] + moment[e + 1] - moment[e];
+        let du_e = &self.activation.du_elem[..n];
+        let du_n = &self.activation.du_node[..=n];
+        0.5 * dl0 * (dot3(z1, &self.e1sq[..n], du_e) + dot3(&z2[1..n], &k2[1..n], &du_n[1..n]))
+    }
+
+    fn flush_drift(&mut self) {
+        let h = self.pending_drift;
+        if h != 0.0 {
+            self.pending_drift = 0.0;
+            self.apply_drift(h);
         }
-        0.5 * dl0 * (pw_stretch + pw_bend)
+    }
+
+    /// r_i += h v_i (nodes 1..N), theta_e += h omega_e and the frame rotated by the angle
+    /// a = h omega_e (elements 1..N-1): cos a, sin a from their Taylor polynomials of degree 8
+    /// and 7 (error below 6e-18 for |a| <= 0.05), else from sin_cos; frames are recomputed
+    /// from the angles every 1024 drifts to stop round-off drift.
+    fn apply_drift(&mut self, h: f64) {
+        let n = self.n;
+        let st = &mut self.state;
+        {
+            let (x, y) = (&mut st.x[..=n], &mut st.y[..=n]);
+            let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
+            for i in FIRST_FREE_NODE..=n {
+                x[i] += h * vx[i];
+                y[i] += h * vy[i];
+            }
+        }
+        let omega = &st.omega[..n];
+        let theta = &mut st.theta[..n];
+        let (fc, fs) = (&mut st.c[..n], &mut st.s[..n]);
+        if self.omega_max * h.abs() <= TAYLOR_MAX_ANGLE {
+            for e in FIRST_FREE_ELEMENT..n {
+                let a = omega[e] * h;
+                theta[e] += a;
+                let a2 = a * a;
+                let sn = a * (1.0 + a2 * (S3 + a2 * (S5 + a2 * S7)));
+                let cs = 1.0 + a2 * (C2 + a2 * (C4 + a2 * (C6 + a2 * C8)));
+                let (c0, s0) = (fc[e], fs[e]);
+                fc[e] = c0 * cs - s0 * sn;
+                fs[e] = s0 * cs + c0 * sn;
+            }
+        } else {
+            for e in FIRST_FREE_ELEMENT..n {
+                theta[e] += omega[e] * h;
+                let (sn, cs) = theta[e].sin_cos();
+                fc[e] = cs;
+                fs[e] = sn;
+            }
+        }
+        self.drifts += 1;
+        if self.drifts % RESYNC_EVERY == 0 {
+            st.sync_frames();
+        }
     }
 
     fn factors_index(&mut self, h: f64) -> usize {
@@ -437,7 +508,8 @@ impl FullRod {
     }
 
     /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes.
-    pub fn strain_extremes(&self) -> [f64; 3] {
+    pub fn strain_extremes(&mut self) -> [f64; 3] {
+        self.flush_drift();
         let st = &self.state;
         let mut m = [0.0f64; 3];
         for e in 0..self.n {
@@ -453,50 +525,11 @@ impl FullRod {
 }
 
 impl SplitSystem for FullRod {
-    /// r_i += h v_i (nodes 1..N), theta_e += h omega_e and the frame rotated by the angle
-    /// h omega_e (elements 1..N-1): cos/sin of that small angle from a Taylor polynomial (exact
-    /// to round-off for |h omega| <= 0.05, else sin_cos); frames are recomputed from the
-    /// angles every 1024 drifts to stop round-off drift.
+    /// The flow of T for a time `h`: r_i += h v_i, theta_e += h omega_e (frames rotated with
+    /// them). Drifts commute, so consecutive drifts (the two half drifts of position Verlet
+    /// across a step boundary) are fused and applied at the next kick or state read.
     fn drift(&mut self, h: f64) {
-        let n = self.n;
-        let st = &mut self.state;
-        {
-            let (x, y) = (&mut st.x[..=n], &mut st.y[..=n]);
-            let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
-            for i in FIRST_FREE_NODE..=n {
-                x[i] += h * vx[i];
-                y[i] += h * vy[i];
-            }
-        }
-        let omega = &st.omega[..n];
-        let wmax = omega[FIRST_FREE_ELEMENT..]
-            .iter()
-            .fold(0.0f64, |m, w| m.max((w * h).abs()));
-        let theta = &mut st.theta[..n];
-        let (fc, fs) = (&mut st.c[..n], &mut st.s[..n]);
-        if wmax <= TAYLOR_MAX_ANGLE {
-            for e in FIRST_FREE_ELEMENT..n {
-                let a = omega[e] * h;
-                theta[e] += a;
-                let a2 = a * a;
-                let sn = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)));
-                let cs = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
-                let (c0, s0) = (fc[e], fs[e]);
-                fc[e] = c0 * cs - s0 * sn;
-                fs[e] = s0 * cs + c0 * sn;
-            }
-        } else {
-            for e in FIRST_FREE_ELEMENT..n {
-                theta[e] += omega[e] * h;
-                let (sn, cs) = theta[e].sin_cos();
-                fc[e] = cs;
-                fs[e] = sn;
-            }
-        }
-        self.drifts += 1;
-        if self.drifts % RESYNC_EVERY == 0 {
-            st.sync_frames();
-        }
+        self.pending_drift += h;
     }
 
     /// Velocities from the forces at stage time `t`, with the linear damping integrated
@@ -504,55 +537,137 @@ impl SplitSystem for FullRod {
     /// dissipation F . int v - dT, the drag dissipation -F_drag . int v and the muscle work
     /// h dV^r/dt.
     fn kick(&mut self, t: f64, h: f64) {
-        let pw = self.compute_forces(t);
+        self.flush_drift();
+        let pw = self.element_pass(t);
         self.ledger.muscle_work += h * pw;
         let k = self.factors_index(h);
         let n = self.n;
         let f = &self.cache[k];
         let st = &mut self.state;
-        let (vx, vy) = (&mut st.vx[..=n], &mut st.vy[..=n]);
-        let (fx, fy) = (&self.fx[..=n], &self.fy[..=n]);
-        let (gdx, gdy) = (&self.gdx[..=n], &self.gdy[..=n]);
-        let m = &self.node_mass[..=n];
-        let (ke, kp, kq, kr) = (
-            &f.node_e[..=n],
-            &f.node_p[..=n],
-            &f.node_q[..=n],
-            &f.node_r[..=n],
-        );
-        let mut d_damp = 0.0;
-        let mut d_drag = 0.0;
-        for i in FIRST_FREE_NODE..=n {
-            let (v0x, v0y) = (vx[i], vy[i]);
-            let (fxi, fyi) = (fx[i], fy[i]);
-            let nvx = ke[i] * v0x + kp[i] * fxi;
-            let nvy = ke[i] * v0y + kp[i] * fyi;
-            let ivx = kq[i] * v0x + kr[i] * fxi;
-            let ivy = kq[i] * v0y + kr[i] * fyi;
-            d_damp += fxi * ivx + fyi * ivy
-                - 0.5 * m[i] * ((nvx - v0x) * (nvx + v0x) + (nvy - v0y) * (nvy + v0y));
-            d_drag -= gdx[i] * ivx + gdy[i] * ivy;
-            vx[i] = nvx;
-            vy[i] = nvy;
+        // Free nodes 1..=N and free elements 1..N-1 as equal-length slices (j = i - 1), so
+        // that the loops carry no bounds checks and vectorise.
+        let nn = n;
+        let (vx, vy) = (&mut st.vx[1..=n], &mut st.vy[1..=n]);
+        let (nx1, nx0) = (&self.nx[1..=n], &self.nx[..n]);
+        let (ny1, ny0) = (&self.ny[1..=n], &self.ny[..n]);
+        let (gx1, gx0) = (&self.fdx[1..=n], &self.fdx[..n]);
+        let (gy1, gy0) = (&self.fdy[1..=n], &self.fdy[..n]);
+        let m = &self.node_mass[1..=n];
+        let (ke, kp) = (&f.node_e[1..=n], &f.node_p[1..=n]);
+        let (kq, kr) = (&f.node_q[1..=n], &f.node_r[1..=n]);
+        let (wd, wg) = (&mut self.work_damp[1..=n], &mut self.work_drag[1..=n]);
+        for j in 0..nn {
+            // F_i = n_i - n_{i-1} + F^d_{i-1} + F^d_i (see node_force).
+            let gx = gx0[j] + gx1[j];
+            let gy = gy0[j] + gy1[j];
+            let fxi = nx1[j] - nx0[j] + gx;
+            let fyi = ny1[j] - ny0[j] + gy;
+            let (v0x, v0y) = (vx[j], vy[j]);
+            let nvx = ke[j] * v0x + kp[j] * fxi;
+            let nvy = ke[j] * v0y + kp[j] * fyi;
+            let ivx = kq[j] * v0x + kr[j] * fxi;
+            let ivy = kq[j] * v0y + kr[j] * fyi;
+            wd[j] = fxi * ivx + fyi * ivy
+                - 0.5 * m[j] * ((nvx - v0x) * (nvx + v0x) + (nvy - v0y) * (nvy + v0y));
+            wg[j] = -(gx * ivx + gy * ivy);
+            vx[j] = nvx;
+            vy[j] = nvy;
         }
-        let omega = &mut st.omega[..n];
-        let tau = &self.tau[..n];
-        let jm = &self.elem_inertia[..n];
-        let (ee, ep, eq, er) = (
-            &f.elem_e[..n],
-            &f.elem_p[..n],
-            &f.elem_q[..n],
-            &f.elem_r[..n],
-        );
-        for e in FIRST_FREE_ELEMENT..n {
-            let w0 = omega[e];
-            let te = tau[e];
-            let nw = ee[e] * w0 + ep[e] * te;
-            let iw = eq[e] * w0 + er[e] * te;
-            d_damp += te * iw - 0.5 * jm[e] * (nw - w0) * (nw + w0);
-            omega[e] = nw;
+        let ne = n - 1;
+        let omega = &mut st.omega[1..n];
+        let jm = &self.elem_inertia[1..n];
+        let (ee, ep) = (&f.elem_e[1..n], &f.elem_p[1..n]);
+        let (eq, er) = (&f.elem_q[1..n], &f.elem_r[1..n]);
+        let ts = &self.tau_shear[1..n];
+        let (m1, m0) = (&self.moment[2..=n], &self.moment[1..n]);
+        let wr = &mut self.tau[1..n];
+        for j in 0..ne {
+            let w0 = omega[j];
+            // Couple dl0 (n2 nu1 - n1 nu2) + m_{e+1} - m_e (see element_couple).
+            let te = ts[j] + m1[j] - m0[j];
+            let nw = ee[j] * w0 + ep[j] * te;
+            let iw = eq[j] * w0 + er[j] * te;
+            wr[j] = te * iw - 0.5 * jm[j] * (nw - w0) * (nw + w0);
+            omega[j] = nw;
         }
-        self.ledger.dissipated_damping += d_damp;
-        self.ledger.dissipated_drag += d_drag;
+        self.omega_max = max_abs(omega);
+        self.ledger.dissipated_damping += sum(wd) + sum(wr);
+        self.ledger.dissipated_drag += sum(wg);
+    }
+}
+
+/// Total force, and its drag part, on node i >= 1:
+/// F_i = n_i - n_{i-1} + (F^d_{i-1} + F^d_i) (n_N = F_tip, the boundary force, F^d_N = 0; the
+/// F^d are half element drag forces). Returns [Fx, Fy, Fdrag_x, Fdrag_y] [N].
+#[inline(always)]
+fn node_force(nx: &[f64], ny: &[f64], fdx: &[f64], fdy: &[f64], i: usize) -> [f64; 4] {
+    let gx = fdx[i - 1] + fdx[i];
+    let gy = fdy[i - 1] + fdy[i];
+    [nx[i] - nx[i - 1] + gx, ny[i] - ny[i - 1] + gy, gx, gy]
+}
+
+/// Couple on element e >= 1: dl0 (n2 nu1 - n1 nu2) + m_{e+1} - m_e [N m].
+#[inline(always)]
+fn element_couple(tau_shear: &[f64], moment: &[f64], e: usize) -> f64 {
+    tau_shear[e] + moment[e + 1] - moment[e]
+}
+
+/// Sum with four partial sums (vectorisable without reassociation flags).
+#[inline]
+fn sum(v: &[f64]) -> f64 {
+    let mut a = [0.0f64; 4];
+    let mut it = v.chunks_exact(4);
+    for c in &mut it {
+        for k in 0..4 {
+            a[k] += c[k];
+        }
+    }
+    let mut s = (a[0] + a[1]) + (a[2] + a[3]);
+    for x in it.remainder() {
+        s += x;
+    }
+    s
+}
+
+/// sum_i a_i b_i c_i with four partial sums.
+#[inline]
+fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+    let n = a.len().min(b.len()).min(c.len());
+    let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
+    let mut acc = [0.0f64; 4];
+    let chunks = n / 4;
+    for j in 0..chunks {
+        for k in 0..4 {
+            let i = 4 * j + k;
+            acc[k] += a[i] * b[i] * c[i];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for i in 4 * chunks..n {
+        s += a[i] * b[i] * c[i];
+    }
+    s
+}
+
+/// max_i |v_i| with four partial maxima (NaN-propagating: a NaN gives +inf, forcing the exact
+/// sin_cos path in the drift).
+#[inline]
+fn max_abs(v: &[f64]) -> f64 {
+    let mut a = [0.0f64; 4];
+    let mut it = v.chunks_exact(4);
+    for c in &mut it {
+        for k in 0..4 {
+            let x = c[k].abs();
+            a[k] = if x > a[k] { x } else { a[k] };
+        }
+    }
+    let mut m = a[0].max(a[1]).max(a[2].max(a[3]));
+    for x in it.remainder() {
+        m = m.max(x.abs());
+    }
+    if v.iter().any(|x| x.is_nan()) {
+        f64::INFINITY
+    } else {
+        m
     }
 }

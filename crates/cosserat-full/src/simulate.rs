@@ -231,7 +231,7 @@ pub fn sample(rod: &mut FullRod, t: f64, tip0: [f64; 2]) -> FullSample {
     }
 }
 
-fn check(rod: &FullRod, config: &FullModelConfig) -> Option<Divergence> {
+fn check(rod: &mut FullRod, config: &FullModelConfig) -> Option<Divergence> {
     if !rod.state().is_finite() {
         return Some(Divergence::NonFinite);
     }
@@ -306,7 +306,7 @@ pub fn simulate_rod(
             let last = t >= t_end;
             let due = last || t >= next_out as f64 * dt_out - 1e-9 * dt;
             if due || steps % check_every == 0 {
-                if let Some(kind) = check(&rod, config) {
+                if let Some(kind) = check(&mut rod, config) {
                     stop = StopReason::Diverged { kind, t };
                     break;
                 }

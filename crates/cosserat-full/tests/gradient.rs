@@ -117,9 +117,10 @@ proptest! {
 #[test]
 fn pure_bending_initial_state_has_unit_stretch_zero_shear_and_the_curvature_asked_for() {
     let cfg = FullModelConfig::bend_propagation();
-    let r = FullRod::new(&cfg).unwrap();
+    let mut r = FullRod::new(&cfg).unwrap();
     let dl0 = r.dl0();
-    let st = r.state();
+    let s_internal = r.internal_arc_lengths();
+    let st = r.state().clone();
     for e in 0..r.n_elements() {
         let [nu1, nu2] = st.element_strain(e, dl0);
         assert!(
@@ -127,7 +128,7 @@ fn pure_bending_initial_state_has_unit_stretch_zero_shear_and_the_curvature_aske
             "element {e}"
         );
     }
-    for (j, s) in r.internal_arc_lengths().iter().enumerate() {
+    for (j, s) in s_internal.iter().enumerate() {
         let want = cfg.initial.eval(*s);
         let got = st.curvature(j + 1, dl0);
         assert!(
@@ -137,4 +138,37 @@ fn pure_bending_initial_state_has_unit_stretch_zero_shear_and_the_curvature_aske
     }
     assert_eq!((st.x[0], st.y[0]), (0.0, 0.0));
     assert_eq!(st.theta[0], cfg.theta0);
+}
+
+#[test]
+fn an_undamped_kick_from_rest_applies_exactly_the_generalized_forces() {
+    // Ties the kick's own force assembly to the one tested against -dV/dq above: from rest,
+    // without damping, v = h F / m and omega = h tau / J for every free degree of freedom.
+    use rod_core::integrate::SplitSystem;
+    let n = 8;
+    let mut cfg = FullModelConfig::bend_propagation().with_elements(n);
+    cfg.damping = rod_core::params::DampingParams::none();
+    cfg.tip_force = [1e-3, -2e-3];
+    let mut r = FullRod::new(&cfg).unwrap();
+    let stretch = [0.01, -0.02, 0.03, 0.0, 0.01, -0.01, 0.02, 0.01];
+    let shear = [0.0, 0.01, -0.01, 0.02, 0.0, 0.01, 0.0, -0.02];
+    let bends: Vec<f64> = (0..n).map(|e| 0.1 * (e as f64).sin()).collect();
+    place(&mut r, &bends, &stretch, &shear);
+    let t = 0.3;
+    let (fx, fy, tau, _) = {
+        let (a, b, c, p) = r.generalized_forces(t);
+        (a.to_vec(), b.to_vec(), c.to_vec(), p)
+    };
+    let m = r.node_masses().to_vec();
+    let j = r.element_inertias().to_vec();
+    let h = 1e-6;
+    r.kick(t, h);
+    let st = r.state();
+    for i in 1..=n {
+        assert!((st.vx[i] * m[i] / h - fx[i]).abs() <= 1e-12 * fx[i].abs().max(1e-9));
+        assert!((st.vy[i] * m[i] / h - fy[i]).abs() <= 1e-12 * fy[i].abs().max(1e-9));
+    }
+    for e in 1..n {
+        assert!((st.omega[e] * j[e] / h - tau[e]).abs() <= 1e-12 * tau[e].abs().max(1e-12));
+    }
 }

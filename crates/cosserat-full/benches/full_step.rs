@@ -1,0 +1,62 @@
+//! `full_step`: one step of the full rod, N = 100, all forcings on (drag, damping, muscle
+//! wave), for position Verlet (Table I literal damping) and PEFRL (Elastica octopus damping:
+//! PEFRL's negative kicks cannot carry the literal damping, see the docs); and the whole
+//! bend-propagation run (1.25 s, dt = 1e-5, 125 000 steps, sampling every 1 ms).
+
+use cosserat_full::{simulate, FullModelConfig, FullRod, StepperId};
+use criterion::{criterion_group, criterion_main, Criterion};
+use rod_core::integrate::SplitStepper;
+use rod_core::params::DampingParams;
+use std::hint::black_box;
+use std::ops::ControlFlow;
+use std::sync::atomic::AtomicBool;
+
+fn step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("full_step");
+    for (stepper, damping) in [
+        (StepperId::PositionVerlet, DampingParams::table_i_literal()),
+        (StepperId::Pefrl, DampingParams::elastica_octopus()),
+    ] {
+        let cfg = FullModelConfig::bend_propagation()
+            .with_damping(damping)
+            .with_stepper(stepper, 1e-5);
+        let split = stepper.splitting();
+        let mut rod = FullRod::new(&cfg).unwrap();
+        let dt = cfg.dt;
+        let mut k = 0u64;
+        g.bench_function(format!("{}_n100", stepper.id()), |b| {
+            b.iter(|| {
+                // Restart every simulated second so the state stays in the paper's regime.
+                if k == 100_000 {
+                    rod = FullRod::new(&cfg).unwrap();
+                    k = 0;
+                }
+                split.step(&mut rod, k as f64 * dt, dt);
+                k += 1;
+            });
+            black_box(rod.state().x[100]);
+        });
+    }
+    g.finish();
+}
+
+fn whole_run(c: &mut Criterion) {
+    let mut g = c.benchmark_group("full_run");
+    g.sample_size(10);
+    let cfg = FullModelConfig::bend_propagation();
+    g.bench_function("bend_propagation_1.25s_verlet_dt1e-5", |b| {
+        b.iter(|| {
+            let r = simulate(
+                &cfg,
+                &mut |_| ControlFlow::Continue(()),
+                &AtomicBool::new(false),
+            )
+            .unwrap();
+            black_box(r.samples.len())
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, step, whole_run);
+criterion_main!(benches);
