@@ -277,7 +277,7 @@ impl<K: Fn(f64) -> f64> Walker<'_, K> {
 
 /// Material-frame components (v1, v2) of a lab vector v [m/s] at the angle `theta` [rad]:
 /// (v1, v2) = Q(theta)^T v, so that v = v1 a + v2 b (paper Section II-D; the ROM's
-/// (v1, v2) = Q(theta0 + Theta)^T P_t of Section III-D).
+/// (v1, v2) = Q(theta0 + Theta)^T P_t of Section III-E).
 #[inline]
 pub fn material_velocity(theta: f64, v: [f64; 2]) -> [f64; 2] {
     Frame::from_angle(theta).to_material(v)
