@@ -26,8 +26,8 @@ fn affine(a: f64, b: f64) -> Schedule {
 #[test]
 fn stiffening_wave_never_overflows() {
     for steep in [0.0, 1.0, 200.0, 1e6, 1e300, f64::MAX] {
-        for beta in [0.0, 0.5, 1.0, 7.0, -3.0] {
-            let w = StiffeningWave::new(affine(0.0, 0.5), affine(beta, 0.1), steep).unwrap();
+        for (beta, v) in [(0.0, 0.5), (0.5, 5.0), (1.0, -5.0), (7.0, 0.5), (-3.0, 0.5)] {
+            let w = StiffeningWave::new(affine(0.0, v), affine(beta, 0.1), steep).unwrap();
             for ds in [-1e6, -1.0, -1e-9, 0.0, 1e-9, 1.0, 1e6] {
                 for t in [0.0, 0.3, 2.0] {
                     let s = w.alpha.eval(t) + ds;
@@ -36,11 +36,22 @@ fn stiffening_wave_never_overflows() {
                         u.is_finite() && (0.0..=1.0).contains(&u),
                         "u {u} at ds {ds}, a {steep}"
                     );
-                    if steep < 1e300 {
+                    // Never NaN; finite except exactly at the front of a wave steeper than
+                    // f64 can hold (there du/dt = beta alpha' a / 4 overflows to +-inf).
+                    assert!(!du.is_nan(), "du/dt NaN at ds {ds}, a {steep}");
+                    if steep <= 1e6 || ds != 0.0 {
                         assert!(du.is_finite(), "du/dt {du} at ds {ds}, a {steep}");
-                    } else if ds != 0.0 {
-                        // Away from the front an infinitely steep wave is locally constant.
-                        assert!(du.is_finite(), "du/dt {du} at ds {ds}, a {steep}");
+                    }
+                    if ds.abs() >= 1.0 && steep >= 200.0 {
+                        // Far from a steep front only the magnitude's rate remains behind it
+                        // (u = beta there) and nothing ahead of it (u = 0).
+                        let raw = beta + 0.1 * t;
+                        let db = if (0.0..=1.0).contains(&raw) { 0.1 } else { 0.0 };
+                        let expect = if ds < 0.0 { db } else { 0.0 };
+                        assert!(
+                            (du - expect).abs() <= 1e-80,
+                            "du/dt {du} at ds {ds}, a {steep}"
+                        );
                     }
                 }
             }

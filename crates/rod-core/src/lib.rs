@@ -1,11 +1,13 @@
 //! # rod-core
 //!
-//! The shared base of the bendprop workspace (see `docs/architecture` in the repository):
+//! The shared base of the bendprop workspace (the equation -> code map is `docs/model.md` in the
+//! repository):
 //!
 //! - [`params`]: plain, validated parameter structs in SI units, with the paper's Table I as
 //!   [`params::PaperParams::paper`];
 //! - [`geometry`]: the tapered arm, r(s) = r_tip s/L0 + r_base (1 - s/L0), A = pi r^2,
-//!   I = A^2 / (4 pi), and the rigidities EA, GA, EI;
+//!   I = A^2 / (4 pi), the rigidities EA, GA, EI, the shear modulus G = (4/3) E / (2 (1 + nu))
+//!   and the elastic energy density W^e = 1/2 (EA (nu1 - 1)^2 + GA nu2^2 + EI kappa^2);
 //! - [`frame`], [`kinematics`]: the planar material frame Q(theta) = [a b], material-frame
 //!   velocity components, curvature -> angle -> centreline (paper eq. pos-orien) and the inverse
 //!   map from a discrete centreline to strains (nu1, nu2, kappa);
