@@ -14,7 +14,6 @@ use crate::scenario::{self, Scenario};
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// A grid `A:B:N`: N values from A to B inclusive.
@@ -29,14 +28,9 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// The values a + (b - a) i / (n - 1).
+    /// The values a + (b - a) i / (n - 1), the last one exactly b (bend_rom::sweep::linspace).
     pub fn values(&self) -> Vec<f64> {
-        if self.n == 1 {
-            return vec![self.a];
-        }
-        (0..self.n)
-            .map(|i| self.a + (self.b - self.a) * i as f64 / (self.n - 1) as f64)
-            .collect()
+        bend_rom::sweep::linspace(self.a, self.b, self.n).unwrap_or_else(|_| vec![self.a])
     }
 
     /// `A:B:N` text.
@@ -159,59 +153,6 @@ pub struct Cell {
     pub stop_reason: String,
 }
 
-/// Computes one cell with the ROM (see interface.md "Output of sweep").
-fn compute_cell(
-    base: &bend_rom::RomConfig,
-    v0_over_l0: f64,
-    beta0: f64,
-    t_end: Option<f64>,
-) -> Cell {
-    let mut cfg = base.clone();
-    let l0 = cfg.rod.length;
-    let v0 = v0_over_l0 * l0;
-    cfg.activation = Some(drag_muscle::StiffeningWave {
-        alpha: drag_muscle::Schedule::Affine {
-            intercept: 0.0,
-            slope: v0,
-        },
-        beta: drag_muscle::Schedule::Constant { value: beta0 },
-        steepness: base
-            .activation
-            .as_ref()
-            .map_or(drag_muscle::activation::PAPER_STEEPNESS, |w| w.steepness),
-    });
-    cfg.t_end = match t_end {
-        Some(t) => t,
-        None if v0 > 0.0 => l0 / v0,
-        None => 0.0,
-    };
-    let fail = |reason: String| Cell {
-        v0_over_l0,
-        beta0,
-        min_eps: f64::NAN,
-        t_reached: 0.0,
-        stop_reason: reason,
-    };
-    if let Err(e) = cfg.validate() {
-        return fail(format!("invalid: {e}").replace(',', ";"));
-    }
-    match bend_rom::simulate_rom(&cfg, interrupt_flag()) {
-        Ok(r) => Cell {
-            v0_over_l0,
-            beta0,
-            min_eps: r
-                .samples
-                .iter()
-                .map(|s| s.q[1])
-                .filter(|e| e.is_finite())
-                .fold(f64::NAN, f64::min),
-            t_reached: r.t_reached,
-            stop_reason: r.stop.id().to_string(),
-        },
-        Err(e) => fail(format!("error: {e}").replace(',', ";")),
-    }
-}
-
 fn base_scenario(config: Option<&Path>) -> CliResult<Scenario> {
     match config {
         Some(p) => scenario::load(p),
@@ -308,43 +249,53 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
             "v0/L0 <= 0 has no front-at-tip horizon; give positive values or --t-end",
         ));
     }
-    let nb = beta0.len();
-    let todo: Vec<(usize, f64, f64)> = (0..v0.len() * nb)
-        .filter(|i| i % n == k)
-        .map(|i| (i, v0[i / nb], beta0[i % nb]))
-        .collect();
+    let grid = bend_rom::sweep::SweepGrid::new(v0.clone(), beta0.clone())
+        .map_err(|e| CliError::usage("--v0/--beta0", e.to_string()))?;
     install_interrupt_handler();
-    let done = AtomicUsize::new(0);
-    let total = todo.len();
     let show = std::io::stderr().is_terminal();
     let t0 = Instant::now();
-    let work = || -> Vec<Cell> {
-        use rayon::prelude::*;
-        todo.par_iter()
-            .map(|&(_, v, b)| {
-                let c = compute_cell(&base, v, b, a.t_end);
-                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if show && (d % 4 == 0 || d == total) {
-                    eprint!(
-                        "\rsweep: {d}/{total} cells ({:.1} s)",
-                        t0.elapsed().as_secs_f64()
-                    );
-                }
-                c
-            })
-            .collect()
+    let progress = |d: usize, total: usize| {
+        if show && (d % 4 == 0 || d == total) {
+            eprint!(
+                "\rsweep: {d}/{total} cells ({:.1} s)",
+                t0.elapsed().as_secs_f64()
+            );
+        }
     };
-    let cells = match a.jobs {
-        Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j)
-            .build()
-            .map_err(|e| CliError::Run(format!("thread pool: {e}")))?
-            .install(work),
-        None => work(),
+    let opts = bend_rom::sweep::SweepOptions {
+        t_end: a.t_end,
+        threads: a.jobs,
+        shard: Some((k, n)),
     };
+    let rows = bend_rom::sweep::run_sweep(&base, &grid, &opts, interrupt_flag(), &progress)
+        .map_err(|e| CliError::Run(format!("sweep: {e}")))?;
     if show {
         eprintln!();
     }
+    let failed: Vec<&bend_rom::sweep::SweepCell> = rows
+        .iter()
+        .filter(|r| !matches!(r.stop_reason.as_str(), "completed" | "mass_matrix_singular"))
+        .collect();
+    if let Some(f) = failed.first() {
+        eprintln!(
+            "bendprop: warning: {} cells did not complete, e.g. (v0/L0 = {}, beta0 = {}): {} {}",
+            failed.len(),
+            f.v0_over_l0,
+            f.beta0,
+            f.stop_reason,
+            f.stop_detail
+        );
+    }
+    let cells: Vec<Cell> = rows
+        .into_iter()
+        .map(|r| Cell {
+            v0_over_l0: r.v0_over_l0,
+            beta0: r.beta0,
+            min_eps: r.min_eps,
+            t_reached: r.t_reached,
+            stop_reason: r.stop_reason,
+        })
+        .collect();
     let wall = t0.elapsed().as_secs_f64();
     let was_interrupted = interrupted();
     crate::output::ensure_dir(&a.out)?;
@@ -376,7 +327,7 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
         "horizon": if a.t_end.is_some() { "fixed t_end" } else { "L0/v0 (front at the tip) or ROM stop" },
         "shard": {"k": k, "n": n},
         "cells": cells.len(),
-        "cells_total": v0.len() * nb,
+        "cells_total": v0.len() * beta0.len(),
         "eps_bend": json_num(a.eps_bend),
         "stop_reasons": counts,
         "interrupted": was_interrupted,
