@@ -74,9 +74,9 @@ pub enum IntegratorConfig {
     /// Adaptive Dormand-Prince 5(4) with dense output; the det M event is located on the
     /// interpolant.
     Dopri5 {
-        /// Relative tolerance (default 1e-8).
+        /// Relative tolerance (default 1e-6).
         rtol: f64,
-        /// Absolute tolerance (default 1e-10; the energy accumulators are scaled to O(1)).
+        /// Absolute tolerance (default 1e-8; the energy accumulators are scaled to O(1)).
         atol: f64,
         /// Step-size floor [s] (default 1e-12): a smaller step stops the run as diverged.
         h_min: f64,
@@ -91,8 +91,10 @@ pub enum IntegratorConfig {
 }
 
 impl Default for IntegratorConfig {
+    /// Dopri5 at rtol 1e-6, atol 1e-8: on the paper's bend-propagation run 324 steps, eps
+    /// within 4e-8 relative and mu within 1e-9 m of an rtol-1e-13 run (docs/rom.md).
     fn default() -> Self {
-        Self::dopri5(1e-8, 1e-10)
+        Self::dopri5(1e-6, 1e-8)
     }
 }
 

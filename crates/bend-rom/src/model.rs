@@ -163,9 +163,13 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     /// exp(a s_j), a the activation steepness.
     exp_as: Vec<f64>,
     nodes: Vec<Node<N>>,
-    chan: Vec<f64>,
-    cum: Vec<f64>,
-    base: Vec<f64>,
+    /// In-panel integration matrix scaled by the half panel width (row-major, order x order).
+    cmat: Vec<f64>,
+    /// Integrand / cumulative buffers: N planar channels (P_q, d(P_t)/dq) and one (A).
+    chan_n: Vec<[[f64; 2]; N]>,
+    cum_n: Vec<[[f64; 2]; N]>,
+    chan_1: Vec<[[f64; 2]; 1]>,
+    cum_1: Vec<[[f64; 2]; 1]>,
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
@@ -196,7 +200,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let steep = phys.activation.as_ref().map_or(0.0, |a| a.steepness);
         let mut m = Self {
             ansatz,
-            quad,
+            quad: quad.clone(),
             w,
             rho_a: s.iter().map(|&x| rod.rho_a(x)).collect(),
             rho_i: s.iter().map(|&x| rod.rho_i(x)).collect(),
@@ -207,9 +211,14 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             c4: Vec::with_capacity(n),
             exp_as: s.iter().map(|&x| (steep * x).exp()).collect(),
             nodes: vec![Node::ZERO; n],
-            chan: vec![0.0; n * 2 * N.max(1)],
-            cum: vec![0.0; n * 2 * N.max(1)],
-            base: vec![0.0; 2 * N.max(1)],
+            cmat: {
+                let h2 = 0.5 * rod.length / panels as f64;
+                quad.cumulative_matrix().iter().map(|c| h2 * c).collect()
+            },
+            chan_n: vec![[[0.0; 2]; N]; n],
+            cum_n: vec![[[0.0; 2]; N]; n],
+            chan_1: vec![[[0.0; 2]; 1]; n],
+            cum_1: vec![[[0.0; 2]; 1]; n],
             phys,
         };
         for &x in &s {
@@ -298,39 +307,6 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             .collect()
     }
 
-    /// Fused cumulative integral of `nch` interleaved channels (layout [node][channel]).
-    fn cumulate(&mut self, nch: usize) {
-        let order = self.quad.order();
-        let panels = self.quad.panels();
-        let cmat = self.quad.cumulative_matrix();
-        let (a, b) = self.quad.interval();
-        let h2 = 0.5 * (b - a) / panels as f64;
-        let base = &mut self.base;
-        base.iter_mut().for_each(|b| *b = 0.0);
-        for p in 0..panels {
-            let off = p * order;
-            for j in 0..order {
-                let row = &cmat[j * order..(j + 1) * order];
-                let o = &mut self.cum[(off + j) * nch..(off + j + 1) * nch];
-                o.copy_from_slice(&base[..nch]);
-                for (i, r) in row.iter().enumerate() {
-                    let hr = h2 * r;
-                    let v = &self.chan[(off + i) * nch..(off + i + 1) * nch];
-                    for c in 0..nch {
-                        o[c] += hr * v[c];
-                    }
-                }
-            }
-            for i in 0..order {
-                let wi = self.w[off + i];
-                let v = &self.chan[(off + i) * nch..(off + i + 1) * nch];
-                for c in 0..nch {
-                    base[c] += wi * v[c];
-                }
-            }
-        }
-    }
-
     /// Configuration sweep at (t, q): ansatz jets, frames, activation, P_q (cached per node) and
     /// the configuration-only integrals. Must precede [`RomModel::velocity_pass`].
     pub fn configuration_pass(&mut self, t: f64, q: &[f64; N]) -> Configuration<N> {
@@ -338,7 +314,6 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let ws = self.wave_state(t);
         let theta0 = self.phys.theta0;
         let zeta2 = self.phys.zeta2;
-        let nch = 2 * N;
         let mut elastic = 0.0;
         let mut muscle = 0.0;
         let mut muscle_power = 0.0;
@@ -357,10 +332,9 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             node.phi_q = phi_q;
             node.c = cs;
             node.s = sn;
-            let ch = &mut self.chan[j * nch..(j + 1) * nch];
+            let ch = &mut self.chan_n[j];
             for i in 0..N {
-                ch[2 * i] = -sn * th.grad[i];
-                ch[2 * i + 1] = cs * th.grad[i];
+                ch[i] = [-sn * th.grad[i], cs * th.grad[i]];
             }
             let (u, ut) = Self::activation_at(ws, self.exp_as[j]);
             let w = self.w[j];
@@ -377,14 +351,17 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             tip[0] += w * cs;
             tip[1] += w * sn;
         }
-        self.cumulate(nch);
+        cumulate_pairs(
+            self.quad.order(),
+            &self.cmat,
+            &self.w,
+            &self.chan_n,
+            &mut self.cum_n,
+        );
         let mut mass = SMatrix::<f64, N, N>::zeros();
         for j in 0..n {
             let node = &mut self.nodes[j];
-            let c = &self.cum[j * nch..(j + 1) * nch];
-            for i in 0..N {
-                node.p_q[i] = [c[2 * i], c[2 * i + 1]];
-            }
+            node.p_q = self.cum_n[j];
             let wa = self.w[j] * self.rho_a[j];
             let wi = self.w[j] * self.rho_i[j];
             for a in 0..N {
@@ -420,17 +397,12 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     /// d(P_t)/dq_k = int_0^s Q (-Theta_qk Theta_t, (Theta_qq qdot)_k)).
     pub(crate) fn velocity_sweep(&mut self, qd: &[f64; N], sweep: Sweep) -> Velocity<N> {
         let n = self.w.len();
-        let nch = match sweep {
-            Sweep::Lagrange => 2,
-            Sweep::Hamilton => 2 * N,
-        };
         for j in 0..n {
             let node = &self.nodes[j];
             let mut th_t = 0.0;
             for i in 0..N {
                 th_t += node.th_q[i] * qd[i];
             }
-            let ch = &mut self.chan[j * nch..(j + 1) * nch];
             match sweep {
                 Sweep::Lagrange => {
                     let mut qq = 0.0;
@@ -441,8 +413,10 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                         }
                         qq += r * qd[a];
                     }
-                    ch[0] = -node.c * th_t * th_t - node.s * qq;
-                    ch[1] = -node.s * th_t * th_t + node.c * qq;
+                    self.chan_1[j][0] = [
+                        -node.c * th_t * th_t - node.s * qq,
+                        -node.s * th_t * th_t + node.c * qq,
+                    ];
                 }
                 Sweep::Hamilton => {
                     for k in 0..N {
@@ -451,13 +425,27 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                             g += node.th_qq[k][b] * qd[b];
                         }
                         let x = node.th_q[k] * th_t;
-                        ch[2 * k] = -node.c * x - node.s * g;
-                        ch[2 * k + 1] = -node.s * x + node.c * g;
+                        self.chan_n[j][k] = [-node.c * x - node.s * g, -node.s * x + node.c * g];
                     }
                 }
             }
         }
-        self.cumulate(nch);
+        match sweep {
+            Sweep::Lagrange => cumulate_pairs(
+                self.quad.order(),
+                &self.cmat,
+                &self.w,
+                &self.chan_1,
+                &mut self.cum_1,
+            ),
+            Sweep::Hamilton => cumulate_pairs(
+                self.quad.order(),
+                &self.cmat,
+                &self.w,
+                &self.chan_n,
+                &mut self.cum_n,
+            ),
+        }
         let mut out = Velocity {
             kinetic: 0.0,
             coriolis: [0.0; N],
@@ -480,7 +468,6 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 pt[0] += node.p_q[i][0] * qd[i];
                 pt[1] += node.p_q[i][1] * qd[i];
             }
-            let c = &self.cum[j * nch..(j + 1) * nch];
             match sweep {
                 Sweep::Lagrange => {
                     let mut qq = 0.0;
@@ -491,6 +478,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                         }
                         qq += r * qd[a];
                     }
+                    let c = self.cum_1[j][0];
                     for i in 0..N {
                         out.coriolis[i] += wa * (node.p_q[i][0] * c[0] + node.p_q[i][1] * c[1])
                             + wi * node.th_q[i] * qq;
@@ -502,8 +490,8 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                         for b in 0..N {
                             g += node.th_qq[k][b] * qd[b];
                         }
-                        out.dt_dq[k] +=
-                            wa * (pt[0] * c[2 * k] + pt[1] * c[2 * k + 1]) + wi * th_t * g;
+                        let c = self.cum_n[j][k];
+                        out.dt_dq[k] += wa * (pt[0] * c[0] + pt[1] * c[1]) + wi * th_t * g;
                     }
                 }
             }
@@ -669,6 +657,43 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let sm = 0.5 * (lo + hi);
         let s_best = if f(sm) > best_v { sm } else { grid[best] };
         (self.ansatz.value(s_best, q), s_best)
+    }
+}
+
+/// Cumulative integrals of K planar channels at the nodes of a composite rule:
+/// out[j] = int_0^{s_j} f = (sum of the full panels before) + sum_i cmat[j][i] f_i over the
+/// panel's nodes, with `cmat` the in-panel integration matrix already scaled by the half panel
+/// width (so the discrete P_q is the exact q-derivative of the discrete P).
+#[inline]
+fn cumulate_pairs<const K: usize>(
+    order: usize,
+    cmat: &[f64],
+    w: &[f64],
+    chan: &[[[f64; 2]; K]],
+    out: &mut [[[f64; 2]; K]],
+) {
+    let mut base = [[0.0f64; 2]; K];
+    for ((v, o), wp) in chan
+        .chunks_exact(order)
+        .zip(out.chunks_exact_mut(order))
+        .zip(w.chunks_exact(order))
+    {
+        for (oj, row) in o.iter_mut().zip(cmat.chunks_exact(order)) {
+            let mut acc = base;
+            for (r, vi) in row.iter().zip(v) {
+                for k in 0..K {
+                    acc[k][0] += r * vi[k][0];
+                    acc[k][1] += r * vi[k][1];
+                }
+            }
+            *oj = acc;
+        }
+        for (wi, vi) in wp.iter().zip(v) {
+            for k in 0..K {
+                base[k][0] += wi * vi[k][0];
+                base[k][1] += wi * vi[k][1];
+            }
+        }
     }
 }
 

@@ -1,0 +1,41 @@
+//! One right-hand side of the ROM (Euler-Lagrange and Hamiltonian form) on the paper's
+//! bend-propagation state at t = 0.5 s, with the default quadrature (16 x 10 nodes) and the
+//! 64 x 10 rule of the numpy peer.
+//!
+//! Peer (issue 4): an accurate numpy/scipy implementation, 64 panels x 10 nodes, ~430 us per
+//! right-hand side on this machine.
+
+use bend_rom::simulate::build_system;
+use bend_rom::{EquationForm, QuadratureConfig, RomConfig};
+use criterion::{criterion_group, criterion_main, Criterion};
+use rod_core::ansatz::Lorentzian;
+use rod_core::integrate::OdeSystem;
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    for (label, panels, form) in [
+        ("el_16x10", 16, EquationForm::EulerLagrange),
+        ("hamiltonian_16x10", 16, EquationForm::Hamiltonian),
+        ("el_64x10", 64, EquationForm::EulerLagrange),
+    ] {
+        let mut cfg = RomConfig::paper_bend_propagation();
+        cfg.quadrature = QuadratureConfig { panels, order: 10 };
+        cfg.form = form;
+        let (mut sys, mut y) = build_system(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
+        // A moving state: mu = 0.118 m, eps = 56.6 1/m (the paper run near t = 0.5 s).
+        y[0] = 0.118;
+        y[1] = 56.6;
+        y[2] = 0.05;
+        y[3] = -20.0;
+        let mut dy = vec![0.0; y.len()];
+        c.bench_function(&format!("rom_rhs/{label}"), |b| {
+            b.iter(|| {
+                sys.rhs(black_box(0.5), black_box(&y), &mut dy);
+                black_box(dy[3])
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

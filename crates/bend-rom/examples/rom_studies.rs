@@ -1,0 +1,245 @@
+//! The studies behind the ROM defaults and the damping table of docs/rom.md:
+//! `cargo run --release -p bend-rom --example rom_studies [quadrature|tolerance|damping|scenarios|all]`.
+
+use bend_rom::sweep::{run_sweep, SweepGrid, SweepOptions};
+use bend_rom::{simulate_rom, IntegratorConfig, QuadratureConfig, RomConfig, RomRun};
+use rod_core::params::DampingParams;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+fn run(c: &RomConfig) -> RomRun {
+    simulate_rom(c, &AtomicBool::new(false)).expect("valid configuration")
+}
+
+fn at(r: &RomRun, t: f64) -> (f64, f64) {
+    let s = r.sample_near(t).expect("samples");
+    (s.q[0], s.q[1])
+}
+
+fn quadrature() {
+    println!("## Quadrature study (bend propagation, dopri5 rtol 1e-12, q at t = 1.0 s)");
+    let mut c = RomConfig::paper_bend_propagation();
+    c.integrator = IntegratorConfig::dopri5(1e-12, 1e-14);
+    c.t_end = 1.0;
+    let mut rows = Vec::new();
+    for (p, o) in [
+        (4, 10),
+        (8, 6),
+        (8, 10),
+        (12, 10),
+        (16, 6),
+        (16, 8),
+        (16, 10),
+        (24, 10),
+        (32, 10),
+        (64, 10),
+        (128, 10),
+    ] {
+        c.quadrature = QuadratureConfig {
+            panels: p,
+            order: o,
+        };
+        let r = run(&c);
+        rows.push((p, o, r.stop.id(), at(&r, 1.0)));
+    }
+    let (_, _, _, (mr, er)) = rows.last().copied().expect("rows");
+    println!("| panels x order | nodes | stop | mu(1) [m] | eps(1) [1/m] | |d mu| / mu | |d eps| / eps |");
+    println!("|---|---|---|---|---|---|---|");
+    for (p, o, stop, (m, e)) in rows {
+        println!(
+            "| {p} x {o} | {} | {stop} | {m:.12} | {e:.10} | {:.1e} | {:.1e} |",
+            p * o,
+            ((m - mr) / mr).abs(),
+            ((e - er) / er).abs()
+        );
+    }
+    // c4 = 0: the sharp-bend run (eps to several hundred 1/m before the det M stop).
+    println!("\nc4 = 0 (sharpest bends), stop time and eps at the stop:");
+    let mut c = RomConfig::paper_bend_propagation();
+    c.damping.rotational = 0.0;
+    c.integrator = IntegratorConfig::dopri5(1e-12, 1e-14);
+    for (p, o) in [(8, 10), (16, 10), (32, 10), (64, 10), (128, 10)] {
+        c.quadrature = QuadratureConfig {
+            panels: p,
+            order: o,
+        };
+        let r = run(&c);
+        let l = r.samples.last().expect("samples");
+        println!(
+            "| {p} x {o} | {} | t_stop {:.10} | eps {:.6} | peak {:.4} |",
+            r.stop.id(),
+            r.t_reached,
+            l.q[1],
+            l.peak_kappa
+        );
+    }
+}
+
+fn tolerance() {
+    println!("## Integrator study (bend propagation 1.25 s, default quadrature)");
+    let mut refc = RomConfig::paper_bend_propagation();
+    refc.integrator = IntegratorConfig::dopri5(1e-13, 1e-15);
+    let r0 = run(&refc);
+    println!("| integrator | steps | rhs | wall [ms] | max |d mu| [m] | max |d eps|/eps | balance drift |");
+    println!("|---|---|---|---|---|---|---|");
+    for integ in [
+        IntegratorConfig::dopri5(1e-4, 1e-6),
+        IntegratorConfig::dopri5(1e-6, 1e-8),
+        IntegratorConfig::dopri5(1e-8, 1e-10),
+        IntegratorConfig::dopri5(1e-10, 1e-12),
+        IntegratorConfig::rk4_paper(),
+        IntegratorConfig::Rk4 { dt: 2.5e-4 },
+    ] {
+        let mut c = RomConfig::paper_bend_propagation();
+        c.integrator = integ;
+        let t0 = Instant::now();
+        let r = run(&c);
+        let wall = t0.elapsed().as_secs_f64() * 1e3;
+        let mut dm = 0.0f64;
+        let mut de = 0.0f64;
+        for s in &r.samples {
+            let (m, e) = at(&r0, s.t);
+            dm = dm.max((s.q[0] - m).abs());
+            de = de.max(((s.q[1] - e) / e).abs());
+        }
+        let e0 = r.samples[0].balance();
+        let drift = r
+            .samples
+            .iter()
+            .map(|s| ((s.balance() - e0) / e0).abs())
+            .fold(0.0, f64::max);
+        println!(
+            "| {integ:?} | {} | {} | {wall:.2} | {dm:.1e} | {de:.1e} | {drift:.1e} |",
+            r.steps, r.rhs_evals
+        );
+    }
+}
+
+fn damping_presets() -> Vec<(&'static str, DampingParams)> {
+    let rod = rod_core::params::RodParams::paper();
+    let mut c4zero = DampingParams::table_i_literal();
+    c4zero.rotational = 0.0;
+    vec![
+        (
+            "Table I literal (c3 = c4 = 0.01)",
+            DampingParams::table_i_literal(),
+        ),
+        ("c4 = 0 (c3 = 0.01)", c4zero),
+        (
+            "Elastica octopus (r^2, r^4)",
+            DampingParams::elastica_octopus(),
+        ),
+        (
+            "mass-proportional nu = 0.1",
+            DampingParams::mass_proportional(0.1, &rod),
+        ),
+        ("none", DampingParams::none()),
+    ]
+}
+
+fn damping(with_map: bool) {
+    println!("## Damping study");
+    println!("| damping | unfolding stop / t | bend-prop stop / t | peak kappa [1/m] | eps(end) | mu - alpha at 0.25/0.5/1.0 s [mm] | map: cells min eps > 57 | map wall [s] |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for (name, d) in damping_presets() {
+        let mut u = RomConfig::paper_unfolding();
+        u.damping = d;
+        let ru = run(&u);
+        let mut b = RomConfig::paper_bend_propagation();
+        b.damping = d;
+        let rb = run(&b);
+        let l0 = b.rod.length;
+        let dma: Vec<String> = [0.25, 0.5, 1.0]
+            .iter()
+            .map(|&t| {
+                if t <= rb.t_reached {
+                    let (m, _) = at(&rb, t);
+                    format!("{:.1}", (m - (0.2 + 0.8 * t) * l0) * 1e3)
+                } else {
+                    "-".into()
+                }
+            })
+            .collect();
+        let (map, wall) = if with_map {
+            let t0 = Instant::now();
+            let rows = run_sweep(
+                &b,
+                &SweepGrid::paper(),
+                &SweepOptions {
+                    threads: Some(2),
+                    ..Default::default()
+                },
+                &AtomicBool::new(false),
+                &|_, _| {},
+            )
+            .expect("sweep");
+            let wall = t0.elapsed().as_secs_f64();
+            let above = rows.iter().filter(|r| r.min_eps > 57.0).count();
+            // Shape: for each beta0 column, the smallest v0/L0 with min eps > 57.
+            let g = SweepGrid::paper();
+            let mut edge = String::new();
+            for (ib, beta) in g.beta0.iter().enumerate().step_by(4) {
+                let first = (0..g.v0_over_l0.len())
+                    .find(|&iv| rows[iv * g.beta0.len() + ib].min_eps > 57.0)
+                    .map(|iv| format!("{:.1}", g.v0_over_l0[iv]))
+                    .unwrap_or_else(|| "-".into());
+                edge.push_str(&format!(" b{beta:.1}:{first}"));
+            }
+            (format!("{above}/420 (v0 edge{edge})"), format!("{wall:.2}"))
+        } else {
+            ("-".into(), "-".into())
+        };
+        println!(
+            "| {name} | {} {:.3} | {} {:.3} | {:.1} | {:.1} | {} | {map} | {wall} |",
+            ru.stop.id(),
+            ru.t_reached,
+            rb.stop.id(),
+            rb.t_reached,
+            rb.max_peak_kappa(),
+            rb.samples.last().expect("samples").q[1],
+            dma.join(" / ")
+        );
+    }
+}
+
+fn scenarios() {
+    println!("## Paper scenarios (default settings)");
+    for c in [
+        RomConfig::paper_unfolding(),
+        RomConfig::paper_bend_propagation(),
+    ] {
+        let r = run(&c);
+        print!(
+            "t_end {} stop {} t_reached {} steps {} rhs {} wall {:.2} ms peak {:.2} |",
+            c.t_end,
+            r.stop.id(),
+            r.t_reached,
+            r.steps,
+            r.rhs_evals,
+            r.wall_seconds * 1e3,
+            r.max_peak_kappa()
+        );
+        for t in [0.25, 0.5, 1.0] {
+            let (m, e) = at(&r, t);
+            print!(" t={t}: mu {m:.5} eps {e:.3} |");
+        }
+        println!();
+    }
+}
+
+fn main() {
+    let what = std::env::args().nth(1).unwrap_or_else(|| "all".into());
+    match what.as_str() {
+        "quadrature" => quadrature(),
+        "tolerance" => tolerance(),
+        "damping" => damping(true),
+        "damping-nomap" => damping(false),
+        "scenarios" => scenarios(),
+        _ => {
+            scenarios();
+            quadrature();
+            tolerance();
+            damping(true);
+        }
+    }
+}
