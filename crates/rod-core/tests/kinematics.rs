@@ -299,3 +299,40 @@ fn strains_refuse_bad_input() {
     assert!(e.contains("dl0"), "{e}");
     assert!(strains_from_discrete(&x, &y, &[0.0, 0.0], f64::NAN).is_err());
 }
+
+/// A curvature with a jump (an arc of curvature c up to s1, then straight): the adaptive rule
+/// localises the kink of theta and still reaches the closed form; the call stays cheap (the
+/// evaluation count is bounded and small).
+#[test]
+fn piecewise_constant_curvature() {
+    let (c, s1, t0) = (40.0, 0.0731, 0.2);
+    let count = std::cell::Cell::new(0usize);
+    let kappa = |x: f64| {
+        count.set(count.get() + 1);
+        if x < s1 {
+            c
+        } else {
+            0.0
+        }
+    };
+    let s = grid(20);
+    let cl = centreline_from_curvature(kappa, None, t0, &s).unwrap();
+    for i in 0..s.len() {
+        let sa = s[i].min(s1);
+        let (mid, half) = (t0 + 0.5 * c * sa, 0.5 * c * sa);
+        let chord = 2.0 * half.sin() / c;
+        let (mut x, mut y) = (mid.cos() * chord, mid.sin() * chord);
+        let th_end = t0 + c * sa;
+        x += (s[i] - sa) * th_end.cos();
+        y += (s[i] - sa) * th_end.sin();
+        let err = (cl.x[i] - x).hypot(cl.y[i] - y);
+        assert!(err < CENTRELINE_TOL * L0, "s {}: error {err:e}", s[i]);
+        assert!((cl.theta[i] - th_end).abs() < 1e-11);
+    }
+    println!("step curvature: {} evaluations", count.get());
+    assert!(
+        count.get() < 200_000,
+        "{} curvature evaluations",
+        count.get()
+    );
+}
