@@ -141,3 +141,33 @@ fn work_precision_is_dispatched() {
     // Owned by issue 7; until it lands it must refuse cleanly (exit 1) rather than crash.
     assert!(matches!(code(&o), Some(0) | Some(1)), "{}", stderr(&o));
 }
+
+#[test]
+fn png_needs_the_cargo_feature() {
+    let s = Scratch::new("png");
+    let o = run_in(
+        &s.0,
+        &[
+            "simulate",
+            "--model",
+            "rom",
+            "--scenario",
+            "unfolding",
+            "--t-end",
+            "0.05",
+            "--png",
+            "--out",
+            "p",
+        ],
+    );
+    if cfg!(feature = "png") {
+        expect_code(&o, 0);
+        for f in ["shape.png", "curvature.png", "states.png"] {
+            assert!(s.join("p").join(f).is_file(), "{f}");
+        }
+    } else {
+        expect_code(&o, 2);
+        assert!(stderr(&o).contains("--features png"), "{}", stderr(&o));
+        assert!(!s.join("p").exists());
+    }
+}
