@@ -202,9 +202,23 @@ impl SplitProblem for FullProblem {
 }
 
 /// Position-Verlet steps of the full-rod suite [s].
-pub const FULL_VERLET_DTS: [f64; 5] = [2e-5, 1e-5, 5e-6, 2.5e-6, 1.25e-6];
+pub const FULL_VERLET_DTS: [f64; 9] = [
+    2.5e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1e-5, 5e-6, 2.5e-6, 1.25e-6,
+];
 /// PEFRL steps of the full-rod suite [s].
-pub const FULL_PEFRL_DTS: [f64; 5] = [2e-5, 1e-5, 5e-6, 2.5e-6, 1.25e-6];
+pub const FULL_PEFRL_DTS: [f64; 5] = [1e-5, 5e-6, 2.5e-6, 1.25e-6, 6.25e-7];
+
+/// Position-Verlet steps (fine, finer) of the full-rod reference [s]: the scheme converges at
+/// order 1 on this stiff problem (docs/benchmarks.md), so 20x and 40x below the smallest
+/// Verlet step of the suite.
+pub const FULL_REFERENCE_DTS: [f64; 2] = [6.25e-8, 3.125e-8];
+
+/// Largest linear damping rates (nodes c/m, elements c/J) of the full-rod case [1/s].
+pub fn full_damping_rates() -> CliResult<[f64; 2]> {
+    let rod = FullRod::new(&FullProblem::paper_short().config)
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    Ok(rod.max_damping_rates())
+}
 
 /// The full-rod suite (see the module docs).
 pub fn full_suite(repeats: usize) -> CliResult<Suite> {
@@ -217,8 +231,8 @@ pub fn full_suite(repeats: usize) -> CliResult<Suite> {
         m.push(Box::new(Split::new(PEFRL, dt).map_err(wp_err)?));
     }
     let reference = Reference::new(
-        Split::new(POSITION_VERLET, 1e-7).map_err(wp_err)?,
-        Split::new(POSITION_VERLET, 5e-8).map_err(wp_err)?,
+        Split::new(POSITION_VERLET, FULL_REFERENCE_DTS[0]).map_err(wp_err)?,
+        Split::new(POSITION_VERLET, FULL_REFERENCE_DTS[1]).map_err(wp_err)?,
     );
     run_suite(&problem, &m, &reference, &options(repeats)).map_err(wp_err)
 }
@@ -255,6 +269,18 @@ pub struct WorkPrecisionFig<'a> {
     pub suite: &'a Suite,
     /// Title.
     pub title: String,
+    /// y-axis label (the model's error measure).
+    pub ylabel: String,
+}
+
+/// The error measure of `model`, as an axis label.
+pub fn error_label(model: &str) -> &'static str {
+    match model {
+        "oscillator" | "pendulum" => "error: max over samples of max(|dq|, |dp|) vs exact",
+        "rom" => "error: max relative error in (mu, eps) over samples",
+        "full" => "error: max relative error in tip position and curvature",
+        _ => "error",
+    }
 }
 
 fn log_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -304,7 +330,7 @@ impl WorkPrecisionFig<'_> {
         chart
             .configure_mesh()
             .x_desc(xlabel)
-            .y_desc("error (model's measure, see docs)")
+            .y_desc(self.ylabel.as_str())
             .x_label_formatter(&|v| sci(*v))
             .y_label_formatter(&|v| sci(*v))
             .label_style(("sans-serif", 14))
@@ -363,6 +389,25 @@ impl Figure for WorkPrecisionFig<'_> {
             ("sans-serif", 20).into_font(),
         ))
         .map_err(|e| e.to_string())?;
+        let failed: Vec<String> = self
+            .suite
+            .rows
+            .iter()
+            .filter(|r| r.failure.is_some())
+            .map(|r| format!("{} {:e}", r.stepper, r.setting))
+            .collect();
+        let rest = if failed.is_empty() {
+            rest
+        } else {
+            let (main, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 28);
+            foot.draw(&Text::new(
+                format!("not shown, run failed (unstable): {}", failed.join(", ")),
+                (20, 4),
+                ("sans-serif", 14).into_font(),
+            ))
+            .map_err(|e| e.to_string())?;
+            main
+        };
         let (left, right) = rest.split_horizontally(650);
         self.panel(&left, "wall time [s] (median of repeats)", |r| {
             r.wall_seconds
@@ -391,7 +436,11 @@ pub fn write_outputs(dir: &Path, suite: &Suite) -> CliResult<()> {
         },
         r.ratio
     );
-    let fig = WorkPrecisionFig { suite, title };
+    let fig = WorkPrecisionFig {
+        suite,
+        title,
+        ylabel: error_label(&suite.model).to_string(),
+    };
     figures::write_figure(&dir.join("work_precision.svg"), &fig, false)
 }
 
@@ -444,6 +493,13 @@ pub fn run(model: &str, out: Option<&Path>) -> CliResult<i32> {
     let suite = suite(model)?;
     write_outputs(&dir, &suite)?;
     print_table(&suite);
+    if model == "full" {
+        let [tr, rot] = full_damping_rates()?;
+        println!(
+            "full rod: largest damping rates {tr:.3e} 1/s (translational), {rot:.3e} 1/s \
+             (rotational): lambda dt >= 6 at every dt above"
+        );
+    }
     eprintln!(
         "bendprop: work-precision {model}: {} rows -> {}",
         suite.rows.len(),
