@@ -139,7 +139,7 @@ fn damping_presets() -> Vec<(&'static str, DampingParams)> {
 
 fn damping(with_map: bool) {
     println!("## Damping study");
-    println!("| damping | unfolding stop / t | bend-prop stop / t | peak kappa [1/m] | eps(end) | mu - alpha at 0.25/0.5/1.0 s [mm] | map: cells min eps > 57 | map wall [s] |");
+    println!("| damping | unfolding stop / t | bend-prop stop / t | peak kappa for t >= 0.25 s [1/m] | eps(end) | mu - alpha at 0.25/0.5/1.0 s [mm] | map: cells min eps > 57 | map wall [s] |");
     println!("|---|---|---|---|---|---|---|---|");
     for (name, d) in damping_presets() {
         let mut u = RomConfig::paper_unfolding();
@@ -175,6 +175,28 @@ fn damping(with_map: bool) {
             .expect("sweep");
             let wall = t0.elapsed().as_secs_f64();
             let above = rows.iter().filter(|r| r.min_eps > 57.0).count();
+            let g = SweepGrid::paper();
+            eprintln!("map {name}: rows beta0 = 1.0 (top) .. 0.0, columns v0/L0 = 0.1 .. 2.0; # min eps > 57, + > 50, . otherwise");
+            for ib in (0..g.beta0.len()).rev() {
+                let line: String = (0..g.v0_over_l0.len())
+                    .map(|iv| {
+                        let e = rows[iv * g.beta0.len() + ib].min_eps;
+                        if e > 57.0 {
+                            '#'
+                        } else if e > 50.0 {
+                            '+'
+                        } else {
+                            '.'
+                        }
+                    })
+                    .collect();
+                eprintln!("  {:.2} {line}", g.beta0[ib]);
+            }
+            let best = rows
+                .iter()
+                .max_by(|a, b| a.min_eps.total_cmp(&b.min_eps))
+                .map(|r| (r.v0_over_l0, r.beta0, r.min_eps));
+            eprintln!("  largest min eps: {best:?}");
             // Shape: for each beta0 column, the smallest v0/L0 with min eps > 57.
             let g = SweepGrid::paper();
             let mut edge = String::new();
@@ -195,7 +217,11 @@ fn damping(with_map: bool) {
             ru.t_reached,
             rb.stop.id(),
             rb.t_reached,
-            rb.max_peak_kappa(),
+            rb.samples
+                .iter()
+                .filter(|s| s.t >= 0.25)
+                .map(|s| s.peak_kappa.abs())
+                .fold(0.0, f64::max),
             rb.samples.last().expect("samples").q[1],
             dma.join(" / ")
         );
