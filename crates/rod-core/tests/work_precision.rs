@@ -3,6 +3,9 @@
 //! models; DOPRI5's error decreases as the tolerance decreases; the reference check passes;
 //! exact cost accounting; failures become rows with error +inf; bad input is refused.
 
+// Exact comparisons are intended: CSV round trips bit for bit, medians are picked values.
+#![allow(clippy::float_cmp, clippy::single_range_in_vec_init)]
+
 use proptest::prelude::*;
 use rod_core::integrate::test_models::{BlowUp, HarmonicOscillator, Pendulum};
 use rod_core::integrate::work_precision::{
