@@ -228,15 +228,15 @@ pub fn curvature(a: &CurvatureArgs) -> CliResult<i32> {
         }
         text.push_str(&fit_row(p.t, r));
     }
-    match &a.out {
-        Some(path) => write_atomic(path, text.as_bytes())?,
-        None => print!("{text}"),
-    }
     if failed == profiles.len() {
         return Err(CliError::Run(format!(
             "{}: no profile could be fitted",
             a.file.display()
         )));
+    }
+    match &a.out {
+        Some(path) => write_atomic(path, text.as_bytes())?,
+        None => print!("{text}"),
     }
     Ok(0)
 }

@@ -512,3 +512,67 @@ pub fn run(model: &str, out: Option<&Path>) -> CliResult<i32> {
         Ok(crate::error::EXIT_RUN)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The ROM and full-rod problems on tiny horizons (the CLI suites take seconds; these take
+    //! well under one).
+    use super::*;
+
+    #[test]
+    fn rom_problem_converges_and_its_reference_passes() {
+        let mut p = RomProblem::paper().unwrap();
+        p.interval = 0.01;
+        p.samples = 2;
+        assert_eq!(p.width(), 2);
+        let m: Methods<'_, RomProblem> = vec![
+            Box::new(Ode::rk4(2e-3).unwrap()),
+            Box::new(Ode::rk4(1e-3).unwrap()),
+            Box::new(Ode::dopri5(1e-5, 1e-8).unwrap()),
+            Box::new(Ode::dopri5(1e-8, 1e-11).unwrap()),
+        ];
+        let s = run_suite(&p, &m, &dopri5_reference().unwrap(), &options(1)).unwrap();
+        assert!(s.reference.passed, "{:?}", s.reference);
+        assert!(!s.reference.exact);
+        let e: Vec<f64> = s.rows.iter().map(|r| r.error).collect();
+        assert!(e.iter().all(|v| v.is_finite() && *v > 0.0), "{e:?}");
+        assert!(e[1] < e[0] && e[3] < e[2], "{e:?}");
+        assert_eq!(s.rows[1].rhs_evals, 4 * 20 + 1);
+    }
+
+    #[test]
+    fn full_problem_observables_and_convergence() {
+        let mut p = FullProblem::paper_short();
+        p.interval = 5e-4;
+        p.samples = 2;
+        assert_eq!(p.width(), 2 + p.config.n_elements - 1);
+        let mut rod = p.build_split().unwrap();
+        let mut obs = Vec::new();
+        p.observe_split(&mut rod, 0.0, &mut obs);
+        assert_eq!(obs.len(), p.width());
+        // The initial tip lies within one arm length of the base.
+        let l0 = p.config.rod.length;
+        assert!(obs[0].hypot(obs[1]) <= l0 * (1.0 + 1e-12));
+        let m: Methods<'_, FullProblem> = vec![
+            Box::new(Split::new(POSITION_VERLET, 1e-5).unwrap()),
+            Box::new(Split::new(POSITION_VERLET, 5e-6).unwrap()),
+        ];
+        let reference = Reference::new(
+            Split::new(POSITION_VERLET, 2.5e-7).unwrap(),
+            Split::new(POSITION_VERLET, 1.25e-7).unwrap(),
+        );
+        let s = run_suite(&p, &m, &reference, &options(1)).unwrap();
+        assert!(s.reference.passed, "{:?}", s.reference);
+        assert!(s.rows[1].error < s.rows[0].error, "{:?}", s.rows);
+        assert_eq!(s.rows[0].steps, 100);
+        assert_eq!(s.rows[0].rhs_evals, 100);
+    }
+
+    #[test]
+    fn unknown_model_is_a_usage_error() {
+        match suite("nope") {
+            Err(e) => assert_eq!(e.exit_code(), crate::error::EXIT_USAGE),
+            Ok(_) => panic!("accepted an unknown model"),
+        }
+    }
+}

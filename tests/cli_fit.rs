@@ -220,3 +220,42 @@ fn fit_points_reconstructs_a_synthetic_arm() {
     assert!(stderr(&o).contains("--length"));
     assert!(!s.join("rec4").exists());
 }
+
+#[test]
+fn fit_curvature_flags_a_profile_that_is_not_a_bend() {
+    let s = Scratch::new("fit-flat");
+    // Frame 0 is a bend, frame 1 is flat (kappa = 0): the flat one gets NaN and a warning.
+    let mut text = String::from("t,s,kappa\n");
+    for i in 0..=50 {
+        let x = 0.2 * i as f64 / 50.0;
+        text.push_str(&format!("0,{x},{}\n", phi(1.2, 0.1, 50.0, x)));
+    }
+    for i in 0..=50 {
+        let x = 0.2 * i as f64 / 50.0;
+        text.push_str(&format!("1,{x},0\n"));
+    }
+    let f = s.write("flat.csv", &text);
+    let o = run_in(&s.0, &["fit", "curvature", f.to_str().unwrap()]);
+    expect_code(&o, 0);
+    let rs = rows(&stdout(&o));
+    assert_eq!(rs.len(), 2);
+    assert!(rs[0][1].parse::<f64>().unwrap().is_finite());
+    assert_eq!(rs[1][1], "NaN");
+    assert!(stderr(&o).contains("t = 1"), "{}", stderr(&o));
+    // Only flat profiles: nothing can be fitted, exit 1.
+    let flat_only: String = text
+        .lines()
+        .filter(|l| !l.starts_with("0,"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let f = s.write("flat-only.csv", &flat_only);
+    let o = run_in(
+        &s.0,
+        &["fit", "curvature", f.to_str().unwrap(), "--out", "x.csv"],
+    );
+    expect_code(&o, 1);
+    assert!(
+        !s.join("x.csv").exists(),
+        "no output when nothing could be fitted"
+    );
+}

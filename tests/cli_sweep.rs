@@ -134,3 +134,31 @@ fn default_horizon_is_front_at_tip() {
         }
     }
 }
+
+#[test]
+fn ctrl_c_keeps_every_row_and_exits_130() {
+    let s = Scratch::new("sweep-interrupt");
+    // The default 420-cell map takes well over a second; interrupt it early.
+    let child = bin()
+        .args(["sweep", "--jobs", "1", "--out", "int"])
+        .current_dir(&s.0)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let st = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(st.success());
+    let o = child.wait_with_output().expect("wait");
+    expect_code(&o, 130);
+    let text = phase(&s, "int");
+    assert_eq!(text.lines().count(), 1 + 420, "every cell keeps its row");
+    assert!(
+        text.contains(",interrupted"),
+        "interrupted cells are marked"
+    );
+    assert_eq!(json(&s.join("int/summary.json"))["interrupted"], true);
+    assert_no_temp_files(&s.join("int"));
+}
