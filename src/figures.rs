@@ -266,7 +266,8 @@ pub fn draw_lines<DB: DrawingBackend>(
         .y_desc(p.ylabel)
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
-        .light_line_style(RGBColor(235, 235, 235))
+        .light_line_style(RGBColor(238, 238, 238))
+        .max_light_lines(2)
         .draw()
         .map_err(|e| e.to_string())?;
     let mut any_label = false;
