@@ -253,6 +253,72 @@ fn scenarios() {
     }
 }
 
+/// CPU time of this thread [s] (Linux /proc/thread-self/schedstat), to report costs on a
+/// shared machine where wall time includes waiting for a core.
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| {
+            s.split_whitespace()
+                .next()
+                .and_then(|x| x.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |ns| ns * 1e-9)
+}
+
+fn cost() {
+    use bend_rom::simulate::build_system;
+    use rod_core::ansatz::Lorentzian;
+    use rod_core::integrate::OdeSystem;
+    println!("## Cost (CPU time of the thread, and wall time)");
+    for (panels, form) in [
+        (16, bend_rom::EquationForm::EulerLagrange),
+        (16, bend_rom::EquationForm::Hamiltonian),
+        (64, bend_rom::EquationForm::EulerLagrange),
+    ] {
+        let mut cfg = RomConfig::paper_bend_propagation();
+        cfg.quadrature = QuadratureConfig { panels, order: 10 };
+        cfg.form = form;
+        let (mut sys, mut y) = build_system(Lorentzian::new(1.2).expect("k"), &cfg).expect("cfg");
+        y[0] = 0.118;
+        y[1] = 56.6;
+        y[2] = 0.05;
+        y[3] = -20.0;
+        let mut dy = vec![0.0; y.len()];
+        let n = 100_000;
+        let (c0, w0) = (cpu_seconds(), Instant::now());
+        for i in 0..n {
+            sys.rhs(0.5 + 1e-9 * i as f64, &y, &mut dy);
+        }
+        let (c, w) = (cpu_seconds() - c0, w0.elapsed().as_secs_f64());
+        println!(
+            "rhs {panels}x10 {form:?}: {:.2} us CPU, {:.2} us wall",
+            c / n as f64 * 1e6,
+            w / n as f64 * 1e6
+        );
+    }
+    for (label, integ) in [
+        ("dopri5 1e-6 (default)", IntegratorConfig::default()),
+        ("dopri5 1e-8", IntegratorConfig::dopri5(1e-8, 1e-10)),
+        ("rk4 1e-3", IntegratorConfig::rk4_paper()),
+    ] {
+        let mut cfg = RomConfig::paper_bend_propagation();
+        cfg.integrator = integ;
+        let reps = 20;
+        let (c0, w0) = (cpu_seconds(), Instant::now());
+        let mut rhs = 0;
+        for _ in 0..reps {
+            rhs = run(&cfg).rhs_evals;
+        }
+        let (c, w) = (cpu_seconds() - c0, w0.elapsed().as_secs_f64());
+        println!(
+            "bend propagation {label}: {:.2} ms CPU, {:.2} ms wall per run incl. sampling ({rhs} rhs)",
+            c / reps as f64 * 1e3,
+            w / reps as f64 * 1e3
+        );
+    }
+}
+
 fn main() {
     let what = std::env::args().nth(1).unwrap_or_else(|| "all".into());
     match what.as_str() {
@@ -261,6 +327,7 @@ fn main() {
         "damping" => damping(true),
         "damping-nomap" => damping(false),
         "scenarios" => scenarios(),
+        "cost" => cost(),
         _ => {
             scenarios();
             quadrature();
