@@ -57,8 +57,9 @@ pub struct QuadratureConfig {
 }
 
 impl Default for QuadratureConfig {
-    /// 16 panels x 10 nodes (160 nodes): the quadrature study (docs) finds it reproduces the
-    /// 64 x 10 rule to ~1e-10 on the paper's bend-propagation run.
+    /// 16 panels x 10 nodes (160 nodes): the quadrature study (docs/rom.md) finds that it
+    /// reproduces a 128 x 10 rule to 3e-11 relative in (mu, eps) at t = 1 s of the paper's
+    /// bend-propagation run (8 x 10: 1e-8; 4 x 10: 4e-6), and the c4 = 0 stop time to 1e-8 s.
     fn default() -> Self {
         Self {
             panels: 16,
