@@ -256,8 +256,12 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
     let t0 = Instant::now();
     let progress = |d: usize, total: usize| {
         if show && (d % 4 == 0 || d == total) {
+            let width = 30;
+            let filled = (d * width).checked_div(total).unwrap_or(width);
             eprint!(
-                "\rsweep: {d}/{total} cells ({:.1} s)",
+                "\rsweep [{}{}] {d}/{total} cells, {:.1} s",
+                "#".repeat(filled),
+                ".".repeat(width - filled),
                 t0.elapsed().as_secs_f64()
             );
         }
