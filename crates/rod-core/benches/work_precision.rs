@@ -10,11 +10,14 @@ use rod_core::integrate::work_precision::{Method, Ode, Split, TestProblem};
 use rod_core::integrate::{PEFRL, POSITION_VERLET};
 use std::hint::black_box;
 
+/// A labelled method of a test problem.
+type Labelled<M> = (&'static str, Box<dyn Method<TestProblem<M>>>);
+
 fn bench_model<M: TestModel + Clone + 'static>(c: &mut Criterion, model: M) {
     let period = model.period();
     let name = model.name();
     let problem = TestProblem::new(model, period, 10).expect("valid problem");
-    let methods: Vec<(&str, Box<dyn Method<TestProblem<M>>>)> = vec![
+    let methods: Vec<Labelled<M>> = vec![
         (
             "position-verlet-dt-T-200",
             Box::new(Split::new(POSITION_VERLET, period / 200.0).expect("dt")),
