@@ -19,6 +19,9 @@ fn shown_toml_reproduces_builtin_runs_bit_for_bit() {
         ("experiment-case-1", "rom", "0.2"),
         ("experiment-case-2", "rom", "0.2"),
         ("bend-propagation", "full", "0.02"),
+        ("unfolding", "full", "0.02"),
+        ("experiment-case-1", "full", "0.02"),
+        ("experiment-case-2", "full", "0.02"),
     ] {
         let toml = s.write(&format!("{name}.toml"), &show(&s, name));
         let a = format!("a-{name}-{model}");
