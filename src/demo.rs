@@ -40,10 +40,20 @@ pub fn run(out: &Path, png: bool) -> CliResult<i32> {
     let sc = scenario::builtin("bend-propagation").expect("built-in scenario");
     let (rom, full, d) = compare_into(&sc, out, png)?;
     let runs = [("ROM", &rom), ("full (projected)", &full)];
-    println!("bendprop demo: {} ({})", sc.name, sc.description);
-    println!("{:<36}{:>20}{:>20}", "", runs[0].0, runs[1].0);
+    let table = std::cell::RefCell::new(String::new());
+    let line = |l: String| {
+        let mut t = table.borrow_mut();
+        t.push_str(&l);
+        t.push('\n');
+    };
+    line(format!("bendprop demo: {} ({})", sc.name, sc.description));
+    line(format!("{:<36}{:>20}{:>20}", "", runs[0].0, runs[1].0));
     let row = |label: &str, f: &dyn Fn(&RunResult) -> String| {
-        println!("{label:<36}{:>20}{:>20}", f(runs[0].1), f(runs[1].1));
+        line(format!(
+            "{label:<36}{:>20}{:>20}",
+            f(runs[0].1),
+            f(runs[1].1)
+        ));
     };
     row("stop reason", &|r| r.stop.id().to_string());
     row("stop time [s]", &|r| format!("{:.4}", r.t_reached));
@@ -69,7 +79,7 @@ pub fn run(out: &Path, png: bool) -> CliResult<i32> {
         format!("{:.4}", r.projection_seconds)
     });
     row("steps", &|r| r.steps.to_string());
-    println!(
+    line(format!(
         "ROM vs full over [0, {:.3}] s ({} samples): mu RMS {:.2} mm, max {:.2} mm; eps RMS {:.2} 1/m, max {:.2} 1/m",
         d.t_common,
         d.n,
@@ -77,7 +87,8 @@ pub fn run(out: &Path, png: bool) -> CliResult<i32> {
         1e3 * d.mu_max,
         d.eps_rms,
         d.eps_max
-    );
-    println!("outputs in {}", out.display());
+    ));
+    line(format!("outputs in {}", out.display()));
+    crate::output::print_stdout(&table.borrow())?;
     Ok(combined_exit(&[&rom, &full]))
 }

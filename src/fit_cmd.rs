@@ -236,7 +236,7 @@ pub fn curvature(a: &CurvatureArgs) -> CliResult<i32> {
     }
     match &a.out {
         Some(path) => write_atomic(path, text.as_bytes())?,
-        None => print!("{text}"),
+        None => crate::output::print_stdout(&text)?,
     }
     Ok(0)
 }

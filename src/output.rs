@@ -18,6 +18,17 @@ pub const PHASE_HEADER: &str = "v0_over_L0,beta0,min_eps,t_reached,stop_reason";
 /// Header of the fit output.
 pub const FIT_HEADER: &str = "t,mu,eps,k,residual_rms";
 
+/// Writes `text` to stdout; a closed pipe (e.g. `bendprop scenario show X | head`) is not an
+/// error.
+pub fn print_stdout(text: &str) -> CliResult<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(CliError::io(Path::new("<stdout>"), e)),
+    }
+}
+
 /// Temporary sibling name of `path` (hidden, unique per process).
 pub fn temp_path(path: &Path, suffix: &str) -> PathBuf {
     let name = path

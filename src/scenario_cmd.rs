@@ -5,10 +5,13 @@ use crate::scenario;
 
 /// Prints the built-in scenario names with their descriptions.
 pub fn list() -> CliResult<i32> {
+    let mut text = String::new();
     for n in scenario::BUILTIN_NAMES {
-        let sc = scenario::builtin(n).expect("built-in name");
-        println!("{n:<20} {}", sc.description);
+        if let Some(sc) = scenario::builtin(n) {
+            text.push_str(&format!("{n:<20} {}\n", sc.description));
+        }
     }
+    crate::output::print_stdout(&text)?;
     Ok(0)
 }
 
@@ -23,6 +26,6 @@ pub fn show(name: &str) -> CliResult<i32> {
             ),
         )
     })?;
-    print!("{}", scenario::to_toml(&sc));
+    crate::output::print_stdout(&scenario::to_toml(&sc))?;
     Ok(0)
 }

@@ -294,7 +294,8 @@ fn log_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let (l, h) = (lo.log10().floor(), hi.log10().ceil());
     let h = if h <= l { l + 1.0 } else { h };
-    (10f64.powf(l), 10f64.powf(h))
+    // Slightly wider than the decades so that their end ticks are labelled.
+    (0.999 * 10f64.powi(l as i32), 1.001 * 10f64.powi(h as i32))
 }
 
 fn sci(v: f64) -> String {
