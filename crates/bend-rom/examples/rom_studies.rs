@@ -174,6 +174,11 @@ fn damping(with_map: bool) {
             )
             .expect("sweep");
             let wall = t0.elapsed().as_secs_f64();
+            let mut reasons = std::collections::BTreeMap::new();
+            for r in &rows {
+                *reasons.entry(r.stop_reason.clone()).or_insert(0usize) += 1;
+            }
+            eprintln!("stop reasons {name}: {reasons:?}");
             let above = rows.iter().filter(|r| r.min_eps > 57.0).count();
             let g = SweepGrid::paper();
             eprintln!("map {name}: rows beta0 = 1.0 (top) .. 0.0, columns v0/L0 = 0.1 .. 2.0; # min eps > 57, + > 50, . otherwise");
