@@ -144,6 +144,17 @@ pub fn compare_into(
         alpha: alpha_series(sc, &rom),
     };
     figures::write_figure(&dir.join("compare_states.svg"), &fig, png)?;
+    let n = rom.snapshots.len().min(full.snapshots.len());
+    let step = n.div_ceil(6).max(1);
+    let snaps = (0..n)
+        .filter(|i| i % step == 0 || i + 1 == n)
+        .map(|i| (full.snapshots[i].t, &full.snapshots[i], &rom.snapshots[i]))
+        .collect();
+    let fig = figures::CompareSnapsFig {
+        title: format!("{}: full model (solid) vs ROM (dashed)", sc.name),
+        snaps,
+    };
+    figures::write_figure(&dir.join("compare_shapes.svg"), &fig, png)?;
     write_atomic(&dir.join("comparison.json"), &json_bytes(&j))?;
     Ok((rom, full, d))
 }

@@ -651,3 +651,59 @@ impl Figure for PhaseFig {
         Ok(())
     }
 }
+
+/// Shapes and curvature of two models at a few common snapshot times (the paper's Fig.
+/// compare-rod): full model solid, ROM dashed, one colour per time.
+pub struct CompareSnapsFig<'a> {
+    /// Title.
+    pub title: String,
+    /// (t, full snapshot, ROM snapshot).
+    pub snaps: Vec<(f64, &'a crate::run::Snapshot, &'a crate::run::Snapshot)>,
+}
+
+impl Figure for CompareSnapsFig<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1400, 650)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (top, rest) = root.split_vertically(36);
+        top.draw(&Text::new(
+            self.title.clone(),
+            (20, 8),
+            ("sans-serif", 20).into_font(),
+        ))
+        .map_err(|e| e.to_string())?;
+        let (left, right) = rest.split_horizontally(650);
+        let t_max = self.snaps.last().map(|s| s.0).unwrap_or(1.0).max(1e-300);
+        let mut shapes = Vec::new();
+        let mut curv = Vec::new();
+        for (i, (t, full, rom)) in self.snaps.iter().enumerate() {
+            let c = viridis(t / t_max * 0.92);
+            let pts = |s: &crate::run::Snapshot| -> Vec<(f64, f64)> {
+                s.x.iter().zip(&s.y).map(|(a, b)| (*a, *b)).collect()
+            };
+            let kap = |s: &crate::run::Snapshot| -> Vec<(f64, f64)> {
+                s.s_kappa
+                    .iter()
+                    .zip(&s.kappa)
+                    .map(|(a, b)| (*a, *b))
+                    .collect()
+            };
+            let (lf, lr) = if i == 0 {
+                ("full model".to_string(), "ROM (dashed)".to_string())
+            } else {
+                (String::new(), String::new())
+            };
+            shapes.push(Series::solid(format!("t = {t:.2} s"), pts(full), c));
+            shapes.push(Series::dashed(String::new(), pts(rom), c));
+            curv.push(Series::solid(lf, kap(full), c));
+            curv.push(Series::dashed(lr, kap(rom), c));
+        }
+        let mut p = Panel::new("arm shapes", "x [m]", "y [m]");
+        p.equal_aspect = true;
+        p.legend = Some(SeriesLabelPosition::LowerRight);
+        draw_lines(&left, &p, &shapes)?;
+        let p = Panel::new("curvature", "arc length s [m]", "curvature kappa [1/m]");
+        draw_lines(&right, &p, &curv)
+    }
+}

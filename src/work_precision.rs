@@ -18,7 +18,7 @@
 //!
 //! Reference: dopri5 at rtol 1e-13 and 1e-14 for the first-order models (errors of the test
 //! models are measured against the closed form, the dopri5 reference is checked against it);
-//! position Verlet at dt = 1e-7 s and 5e-8 s for the full rod.
+//! PEFRL at dt = 5e-7 s and 2.5e-7 s for the full rod.
 
 use crate::error::{CliError, CliResult};
 use crate::figures::{self, Figure};
@@ -206,12 +206,12 @@ pub const FULL_VERLET_DTS: [f64; 9] = [
     2.5e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1e-5, 5e-6, 2.5e-6, 1.25e-6,
 ];
 /// PEFRL steps of the full-rod suite [s].
-pub const FULL_PEFRL_DTS: [f64; 5] = [1e-5, 5e-6, 2.5e-6, 1.25e-6, 6.25e-7];
+pub const FULL_PEFRL_DTS: [f64; 6] = [1e-5, 5e-6, 4e-6, 2.5e-6, 1.25e-6, 1e-6];
 
-/// Position-Verlet steps (fine, finer) of the full-rod reference [s]: the scheme converges at
-/// order 1 on this stiff problem (docs/benchmarks.md), so 20x and 40x below the smallest
-/// Verlet step of the suite.
-pub const FULL_REFERENCE_DTS: [f64; 2] = [6.25e-8, 3.125e-8];
+/// PEFRL steps (fine, finer) of the full-rod reference [s], 2x and 4x below the smallest PEFRL
+/// step of the suite (there PEFRL converges at order >= 4, docs/benchmarks.md; below ~2e-7 s
+/// round-off, ~1e-11 relative, takes over).
+pub const FULL_REFERENCE_DTS: [f64; 2] = [5e-7, 2.5e-7];
 
 /// Largest linear damping rates (nodes c/m, elements c/J) of the full-rod case [1/s].
 pub fn full_damping_rates() -> CliResult<[f64; 2]> {
@@ -231,8 +231,8 @@ pub fn full_suite(repeats: usize) -> CliResult<Suite> {
         m.push(Box::new(Split::new(PEFRL, dt).map_err(wp_err)?));
     }
     let reference = Reference::new(
-        Split::new(POSITION_VERLET, FULL_REFERENCE_DTS[0]).map_err(wp_err)?,
-        Split::new(POSITION_VERLET, FULL_REFERENCE_DTS[1]).map_err(wp_err)?,
+        Split::new(PEFRL, FULL_REFERENCE_DTS[0]).map_err(wp_err)?,
+        Split::new(PEFRL, FULL_REFERENCE_DTS[1]).map_err(wp_err)?,
     );
     run_suite(&problem, &m, &reference, &options(repeats)).map_err(wp_err)
 }

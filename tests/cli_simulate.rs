@@ -168,6 +168,7 @@ fn compare_writes_both_models_and_differences() {
     assert!(j["mu_rms"].as_f64().unwrap() <= j["mu_max_abs"].as_f64().unwrap());
     // Both models start from the same (mu, eps): the first samples agree to the fit's accuracy.
     assert!(s.join("cmp/compare_states.svg").is_file());
+    assert!(s.join("cmp/compare_shapes.svg").is_file());
 }
 
 #[test]
