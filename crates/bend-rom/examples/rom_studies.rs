@@ -302,6 +302,30 @@ fn cost() {
             w / n as f64 * 1e6
         );
     }
+    {
+        // The floor set by the ansatz: its jets and the frame at the 160 nodes.
+        use rod_core::ansatz::CurvatureAnsatz;
+        let a = Lorentzian::new(1.2).expect("k");
+        let quad = rod_core::quadrature::CompositeGauss::new(0.0, 0.2, 16, 10).expect("rule");
+        let q = [0.118, 56.6];
+        let n = 100_000;
+        let mut acc = 0.0;
+        let c0 = cpu_seconds();
+        for i in 0..n {
+            let qq = [q[0] + 1e-12 * i as f64, q[1]];
+            for &s in quad.nodes() {
+                let th = a.angle_jet(s, &qq);
+                let (phi, g) = a.value_grad(s, &qq);
+                let (sn, cs) = (0.5 + th.value).sin_cos();
+                acc += th.hess[0][1] + phi + g[1] + sn * cs;
+            }
+        }
+        let c = cpu_seconds() - c0;
+        println!(
+            "ansatz jets + sin_cos at 160 nodes: {:.2} us CPU ({acc:.3e})",
+            c / n as f64 * 1e6
+        );
+    }
     for (label, integ) in [
         ("dopri5 1e-6 (default)", IntegratorConfig::default()),
         ("dopri5 1e-8", IntegratorConfig::dopri5(1e-8, 1e-10)),
