@@ -108,6 +108,9 @@ pub struct FullRod {
     drifts: u64,
     pending_drift: f64,
     omega_max: f64,
+    dvx: Vec<f64>,
+    dvy: Vec<f64>,
+    last_kick: f64,
 }
 
 impl FullRod {
@@ -206,6 +209,9 @@ impl FullRod {
             drifts: 0,
             pending_drift: 0.0,
             omega_max: 0.0,
+            dvx: vec![0.0; n + 1],
+            dvy: vec![0.0; n + 1],
+            last_kick: 0.0,
         })
     }
 
@@ -242,6 +248,8 @@ impl FullRod {
     pub fn state_mut(&mut self) -> &mut RodState {
         self.flush_drift();
         self.omega_max = f64::INFINITY;
+        // Velocities may be edited: restart the drag predictor.
+        self.last_kick = 0.0;
         &mut self.state
     }
 
@@ -350,7 +358,7 @@ impl FullRod {
     /// exactly -dV/dq. Returns also dV^r/dt at fixed q [W]. Same code as the kick.
     pub fn generalized_forces(&mut self, t: f64) -> (&[f64], &[f64], &[f64], f64) {
         self.flush_drift();
-        let pw = self.element_pass(t);
+        let pw = self.element_pass(t, 0.0);
         let n = self.n;
         self.fx[0] = 0.0;
         self.fy[0] = 0.0;
@@ -368,9 +376,11 @@ impl FullRod {
 
     /// Element and internal-node pass at stage time `t`: element internal forces n_e (lab
     /// frame), half drag forces per element, shear-stretch couples and bending moments (see the
-    /// module docs). Returns dV^r/dt at fixed q [W]:
+    /// module docs). The drag uses the node velocities v + pred dv, dv the velocity change of
+    /// the previous kick (pred = h / (2 h_last) predicts the mid-kick velocity to O(h^2), so
+    /// that the drag is second order; pred = 0 uses the current velocities). Returns dV^r/dt at fixed q [W]:
     /// 1/2 dl0 (sum_e zeta1 EA_e (nu1 - 1)^2 du_e/dt + sum_i zeta2 EI_i kappa_i^2 du_i/dt).
-    fn element_pass(&mut self, t: f64) -> f64 {
+    fn element_pass(&mut self, t: f64, pred: f64) -> f64 {
         let n = self.n;
         let dl0 = self.dl0;
         let inv = self.inv_dl0;
@@ -380,6 +390,7 @@ impl FullRod {
         let st = &self.state;
         let (x, y) = (&st.x[..=n], &st.y[..=n]);
         let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
+        let (dvx, dvy) = (&self.dvx[..=n], &self.dvy[..=n]);
         let (fc, fs) = (&st.c[..n], &st.s[..n]);
         let theta = &st.theta[..n];
         let (ea, ga, z1) = (&self.ea[..n], &self.ga[..n], &self.zeta1_ea[..n]);
@@ -402,8 +413,8 @@ impl FullRod {
             tau_s[e] = dl0 * (n2 * nu1 - n1 * nu2);
             e1sq[e] = e1 * e1;
             // Drag from the node-average velocity, in the element frame.
-            let wx = vx[e] + vx[e + 1];
-            let wy = vy[e] + vy[e + 1];
+            let wx = vx[e] + vx[e + 1] + pred * (dvx[e] + dvx[e + 1]);
+            let wy = vy[e] + vy[e + 1] + pred * (dvy[e] + dvy[e + 1]);
             let w1 = c * wx + s * wy;
             let w2 = c * wy - s * wx;
             let f1 = -c1[e] * w1.abs() * w1;
@@ -538,7 +549,14 @@ impl SplitSystem for FullRod {
     /// h dV^r/dt.
     fn kick(&mut self, t: f64, h: f64) {
         self.flush_drift();
-        let pw = self.element_pass(t);
+        // Drag at the predicted mid-kick velocity v + (h/2) dv_last / h_last (second order).
+        let pred = if self.last_kick != 0.0 {
+            0.5 * h / self.last_kick
+        } else {
+            0.0
+        };
+        self.last_kick = h;
+        let pw = self.element_pass(t, pred);
         self.ledger.muscle_work += h * pw;
         let k = self.factors_index(h);
         let n = self.n;
@@ -556,6 +574,7 @@ impl SplitSystem for FullRod {
         let (ke, kp) = (&f.node_e[1..=n], &f.node_p[1..=n]);
         let (kq, kr) = (&f.node_q[1..=n], &f.node_r[1..=n]);
         let (wd, wg) = (&mut self.work_damp[1..=n], &mut self.work_drag[1..=n]);
+        let (dvx, dvy) = (&mut self.dvx[1..=n], &mut self.dvy[1..=n]);
         for j in 0..nn {
             // F_i = n_i - n_{i-1} + F^d_{i-1} + F^d_i (see node_force).
             let gx = gx0[j] + gx1[j];
@@ -570,6 +589,8 @@ impl SplitSystem for FullRod {
             wd[j] = fxi * ivx + fyi * ivy
                 - 0.5 * m[j] * ((nvx - v0x) * (nvx + v0x) + (nvy - v0y) * (nvy + v0y));
             wg[j] = -(gx * ivx + gy * ivy);
+            dvx[j] = nvx - v0x;
+            dvy[j] = nvy - v0y;
             vx[j] = nvx;
             vy[j] = nvy;
         }

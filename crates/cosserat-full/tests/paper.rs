@@ -100,3 +100,34 @@ fn bend_propagation_is_converged_in_dt() {
     assert!(dmu < 1e-4, "mu differs by {dmu} m");
     assert!(deps < 5e-3, "eps differs by {deps}");
 }
+
+#[test]
+fn trajectory_is_second_order_in_dt_with_everything_on() {
+    // Bend propagation over 0.2 s (drag, literal damping, muscle wave): the largest node
+    // distance between runs at dt, dt/2, dt/4 shrinks by ~4 per halving (the damping is exact in
+    // the kick, the drag uses the predicted mid-kick velocity, the activation the stage time).
+    let runs: Vec<FullRun> = [4e-5, 2e-5, 1e-5]
+        .iter()
+        .map(|&dt| {
+            run(&FullModelConfig::bend_propagation()
+                .with_stepper(Default::default(), dt)
+                .with_t_end(0.2))
+        })
+        .collect();
+    let dist = |a: &FullRun, b: &FullRun| {
+        let mut d = 0.0f64;
+        for (sa, sb) in a.samples.iter().zip(&b.samples) {
+            for i in 0..sa.x.len() {
+                d = d.max(((sa.x[i] - sb.x[i]).powi(2) + (sa.y[i] - sb.y[i]).powi(2)).sqrt());
+            }
+        }
+        d
+    };
+    let d1 = dist(&runs[0], &runs[1]);
+    let d2 = dist(&runs[1], &runs[2]);
+    let order = (d1 / d2).log2();
+    println!(
+        "node distance {d1:.3e} m (4e-5 vs 2e-5), {d2:.3e} m (2e-5 vs 1e-5): order {order:.2}"
+    );
+    assert!(order > 1.7, "order {order}");
+}
