@@ -505,7 +505,12 @@ pub fn parse(text: &str, file: &Path) -> CliResult<Scenario> {
         let (line, field) = match e.span() {
             Some(span) => {
                 let line = line_of(text, span.start);
-                (Some(line), key_at_line(text, line))
+                match key_at_line(text, line) {
+                    Some(k) => (Some(line), Some(k)),
+                    // A document-level problem (e.g. a missing top-level key) points at the
+                    // start of the file: no useful line to report.
+                    None => (None, None),
+                }
             }
             None => (None, None),
         };
@@ -576,6 +581,9 @@ fn key_at_line(text: &str, line: usize) -> Option<String> {
             }
         }
         if i + 1 == line {
+            if t.is_empty() || t.starts_with('#') || !t.contains('=') {
+                return None;
+            }
             let key = t.split('=').next()?.trim();
             if key.is_empty() {
                 return None;

@@ -18,7 +18,7 @@
 //!
 //! Reference: dopri5 at rtol 1e-13 and 1e-14 for the first-order models (errors of the test
 //! models are measured against the closed form, the dopri5 reference is checked against it);
-//! PEFRL at dt = 5e-7 s and 2.5e-7 s for the full rod.
+//! PEFRL at dt = 1.25e-7 s and 6.25e-8 s for the full rod.
 
 use crate::error::{CliError, CliResult};
 use crate::figures::{self, Figure};
@@ -206,12 +206,13 @@ pub const FULL_VERLET_DTS: [f64; 9] = [
     2.5e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1e-5, 5e-6, 2.5e-6, 1.25e-6,
 ];
 /// PEFRL steps of the full-rod suite [s].
-pub const FULL_PEFRL_DTS: [f64; 6] = [1e-5, 5e-6, 4e-6, 2.5e-6, 1.25e-6, 1e-6];
+pub const FULL_PEFRL_DTS: [f64; 6] = [1e-5, 5e-6, 4e-6, 2.5e-6, 2e-6, 1.25e-6];
 
-/// PEFRL steps (fine, finer) of the full-rod reference [s], 2x and 4x below the smallest PEFRL
-/// step of the suite (there PEFRL converges at order >= 4, docs/benchmarks.md; below ~2e-7 s
-/// round-off, ~1e-11 relative, takes over).
-pub const FULL_REFERENCE_DTS: [f64; 2] = [5e-7, 2.5e-7];
+/// PEFRL steps (fine, finer) of the full-rod reference [s], 10x and 20x below the smallest
+/// step of the suite, so that the check passes whether the rod's kick converges at order 1
+/// (drag at the kick's start velocity) or at PEFRL's order (docs/benchmarks.md); round-off
+/// (~1e-11 relative) is reached near 2e-7 s in the latter case.
+pub const FULL_REFERENCE_DTS: [f64; 2] = [1.25e-7, 6.25e-8];
 
 /// Largest linear damping rates (nodes c/m, elements c/J) of the full-rod case [1/s].
 pub fn full_damping_rates() -> CliResult<[f64; 2]> {

@@ -166,6 +166,19 @@ fn bad_toml_is_refused_with_file_line_and_field() {
     let t = base.replace("t_end = 1.25", "t_end = nan");
     refused(&s, &t, "nan.toml", &["t_end"]);
 
+    let t: String = base
+        .lines()
+        .filter(|l| !l.starts_with("zeta1"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let l = line_of(&t, "[muscle]");
+    refused(
+        &s,
+        &t,
+        "missing-key.toml",
+        &["zeta1", "missing", &format!("line {l}")],
+    );
+
     let t = base.replace("[numerics]\n", "[numerics]\nbogus = 1\n");
     let l = line_of(&t, "bogus");
     refused(
