@@ -200,6 +200,8 @@ fn demo_runs_with_embedded_defaults() {
     assert!(j["mu_rms"].as_f64().unwrap() < 0.01, "{j}");
 }
 
+// Sends SIGINT with `kill -INT`, as a terminal does on Ctrl-C.
+#[cfg(unix)]
 #[test]
 fn ctrl_c_stops_with_partial_output_and_exit_130() {
     let s = Scratch::new("interrupt");

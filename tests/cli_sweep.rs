@@ -135,6 +135,8 @@ fn default_horizon_is_front_at_tip() {
     }
 }
 
+// Sends SIGINT with `kill -INT`, as a terminal does on Ctrl-C.
+#[cfg(unix)]
 #[test]
 fn ctrl_c_keeps_every_row_and_exits_130() {
     let s = Scratch::new("sweep-interrupt");
