@@ -358,26 +358,25 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             &self.chan_n,
             &mut self.cum_n,
         );
-        let mut mass = SMatrix::<f64, N, N>::zeros();
-        for j in 0..n {
-            let node = &mut self.nodes[j];
-            node.p_q = self.cum_n[j];
-            let wa = self.w[j] * self.rho_a[j];
-            let wi = self.w[j] * self.rho_i[j];
+        // Accumulate in a local array (register-resident), symmetric upper triangle.
+        let mut m = [[0.0f64; N]; N];
+        for ((node, p_q), (&w, (&ra, &ri))) in self
+            .nodes
+            .iter_mut()
+            .zip(&self.cum_n)
+            .zip(self.w.iter().zip(self.rho_a.iter().zip(self.rho_i.iter())))
+        {
+            node.p_q = *p_q;
+            let wa = w * ra;
+            let wi = w * ri;
             for a in 0..N {
                 for b in a..N {
-                    let v = wa
-                        * (node.p_q[a][0] * node.p_q[b][0] + node.p_q[a][1] * node.p_q[b][1])
+                    m[a][b] += wa * (p_q[a][0] * p_q[b][0] + p_q[a][1] * p_q[b][1])
                         + wi * node.th_q[a] * node.th_q[b];
-                    mass[(a, b)] += v;
                 }
             }
         }
-        for a in 0..N {
-            for b in 0..a {
-                mass[(a, b)] = mass[(b, a)];
-            }
-        }
+        let mass = SMatrix::<f64, N, N>::from_fn(|a, b| if a <= b { m[a][b] } else { m[b][a] });
         Configuration {
             mass,
             elastic,
