@@ -336,14 +336,18 @@ fn cost() {
         let reps = 20;
         let (c0, w0) = (cpu_seconds(), Instant::now());
         let mut rhs = 0;
+        let mut integ_wall = f64::INFINITY;
         for _ in 0..reps {
-            rhs = run(&cfg).rhs_evals;
+            let r = run(&cfg);
+            rhs = r.rhs_evals;
+            integ_wall = integ_wall.min(r.wall_seconds);
         }
         let (c, w) = (cpu_seconds() - c0, w0.elapsed().as_secs_f64());
         println!(
-            "bend propagation {label}: {:.2} ms CPU, {:.2} ms wall per run incl. sampling ({rhs} rhs)",
+            "bend propagation {label}: {:.2} ms CPU, {:.2} ms wall per run incl. per-sample outputs; integration loop alone (RomRun::wall_seconds, best of {reps}) {:.2} ms ({rhs} rhs)",
             c / reps as f64 * 1e3,
-            w / reps as f64 * 1e3
+            w / reps as f64 * 1e3,
+            integ_wall * 1e3
         );
     }
 }
