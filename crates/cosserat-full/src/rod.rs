@@ -105,6 +105,12 @@ pub struct FullRod {
     cache: Vec<KickFactors>,
     cache_next: usize,
     ledger: EnergyLedger,
+    // Damping bookkeeping: D = damp_accum + force_work - (T - kinetic0), since T changes only in
+    // kicks, where dT = F . int v - dD exactly.
+    force_work: f64,
+    damp_accum: f64,
+    kinetic0: f64,
+    rebase_kinetic: bool,
     drifts: u64,
     pending_drift: f64,
     omega_max: f64,
@@ -206,6 +212,10 @@ impl FullRod {
             cache: Vec::with_capacity(CACHE_SLOTS),
             cache_next: 0,
             ledger: EnergyLedger::default(),
+            force_work: 0.0,
+            damp_accum: 0.0,
+            kinetic0: 0.0,
+            rebase_kinetic: false,
             drifts: 0,
             pending_drift: 0.0,
             omega_max: 0.0,
@@ -248,8 +258,12 @@ impl FullRod {
     pub fn state_mut(&mut self) -> &mut RodState {
         self.flush_drift();
         self.omega_max = f64::INFINITY;
-        // Velocities may be edited: restart the drag predictor.
+        // Velocities may be edited: restart the drag predictor, close the damping account with
+        // the kinetic energy before the edit and re-open it after.
         self.last_kick = 0.0;
+        self.damp_accum = self.dissipated_damping_now();
+        self.force_work = 0.0;
+        self.rebase_kinetic = true;
         &mut self.state
     }
 
@@ -259,13 +273,46 @@ impl FullRod {
     }
 
     /// Cumulative dissipation and muscle work.
-    pub fn ledger(&self) -> EnergyLedger {
-        self.ledger
+    pub fn ledger(&mut self) -> EnergyLedger {
+        self.flush_drift();
+        let mut l = self.ledger;
+        l.dissipated_damping = self.dissipated_damping_now();
+        l
     }
 
     /// Resets the ledger to zero.
     pub fn reset_ledger(&mut self) {
         self.ledger = EnergyLedger::default();
+        self.force_work = 0.0;
+        self.damp_accum = 0.0;
+        self.rebase_kinetic = true;
+    }
+
+    /// Kinetic energy T = sum_i 1/2 m_i |v_i|^2 + sum_e 1/2 J_e omega_e^2 [J].
+    fn kinetic(&self) -> f64 {
+        let st = &self.state;
+        let mut t = 0.0;
+        for i in FIRST_FREE_NODE..=self.n {
+            t += 0.5 * self.node_mass[i] * (st.vx[i] * st.vx[i] + st.vy[i] * st.vy[i]);
+        }
+        for e in FIRST_FREE_ELEMENT..self.n {
+            t += 0.5 * self.elem_inertia[e] * st.omega[e] * st.omega[e];
+        }
+        t
+    }
+
+    fn rebase(&mut self) {
+        if self.rebase_kinetic {
+            self.kinetic0 = self.kinetic();
+            self.rebase_kinetic = false;
+        }
+    }
+
+    /// D_damp = (sum over kicks of F . int v) - (T - T_0) plus what was booked before the last
+    /// edit of the state.
+    fn dissipated_damping_now(&mut self) -> f64 {
+        self.rebase();
+        self.damp_accum + self.force_work - (self.kinetic() - self.kinetic0)
     }
 
     /// The constant dead load on the tip [N].
@@ -318,15 +365,9 @@ impl FullRod {
     pub fn energies(&mut self, t: f64) -> Energies {
         self.flush_drift();
         self.activation.update(t);
+        let kinetic = self.kinetic();
         let st = &self.state;
         let dl0 = self.dl0;
-        let mut kinetic = 0.0;
-        for i in FIRST_FREE_NODE..=self.n {
-            kinetic += 0.5 * self.node_mass[i] * (st.vx[i] * st.vx[i] + st.vy[i] * st.vy[i]);
-        }
-        for e in FIRST_FREE_ELEMENT..self.n {
-            kinetic += 0.5 * self.elem_inertia[e] * st.omega[e] * st.omega[e];
-        }
         let (mut elastic, mut rigidity) = (0.0, 0.0);
         for e in 0..self.n {
             let [nu1, nu2] = st.element_strain(e, dl0);
@@ -544,11 +585,13 @@ impl SplitSystem for FullRod {
     }
 
     /// Velocities from the forces at stage time `t`, with the linear damping integrated
-    /// exactly: v <- E v + P F, int v = Q v + R F ([`KickFactors`]); books the damping
-    /// dissipation F . int v - dT, the drag dissipation -F_drag . int v and the muscle work
-    /// h dV^r/dt.
+    /// exactly: v <- E v + P F, int v = Q v + R F ([`KickFactors`]); books the work F . int v
+    /// of all other forces (the damping dissipation of the sub-step is F . int v - dT, summed
+    /// over the run by [`FullRod::ledger`] as sum F . int v - (T - T_0)), the drag dissipation
+    /// -F_drag . int v and the muscle work h dV^r/dt.
     fn kick(&mut self, t: f64, h: f64) {
         self.flush_drift();
+        self.rebase();
         // Drag at the predicted mid-kick velocity v + (h/2) dv_last / h_last (second order).
         let pred = if self.last_kick != 0.0 {
             0.5 * h / self.last_kick
@@ -570,7 +613,6 @@ impl SplitSystem for FullRod {
         let (ny1, ny0) = (&self.ny[1..=n], &self.ny[..n]);
         let (gx1, gx0) = (&self.fdx[1..=n], &self.fdx[..n]);
         let (gy1, gy0) = (&self.fdy[1..=n], &self.fdy[..n]);
-        let m = &self.node_mass[1..=n];
         let (ke, kp) = (&f.node_e[1..=n], &f.node_p[1..=n]);
         let (kq, kr) = (&f.node_q[1..=n], &f.node_r[1..=n]);
         let (wd, wg) = (&mut self.work_damp[1..=n], &mut self.work_drag[1..=n]);
@@ -586,8 +628,7 @@ impl SplitSystem for FullRod {
             let nvy = ke[j] * v0y + kp[j] * fyi;
             let ivx = kq[j] * v0x + kr[j] * fxi;
             let ivy = kq[j] * v0y + kr[j] * fyi;
-            wd[j] = fxi * ivx + fyi * ivy
-                - 0.5 * m[j] * ((nvx - v0x) * (nvx + v0x) + (nvy - v0y) * (nvy + v0y));
+            wd[j] = fxi * ivx + fyi * ivy;
             wg[j] = -(gx * ivx + gy * ivy);
             dvx[j] = nvx - v0x;
             dvy[j] = nvy - v0y;
@@ -596,7 +637,6 @@ impl SplitSystem for FullRod {
         }
         let ne = n - 1;
         let omega = &mut st.omega[1..n];
-        let jm = &self.elem_inertia[1..n];
         let (ee, ep) = (&f.elem_e[1..n], &f.elem_p[1..n]);
         let (eq, er) = (&f.elem_q[1..n], &f.elem_r[1..n]);
         let ts = &self.tau_shear[1..n];
@@ -608,11 +648,11 @@ impl SplitSystem for FullRod {
             let te = ts[j] + m1[j] - m0[j];
             let nw = ee[j] * w0 + ep[j] * te;
             let iw = eq[j] * w0 + er[j] * te;
-            wr[j] = te * iw - 0.5 * jm[j] * (nw - w0) * (nw + w0);
+            wr[j] = te * iw;
             omega[j] = nw;
         }
         self.omega_max = max_abs(omega);
-        self.ledger.dissipated_damping += sum(wd) + sum(wr);
+        self.force_work += sum(wd) + sum(wr);
         self.ledger.dissipated_drag += sum(wg);
     }
 }
