@@ -268,11 +268,23 @@ pub fn build_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     config: &RomConfig,
 ) -> Result<(RomSystem<A, N>, Vec<f64>), RomError> {
     config.validate()?;
-    let mut model = RomModel::new(ansatz, config)?;
+    // `config.validate` checks q0 against `config.ansatz`; the ansatz given here may differ.
+    let qd0v = config.qdot0_full();
+    for (field, v) in [("q0", &config.q0), ("qdot0", &qd0v)] {
+        if v.len() != N {
+            return Err(RomError::Dimension {
+                field,
+                expected: N,
+                got: v.len(),
+            });
+        }
+    }
     let mut q0 = [0.0; N];
     q0.copy_from_slice(&config.q0);
     let mut qd0 = [0.0; N];
-    qd0.copy_from_slice(&config.qdot0_full());
+    qd0.copy_from_slice(&qd0v);
+    ansatz.check(&q0)?;
+    let mut model = RomModel::new(ansatz, config)?;
     let cfg = model.configuration_pass(0.0, &q0);
     let det = crate::linalg::determinant(&cfg.mass);
     if det.is_nan() || det <= config.det_threshold {

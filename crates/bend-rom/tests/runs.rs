@@ -267,6 +267,14 @@ fn bad_configurations_are_refused() {
     let mut c = RomConfig::paper_bend_propagation();
     c.quadrature.panels = 0;
     assert!(simulate_rom(&c, &AtomicBool::new(false)).is_err());
+    // An ansatz whose N differs from the configuration's q0 is refused, not a panic.
+    let c = RomConfig::paper_bend_propagation();
+    let r = bend_rom::simulate_with(
+        rod_core::ansatz::ConstantCurvature,
+        &c,
+        &AtomicBool::new(false),
+    );
+    assert!(matches!(r, Err(bend_rom::RomError::Dimension { .. })));
 }
 
 /// The paper's two scenarios run to their end with the default integrator; the independent
