@@ -134,8 +134,12 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
     }
 
     /// Splits a state into (q, qdot), solving M qdot = p in Hamiltonian form (None if M is
-    /// singular there), after a configuration pass at (t, q) whose result is returned too.
+    /// singular there or y has fewer than 2N entries), after a configuration pass at (t, q)
+    /// whose result is returned too.
     pub fn decode(&mut self, t: f64, y: &[f64]) -> Option<([f64; N], [f64; N], Configuration<N>)> {
+        if y.len() < 2 * N {
+            return None;
+        }
         let mut q = [0.0; N];
         q.copy_from_slice(&y[..N]);
         let mut v = [0.0; N];
@@ -160,12 +164,12 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
         Some((q, qd, cfg, vel))
     }
 
-    /// Dissipated energy and muscle work [J] stored in state y.
+    /// Dissipated energy and muscle work [J] stored in state y (NaN if y is too short).
     pub fn accumulators(&self, y: &[f64]) -> (f64, f64) {
-        (
-            y[2 * N] * self.energy_scale,
-            y[2 * N + 1] * self.energy_scale,
-        )
+        match (y.get(2 * N), y.get(2 * N + 1)) {
+            (Some(d), Some(m)) => (d * self.energy_scale, m * self.energy_scale),
+            _ => (f64::NAN, f64::NAN),
+        }
     }
 
     fn fail(&mut self, f: Fault, dy: &mut [f64]) {

@@ -328,7 +328,7 @@ pub fn sample_state<A: CurvatureAnsatz<N>, const N: usize>(
         }
         None => RomSample {
             t,
-            q: y[..N].to_vec(),
+            q: y.iter().take(N).copied().collect(),
             qdot: vec![f64::NAN; N],
             det_mass: 0.0,
             kinetic: f64::NAN,
