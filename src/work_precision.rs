@@ -499,7 +499,7 @@ pub fn run(model: &str, out: Option<&Path>) -> CliResult<i32> {
         let [tr, rot] = full_damping_rates()?;
         println!(
             "full rod: largest damping rates {tr:.3e} 1/s (translational), {rot:.3e} 1/s \
-             (rotational): lambda dt >= 6 at every dt above"
+             (rotational): lambda dt >= 12 at every dt above"
         );
     }
     eprintln!(
