@@ -37,6 +37,10 @@ fn main() {
             "octopus",
         ),
     ] {
+        // ONLY=position-verlet (or pefrl) restricts the run to one stepper.
+        if std::env::var("ONLY").is_ok_and(|o| o != stepper.id()) {
+            continue;
+        }
         let cfg = FullModelConfig::bend_propagation()
             .with_damping(damping)
             .with_stepper(stepper, 1e-5);
