@@ -1,5 +1,7 @@
 //! Runs a paper scenario and prints a summary: `cargo run --release -p cosserat-full --example
-//! run_paper -- [bend-propagation|unfolding] [literal|octopus|mass:NU] [dt] [position-verlet|pefrl]`.
+//! run_paper -- [bend-propagation|unfolding] [literal|octopus|mass:NU|none] [dt]
+//! [position-verlet|pefrl]`. Environment: `N` (elements), `T_END` [s], `EVERY` (print every
+//! n-th sample), `NODRAG` (drag off), `LOOSE` (no strain bounds), `UNIFORM` (r_tip = r_base).
 
 use cosserat_full::{simulate, FullModelConfig, StepperId};
 use rod_core::params::DampingParams;
