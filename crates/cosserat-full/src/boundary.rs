@@ -23,8 +23,8 @@ pub struct ClampedBase {
 impl ClampedBase {
     /// Initial state in pure bending with curvature `kappa(s)` [1/m] and zero velocity:
     ///
-    /// theta_0 = theta0, theta_e = theta_{e-1} + kappa(s_e) dl0 (so the discrete curvature at
-    /// internal node i = e equals kappa(s_i)), r_0 = 0, r_{e+1} = r_e + dl0 (cos theta_e,
+    /// theta_0 = theta0, theta_e = theta_{e-1} + kappa(e dl0) dl0 (so the discrete curvature at
+    /// internal node i = e equals kappa(s_i), s_i = i dl0), r_0 = 0, r_{e+1} = r_e + dl0 (cos theta_e,
     /// sin theta_e) (so nu1 = 1, nu2 = 0 exactly in every element).
     ///
     /// Errors: `kappa` not finite at some internal node.
