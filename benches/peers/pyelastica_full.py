@@ -67,9 +67,12 @@ DT = 1e-5
 def drag_kernel(vel, directors, c1, c2, dl, ext):
     n = c1.shape[0]
     for e in range(n):
-        v = 0.5 * (vel[:, e] + vel[:, e + 1])
-        v2 = directors[1, 0, e] * v[0] + directors[1, 1, e] * v[1] + directors[1, 2, e] * v[2]
-        v3 = directors[2, 0, e] * v[0] + directors[2, 1, e] * v[1] + directors[2, 2, e] * v[2]
+        # Scalar arithmetic only: no temporary arrays inside the kernel.
+        v0 = 0.5 * (vel[0, e] + vel[0, e + 1])
+        v1 = 0.5 * (vel[1, e] + vel[1, e + 1])
+        vz = 0.5 * (vel[2, e] + vel[2, e + 1])
+        v2 = directors[1, 0, e] * v0 + directors[1, 1, e] * v1 + directors[1, 2, e] * vz
+        v3 = directors[2, 0, e] * v0 + directors[2, 1, e] * v1 + directors[2, 2, e] * vz
         f2 = -c2[e] * abs(v2) * v2 * dl
         f3 = -c1[e] * abs(v3) * v3 * dl
         for k in range(3):

@@ -55,6 +55,7 @@ pub struct EnergyLedger {
 const CACHE_SLOTS: usize = 4;
 const RESYNC_EVERY: u64 = 1024;
 const TAYLOR_MAX_ANGLE: f64 = 0.05;
+const TAYLOR_SHORT_ANGLE: f64 = 5e-3;
 // Taylor coefficients of sin and cos.
 const S3: f64 = -1.0 / 6.0;
 const S5: f64 = 1.0 / 120.0;
@@ -512,7 +513,20 @@ impl FullRod {
         let omega = &st.omega[..n];
         let theta = &mut st.theta[..n];
         let (fc, fs) = (&mut st.c[..n], &mut st.s[..n]);
-        if self.omega_max * h.abs() <= TAYLOR_MAX_ANGLE {
+        let amax = self.omega_max * h.abs();
+        if amax <= TAYLOR_SHORT_ANGLE {
+            // Degrees 6 and 5: errors below a^8/8! and a^7/7! (< 2e-20 for |a| <= 5e-3).
+            for e in FIRST_FREE_ELEMENT..n {
+                let a = omega[e] * h;
+                theta[e] += a;
+                let a2 = a * a;
+                let sn = a * (1.0 + a2 * (S3 + a2 * S5));
+                let cs = 1.0 + a2 * (C2 + a2 * (C4 + a2 * C6));
+                let (c0, s0) = (fc[e], fs[e]);
+                fc[e] = c0 * cs - s0 * sn;
+                fs[e] = s0 * cs + c0 * sn;
+            }
+        } else if amax <= TAYLOR_MAX_ANGLE {
             for e in FIRST_FREE_ELEMENT..n {
                 let a = omega[e] * h;
                 theta[e] += a;
@@ -710,8 +724,8 @@ fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     s
 }
 
-/// max_i |v_i| with four partial maxima (NaN-propagating: a NaN gives +inf, forcing the exact
-/// sin_cos path in the drift).
+/// max_i |v_i| with four partial maxima. NaNs are skipped: a NaN angular velocity propagates
+/// into the angle and frame through either drift path and is caught by the divergence check.
 #[inline]
 fn max_abs(v: &[f64]) -> f64 {
     let mut a = [0.0f64; 4];
@@ -726,9 +740,5 @@ fn max_abs(v: &[f64]) -> f64 {
     for x in it.remainder() {
         m = m.max(x.abs());
     }
-    if v.iter().any(|x| x.is_nan()) {
-        f64::INFINITY
-    } else {
-        m
-    }
+    m
 }
