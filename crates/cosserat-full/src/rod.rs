@@ -496,9 +496,10 @@ impl FullRod {
     }
 
     /// r_i += h v_i (nodes 1..N), theta_e += h omega_e and the frame rotated by the angle
-    /// a = h omega_e (elements 1..N-1): cos a, sin a from their Taylor polynomials of degree 8
-    /// and 7 (error below 6e-18 for |a| <= 0.05), else from sin_cos; frames are recomputed
-    /// from the angles every 1024 drifts to stop round-off drift.
+    /// a = h omega_e (elements 1..N-1): cos a, sin a from their Taylor polynomials of degree 6
+    /// and 5 for max |a| <= 5e-3 (error below 2e-20), of degree 8 and 7 for max |a| <= 0.05
+    /// (below 6e-18), else from sin_cos; frames are recomputed from the angles every 1024
+    /// drifts to stop round-off drift.
     fn apply_drift(&mut self, h: f64) {
         let n = self.n;
         let st = &mut self.state;
