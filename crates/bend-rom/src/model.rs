@@ -22,37 +22,28 @@ use crate::config::RomConfig;
 use crate::error::RomError;
 use drag_muscle::{LinearDamping, QuadraticDrag, StiffeningWave};
 use nalgebra::SMatrix;
-use rod_core::ansatz::CurvatureAnsatz;
+use rod_core::ansatz::{CurvatureAnsatz, Jet};
 use rod_core::params::RodParams;
 use rod_core::quadrature::CompositeGauss;
 
-/// Per-node cache of the configuration sweep.
+/// Per-node cache of the configuration sweep (P_q is cached separately, see `RomModel::pq`).
 #[derive(Debug, Clone, Copy)]
 struct Node<const N: usize> {
     /// Theta_q.
     th_q: [f64; N],
     /// Theta_qq.
     th_qq: [[f64; N]; N],
-    /// phi.
-    phi: f64,
-    /// phi_q.
-    phi_q: [f64; N],
     /// cos theta, sin theta.
     c: f64,
     s: f64,
-    /// P_q (lab components).
-    p_q: [[f64; 2]; N],
 }
 
 impl<const N: usize> Node<N> {
     const ZERO: Self = Self {
         th_q: [0.0; N],
         th_qq: [[0.0; N]; N],
-        phi: 0.0,
-        phi_q: [0.0; N],
         c: 1.0,
         s: 0.0,
-        p_q: [[0.0; 2]; N],
     };
 }
 
@@ -145,24 +136,39 @@ impl RomPhysics {
 
 /// The reduced-order model over the curvature ansatz `A` with N coordinates.
 ///
-/// Holds the quadrature, the per-node coefficient profiles (rho A, rho I, EI, c1..c4) and the
-/// scratch buffers of one evaluation, so no evaluation allocates.
+/// Holds the quadrature, the per-node coefficient profiles already multiplied by the quadrature
+/// weights (w rho A, w rho I, w EI, w c1..w c4, fixed per model) and the scratch buffers of one
+/// evaluation, so no evaluation allocates.
 #[derive(Debug, Clone)]
 pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     ansatz: A,
     phys: RomPhysics,
     quad: CompositeGauss,
+    /// Nodes s_j [m] and weights w_j.
+    s: Vec<f64>,
     w: Vec<f64>,
-    rho_a: Vec<f64>,
-    rho_i: Vec<f64>,
-    ei: Vec<f64>,
-    c1: Vec<f64>,
-    c2: Vec<f64>,
-    c3: Vec<f64>,
-    c4: Vec<f64>,
+    /// w_j rho A(s_j), w_j rho I(s_j), w_j EI(s_j).
+    wa: Vec<f64>,
+    wi: Vec<f64>,
+    wei: Vec<f64>,
+    /// w_j c1(s_j) .. w_j c4(s_j) (drag and damping coefficients).
+    wc1: Vec<f64>,
+    wc2: Vec<f64>,
+    wc3: Vec<f64>,
+    wc4: Vec<f64>,
     /// exp(a s_j), a the activation steepness.
     exp_as: Vec<f64>,
+    /// Batched ansatz output: angle jets and (phi, phi_q) at the nodes.
+    jets: Vec<Jet<N>>,
+    curv: Vec<(f64, [f64; N])>,
     nodes: Vec<Node<N>>,
+    /// P_q at the nodes (lab components), from the last configuration sweep.
+    pq: Vec<[[f64; 2]; N]>,
+    /// Velocity sweep caches: Theta_t, Theta_qq[qdot, qdot] (Lagrange), Theta_qq qdot
+    /// (Hamilton).
+    th_t: Vec<f64>,
+    qq: Vec<f64>,
+    g: Vec<[f64; N]>,
     /// In-panel integration matrix scaled by the half panel width (row-major, order x order).
     cmat: Vec<f64>,
     /// Integrand / cumulative buffers: N planar channels (P_q, d(P_t)/dq) and one (A).
@@ -201,16 +207,29 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let mut m = Self {
             ansatz,
             quad: quad.clone(),
-            w,
-            rho_a: s.iter().map(|&x| rod.rho_a(x)).collect(),
-            rho_i: s.iter().map(|&x| rod.rho_i(x)).collect(),
-            ei: s.iter().map(|&x| rod.ei(x)).collect(),
-            c1: Vec::with_capacity(n),
-            c2: Vec::with_capacity(n),
-            c3: Vec::with_capacity(n),
-            c4: Vec::with_capacity(n),
+            wa: s
+                .iter()
+                .zip(&w)
+                .map(|(&x, &wj)| wj * rod.rho_a(x))
+                .collect(),
+            wi: s
+                .iter()
+                .zip(&w)
+                .map(|(&x, &wj)| wj * rod.rho_i(x))
+                .collect(),
+            wei: s.iter().zip(&w).map(|(&x, &wj)| wj * rod.ei(x)).collect(),
+            wc1: Vec::with_capacity(n),
+            wc2: Vec::with_capacity(n),
+            wc3: Vec::with_capacity(n),
+            wc4: Vec::with_capacity(n),
             exp_as: s.iter().map(|&x| (steep * x).exp()).collect(),
+            jets: vec![Jet::ZERO; n],
+            curv: vec![(0.0, [0.0; N]); n],
             nodes: vec![Node::ZERO; n],
+            pq: vec![[[0.0; 2]; N]; n],
+            th_t: vec![0.0; n],
+            qq: vec![0.0; n],
+            g: vec![[0.0; N]; n],
             cmat: {
                 let h2 = 0.5 * rod.length / panels as f64;
                 quad.cumulative_matrix().iter().map(|c| h2 * c).collect()
@@ -220,14 +239,16 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             chan_1: vec![[[0.0; 2]; 1]; n],
             cum_1: vec![[[0.0; 2]; 1]; n],
             phys,
+            s,
+            w,
         };
-        for &x in &s {
+        for (&x, &wj) in m.s.iter().zip(&m.w) {
             let [c1, c2] = m.phys.drag.coefficients(rod.radius(x));
             let [c3, c4] = m.phys.damping.coefficients(&rod, x);
-            m.c1.push(c1);
-            m.c2.push(c2);
-            m.c3.push(c3);
-            m.c4.push(c4);
+            m.wc1.push(wj * c1);
+            m.wc2.push(wj * c2);
+            m.wc3.push(wj * c3);
+            m.wc4.push(wj * c4);
         }
         Ok(m)
     }
@@ -310,65 +331,70 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     /// Configuration sweep at (t, q): ansatz jets, frames, activation, P_q (cached per node) and
     /// the configuration-only integrals. Must precede [`RomModel::velocity_pass`].
     pub fn configuration_pass(&mut self, t: f64, q: &[f64; N]) -> Configuration<N> {
-        let n = self.w.len();
         let ws = self.wave_state(t);
         let theta0 = self.phys.theta0;
         let zeta2 = self.phys.zeta2;
+        // Ansatz at all nodes in one call (the Lorentzian shares its s = 0 terms).
+        self.ansatz
+            .eval_nodes(&self.s, q, &mut self.jets, &mut self.curv);
+        // Frames: one sin_cos per node (the only transcendental call left in this loop).
+        let mut tip = [0.0; 2];
+        for (((node, th), ch), &w) in self
+            .nodes
+            .iter_mut()
+            .zip(&self.jets)
+            .zip(self.chan_n.iter_mut())
+            .zip(&self.w)
+        {
+            let (sn, cs) = (theta0 + th.value).sin_cos();
+            node.th_q = th.grad;
+            node.th_qq = th.hess;
+            node.c = cs;
+            node.s = sn;
+            for i in 0..N {
+                ch[i] = [-sn * th.grad[i], cs * th.grad[i]];
+            }
+            tip[0] += w * cs;
+            tip[1] += w * sn;
+        }
+        // Potentials and their gradients.
         let mut elastic = 0.0;
         let mut muscle = 0.0;
         let mut muscle_power = 0.0;
         let mut grad_elastic = [0.0; N];
         let mut grad_muscle = [0.0; N];
-        let mut tip = [0.0; 2];
-        for j in 0..n {
-            let s = self.quad.nodes()[j];
-            let th = self.ansatz.angle_jet(s, q);
-            let (phi, phi_q) = self.ansatz.value_grad(s, q);
-            let (sn, cs) = (theta0 + th.value).sin_cos();
-            let node = &mut self.nodes[j];
-            node.th_q = th.grad;
-            node.th_qq = th.hess;
-            node.phi = phi;
-            node.phi_q = phi_q;
-            node.c = cs;
-            node.s = sn;
-            let ch = &mut self.chan_n[j];
-            for i in 0..N {
-                ch[i] = [-sn * th.grad[i], cs * th.grad[i]];
-            }
-            let (u, ut) = Self::activation_at(ws, self.exp_as[j]);
-            let w = self.w[j];
-            let wei = w * self.ei[j];
+        for ((&(phi, phi_q), &wei), &ea) in self.curv.iter().zip(&self.wei).zip(&self.exp_as) {
             let e2 = 0.5 * wei * phi * phi;
             elastic += e2;
-            muscle += zeta2 * u * e2;
-            muscle_power += zeta2 * ut * e2;
+            let mut gv = [0.0; N];
             for i in 0..N {
-                let g = wei * phi * phi_q[i];
-                grad_elastic[i] += g;
-                grad_muscle[i] += zeta2 * u * g;
+                gv[i] = wei * phi * phi_q[i];
+                grad_elastic[i] += gv[i];
             }
-            tip[0] += w * cs;
-            tip[1] += w * sn;
+            if ws.is_some() {
+                let (u, ut) = Self::activation_at(ws, ea);
+                muscle += zeta2 * u * e2;
+                muscle_power += zeta2 * ut * e2;
+                for i in 0..N {
+                    grad_muscle[i] += zeta2 * u * gv[i];
+                }
+            }
         }
         cumulate_pairs(
             self.quad.order(),
             &self.cmat,
             &self.w,
             &self.chan_n,
-            &mut self.cum_n,
+            &mut self.pq,
         );
         // Accumulate in a local array (register-resident), symmetric upper triangle.
         let mut m = [[0.0f64; N]; N];
-        for ((node, p_q), (&w, (&ra, &ri))) in self
+        for ((node, p_q), (&wa, &wi)) in self
             .nodes
-            .iter_mut()
-            .zip(&self.cum_n)
-            .zip(self.w.iter().zip(self.rho_a.iter().zip(self.rho_i.iter())))
+            .iter()
+            .zip(&self.pq)
+            .zip(self.wa.iter().zip(&self.wi))
         {
-            node.p_q = *p_q;
-            let wa = w * ra;
-            let wi = w * ri;
             for a in 0..N {
                 for b in a..N {
                     m[a][b] += wa * (p_q[a][0] * p_q[b][0] + p_q[a][1] * p_q[b][1])
@@ -395,132 +421,156 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     /// cumulative sum); the Hamilton sweep fills `dt_dq` (2N channels
     /// d(P_t)/dq_k = int_0^s Q (-Theta_qk Theta_t, (Theta_qq qdot)_k)).
     pub(crate) fn velocity_sweep(&mut self, qd: &[f64; N], sweep: Sweep) -> Velocity<N> {
-        let n = self.w.len();
-        for j in 0..n {
-            let node = &self.nodes[j];
-            let mut th_t = 0.0;
-            for i in 0..N {
-                th_t += node.th_q[i] * qd[i];
-            }
-            match sweep {
-                Sweep::Lagrange => {
-                    let mut qq = 0.0;
+        // Pass 1: per-node Theta_t and the second-order terms, the integrands of the
+        // cumulative channel(s).
+        match sweep {
+            Sweep::Lagrange => {
+                for (((node, th_t), qq), ch) in self
+                    .nodes
+                    .iter()
+                    .zip(self.th_t.iter_mut())
+                    .zip(self.qq.iter_mut())
+                    .zip(self.chan_1.iter_mut())
+                {
+                    let mut tt = 0.0;
+                    let mut q2 = 0.0;
                     for a in 0..N {
+                        tt += node.th_q[a] * qd[a];
                         let mut r = 0.0;
                         for b in 0..N {
                             r += node.th_qq[a][b] * qd[b];
                         }
-                        qq += r * qd[a];
+                        q2 += r * qd[a];
                     }
-                    self.chan_1[j][0] = [
-                        -node.c * th_t * th_t - node.s * qq,
-                        -node.s * th_t * th_t + node.c * qq,
+                    *th_t = tt;
+                    *qq = q2;
+                    ch[0] = [
+                        -node.c * tt * tt - node.s * q2,
+                        -node.s * tt * tt + node.c * q2,
                     ];
                 }
-                Sweep::Hamilton => {
+                cumulate_pairs(
+                    self.quad.order(),
+                    &self.cmat,
+                    &self.w,
+                    &self.chan_1,
+                    &mut self.cum_1,
+                );
+            }
+            Sweep::Hamilton => {
+                for (((node, th_t), gk), ch) in self
+                    .nodes
+                    .iter()
+                    .zip(self.th_t.iter_mut())
+                    .zip(self.g.iter_mut())
+                    .zip(self.chan_n.iter_mut())
+                {
+                    let mut tt = 0.0;
+                    for a in 0..N {
+                        tt += node.th_q[a] * qd[a];
+                    }
+                    *th_t = tt;
                     for k in 0..N {
                         let mut g = 0.0;
                         for b in 0..N {
                             g += node.th_qq[k][b] * qd[b];
                         }
-                        let x = node.th_q[k] * th_t;
-                        self.chan_n[j][k] = [-node.c * x - node.s * g, -node.s * x + node.c * g];
+                        gk[k] = g;
+                        let x = node.th_q[k] * tt;
+                        ch[k] = [-node.c * x - node.s * g, -node.s * x + node.c * g];
                     }
                 }
+                cumulate_pairs(
+                    self.quad.order(),
+                    &self.cmat,
+                    &self.w,
+                    &self.chan_n,
+                    &mut self.cum_n,
+                );
             }
         }
-        match sweep {
-            Sweep::Lagrange => cumulate_pairs(
-                self.quad.order(),
-                &self.cmat,
-                &self.w,
-                &self.chan_1,
-                &mut self.cum_1,
-            ),
-            Sweep::Hamilton => cumulate_pairs(
-                self.quad.order(),
-                &self.cmat,
-                &self.w,
-                &self.chan_n,
-                &mut self.cum_n,
-            ),
-        }
-        let mut out = Velocity {
-            kinetic: 0.0,
-            coriolis: [0.0; N],
-            dt_dq: [0.0; N],
-            drag_force: [0.0; N],
-            damping_force: [0.0; N],
-            drag_rayleigh: 0.0,
-            damping_rayleigh: 0.0,
-            dissipated_power: 0.0,
-        };
+        // Pass 2: the integrals.
+        let mut kin2 = 0.0;
+        let mut coriolis = [0.0; N];
+        let mut dt_dq = [0.0; N];
+        let mut drag_force = [0.0; N];
+        let mut damping_force = [0.0; N];
+        let mut drag3 = 0.0;
+        let mut damp2 = 0.0;
+        let n = self.nodes.len();
+        let nodes = &self.nodes[..n];
+        let pq = &self.pq[..n];
+        let th_tv = &self.th_t[..n];
+        let (wa, wi) = (&self.wa[..n], &self.wi[..n]);
+        let (wc1, wc2, wc3, wc4) = (
+            &self.wc1[..n],
+            &self.wc2[..n],
+            &self.wc3[..n],
+            &self.wc4[..n],
+        );
         for j in 0..n {
-            let node = &self.nodes[j];
-            let w = self.w[j];
-            let wa = w * self.rho_a[j];
-            let wi = w * self.rho_i[j];
-            let mut th_t = 0.0;
+            let node = &nodes[j];
+            let p_q = &pq[j];
+            let th_t = th_tv[j];
+            let (wa, wi) = (wa[j], wi[j]);
             let mut pt = [0.0; 2];
             for i in 0..N {
-                th_t += node.th_q[i] * qd[i];
-                pt[0] += node.p_q[i][0] * qd[i];
-                pt[1] += node.p_q[i][1] * qd[i];
+                pt[0] += p_q[i][0] * qd[i];
+                pt[1] += p_q[i][1] * qd[i];
             }
             match sweep {
                 Sweep::Lagrange => {
-                    let mut qq = 0.0;
-                    for a in 0..N {
-                        let mut r = 0.0;
-                        for b in 0..N {
-                            r += node.th_qq[a][b] * qd[b];
-                        }
-                        qq += r * qd[a];
-                    }
+                    let qq = self.qq[j];
                     let c = self.cum_1[j][0];
                     for i in 0..N {
-                        out.coriolis[i] += wa * (node.p_q[i][0] * c[0] + node.p_q[i][1] * c[1])
-                            + wi * node.th_q[i] * qq;
+                        coriolis[i] +=
+                            wa * (p_q[i][0] * c[0] + p_q[i][1] * c[1]) + wi * node.th_q[i] * qq;
                     }
                 }
                 Sweep::Hamilton => {
+                    let gk = &self.g[j];
+                    let ck = &self.cum_n[j];
                     for k in 0..N {
-                        let mut g = 0.0;
-                        for b in 0..N {
-                            g += node.th_qq[k][b] * qd[b];
-                        }
-                        let c = self.cum_n[j][k];
-                        out.dt_dq[k] += wa * (pt[0] * c[0] + pt[1] * c[1]) + wi * th_t * g;
+                        let c = ck[k];
+                        dt_dq[k] += wa * (pt[0] * c[0] + pt[1] * c[1]) + wi * th_t * gk[k];
                     }
                 }
             }
             let pt2 = pt[0] * pt[0] + pt[1] * pt[1];
-            out.kinetic += 0.5 * (wa * pt2 + wi * th_t * th_t);
-            // Material-frame velocity (v1, v2) = Q^T P_t.
+            kin2 += wa * pt2 + wi * th_t * th_t;
+            // Material-frame velocity (v1, v2) = Q^T P_t; weighted drag densities
+            // w c1 |v1| v1, w c2 |v2| v2.
             let v1 = node.c * pt[0] + node.s * pt[1];
             let v2 = -node.s * pt[0] + node.c * pt[1];
-            let f1 = self.c1[j] * v1.abs() * v1;
-            let f2 = self.c2[j] * v2.abs() * v2;
-            let c3 = self.c3[j];
-            let c4 = self.c4[j];
+            let f1 = wc1[j] * v1.abs() * v1;
+            let f2 = wc2[j] * v2.abs() * v2;
+            let c3 = wc3[j];
+            let c4 = wc4[j];
             for i in 0..N {
-                let m1 = node.c * node.p_q[i][0] + node.s * node.p_q[i][1];
-                let m2 = -node.s * node.p_q[i][0] + node.c * node.p_q[i][1];
-                out.drag_force[i] += w * (m1 * f1 + m2 * f2);
-                out.damping_force[i] += w
-                    * (c3 * (node.p_q[i][0] * pt[0] + node.p_q[i][1] * pt[1])
-                        + c4 * node.th_q[i] * th_t);
+                let m1 = node.c * p_q[i][0] + node.s * p_q[i][1];
+                let m2 = -node.s * p_q[i][0] + node.c * p_q[i][1];
+                drag_force[i] += m1 * f1 + m2 * f2;
+                damping_force[i] +=
+                    c3 * (p_q[i][0] * pt[0] + p_q[i][1] * pt[1]) + c4 * node.th_q[i] * th_t;
             }
             // D_d density 1/3 (c1 |v1|^3 + c2 |v2|^3) = 1/3 (f1 v1 + f2 v2).
-            out.drag_rayleigh += w * (f1 * v1 + f2 * v2) / 3.0;
-            out.damping_rayleigh += 0.5 * w * (c3 * pt2 + c4 * th_t * th_t);
+            drag3 += f1 * v1 + f2 * v2;
+            damp2 += c3 * pt2 + c4 * th_t * th_t;
         }
         let mut p = 0.0;
         for i in 0..N {
-            p += (out.drag_force[i] + out.damping_force[i]) * qd[i];
+            p += (drag_force[i] + damping_force[i]) * qd[i];
         }
-        out.dissipated_power = p;
-        out
+        Velocity {
+            kinetic: 0.5 * kin2,
+            coriolis,
+            dt_dq,
+            drag_force,
+            damping_force,
+            drag_rayleigh: drag3 / 3.0,
+            damping_rayleigh: 0.5 * damp2,
+            dissipated_power: p,
+        }
     }
 
     /// Velocity terms of the Euler-Lagrange form (see [`Velocity::coriolis`]) at qdot, after a
@@ -574,8 +624,8 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let mut out = [SMatrix::<f64, N, N>::zeros(); N];
         for j in 0..n {
             let node = &self.nodes[j];
-            let wa = self.w[j] * self.rho_a[j];
-            let wi = self.w[j] * self.rho_i[j];
+            let wa = self.wa[j];
+            let wi = self.wi[j];
             let pqq = |a: usize, b: usize| {
                 let k = j * nch + 2 * (a * N + b);
                 [cum[k], cum[k + 1]]
@@ -585,8 +635,8 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                     for b in 0..N {
                         let pak = pqq(a, k);
                         let pbk = pqq(b, k);
-                        let pa = node.p_q[a];
-                        let pb = node.p_q[b];
+                        let pa = self.pq[j][a];
+                        let pb = self.pq[j][b];
                         out[k][(a, b)] += wa
                             * (pak[0] * pb[0] + pak[1] * pb[1] + pa[0] * pbk[0] + pa[1] * pbk[1])
                             + wi * (node.th_qq[a][k] * node.th_q[b]
@@ -663,8 +713,72 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
 /// out[j] = int_0^{s_j} f = (sum of the full panels before) + sum_i cmat[j][i] f_i over the
 /// panel's nodes, with `cmat` the in-panel integration matrix already scaled by the half panel
 /// width (so the discrete P_q is the exact q-derivative of the discrete P).
+///
+/// Dispatches the common Gauss orders to a fixed-size kernel (fully unrolled, no bounds
+/// checks); every order sums in the same sequence, so the result does not depend on the path.
 #[inline]
 fn cumulate_pairs<const K: usize>(
+    order: usize,
+    cmat: &[f64],
+    w: &[f64],
+    chan: &[[[f64; 2]; K]],
+    out: &mut [[[f64; 2]; K]],
+) {
+    match order {
+        10 => cumulate_fixed::<10, K>(cmat, w, chan, out),
+        8 => cumulate_fixed::<8, K>(cmat, w, chan, out),
+        6 => cumulate_fixed::<6, K>(cmat, w, chan, out),
+        _ => cumulate_any(order, cmat, w, chan, out),
+    }
+}
+
+/// [`cumulate_pairs`] for a compile-time order O.
+#[inline]
+fn cumulate_fixed<const O: usize, const K: usize>(
+    cmat: &[f64],
+    w: &[f64],
+    chan: &[[[f64; 2]; K]],
+    out: &mut [[[f64; 2]; K]],
+) {
+    let mut cm = [[0.0f64; O]; O];
+    for (r, row) in cm.iter_mut().zip(cmat.chunks_exact(O)) {
+        r.copy_from_slice(row);
+    }
+    let mut base = [[0.0f64; 2]; K];
+    for ((v, o), wp) in chan
+        .chunks_exact(O)
+        .zip(out.chunks_exact_mut(O))
+        .zip(w.chunks_exact(O))
+    {
+        let (Ok(v), Ok(o), Ok(wp)) = (
+            <&[[[f64; 2]; K]; O]>::try_from(v),
+            <&mut [[[f64; 2]; K]; O]>::try_from(o),
+            <&[f64; O]>::try_from(wp),
+        ) else {
+            continue;
+        };
+        for (oj, row) in o.iter_mut().zip(&cm) {
+            let mut acc = base;
+            for i in 0..O {
+                let r = row[i];
+                for k in 0..K {
+                    acc[k][0] += r * v[i][k][0];
+                    acc[k][1] += r * v[i][k][1];
+                }
+            }
+            *oj = acc;
+        }
+        for i in 0..O {
+            for k in 0..K {
+                base[k][0] += wp[i] * v[i][k][0];
+                base[k][1] += wp[i] * v[i][k][1];
+            }
+        }
+    }
+}
+
+/// [`cumulate_pairs`] for any order.
+fn cumulate_any<const K: usize>(
     order: usize,
     cmat: &[f64],
     w: &[f64],

@@ -93,6 +93,29 @@ pub trait CurvatureAnsatz<const N: usize>: Send + Sync {
         self.angle_jet(s, q).value
     }
 
+    /// Batched evaluation at the nodes `s` [m] (for models that sweep a quadrature rule once
+    /// per right-hand side): `angle[j]` = [`CurvatureAnsatz::angle_jet`] at `s[j]` (Theta
+    /// [rad] and its q-derivatives) and `curv[j]` = [`CurvatureAnsatz::value_grad`] at `s[j]`
+    /// (phi [1/m] and dphi/dq). Only the first `min(s.len(), angle.len(), curv.len())` entries
+    /// are written.
+    ///
+    /// Default: the two single-point methods per node. Override where work can be shared
+    /// between nodes (the [`Lorentzian`] evaluates its s = 0 antiderivative once per call and
+    /// derives phi, dphi/dq from the same intermediate values); results must agree with the
+    /// single-point methods to round-off.
+    fn eval_nodes(
+        &self,
+        s: &[f64],
+        q: &[f64; N],
+        angle: &mut [Jet<N>],
+        curv: &mut [(f64, [f64; N])],
+    ) {
+        for ((&x, a), c) in s.iter().zip(angle.iter_mut()).zip(curv.iter_mut()) {
+            *a = self.angle_jet(x, q);
+            *c = self.value_grad(x, q);
+        }
+    }
+
     /// Checks that q lies in the family's domain (default: every component finite).
     fn check(&self, q: &[f64; N]) -> Result<(), RodError> {
         for (name, v) in self.names().iter().zip(q.iter()) {
@@ -370,6 +393,46 @@ impl CurvatureAnsatz<2> for Lorentzian {
         self.k * ((q[1] * (s - q[0])).atan() + (q[1] * q[0]).atan())
     }
 
+    /// Theta_q = F_q(s) - F_q(0) with the s = 0 antiderivative jet F(0) computed once per call
+    /// (one atan and one division per node), and phi = -F_mu(s), dphi/dq from the same
+    /// intermediate values: with x = s - mu, D = 1 + (eps x)^2,
+    /// phi = k eps / D, phi_mu = 2 k eps^2 (eps x) / D^2, phi_eps = k (1 - (eps x)^2) / D^2.
+    fn eval_nodes(
+        &self,
+        s: &[f64],
+        q: &[f64; 2],
+        angle: &mut [Jet<2>],
+        curv: &mut [(f64, [f64; 2])],
+    ) {
+        let (k, mu, eps) = (self.k, q[0], q[1]);
+        let base = lorentz_antideriv(k, 0.0, mu, eps);
+        let ke = k * eps;
+        let k2e2 = 2.0 * k * eps * eps;
+        for ((&sj, a), c) in s.iter().zip(angle.iter_mut()).zip(curv.iter_mut()) {
+            let x = sj - mu;
+            let ex = eps * x;
+            let ex2 = ex * ex;
+            let inv = 1.0 / (1.0 + ex2);
+            let inv2 = inv * inv;
+            let phi = ke * inv;
+            let phi_eps = k * (1.0 - ex2) * inv2;
+            let phi_mu = k2e2 * ex * inv2;
+            let f = k * ex.atan();
+            let f_eps = k * x * inv;
+            let f_epseps = -2.0 * ke * x * x * x * inv2;
+            let mueps = -phi_eps - base.hess[0][1];
+            *a = Jet {
+                value: f - base.value,
+                grad: [-phi - base.grad[0], f_eps - base.grad[1]],
+                hess: [
+                    [-phi_mu - base.hess[0][0], mueps],
+                    [mueps, f_epseps - base.hess[1][1]],
+                ],
+            };
+            *c = (phi, [phi_mu, phi_eps]);
+        }
+    }
+
     fn check(&self, q: &[f64; 2]) -> Result<(), RodError> {
         check_mu_eps(q[0], q[1])
     }
@@ -472,5 +535,71 @@ impl CurvatureAnsatz<1> for ConstantCurvature {
             grad: [s],
             hess: [[0.0]],
         }
+    }
+}
+
+#[cfg(test)]
+mod eval_nodes_tests {
+    use super::*;
+
+    /// Component-wise: |a - b| <= tol (|b| + 1e-2 scale) (scale: the component's largest
+    /// magnitude over the rod, the size of the terms that cancel near s = 0).
+    fn jet_close<const N: usize>(a: &Jet<N>, b: &Jet<N>, scale: &Jet<N>, tol: f64) -> bool {
+        let ok = |x: f64, y: f64, s: f64| (x - y).abs() <= tol * (y.abs() + 1e-2 * s);
+        let mut good = ok(a.value, b.value, scale.value);
+        for i in 0..N {
+            good &= ok(a.grad[i], b.grad[i], scale.grad[i]);
+            for j in 0..N {
+                good &= ok(a.hess[i][j], b.hess[i][j], scale.hess[i][j]);
+            }
+        }
+        good
+    }
+
+    fn check_batched<A: CurvatureAnsatz<N>, const N: usize>(a: &A, q: &[f64; N], tol: f64) {
+        let s: Vec<f64> = (0..=40).map(|i| 0.2 * i as f64 / 40.0).collect();
+        let mut angle = vec![Jet::<N>::ZERO; s.len()];
+        let mut curv = vec![(0.0, [0.0; N]); s.len()];
+        a.eval_nodes(&s, q, &mut angle, &mut curv);
+        let refs: Vec<Jet<N>> = s.iter().map(|&x| a.angle_jet(x, q)).collect();
+        let mut scale = Jet::<N>::ZERO;
+        for r in &refs {
+            scale.value = scale.value.max(r.value.abs());
+            for i in 0..N {
+                scale.grad[i] = scale.grad[i].max(r.grad[i].abs());
+                for j in 0..N {
+                    scale.hess[i][j] = scale.hess[i][j].max(r.hess[i][j].abs());
+                }
+            }
+        }
+        for (j, &x) in s.iter().enumerate() {
+            assert!(
+                jet_close(&angle[j], &refs[j], &scale, tol),
+                "angle jet at s = {x}"
+            );
+            let (phi, g) = a.value_grad(x, q);
+            assert!((curv[j].0 - phi).abs() <= tol * phi.abs(), "phi at s = {x}");
+            for i in 0..N {
+                assert!(
+                    (curv[j].1[i] - g[i]).abs() <= tol * (g[i].abs() + 1e-12 * phi.abs()),
+                    "phi_q at s = {x}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn lorentzian_batched_matches_single_point() {
+        let a = Lorentzian::new(1.2).unwrap();
+        for q in [[0.118, 56.6], [0.0, 120.0], [-0.03, 3.0], [0.25, 800.0]] {
+            check_batched(&a, &q, 1e-12);
+        }
+    }
+
+    #[test]
+    fn default_batched_is_the_single_point_methods() {
+        check_batched(&AffineCurvature, &[8.0, -20.0], 0.0);
+        check_batched(&ConstantCurvature, &[3.0], 0.0);
+        check_batched(&LorentzianGain, &[0.1, 40.0, 1.3], 0.0);
     }
 }
