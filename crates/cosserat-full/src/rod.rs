@@ -26,6 +26,7 @@ use crate::error::FullError;
 use crate::forcing::{damping_lumps, drag_half_coefficients, ActivationField, KickFactors};
 use crate::state::RodState;
 use drag_muscle::Activation;
+use rod_core::ansatz::CurvatureAnsatz;
 use rod_core::integrate::SplitSystem;
 use rod_core::params::RodParams;
 
@@ -224,6 +225,18 @@ impl FullRod {
             dvy: vec![0.0; n + 1],
             last_kick: 0.0,
         })
+    }
+
+    /// As [`FullRod::with_curvature`] with the initial curvature phi(s; q) of any curvature
+    /// ansatz (e.g. rod-core's `Lorentzian` with q = [mu, eps]). Errors: q outside the
+    /// ansatz's domain, and those of [`FullRod::new`].
+    pub fn with_ansatz<A: CurvatureAnsatz<N>, const N: usize>(
+        config: &FullModelConfig,
+        ansatz: &A,
+        q: &[f64; N],
+    ) -> Result<Self, FullError> {
+        ansatz.check(q)?;
+        Self::with_curvature(config, |s| ansatz.value(s, q))
     }
 
     /// Replaces the activation by any law u(s, t) (evaluated pointwise at each stage: slower

@@ -172,3 +172,18 @@ fn an_undamped_kick_from_rest_applies_exactly_the_generalized_forces() {
         assert!((st.omega[e] * j[e] / h - tau[e]).abs() <= 1e-12 * tau[e].abs().max(1e-12));
     }
 }
+
+#[test]
+fn an_ansatz_initial_state_equals_the_built_in_lorentzian() {
+    use rod_core::ansatz::Lorentzian;
+    let cfg = FullModelConfig::bend_propagation();
+    let l0 = cfg.rod.length;
+    let mut a = FullRod::new(&cfg).unwrap();
+    let lz = Lorentzian::new(1.2).unwrap();
+    let mut b = FullRod::with_ansatz(&cfg, &lz, &[0.2 * l0, 20.0 / l0]).unwrap();
+    let (sa, sb) = (a.state().clone(), b.state().clone());
+    for (p, q) in sa.theta.iter().zip(&sb.theta).chain(sa.x.iter().zip(&sb.x)) {
+        assert!((p - q).abs() < 1e-14, "{p} vs {q}");
+    }
+    assert!(FullRod::with_ansatz(&cfg, &lz, &[f64::NAN, 1.0]).is_err());
+}
