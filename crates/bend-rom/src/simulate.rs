@@ -308,15 +308,25 @@ pub fn sample_state<A: CurvatureAnsatz<N>, const N: usize>(
     y: &[f64],
 ) -> RomSample {
     let (dissipated, muscle_work) = sys.accumulators(y);
-    match sys.terms(t, y) {
-        Some((q, qd, cfg, vel)) => {
+    // Only the configuration sweep is needed: T = 1/2 qdot^T M qdot equals the velocity
+    // sweep's int 1/2 (rho A |P_t|^2 + rho I Theta_t^2) on the same nodes (to round-off).
+    match sys.decode(t, y) {
+        Some((q, qd, cfg)) => {
             let (peak_kappa, s_peak) = sys.model().peak_curvature(&q);
+            let mut kinetic = 0.0;
+            for a in 0..N {
+                let mut r = 0.0;
+                for b in 0..N {
+                    r += cfg.mass[(a, b)] * qd[b];
+                }
+                kinetic += 0.5 * qd[a] * r;
+            }
             RomSample {
                 t,
                 q: q.to_vec(),
                 qdot: qd.to_vec(),
                 det_mass: crate::linalg::determinant(&cfg.mass),
-                kinetic: vel.kinetic,
+                kinetic,
                 elastic: cfg.elastic,
                 muscle: cfg.muscle,
                 dissipated,
