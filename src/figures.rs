@@ -707,3 +707,140 @@ impl Figure for CompareSnapsFig<'_> {
         draw_lines(&right, &p, &curv)
     }
 }
+
+/// One frame of [`ReconstructionFig`]: what `fit points` measured and reconstructed.
+#[derive(Debug, Clone)]
+pub struct ReconFrame {
+    /// Frame time [s].
+    pub t: f64,
+    /// Labeled points (x, y) [m], base first.
+    pub points: Vec<(f64, f64)>,
+    /// Reconstructed centreline (x(s), y(s)) [m] on the uniform arc-length grid.
+    pub centreline: Vec<(f64, f64)>,
+    /// Reconstructed curvature (s [m], kappa [1/m]).
+    pub kappa: Vec<(f64, f64)>,
+    /// Fitted ansatz (s [m], phi(s; mu, eps) [1/m]), phi = k eps / (1 + (eps (s - mu))^2).
+    pub phi: Vec<(f64, f64)>,
+    /// Fitted bend centre mu [m].
+    pub mu: f64,
+    /// Fitted bend sharpness eps [1/m].
+    pub eps: f64,
+    /// Gain k [-] (fixed or fitted).
+    pub k: f64,
+    /// RMS distance of the points to the reconstructed centreline [m].
+    pub residual_rms: f64,
+}
+
+/// Colours of the frames of [`ReconstructionFig`] (cycled).
+pub const FRAME_COLORS: [RGBColor; 4] = [
+    FULL_COLOR,
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    ROM_COLOR,
+];
+
+/// Arm reconstruction from labeled points (the paper's Fig. reconstruct): left, the labeled
+/// points (circles) and the reconstructed arc-length-parametrised centreline of each frame;
+/// right, the reconstructed curvature kappa(s) (solid) and the fitted phi(s; mu, eps) with
+/// gain k (dashed), one colour per frame, legend with mu, eps, k and the residual.
+#[derive(Debug, Clone)]
+pub struct ReconstructionFig {
+    /// Title.
+    pub title: String,
+    /// Frames to draw (at most 4 read well).
+    pub frames: Vec<ReconFrame>,
+}
+
+impl Figure for ReconstructionFig {
+    fn size(&self) -> (u32, u32) {
+        (1500, 680)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (top, rest) = root.split_vertically(36);
+        top.draw(&Text::new(
+            self.title.clone(),
+            (20, 8),
+            ("sans-serif", 20).into_font(),
+        ))
+        .map_err(|e| e.to_string())?;
+        let (left, right) = rest.split_horizontally(640);
+        // Markers: circles in data units; the shape panel has equal scaling, so they stay round.
+        let span = |f: fn(&(f64, f64)) -> f64| {
+            let all = self
+                .frames
+                .iter()
+                .flat_map(|fr| fr.points.iter().chain(&fr.centreline))
+                .map(f);
+            finite_range(all).map_or(0.0, |(lo, hi)| hi - lo)
+        };
+        let radius = 0.011 * span(|p| p.0).max(span(|p| p.1)).max(1e-12);
+        let mut shapes = Vec::new();
+        let mut curv = Vec::new();
+        for (i, fr) in self.frames.iter().enumerate() {
+            let c = FRAME_COLORS[i % FRAME_COLORS.len()];
+            shapes.push(Series {
+                width: 3,
+                ..Series::solid(format!("t = {} s", fr.t), fr.centreline.clone(), c)
+            });
+            for (j, &(px, py)) in fr.points.iter().enumerate() {
+                let ring: Vec<(f64, f64)> = (0..=16)
+                    .map(|q| {
+                        let a = std::f64::consts::TAU * q as f64 / 16.0;
+                        (px + radius * a.cos(), py + radius * a.sin())
+                    })
+                    .collect();
+                // The legend entry of the points is the last one (below every frame's).
+                let label = if i + 1 == self.frames.len() && j == 0 {
+                    "circles: labeled points"
+                } else {
+                    ""
+                };
+                shapes.push(Series {
+                    width: 1,
+                    ..Series::solid(label, ring, c)
+                });
+            }
+            let res_mm = fr.residual_rms * 1e3;
+            let res = if res_mm >= 0.01 {
+                format!("{res_mm:.2} mm")
+            } else {
+                format!("{res_mm:.1e} mm")
+            };
+            curv.push(Series::solid(
+                format!(
+                    "t = {} s: mu = {:.4} m, eps = {:.2} 1/m, k = {:.3}, residual = {res}",
+                    fr.t, fr.mu, fr.eps, fr.k
+                ),
+                fr.kappa.clone(),
+                c,
+            ));
+            let label = if i + 1 == self.frames.len() {
+                "dashed: fitted phi(s; mu, eps) with gain k"
+            } else {
+                ""
+            };
+            curv.push(Series {
+                width: 3,
+                ..Series::dashed(label, fr.phi.clone(), c)
+            });
+        }
+        let mut p = Panel::new("labeled points and reconstruction", "x [m]", "y [m]");
+        p.equal_aspect = true;
+        p.legend = Some(SeriesLabelPosition::UpperLeft);
+        draw_lines(&left, &p, &shapes)?;
+        // Head room above the curves for the legend (one line per frame plus the phi entry).
+        let (lo, hi) = padded(
+            finite_range(curv.iter().flat_map(|s| s.pts.iter().map(|q| q.1))),
+            0.04,
+        );
+        let rows = self.frames.len() as f64 + 1.0;
+        let mut p = Panel::new(
+            "curvature: reconstructed kappa(s) and fitted phi(s)",
+            "arc length s [m]",
+            "curvature kappa [1/m]",
+        );
+        p.yrange = Some((lo.min(0.0), hi + (0.12 + 0.09 * rows) * (hi - lo)));
+        p.legend = Some(SeriesLabelPosition::UpperLeft);
+        draw_lines(&right, &p, &curv)
+    }
+}

@@ -5,7 +5,7 @@ use crate::error::{CliError, CliResult};
 use crate::output::{num, write_atomic, FIT_HEADER};
 use clap::{Args, ValueEnum};
 use fit::{FitResult, ProjectOptions, Samples};
-use rod_core::ansatz::{Lorentzian, LorentzianGain};
+use rod_core::ansatz::{CurvatureAnsatz, Lorentzian, LorentzianGain};
 use std::path::{Path, PathBuf};
 
 /// Gain used when neither `--k` nor `--fit-k` is given (the paper's simulations).
@@ -83,9 +83,12 @@ pub struct PointsArgs {
     /// Reconstruction method.
     #[arg(long, value_enum, default_value_t = MethodArg::Model)]
     pub method: MethodArg,
-    /// Output folder: fit.csv, curvature.csv, shape.csv.
+    /// Output folder: fit.csv, curvature.csv, shape.csv, reconstruction.svg.
     #[arg(long, default_value = "out/fit-points", value_name = "DIR")]
     pub out: PathBuf,
+    /// Also write reconstruction.png (needs the cargo feature `png`).
+    #[arg(long)]
+    pub png: bool,
 }
 
 /// One profile read from a file: time (None for a single profile), rows, first line.
@@ -344,13 +347,124 @@ pub fn points(a: &PointsArgs) -> CliResult<i32> {
             format!("arm length must be finite and > 0 m, got {}", a.length),
         ));
     }
+    crate::figures::check_png(a.png)?;
     let (_tab, frames) = read_frames(&a.file)?;
-    crate::models::fit_points_frames(
+    let code = crate::models::fit_points_frames(
         &frames,
         k,
         a.length,
         a.method == MethodArg::Spline,
         &a.out,
         &a.file,
-    )
+    )?;
+    let fig = reconstruction_figure(&frames, a.method, &a.out)?;
+    crate::figures::write_figure(&a.out.join("reconstruction.svg"), &fig, a.png)?;
+    Ok(code)
+}
+
+/// At most `max` indices of `0..n`, evenly spread, first and last included.
+fn evenly_chosen(n: usize, max: usize) -> Vec<usize> {
+    if n <= max || max < 2 {
+        return (0..n.min(max)).collect();
+    }
+    (0..max)
+        .map(|i| ((i * (n - 1)) as f64 / (max - 1) as f64).round() as usize)
+        .collect()
+}
+
+/// Frames shown in `reconstruction.svg`.
+pub const FIGURE_FRAMES: usize = 4;
+
+/// The reconstruction figure of `fit points`, drawn from the files just written to `out`
+/// (fit.csv, curvature.csv, shape.csv: the figure shows exactly what the files hold) and the
+/// labeled points; frames without a reconstruction (NaN row in fit.csv) are left out.
+fn reconstruction_figure(
+    frames: &[Frame],
+    method: MethodArg,
+    out: &Path,
+) -> CliResult<crate::figures::ReconstructionFig> {
+    let fit_tab = Table::read(&out.join("fit.csv"))?;
+    let curv_tab = Table::read(&out.join("curvature.csv"))?;
+    let shape_tab = Table::read(&out.join("shape.csv"))?;
+    let col = |t: &Table, names: &[&str]| -> CliResult<Vec<usize>> {
+        names.iter().map(|n| t.require(n)).collect()
+    };
+    let fc = col(&fit_tab, &["t", "mu", "eps", "k", "residual_rms"])?;
+    let cc = col(&curv_tab, &["t", "s", "kappa"])?;
+    let sc = col(&shape_tab, &["t", "s", "x", "y"])?;
+    // Rows are keyed by the t cell's text: every file writes t with the same `num`.
+    let rows_of = |t: &Table, c: usize, key: &str| -> Vec<usize> {
+        (0..t.rows.len()).filter(|&r| t.rows[r][c] == key).collect()
+    };
+    let mut done = Vec::new();
+    for (i, f) in frames.iter().enumerate() {
+        let key = num(f.t);
+        let Some(&r) = rows_of(&fit_tab, fc[0], &key).first() else {
+            continue;
+        };
+        if fit_tab.rows[r][fc[1]] == "NaN" {
+            continue;
+        }
+        done.push((i, r, key));
+    }
+    let shown = evenly_chosen(done.len(), FIGURE_FRAMES);
+    let mut figs = Vec::with_capacity(shown.len());
+    for &d in &shown {
+        let (i, r, key) = &done[d];
+        let f = &frames[*i];
+        let (mu, eps, k, residual_rms) = (
+            fit_tab.num(*r, fc[1])?,
+            fit_tab.num(*r, fc[2])?,
+            fit_tab.num(*r, fc[3])?,
+            fit_tab.num(*r, fc[4])?,
+        );
+        let ans = Lorentzian::new(k).map_err(|e| CliError::Run(e.to_string()))?;
+        let mut kappa = Vec::new();
+        let mut phi = Vec::new();
+        for rr in rows_of(&curv_tab, cc[0], key) {
+            let s = curv_tab.num(rr, cc[1])?;
+            kappa.push((s, curv_tab.num(rr, cc[2])?));
+            phi.push((s, ans.value(s, &[mu, eps])));
+        }
+        let mut centreline = Vec::new();
+        for rr in rows_of(&shape_tab, sc[0], key) {
+            centreline.push((shape_tab.num(rr, sc[2])?, shape_tab.num(rr, sc[3])?));
+        }
+        figs.push(crate::figures::ReconFrame {
+            t: f.t,
+            points: f.x.iter().copied().zip(f.y.iter().copied()).collect(),
+            centreline,
+            kappa,
+            phi,
+            mu,
+            eps,
+            k,
+            residual_rms,
+        });
+    }
+    let how = match method {
+        MethodArg::Model => "model method: kappa(s) is the fitted phi, solid and dashed coincide",
+        MethodArg::Spline => "spline method: kappa(s) of the smoothing spline, projected onto phi",
+    };
+    let which = if done.len() > shown.len() {
+        format!(
+            "{} of {} reconstructed frames, evenly chosen",
+            shown.len(),
+            done.len()
+        )
+    } else if done.len() == 1 {
+        "1 frame".to_string()
+    } else {
+        format!("{} frames", done.len())
+    };
+    let failed = frames.len() - done.len();
+    let note = if failed > 0 {
+        format!(", {failed} frame(s) not reconstructed")
+    } else {
+        String::new()
+    };
+    Ok(crate::figures::ReconstructionFig {
+        title: format!("fit points ({how}): {which}{note}"),
+        frames: figs,
+    })
 }

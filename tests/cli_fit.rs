@@ -259,3 +259,109 @@ fn fit_curvature_flags_a_profile_that_is_not_a_bend() {
         "no output when nothing could be fitted"
     );
 }
+
+/// `t,x,y` text of frames `(t, mu)` of the arm phi(s; mu, 60) with k = 1.2, base angle 0.3,
+/// 24 points each (midpoint-rule centreline, 2000 steps).
+fn arm_frames_csv(frames: &[(f64, f64)]) -> String {
+    let (k, eps, th0) = (1.2, 60.0, 0.3);
+    let mut text = String::from("t,x,y\n");
+    for &(t, mu) in frames {
+        let n = 2000;
+        let h = 0.2 / n as f64;
+        let (mut x, mut y) = (0.0, 0.0);
+        text.push_str(&format!("{t},0,0\n"));
+        for i in 0..n {
+            let sm = (i as f64 + 0.5) * h;
+            let th = th0 + k * ((eps * (sm - mu)).atan() - (eps * (-mu)).atan());
+            x += h * th.cos();
+            y += h * th.sin();
+            if (i + 1) % (n / 23) == 0 {
+                text.push_str(&format!("{t},{x},{y}\n"));
+            }
+        }
+    }
+    text
+}
+
+#[test]
+fn fit_points_writes_the_reconstruction_figure() {
+    let s = Scratch::new("fit-points-fig");
+    // Six frames: the figure shows four, evenly chosen (indices 0, 2, 3, 5), and says so.
+    let frames: Vec<(f64, f64)> = (0..6)
+        .map(|i| (i as f64 / 10.0, 0.08 + 0.01 * i as f64))
+        .collect();
+    let f = s.write("points.csv", &arm_frames_csv(&frames));
+    for method in ["model", "spline"] {
+        let o = run_in(
+            &s.0,
+            &[
+                "fit",
+                "points",
+                f.to_str().unwrap(),
+                "--method",
+                method,
+                "--out",
+                method,
+            ],
+        );
+        expect_code(&o, 0);
+        let svg = std::fs::read_to_string(s.join(&format!("{method}/reconstruction.svg")))
+            .expect("reconstruction.svg written");
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(
+            svg.contains(&format!("{method} method")),
+            "method in the title"
+        );
+        assert!(
+            svg.contains("4 of 6 reconstructed frames, evenly chosen"),
+            "the title says which frames are shown"
+        );
+        for t in ["0", "0.2", "0.3", "0.5"] {
+            assert!(svg.contains(&format!("t = {t} s:")), "frame t = {t} shown");
+        }
+        for t in ["0.1", "0.4"] {
+            assert!(
+                !svg.contains(&format!("t = {t} s")),
+                "frame t = {t} left out"
+            );
+        }
+        assert!(svg.contains("mu = ") && svg.contains("eps = ") && svg.contains("residual = "));
+        assert!(!s.join(&format!("{method}/reconstruction.png")).exists());
+    }
+    // The legend carries the fitted numbers of fit.csv (frame t = 0: mu in the 4-decimal form).
+    let rs = rows(&std::fs::read_to_string(s.join("model/fit.csv")).unwrap());
+    let mu0: f64 = rs[0][1].parse().unwrap();
+    let svg = std::fs::read_to_string(s.join("model/reconstruction.svg")).unwrap();
+    assert!(svg.contains(&format!("mu = {mu0:.4} m")), "mu {mu0}");
+    // A single frame: no "evenly chosen".
+    let one = s.write("one.csv", &arm_frames_csv(&[(0.0, 0.1)]));
+    let o = run_in(
+        &s.0,
+        &["fit", "points", one.to_str().unwrap(), "--out", "one"],
+    );
+    expect_code(&o, 0);
+    let svg = std::fs::read_to_string(s.join("one/reconstruction.svg")).unwrap();
+    assert!(svg.contains("1 frame") && !svg.contains("evenly chosen"));
+    // --png: PNG beside the SVG with the cargo feature, a usage error (exit 2, nothing
+    // written) without it.
+    let o = run_in(
+        &s.0,
+        &[
+            "fit",
+            "points",
+            one.to_str().unwrap(),
+            "--png",
+            "--out",
+            "png",
+        ],
+    );
+    if cfg!(feature = "png") {
+        expect_code(&o, 0);
+        assert!(s.join("png/reconstruction.png").exists());
+        assert!(s.join("png/reconstruction.svg").exists());
+    } else {
+        expect_code(&o, 2);
+        assert!(stderr(&o).contains("--features png"), "{}", stderr(&o));
+        assert!(!s.join("png").exists());
+    }
+}
