@@ -22,6 +22,7 @@
 pub mod config;
 pub mod dynamics;
 pub mod error;
+pub mod fastmath;
 pub mod linalg;
 pub mod model;
 pub mod simulate;

@@ -161,6 +161,10 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     /// Batched ansatz output: angle jets and (phi, phi_q) at the nodes.
     jets: Vec<Jet<N>>,
     curv: Vec<(f64, [f64; N])>,
+    /// theta = theta0 + Theta, sin theta, cos theta at the nodes (batched frame evaluation).
+    theta: Vec<f64>,
+    sin_th: Vec<f64>,
+    cos_th: Vec<f64>,
     nodes: Vec<Node<N>>,
     /// P_q at the nodes (lab components), from the last configuration sweep.
     pq: Vec<[[f64; 2]; N]>,
@@ -225,6 +229,9 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             exp_as: s.iter().map(|&x| (steep * x).exp()).collect(),
             jets: vec![Jet::ZERO; n],
             curv: vec![(0.0, [0.0; N]); n],
+            theta: vec![0.0; n],
+            sin_th: vec![0.0; n],
+            cos_th: vec![1.0; n],
             nodes: vec![Node::ZERO; n],
             pq: vec![[[0.0; 2]; N]; n],
             th_t: vec![0.0; n],
@@ -337,16 +344,20 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         // Ansatz at all nodes in one call (the Lorentzian shares its s = 0 terms).
         self.ansatz
             .eval_nodes(&self.s, q, &mut self.jets, &mut self.curv);
-        // Frames: one sin_cos per node (the only transcendental call left in this loop).
+        // Frames: sin, cos of theta at all nodes in one batched kernel (crate::fastmath).
+        for (x, th) in self.theta.iter_mut().zip(&self.jets) {
+            *x = theta0 + th.value;
+        }
+        crate::fastmath::sin_cos_batch(&self.theta, &mut self.sin_th, &mut self.cos_th);
         let mut tip = [0.0; 2];
-        for (((node, th), ch), &w) in self
+        for ((((node, th), ch), &w), (&sn, &cs)) in self
             .nodes
             .iter_mut()
             .zip(&self.jets)
             .zip(self.chan_n.iter_mut())
             .zip(&self.w)
+            .zip(self.sin_th.iter().zip(&self.cos_th))
         {
-            let (sn, cs) = (theta0 + th.value).sin_cos();
             node.th_q = th.grad;
             node.th_qq = th.hess;
             node.c = cs;
