@@ -500,74 +500,59 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 );
             }
         }
-        // Pass 2: the integrals.
-        let mut kin2 = 0.0;
-        let mut coriolis = [0.0; N];
-        let mut dt_dq = [0.0; N];
-        let mut drag_force = [0.0; N];
-        let mut damping_force = [0.0; N];
-        let mut drag3 = 0.0;
-        let mut damp2 = 0.0;
-        let n = self.nodes.len();
-        let nodes = &self.nodes[..n];
-        let pq = &self.pq[..n];
-        let th_tv = &self.th_t[..n];
-        let (wa, wi) = (&self.wa[..n], &self.wi[..n]);
-        let (wc1, wc2, wc3, wc4) = (
-            &self.wc1[..n],
-            &self.wc2[..n],
-            &self.wc3[..n],
-            &self.wc4[..n],
-        );
-        for j in 0..n {
-            let node = &nodes[j];
-            let p_q = &pq[j];
-            let th_t = th_tv[j];
-            let (wa, wi) = (wa[j], wi[j]);
-            let mut pt = [0.0; 2];
-            for i in 0..N {
-                pt[0] += p_q[i][0] * qd[i];
-                pt[1] += p_q[i][1] * qd[i];
-            }
-            match sweep {
-                Sweep::Lagrange => {
-                    let qq = self.qq[j];
-                    let c = self.cum_1[j][0];
+        // Pass 2: the integrals (one specialised loop per sweep, no bounds checks).
+        let mut acc = Pass2::<N>::ZERO;
+        let common = self
+            .nodes
+            .iter()
+            .zip(&self.pq)
+            .zip(&self.th_t)
+            .zip(self.wa.iter().zip(&self.wi))
+            .zip(
+                self.wc1
+                    .iter()
+                    .zip(&self.wc2)
+                    .zip(self.wc3.iter().zip(&self.wc4)),
+            );
+        match sweep {
+            Sweep::Lagrange => {
+                for (((((node, p_q), &th_t), (&wa, &wi)), cf), (&qq, c)) in
+                    common.zip(self.qq.iter().zip(&self.cum_1))
+                {
+                    let c = c[0];
                     for i in 0..N {
-                        coriolis[i] +=
+                        acc.coriolis[i] +=
                             wa * (p_q[i][0] * c[0] + p_q[i][1] * c[1]) + wi * node.th_q[i] * qq;
                     }
+                    acc.node(node, p_q, th_t, wa, wi, cf, qd);
                 }
-                Sweep::Hamilton => {
-                    let gk = &self.g[j];
-                    let ck = &self.cum_n[j];
+            }
+            Sweep::Hamilton => {
+                for (((((node, p_q), &th_t), (&wa, &wi)), cf), (gk, ck)) in
+                    common.zip(self.g.iter().zip(&self.cum_n))
+                {
+                    let mut pt = [0.0; 2];
+                    for i in 0..N {
+                        pt[0] += p_q[i][0] * qd[i];
+                        pt[1] += p_q[i][1] * qd[i];
+                    }
                     for k in 0..N {
                         let c = ck[k];
-                        dt_dq[k] += wa * (pt[0] * c[0] + pt[1] * c[1]) + wi * th_t * gk[k];
+                        acc.dt_dq[k] += wa * (pt[0] * c[0] + pt[1] * c[1]) + wi * th_t * gk[k];
                     }
+                    acc.node(node, p_q, th_t, wa, wi, cf, qd);
                 }
             }
-            let pt2 = pt[0] * pt[0] + pt[1] * pt[1];
-            kin2 += wa * pt2 + wi * th_t * th_t;
-            // Material-frame velocity (v1, v2) = Q^T P_t; weighted drag densities
-            // w c1 |v1| v1, w c2 |v2| v2.
-            let v1 = node.c * pt[0] + node.s * pt[1];
-            let v2 = -node.s * pt[0] + node.c * pt[1];
-            let f1 = wc1[j] * v1.abs() * v1;
-            let f2 = wc2[j] * v2.abs() * v2;
-            let c3 = wc3[j];
-            let c4 = wc4[j];
-            for i in 0..N {
-                let m1 = node.c * p_q[i][0] + node.s * p_q[i][1];
-                let m2 = -node.s * p_q[i][0] + node.c * p_q[i][1];
-                drag_force[i] += m1 * f1 + m2 * f2;
-                damping_force[i] +=
-                    c3 * (p_q[i][0] * pt[0] + p_q[i][1] * pt[1]) + c4 * node.th_q[i] * th_t;
-            }
-            // D_d density 1/3 (c1 |v1|^3 + c2 |v2|^3) = 1/3 (f1 v1 + f2 v2).
-            drag3 += f1 * v1 + f2 * v2;
-            damp2 += c3 * pt2 + c4 * th_t * th_t;
         }
+        let Pass2 {
+            kin2,
+            coriolis,
+            dt_dq,
+            drag_force,
+            damping_force,
+            drag3,
+            damp2,
+        } = acc;
         let mut p = 0.0;
         for i in 0..N {
             p += (drag_force[i] + damping_force[i]) * qd[i];
@@ -717,6 +702,73 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let sm = 0.5 * (lo + hi);
         let s_best = if f(sm) > best_v { sm } else { grid[best] };
         (self.ansatz.value(s_best, q), s_best)
+    }
+}
+
+/// Accumulators of the velocity sweep's second pass.
+#[derive(Debug, Clone, Copy)]
+struct Pass2<const N: usize> {
+    /// 2 T.
+    kin2: f64,
+    coriolis: [f64; N],
+    dt_dq: [f64; N],
+    drag_force: [f64; N],
+    damping_force: [f64; N],
+    /// 3 D_d.
+    drag3: f64,
+    /// 2 D_l.
+    damp2: f64,
+}
+
+impl<const N: usize> Pass2<N> {
+    const ZERO: Self = Self {
+        kin2: 0.0,
+        coriolis: [0.0; N],
+        dt_dq: [0.0; N],
+        drag_force: [0.0; N],
+        damping_force: [0.0; N],
+        drag3: 0.0,
+        damp2: 0.0,
+    };
+
+    /// Kinetic energy, drag and damping contributions of one node; `cf` = ((w c1, w c2),
+    /// (w c3, w c4)).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn node(
+        &mut self,
+        node: &Node<N>,
+        p_q: &[[f64; 2]; N],
+        th_t: f64,
+        wa: f64,
+        wi: f64,
+        cf: ((&f64, &f64), (&f64, &f64)),
+        qd: &[f64; N],
+    ) {
+        let ((&wc1, &wc2), (&c3, &c4)) = cf;
+        let mut pt = [0.0; 2];
+        for i in 0..N {
+            pt[0] += p_q[i][0] * qd[i];
+            pt[1] += p_q[i][1] * qd[i];
+        }
+        let pt2 = pt[0] * pt[0] + pt[1] * pt[1];
+        self.kin2 += wa * pt2 + wi * th_t * th_t;
+        // Material-frame velocity (v1, v2) = Q^T P_t; weighted drag densities
+        // w c1 |v1| v1, w c2 |v2| v2.
+        let v1 = node.c * pt[0] + node.s * pt[1];
+        let v2 = -node.s * pt[0] + node.c * pt[1];
+        let f1 = wc1 * v1.abs() * v1;
+        let f2 = wc2 * v2.abs() * v2;
+        for i in 0..N {
+            let m1 = node.c * p_q[i][0] + node.s * p_q[i][1];
+            let m2 = -node.s * p_q[i][0] + node.c * p_q[i][1];
+            self.drag_force[i] += m1 * f1 + m2 * f2;
+            self.damping_force[i] +=
+                c3 * (p_q[i][0] * pt[0] + p_q[i][1] * pt[1]) + c4 * node.th_q[i] * th_t;
+        }
+        // D_d density 1/3 (c1 |v1|^3 + c2 |v2|^3) = 1/3 (f1 v1 + f2 v2).
+        self.drag3 += f1 * v1 + f2 * v2;
+        self.damp2 += c3 * pt2 + c4 * th_t * th_t;
     }
 }
 
