@@ -175,6 +175,8 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     g: Vec<[f64; N]>,
     /// In-panel integration matrix scaled by the half panel width (row-major, order x order).
     cmat: Vec<f64>,
+    /// Its reflection-symmetric split (see [`split_cmat`]), when the rule has one.
+    csym: Option<(Vec<f64>, Vec<f64>)>,
     /// Integrand / cumulative buffers: N planar channels (P_q, d(P_t)/dq) and one (A).
     chan_n: Vec<[[f64; 2]; N]>,
     cum_n: Vec<[[f64; 2]; N]>,
@@ -241,6 +243,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 let h2 = 0.5 * rod.length / panels as f64;
                 quad.cumulative_matrix().iter().map(|c| h2 * c).collect()
             },
+            csym: None,
             chan_n: vec![[[0.0; 2]; N]; n],
             cum_n: vec![[[0.0; 2]; N]; n],
             chan_1: vec![[[0.0; 2]; 1]; n],
@@ -257,6 +260,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             m.wc3.push(wj * c3);
             m.wc4.push(wj * c4);
         }
+        m.csym = split_cmat(order, &m.cmat, &m.w);
         Ok(m)
     }
 
@@ -394,6 +398,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         cumulate_pairs(
             self.quad.order(),
             &self.cmat,
+            self.csym.as_ref(),
             &self.w,
             &self.chan_n,
             &mut self.pq,
@@ -463,6 +468,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 cumulate_pairs(
                     self.quad.order(),
                     &self.cmat,
+                    self.csym.as_ref(),
                     &self.w,
                     &self.chan_1,
                     &mut self.cum_1,
@@ -494,6 +500,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 cumulate_pairs(
                     self.quad.order(),
                     &self.cmat,
+                    self.csym.as_ref(),
                     &self.w,
                     &self.chan_n,
                     &mut self.cum_n,
@@ -779,19 +786,140 @@ impl<const N: usize> Pass2<N> {
 ///
 /// Dispatches the common Gauss orders to a fixed-size kernel (fully unrolled, no bounds
 /// checks); every order sums in the same sequence, so the result does not depend on the path.
+///
+/// With the reflection-symmetric split `csym` of an even-order rule (see [`split_cmat`]) the
+/// orders 10, 8 and 6 use half the multiplications ([`cumulate_sym`]); the result is the same
+/// linear map up to round-off.
 #[inline]
 fn cumulate_pairs<const K: usize>(
     order: usize,
     cmat: &[f64],
+    csym: Option<&(Vec<f64>, Vec<f64>)>,
     w: &[f64],
     chan: &[[[f64; 2]; K]],
     out: &mut [[[f64; 2]; K]],
 ) {
+    if let Some((a, b)) = csym {
+        match order {
+            10 => return cumulate_sym::<10, 5, K>(a, b, w, chan, out),
+            8 => return cumulate_sym::<8, 4, K>(a, b, w, chan, out),
+            6 => return cumulate_sym::<6, 3, K>(a, b, w, chan, out),
+            _ => {}
+        }
+    }
     match order {
         10 => cumulate_fixed::<10, K>(cmat, w, chan, out),
         8 => cumulate_fixed::<8, K>(cmat, w, chan, out),
         6 => cumulate_fixed::<6, K>(cmat, w, chan, out),
         _ => cumulate_any(order, cmat, w, chan, out),
+    }
+}
+
+/// Reflection-symmetric split of the in-panel integration matrix C of an even-order rule with
+/// nodes symmetric about the panel centre: with j' = n-1-j, i' = n-1-i, the rule satisfies
+/// C[j'][i'] = w_i - C[j][i] (int over the whole panel minus the reflected part). Writing
+/// e_i = f_i + f_i', o_i = f_i - f_i' (i < n/2), S_j = sum_i A[j][i] e_i and
+/// D_j = sum_i B[j][i] o_i with A = C[j][i] + C[j][i'], B = C[j][i] - C[j][i'] (j, i < n/2):
+/// int_{panel start}^{s_j} f = (S_j + D_j)/2 and int^{s_j'} f = W - (S_j - D_j)/2,
+/// W = sum_{i < n/2} w_i e_i, i.e. n^2/2 instead of n^2 products per panel and channel.
+/// Returns (A, B) row-major (n/2 x n/2), or None for an odd order or a rule whose matrix does
+/// not have the symmetry to 1e-13 (relative to the panel weight).
+fn split_cmat(order: usize, cmat: &[f64], w: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+    if order % 2 != 0 || order == 0 || cmat.len() != order * order || w.len() < order {
+        return None;
+    }
+    let wmax = w[..order].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for j in 0..order {
+        for i in 0..order {
+            let refl = cmat[(order - 1 - j) * order + (order - 1 - i)];
+            let ok_w = (w[i] - w[order - 1 - i]).abs() <= 1e-13 * wmax;
+            if !ok_w || (refl + cmat[j * order + i] - w[i]).abs() > 1e-13 * wmax {
+                return None;
+            }
+        }
+    }
+    let h = order / 2;
+    let mut a = vec![0.0; h * h];
+    let mut b = vec![0.0; h * h];
+    for j in 0..h {
+        for i in 0..h {
+            let c = cmat[j * order + i];
+            let cr = cmat[j * order + (order - 1 - i)];
+            a[j * h + i] = c + cr;
+            b[j * h + i] = c - cr;
+        }
+    }
+    Some((a, b))
+}
+
+/// [`cumulate_pairs`] by the reflection-symmetric split (order O = 2H, see [`split_cmat`]).
+#[inline]
+fn cumulate_sym<const O: usize, const H: usize, const K: usize>(
+    a: &[f64],
+    b: &[f64],
+    w: &[f64],
+    chan: &[[[f64; 2]; K]],
+    out: &mut [[[f64; 2]; K]],
+) {
+    let mut am = [[0.0f64; H]; H];
+    let mut bm = [[0.0f64; H]; H];
+    for ((ra, rb), (sa, sb)) in am
+        .iter_mut()
+        .zip(bm.iter_mut())
+        .zip(a.chunks_exact(H).zip(b.chunks_exact(H)))
+    {
+        ra.copy_from_slice(sa);
+        rb.copy_from_slice(sb);
+    }
+    let mut base = [[0.0f64; 2]; K];
+    for ((v, o), wp) in chan
+        .chunks_exact(O)
+        .zip(out.chunks_exact_mut(O))
+        .zip(w.chunks_exact(O))
+    {
+        let (Ok(v), Ok(o), Ok(wp)) = (
+            <&[[[f64; 2]; K]; O]>::try_from(v),
+            <&mut [[[f64; 2]; K]; O]>::try_from(o),
+            <&[f64; O]>::try_from(wp),
+        ) else {
+            continue;
+        };
+        let mut e = [[[0.0f64; 2]; K]; H];
+        let mut od = [[[0.0f64; 2]; K]; H];
+        let mut tot = [[0.0f64; 2]; K];
+        for i in 0..H {
+            for k in 0..K {
+                for c in 0..2 {
+                    e[i][k][c] = v[i][k][c] + v[O - 1 - i][k][c];
+                    od[i][k][c] = v[i][k][c] - v[O - 1 - i][k][c];
+                    tot[k][c] += wp[i] * e[i][k][c];
+                }
+            }
+        }
+        for j in 0..H {
+            let mut s = [[0.0f64; 2]; K];
+            let mut d = [[0.0f64; 2]; K];
+            for i in 0..H {
+                let (ra, rb) = (am[j][i], bm[j][i]);
+                for k in 0..K {
+                    for c in 0..2 {
+                        s[k][c] += ra * e[i][k][c];
+                        d[k][c] += rb * od[i][k][c];
+                    }
+                }
+            }
+            for k in 0..K {
+                for c in 0..2 {
+                    o[j][k][c] = base[k][c] + 0.5 * (s[k][c] + d[k][c]);
+                    o[O - 1 - j][k][c] = base[k][c] + (tot[k][c] - 0.5 * (s[k][c] - d[k][c]));
+                }
+            }
+        }
+        for k in 0..K {
+            for c in 0..2 {
+                base[k][c] += tot[k][c];
+            }
+        }
     }
 }
 
@@ -899,6 +1027,53 @@ fn cumulate_generic(quad: &CompositeGauss, w: &[f64], chan: &[f64], cum: &mut [f
             let v = &chan[(off + i) * nch..(off + i + 1) * nch];
             for c in 0..nch {
                 base[c] += w[off + i] * v[c];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod cumulate_tests {
+    use super::*;
+
+    /// The symmetric split and the fixed-order kernels give the dense in-panel map to
+    /// round-off, for every order they serve, on a smooth and a rough channel set.
+    #[test]
+    fn split_and_fixed_kernels_match_the_dense_map() {
+        for (panels, order) in [(16, 10), (5, 8), (3, 6), (4, 7)] {
+            let quad = CompositeGauss::new(0.0, 0.2, panels, order).unwrap();
+            let h2 = 0.5 * 0.2 / panels as f64;
+            let cmat: Vec<f64> = quad.cumulative_matrix().iter().map(|c| h2 * c).collect();
+            let w = quad.weights();
+            let split = split_cmat(order, &cmat, w);
+            assert_eq!(split.is_some(), order % 2 == 0, "order {order}");
+            let n = quad.len();
+            let chan: Vec<[[f64; 2]; 2]> = quad
+                .nodes()
+                .iter()
+                .enumerate()
+                .map(|(j, &s)| {
+                    let r = if j % 3 == 0 { 1.0 } else { -0.7 };
+                    [[(40.0 * s).sin(), r], [s * s - 0.01, (-(s * 30.0)).exp()]]
+                })
+                .collect();
+            let mut dense = vec![[[0.0; 2]; 2]; n];
+            cumulate_any(order, &cmat, w, &chan, &mut dense);
+            let mut fast = vec![[[0.0; 2]; 2]; n];
+            cumulate_pairs(order, &cmat, split.as_ref(), w, &chan, &mut fast);
+            // Scale: the integral of |f| over the whole rod.
+            let scale: f64 = chan
+                .iter()
+                .zip(w)
+                .map(|(c, wj)| wj * c.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())))
+                .sum();
+            for (a, b) in dense
+                .iter()
+                .flatten()
+                .flatten()
+                .zip(fast.iter().flatten().flatten())
+            {
+                assert!((a - b).abs() <= 1e-14 * scale, "order {order}: {a} vs {b}");
             }
         }
     }
