@@ -7,6 +7,12 @@
 //! |z| <= pi/4 (errors below 1 ulp) and the quadrant's swap and signs. Arguments outside
 //! |x| <= [`FAST_LIMIT`] (and non-finite ones) go to `f64::sin_cos`. The result agrees with
 //! `f64::sin_cos` to ~1 ulp (tested below), i.e. to round-off.
+//!
+//! The reduction constants and kernel coefficients are those of fdlibm (via musl's libm, MIT
+//! licence), whose notice is preserved here: "Copyright (C) 1993 by Sun Microsystems, Inc. All
+//! rights reserved. Developed at SunPro, a Sun Microsystems, Inc. business. Permission to use,
+//! copy, modify, and distribute this software is freely granted, provided that this notice is
+//! preserved."
 
 /// Largest |x| [rad] handled by the fast reduction.
 pub const FAST_LIMIT: f64 = 1.0e5;
