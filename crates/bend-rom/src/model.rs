@@ -47,6 +47,32 @@ impl<const N: usize> Node<N> {
     };
 }
 
+/// Per-node contributions of the Euler-Lagrange velocity sweep (computed for all nodes by one
+/// branch-free elementwise loop, then summed).
+#[derive(Debug, Clone, Copy)]
+struct LagTerms<const N: usize> {
+    /// w (rho A |P_t|^2 + rho I Theta_t^2).
+    kin2: f64,
+    /// w (c1 |v1|^3 + c2 |v2|^3).
+    drag3: f64,
+    /// w (c3 |P_t|^2 + c4 Theta_t^2).
+    damp2: f64,
+    coriolis: [f64; N],
+    drag: [f64; N],
+    damp: [f64; N],
+}
+
+impl<const N: usize> LagTerms<N> {
+    const ZERO: Self = Self {
+        kin2: 0.0,
+        drag3: 0.0,
+        damp2: 0.0,
+        coriolis: [0.0; N],
+        drag: [0.0; N],
+        damp: [0.0; N],
+    };
+}
+
 /// Result of the configuration sweep at (t, q).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Configuration<const N: usize> {
@@ -173,6 +199,8 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     th_t: Vec<f64>,
     qq: Vec<f64>,
     g: Vec<[f64; N]>,
+    /// Per-node terms of the Euler-Lagrange sweep's second pass.
+    lag: Vec<LagTerms<N>>,
     /// In-panel integration matrix scaled by the half panel width (row-major, order x order).
     cmat: Vec<f64>,
     /// Its reflection-symmetric split (see [`split_cmat`]), when the rule has one.
@@ -239,6 +267,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             th_t: vec![0.0; n],
             qq: vec![0.0; n],
             g: vec![[0.0; N]; n],
+            lag: vec![LagTerms::ZERO; n],
             cmat: {
                 let h2 = 0.5 * rod.length / panels as f64;
                 quad.cumulative_matrix().iter().map(|c| h2 * c).collect()
@@ -523,15 +552,46 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             );
         match sweep {
             Sweep::Lagrange => {
-                for (((((node, p_q), &th_t), (&wa, &wi)), cf), (&qq, c)) in
-                    common.zip(self.qq.iter().zip(&self.cum_1))
+                // Elementwise over the nodes (no loop-carried dependence, so it vectorises),
+                // then the sums in node order.
+                for (((((node, p_q), &th_t), (&wa, &wi)), cf), ((&qq, c), out)) in
+                    common.zip(self.qq.iter().zip(&self.cum_1).zip(self.lag.iter_mut()))
                 {
+                    let ((&wc1, &wc2), (&c3, &c4)) = cf;
                     let c = c[0];
+                    let mut pt = [0.0; 2];
                     for i in 0..N {
-                        acc.coriolis[i] +=
-                            wa * (p_q[i][0] * c[0] + p_q[i][1] * c[1]) + wi * node.th_q[i] * qq;
+                        pt[0] += p_q[i][0] * qd[i];
+                        pt[1] += p_q[i][1] * qd[i];
                     }
-                    acc.node(node, p_q, th_t, wa, wi, cf, qd);
+                    let pt2 = pt[0] * pt[0] + pt[1] * pt[1];
+                    out.kin2 = wa * pt2 + wi * th_t * th_t;
+                    let v1 = node.c * pt[0] + node.s * pt[1];
+                    let v2 = -node.s * pt[0] + node.c * pt[1];
+                    let f1 = wc1 * v1.abs() * v1;
+                    let f2 = wc2 * v2.abs() * v2;
+                    // Lab-frame drag force Q f: (Q^T P_qi) . f = P_qi . (Q f).
+                    let fx = node.c * f1 - node.s * f2;
+                    let fy = node.s * f1 + node.c * f2;
+                    for i in 0..N {
+                        out.coriolis[i] =
+                            wa * (p_q[i][0] * c[0] + p_q[i][1] * c[1]) + wi * node.th_q[i] * qq;
+                        out.drag[i] = p_q[i][0] * fx + p_q[i][1] * fy;
+                        out.damp[i] =
+                            c3 * (p_q[i][0] * pt[0] + p_q[i][1] * pt[1]) + c4 * node.th_q[i] * th_t;
+                    }
+                    out.drag3 = f1 * v1 + f2 * v2;
+                    out.damp2 = c3 * pt2 + c4 * th_t * th_t;
+                }
+                for t in &self.lag {
+                    acc.kin2 += t.kin2;
+                    acc.drag3 += t.drag3;
+                    acc.damp2 += t.damp2;
+                    for i in 0..N {
+                        acc.coriolis[i] += t.coriolis[i];
+                        acc.drag_force[i] += t.drag[i];
+                        acc.damping_force[i] += t.damp[i];
+                    }
                 }
             }
             Sweep::Hamilton => {
