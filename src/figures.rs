@@ -336,31 +336,35 @@ fn time_series_labels(n: usize) -> impl Fn(usize) -> bool {
     move |i| i % every == 0 || i + 1 == n
 }
 
+/// One solid line per snapshot (t, abscissa, ordinate), coloured by time (viridis), with a legend
+/// entry on about six of them.
+fn snapshot_series(snaps: &[(f64, &[f64], &[f64])]) -> Vec<Series> {
+    let lab = time_series_labels(snaps.len());
+    let t_max = snaps.last().map(|s| s.0).unwrap_or(1.0).max(1e-300);
+    snaps
+        .iter()
+        .enumerate()
+        .map(|(i, (t, a, b))| {
+            let label = if lab(i) {
+                format!("t = {t:.2} s")
+            } else {
+                String::new()
+            };
+            Series::solid(
+                label,
+                a.iter().zip(b.iter()).map(|(u, v)| (*u, *v)).collect(),
+                viridis(t / t_max * 0.92),
+            )
+        })
+        .collect()
+}
+
 impl Figure for ShapeFig<'_> {
     fn size(&self) -> (u32, u32) {
         (900, 750)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let n = self.snaps.len();
-        let lab = time_series_labels(n);
-        let t_max = self.snaps.last().map(|s| s.0).unwrap_or(1.0).max(1e-300);
-        let series: Vec<Series> = self
-            .snaps
-            .iter()
-            .enumerate()
-            .map(|(i, (t, x, y))| {
-                let label = if lab(i) {
-                    format!("t = {t:.2} s")
-                } else {
-                    String::new()
-                };
-                Series::solid(
-                    label,
-                    x.iter().zip(y.iter()).map(|(a, b)| (*a, *b)).collect(),
-                    viridis(t / t_max * 0.92),
-                )
-            })
-            .collect();
+        let series = snapshot_series(&self.snaps);
         let mut p = Panel::new(&self.title, "x [m]", "y [m]");
         p.equal_aspect = true;
         p.legend = Some(SeriesLabelPosition::LowerRight);
@@ -378,26 +382,7 @@ pub struct CurvatureFig<'a> {
 
 impl Figure for CurvatureFig<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let n = self.snaps.len();
-        let lab = time_series_labels(n);
-        let t_max = self.snaps.last().map(|s| s.0).unwrap_or(1.0).max(1e-300);
-        let series: Vec<Series> = self
-            .snaps
-            .iter()
-            .enumerate()
-            .map(|(i, (t, s, k))| {
-                let label = if lab(i) {
-                    format!("t = {t:.2} s")
-                } else {
-                    String::new()
-                };
-                Series::solid(
-                    label,
-                    s.iter().zip(k.iter()).map(|(a, b)| (*a, *b)).collect(),
-                    viridis(t / t_max * 0.92),
-                )
-            })
-            .collect();
+        let series = snapshot_series(&self.snaps);
         let p = Panel::new(&self.title, "arc length s [m]", "curvature kappa [1/m]");
         draw_lines(root, &p, &series)
     }

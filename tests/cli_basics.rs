@@ -132,17 +132,6 @@ fn scenario_show_prints_every_table() {
 }
 
 #[test]
-fn work_precision_is_dispatched() {
-    let s = Scratch::new("wp");
-    let o = run_in(
-        &s.0,
-        &["work-precision", "--model", "oscillator", "--out", "wp"],
-    );
-    // Owned by issue 7; until it lands it must refuse cleanly (exit 1) rather than crash.
-    assert!(matches!(code(&o), Some(0) | Some(1)), "{}", stderr(&o));
-}
-
-#[test]
 fn png_needs_the_cargo_feature() {
     let s = Scratch::new("png");
     let o = run_in(

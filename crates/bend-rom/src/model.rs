@@ -844,12 +844,10 @@ impl<const N: usize> Pass2<N> {
 /// panel's nodes, with `cmat` the in-panel integration matrix already scaled by the half panel
 /// width (so the discrete P_q is the exact q-derivative of the discrete P).
 ///
-/// Dispatches the common Gauss orders to a fixed-size kernel (fully unrolled, no bounds
-/// checks); every order sums in the same sequence, so the result does not depend on the path.
-///
 /// With the reflection-symmetric split `csym` of an even-order rule (see [`split_cmat`]) the
-/// orders 10, 8 and 6 use half the multiplications ([`cumulate_sym`]); the result is the same
-/// linear map up to round-off.
+/// orders 10, 8 and 6 use a fixed-size kernel with half the multiplications ([`cumulate_sym`]);
+/// every other case uses the dense map ([`cumulate_any`]). Both are the same linear map up to
+/// round-off (tested).
 #[inline]
 fn cumulate_pairs<const K: usize>(
     order: usize,
@@ -867,12 +865,7 @@ fn cumulate_pairs<const K: usize>(
             _ => {}
         }
     }
-    match order {
-        10 => cumulate_fixed::<10, K>(cmat, w, chan, out),
-        8 => cumulate_fixed::<8, K>(cmat, w, chan, out),
-        6 => cumulate_fixed::<6, K>(cmat, w, chan, out),
-        _ => cumulate_any(order, cmat, w, chan, out),
-    }
+    cumulate_any(order, cmat, w, chan, out);
 }
 
 /// Reflection-symmetric split of the in-panel integration matrix C of an even-order rule with
@@ -983,51 +976,6 @@ fn cumulate_sym<const O: usize, const H: usize, const K: usize>(
     }
 }
 
-/// [`cumulate_pairs`] for a compile-time order O.
-#[inline]
-fn cumulate_fixed<const O: usize, const K: usize>(
-    cmat: &[f64],
-    w: &[f64],
-    chan: &[[[f64; 2]; K]],
-    out: &mut [[[f64; 2]; K]],
-) {
-    let mut cm = [[0.0f64; O]; O];
-    for (r, row) in cm.iter_mut().zip(cmat.chunks_exact(O)) {
-        r.copy_from_slice(row);
-    }
-    let mut base = [[0.0f64; 2]; K];
-    for ((v, o), wp) in chan
-        .chunks_exact(O)
-        .zip(out.chunks_exact_mut(O))
-        .zip(w.chunks_exact(O))
-    {
-        let (Ok(v), Ok(o), Ok(wp)) = (
-            <&[[[f64; 2]; K]; O]>::try_from(v),
-            <&mut [[[f64; 2]; K]; O]>::try_from(o),
-            <&[f64; O]>::try_from(wp),
-        ) else {
-            continue;
-        };
-        for (oj, row) in o.iter_mut().zip(&cm) {
-            let mut acc = base;
-            for i in 0..O {
-                let r = row[i];
-                for k in 0..K {
-                    acc[k][0] += r * v[i][k][0];
-                    acc[k][1] += r * v[i][k][1];
-                }
-            }
-            *oj = acc;
-        }
-        for i in 0..O {
-            for k in 0..K {
-                base[k][0] += wp[i] * v[i][k][0];
-                base[k][1] += wp[i] * v[i][k][1];
-            }
-        }
-    }
-}
-
 /// [`cumulate_pairs`] for any order.
 fn cumulate_any<const K: usize>(
     order: usize,
@@ -1096,10 +1044,11 @@ fn cumulate_generic(quad: &CompositeGauss, w: &[f64], chan: &[f64], cum: &mut [f
 mod cumulate_tests {
     use super::*;
 
-    /// The symmetric split and the fixed-order kernels give the dense in-panel map to
-    /// round-off, for every order they serve, on a smooth and a rough channel set.
+    /// The symmetric-split kernels give the dense in-panel map to round-off, for every order
+    /// they serve (and the odd order falls back to the dense map), on a smooth and a rough
+    /// channel set.
     #[test]
-    fn split_and_fixed_kernels_match_the_dense_map() {
+    fn split_kernels_match_the_dense_map() {
         for (panels, order) in [(16, 10), (5, 8), (3, 6), (4, 7)] {
             let quad = CompositeGauss::new(0.0, 0.2, panels, order).unwrap();
             let h2 = 0.5 * 0.2 / panels as f64;
