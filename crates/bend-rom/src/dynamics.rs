@@ -205,6 +205,21 @@ impl<A: CurvatureAnsatz<N>, const N: usize> OdeSystem for RomSystem<A, N> {
         }
         let mut v = [0.0; N];
         v.copy_from_slice(&y[N..2 * N]);
+        let inv = 1.0 / self.energy_scale;
+        if self.form == EquationForm::EulerLagrange {
+            // The fused kernel (crate::kernel): the same integrals as the two passes below.
+            let r = self.model.lagrange_rhs(t, &q, &v);
+            self.det_cache = Some((q, determinant(&r.mass)));
+            let Some(qdd) = solve(&r.mass, &r.force) else {
+                self.fail(Fault::SingularSolve { t }, dy);
+                return;
+            };
+            dy[..N].copy_from_slice(&v);
+            dy[N..2 * N].copy_from_slice(&qdd);
+            dy[2 * N] = r.dissipated_power * inv;
+            dy[2 * N + 1] = r.muscle_power * inv;
+            return;
+        }
         let cfg = self.model.configuration_pass(t, &q);
         self.det_cache = Some((q, determinant(&cfg.mass)));
         let mut rhs = [0.0; N];
@@ -247,7 +262,6 @@ impl<A: CurvatureAnsatz<N>, const N: usize> OdeSystem for RomSystem<A, N> {
         };
         dy[..N].copy_from_slice(&qd);
         dy[N..2 * N].copy_from_slice(&acc);
-        let inv = 1.0 / self.energy_scale;
         dy[2 * N] = vel.dissipated_power * inv;
         dy[2 * N + 1] = cfg.muscle_power * inv;
     }

@@ -40,7 +40,7 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
 /// (sin x, cos x) for |x| <= FAST_LIMIT (branch-free).
 #[inline(always)]
-fn sin_cos_reduced(x: f64) -> (f64, f64) {
+pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64) {
     let t = x * TWO_OVER_PI + MAGIC;
     let n = t.to_bits();
     let r = t - MAGIC;

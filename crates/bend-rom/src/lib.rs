@@ -6,6 +6,8 @@
 //!
 //! - [`model`]: kinematics at the quadrature nodes, M(q) and dM/dq, V^e, V^r and their
 //!   gradients, the drag and damping Rayleigh functions and their generalised forces;
+//! - [`kernel`]: the same Euler-Lagrange terms in one fused node sweep laid out for the
+//!   vector units (the hot path of a run);
 //! - [`dynamics`]: the equations of motion in Euler-Lagrange and Hamiltonian (eq. rom) form as
 //!   a [`rod_core::integrate::OdeSystem`], with the det M event and typed faults;
 //! - [`config`]: the serde run configuration and the paper's scenarios;
@@ -23,6 +25,7 @@ pub mod config;
 pub mod dynamics;
 pub mod error;
 pub mod fastmath;
+pub mod kernel;
 pub mod linalg;
 pub mod model;
 pub mod simulate;
@@ -31,5 +34,6 @@ pub mod sweep;
 pub use config::{AnsatzChoice, EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
 pub use dynamics::{Fault, RomSystem};
 pub use error::RomError;
+pub use kernel::LagrangeRhs;
 pub use model::{Configuration, RomModel, RomPhysics, Velocity};
 pub use simulate::{simulate_rom, simulate_with, Divergence, RomRun, RomSample, StopReason};

@@ -210,6 +210,8 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     cum_n: Vec<[[f64; 2]; N]>,
     chan_1: Vec<[[f64; 2]; 1]>,
     cum_1: Vec<[[f64; 2]; 1]>,
+    /// The fused, vectorised Euler-Lagrange kernel ([`crate::kernel`]).
+    fused: crate::kernel::Fused<N>,
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
@@ -277,6 +279,20 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             cum_n: vec![[[0.0; 2]; N]; n],
             chan_1: vec![[[0.0; 2]; 1]; n],
             cum_1: vec![[[0.0; 2]; 1]; n],
+            fused: crate::kernel::Fused::new(
+                0,
+                0,
+                &crate::kernel::NodeConstants {
+                    s: &[],
+                    w: &[],
+                    wa: &[],
+                    wi: &[],
+                    wei: &[],
+                    wc: [&[], &[], &[], &[]],
+                    exp_as: &[],
+                },
+                &[],
+            ),
             phys,
             s,
             w,
@@ -290,6 +306,20 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             m.wc4.push(wj * c4);
         }
         m.csym = split_cmat(order, &m.cmat, &m.w);
+        m.fused = crate::kernel::Fused::new(
+            order,
+            panels,
+            &crate::kernel::NodeConstants {
+                s: &m.s,
+                w: &m.w,
+                wa: &m.wa,
+                wi: &m.wi,
+                wei: &m.wei,
+                wc: [&m.wc1, &m.wc2, &m.wc3, &m.wc4],
+                exp_as: &m.exp_as,
+            },
+            &m.cmat,
+        );
         Ok(m)
     }
 
@@ -634,6 +664,30 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             damping_rayleigh: 0.5 * damp2,
             dissipated_power: p,
         }
+    }
+
+    /// Everything one Euler-Lagrange right-hand side needs at (t, q, qdot) in one fused sweep
+    /// ([`crate::kernel`]): M(q), the generalised force Q with M qddot = Q, the dissipated and
+    /// the muscle power. The same discrete integrals as [`RomModel::configuration_pass`]
+    /// followed by [`RomModel::velocity_pass`] (equal to round-off), laid out so that the node
+    /// loops vectorise. Does not update the node cache of the two-pass path.
+    pub fn lagrange_rhs(
+        &mut self,
+        t: f64,
+        q: &[f64; N],
+        qd: &[f64; N],
+    ) -> crate::kernel::LagrangeRhs<N> {
+        let ws = self.wave_state(t).unwrap_or((0.0, 0.0, 0.0, 0.0));
+        self.fused
+            .eval(&self.ansatz, ws, self.phys.theta0, self.phys.zeta2, q, qd)
+    }
+
+    /// Instruction set of [`RomModel::lagrange_rhs`]: the best the CPU offers (`true`, the
+    /// default; x86-64-v3 / AVX2 where available) or the portable baseline (`false`). Both give
+    /// the same bits (no fused multiply-add is used); the switch is for tests and for
+    /// measuring the gain.
+    pub fn set_simd(&mut self, on: bool) {
+        self.fused.set_simd(on);
     }
 
     /// Velocity terms of the Euler-Lagrange form (see [`Velocity::coriolis`]) at qdot, after a

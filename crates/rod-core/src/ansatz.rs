@@ -55,6 +55,45 @@ impl<const N: usize> Jet<N> {
     }
 }
 
+/// Structure-of-arrays output of [`CurvatureAnsatz::eval_nodes_soa`] at n nodes: entry j of
+/// each array belongs to node j. Theta [rad] and its q-derivatives, phi [1/m] and dphi/dq.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeJets<const N: usize> {
+    /// Theta(s_j; q) [rad].
+    pub theta: Vec<f64>,
+    /// dTheta/dq_i at s_j: `theta_q[i][j]`.
+    pub theta_q: [Vec<f64>; N],
+    /// d^2 Theta / dq_a dq_b at s_j: `theta_qq[a][b][j]` (symmetric; both halves written).
+    pub theta_qq: [[Vec<f64>; N]; N],
+    /// phi(s_j; q) [1/m].
+    pub phi: Vec<f64>,
+    /// dphi/dq_i at s_j: `phi_q[i][j]`.
+    pub phi_q: [Vec<f64>; N],
+}
+
+impl<const N: usize> NodeJets<N> {
+    /// Zeroed buffers for `n` nodes.
+    pub fn new(n: usize) -> Self {
+        Self {
+            theta: vec![0.0; n],
+            theta_q: std::array::from_fn(|_| vec![0.0; n]),
+            theta_qq: std::array::from_fn(|_| std::array::from_fn(|_| vec![0.0; n])),
+            phi: vec![0.0; n],
+            phi_q: std::array::from_fn(|_| vec![0.0; n]),
+        }
+    }
+
+    /// Number of nodes (the length of every array).
+    pub fn len(&self) -> usize {
+        self.theta.len()
+    }
+
+    /// True for zero nodes.
+    pub fn is_empty(&self) -> bool {
+        self.theta.is_empty()
+    }
+}
+
 /// An N-parameter curvature family phi(s; q) [1/m], s in [0, L0] [m].
 ///
 /// Implementors give the curvature and its q-derivatives ([`CurvatureAnsatz::curvature_jet`]);
@@ -113,6 +152,31 @@ pub trait CurvatureAnsatz<const N: usize>: Send + Sync {
         for ((&x, a), c) in s.iter().zip(angle.iter_mut()).zip(curv.iter_mut()) {
             *a = self.angle_jet(x, q);
             *c = self.value_grad(x, q);
+        }
+    }
+
+    /// [`CurvatureAnsatz::eval_nodes`] into structure-of-arrays buffers (the layout a
+    /// vectorised node loop reads): for j < min(s.len(), out.len()), `out.theta[j]`,
+    /// `out.theta_q[i][j]`, `out.theta_qq[a][b][j]` are Theta and its q-derivatives at `s[j]`,
+    /// `out.phi[j]`, `out.phi_q[i][j]` the curvature and its gradient.
+    ///
+    /// Default: the single-point methods per node. The [`Lorentzian`] overrides it with one
+    /// branch-free loop ([`crate::fastmath::atan`]) that the compiler vectorises; results must
+    /// agree with the single-point methods to round-off.
+    fn eval_nodes_soa(&self, s: &[f64], q: &[f64; N], out: &mut NodeJets<N>) {
+        let n = s.len().min(out.len());
+        for (j, &x) in s[..n].iter().enumerate() {
+            let a = self.angle_jet(x, q);
+            let (phi, g) = self.value_grad(x, q);
+            out.theta[j] = a.value;
+            out.phi[j] = phi;
+            for i in 0..N {
+                out.theta_q[i][j] = a.grad[i];
+                out.phi_q[i][j] = g[i];
+                for b in 0..N {
+                    out.theta_qq[i][b][j] = a.hess[i][b];
+                }
+            }
         }
     }
 
@@ -433,6 +497,50 @@ impl CurvatureAnsatz<2> for Lorentzian {
         }
     }
 
+    /// The same values as [`Lorentzian::eval_nodes`] (to round-off: the atan is
+    /// [`crate::fastmath::atan`], within 2 ulp of libm's) in one branch-free loop over the nodes.
+    #[inline(always)]
+    fn eval_nodes_soa(&self, s: &[f64], q: &[f64; 2], out: &mut NodeJets<2>) {
+        let (k, mu, eps) = (self.k, q[0], q[1]);
+        let base = lorentz_antideriv(k, 0.0, mu, eps);
+        let ke = k * eps;
+        let k2e2 = 2.0 * k * eps * eps;
+        let n = s.len().min(out.len());
+        let s = &s[..n];
+        let th = &mut out.theta[..n];
+        let [tq0, tq1] = &mut out.theta_q;
+        let (tq0, tq1) = (&mut tq0[..n], &mut tq1[..n]);
+        let [[h00, h01], [h10, h11]] = &mut out.theta_qq;
+        let (h00, h01, h10, h11) = (&mut h00[..n], &mut h01[..n], &mut h10[..n], &mut h11[..n]);
+        let ph = &mut out.phi[..n];
+        let [pq0, pq1] = &mut out.phi_q;
+        let (pq0, pq1) = (&mut pq0[..n], &mut pq1[..n]);
+        for j in 0..n {
+            let x = s[j] - mu;
+            let ex = eps * x;
+            let ex2 = ex * ex;
+            let inv = 1.0 / (1.0 + ex2);
+            let inv2 = inv * inv;
+            let phi = ke * inv;
+            let phi_eps = k * (1.0 - ex2) * inv2;
+            let phi_mu = k2e2 * ex * inv2;
+            let f = k * crate::fastmath::atan(ex);
+            let f_eps = k * x * inv;
+            let f_epseps = -2.0 * ke * x * x * x * inv2;
+            let mueps = -phi_eps - base.hess[0][1];
+            th[j] = f - base.value;
+            tq0[j] = -phi - base.grad[0];
+            tq1[j] = f_eps - base.grad[1];
+            h00[j] = -phi_mu - base.hess[0][0];
+            h01[j] = mueps;
+            h10[j] = mueps;
+            h11[j] = f_epseps - base.hess[1][1];
+            ph[j] = phi;
+            pq0[j] = phi_mu;
+            pq1[j] = phi_eps;
+        }
+    }
+
     fn check(&self, q: &[f64; 2]) -> Result<(), RodError> {
         check_mu_eps(q[0], q[1])
     }
@@ -561,6 +669,19 @@ mod eval_nodes_tests {
         let mut angle = vec![Jet::<N>::ZERO; s.len()];
         let mut curv = vec![(0.0, [0.0; N]); s.len()];
         a.eval_nodes(&s, q, &mut angle, &mut curv);
+        // The structure-of-arrays form must hold the same values (read back into jets).
+        let mut soa = NodeJets::<N>::new(s.len());
+        a.eval_nodes_soa(&s, q, &mut soa);
+        let soa_angle: Vec<Jet<N>> = (0..s.len())
+            .map(|j| Jet {
+                value: soa.theta[j],
+                grad: std::array::from_fn(|i| soa.theta_q[i][j]),
+                hess: std::array::from_fn(|i| std::array::from_fn(|b| soa.theta_qq[i][b][j])),
+            })
+            .collect();
+        let soa_curv: Vec<(f64, [f64; N])> = (0..s.len())
+            .map(|j| (soa.phi[j], std::array::from_fn(|i| soa.phi_q[i][j])))
+            .collect();
         let refs: Vec<Jet<N>> = s.iter().map(|&x| a.angle_jet(x, q)).collect();
         let mut scale = Jet::<N>::ZERO;
         for r in &refs {
@@ -572,18 +693,20 @@ mod eval_nodes_tests {
                 }
             }
         }
-        for (j, &x) in s.iter().enumerate() {
-            assert!(
-                jet_close(&angle[j], &refs[j], &scale, tol),
-                "angle jet at s = {x}"
-            );
-            let (phi, g) = a.value_grad(x, q);
-            assert!((curv[j].0 - phi).abs() <= tol * phi.abs(), "phi at s = {x}");
-            for i in 0..N {
+        for (angle, curv) in [(&angle, &curv), (&soa_angle, &soa_curv)] {
+            for (j, &x) in s.iter().enumerate() {
                 assert!(
-                    (curv[j].1[i] - g[i]).abs() <= tol * (g[i].abs() + 1e-12 * phi.abs()),
-                    "phi_q at s = {x}"
+                    jet_close(&angle[j], &refs[j], &scale, tol),
+                    "angle jet at s = {x}"
                 );
+                let (phi, g) = a.value_grad(x, q);
+                assert!((curv[j].0 - phi).abs() <= tol * phi.abs(), "phi at s = {x}");
+                for i in 0..N {
+                    assert!(
+                        (curv[j].1[i] - g[i]).abs() <= tol * (g[i].abs() + 1e-12 * phi.abs()),
+                        "phi_q at s = {x}"
+                    );
+                }
             }
         }
     }

@@ -13,12 +13,14 @@
 //!   map from a discrete centreline to strains (nu1, nu2, kappa);
 //! - [`ansatz`]: the [`ansatz::CurvatureAnsatz`] trait for an N-parameter curvature family and
 //!   the paper's Lorentzian phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2);
+//! - [`fastmath`]: a branch-free atan for vectorised node loops;
 //! - [`quadrature`]: composite Gauss-Legendre rules and cumulative integrals on [0, L0];
 //! - [`integrate`]: the traits that separate models from integrators, and the steppers
 //!   (position Verlet, PEFRL, RK4, adaptive Dormand-Prince 5(4)).
 
 pub mod ansatz;
 pub mod error;
+pub mod fastmath;
 pub mod frame;
 pub mod geometry;
 pub mod integrate;

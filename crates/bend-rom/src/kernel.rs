@@ -1,0 +1,603 @@
+//! The Euler-Lagrange right-hand side in one fused, vectorised sweep over the quadrature nodes.
+//!
+//! [`crate::model::RomModel::configuration_pass`] and
+//! [`crate::model::RomModel::velocity_pass`] are the readable reference: one node record at a
+//! time, every integral of the Appendix as its own sum. This module computes exactly the
+//! quantities the Euler-Lagrange equations need,
+//!
+//! M(q) qddot = Q(t, q, qdot),
+//! Q = -(h + dV^e/dq + dV^r/dq + dD_d/dqdot + dD_l/dqdot),
+//!
+//! plus the dissipated power (dD_d/dqdot + dD_l/dqdot) . qdot and the muscle power dV^r/dt, from
+//! the same discrete integrals (same nodes, weights and in-panel integration matrix), laid out
+//! for the vector units:
+//!
+//! - structure of arrays: one `Vec<f64>` per per-node quantity, so every node loop is
+//!   elementwise and branch-free (the Lorentzian's atan is [`rod_core::fastmath::atan`], sin/cos
+//!   is [`crate::fastmath`]'s kernel) and the compiler vectorises it;
+//! - nodes ordered panel-minor, node (panel p, in-panel index j) at j * panels + p, so that the
+//!   cumulative integrals int_0^{s_j} f = (panels before) + sum_k C[j][k] f_k are vector
+//!   operations across the panels;
+//! - per-node integrands combined before summing: with P_t = P_q qdot,
+//!   (v1, v2) = Q^T P_t, f = (w c1 |v1| v1, w c2 |v2| v2), the lab vector
+//!   G = w rho A A + Q f + w c3 P_t (A = P_qq[qdot, qdot], the velocity-dependent channel) and
+//!   the scalar g = w rho I Theta_qq[qdot, qdot] + w c4 Theta_t, the force is
+//!   Q_i = -sum_j [P_qi . G + Theta_qi g + w EI phi (1 + zeta2 u) phi_qi];
+//! - sums over the nodes in eight fixed lanes (node j into lane j mod 8, then a fixed pairwise
+//!   combination), an order that does not depend on the instruction set.
+//!
+//! The kernel is compiled twice, for the portable baseline and for x86-64-v3 (AVX2), and the
+//! best one the CPU has is picked at run time ([`pulp::Arch`]). No fused multiply-add is used, so
+//! both give the same bits. It agrees with the reference path to round-off (tested in
+//! `tests/fused.rs`).
+
+use crate::fastmath::{sin_cos_reduced, FAST_LIMIT};
+use nalgebra::SMatrix;
+use rod_core::ansatz::{CurvatureAnsatz, NodeJets};
+
+/// What one Euler-Lagrange right-hand side needs, from
+/// [`crate::model::RomModel::lagrange_rhs`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LagrangeRhs<const N: usize> {
+    /// Mass matrix M(q) (eq. mass-2).
+    pub mass: SMatrix<f64, N, N>,
+    /// Generalised force Q = -(h + dV^e/dq + dV^r/dq + dD_d/dqdot + dD_l/dqdot), so that
+    /// M qddot = Q (units of q's conjugate force: N for a length coordinate).
+    pub force: [f64; N],
+    /// Dissipated power (dD_d/dqdot + dD_l/dqdot) . qdot = 3 D_d + 2 D_l [W].
+    pub dissipated_power: f64,
+    /// Muscle power dV^r/dt at fixed q = 1/2 int zeta2 EI phi^2 du/dt ds [W].
+    pub muscle_power: f64,
+}
+
+/// The activation's state at time t: (beta, dbeta/dt, exp(-a alpha), a dalpha/dt); all zero
+/// without a wave (then u = du/dt = 0 at every node).
+pub(crate) type WaveState = (f64, f64, f64, f64);
+
+/// Lanes of the blocked node loops: every per-node buffer is read and written in blocks of L
+/// nodes (local arrays that cannot alias the buffers, so each block is straight-line vector
+/// code), and every sum over the nodes runs in L lanes.
+const L: usize = 8;
+
+/// A block of L nodes.
+type B = [f64; L];
+
+/// The buffer `v` (length a multiple of L) as blocks (empty if it is not).
+#[inline(always)]
+fn blocks(v: &[f64]) -> &[B] {
+    pulp::bytemuck::try_cast_slice(v).unwrap_or_default()
+}
+
+/// The buffer `v` (length a multiple of L) as mutable blocks (empty if it is not).
+#[inline(always)]
+fn blocks_mut(v: &mut [f64]) -> &mut [B] {
+    pulp::bytemuck::try_cast_slice_mut(v).unwrap_or_default()
+}
+
+/// The fixed pairwise combination of the L lane sums (node slot j goes to lane j mod L, then
+/// this tree): the order of every sum is the same whatever the SIMD width.
+#[inline(always)]
+fn combine(acc: &B) -> f64 {
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
+}
+
+/// Buffers and permuted per-node constants of the fused kernel.
+///
+/// Layout: the panels are padded to `pp` (a multiple of L) with empty panels whose nodes have
+/// zero weights (their terms are exactly zero, and being last they feed no cumulative sum), and
+/// node (panel p, in-panel index j) sits at slot j * pp + p.
+#[derive(Debug, Clone)]
+pub(crate) struct Fused<const N: usize> {
+    arch: pulp::Arch,
+    order: usize,
+    /// Padded panel count (multiple of L).
+    pp: usize,
+    /// Per-node constants: s, w, w rho A, w rho I, w EI, w c1..w c4, exp(a s).
+    s: Vec<f64>,
+    w: Vec<f64>,
+    wa: Vec<f64>,
+    wi: Vec<f64>,
+    wei: Vec<f64>,
+    wc1: Vec<f64>,
+    wc2: Vec<f64>,
+    wc3: Vec<f64>,
+    wc4: Vec<f64>,
+    exp_as: Vec<f64>,
+    /// In-panel integration matrix (order x order, row-major), scaled by the half panel width.
+    cmat: Vec<f64>,
+    jets: NodeJets<N>,
+    sn: Vec<f64>,
+    cs: Vec<f64>,
+    tt: Vec<f64>,
+    q2: Vec<f64>,
+    gfac: Vec<f64>,
+    mp: Vec<f64>,
+    /// 2N + 2 integrand channels (P_qi x, y for each i; A x, y), `slots` entries each, and
+    /// their cumulative integrals.
+    chan: Vec<f64>,
+    cum: Vec<f64>,
+    /// Panel totals and the integral up to each panel's start (pp entries).
+    tot: Vec<f64>,
+    base: Vec<f64>,
+}
+
+/// Per-node inputs of [`Fused::new`], in the rule's own (panel-major) order.
+pub(crate) struct NodeConstants<'a> {
+    pub s: &'a [f64],
+    pub w: &'a [f64],
+    pub wa: &'a [f64],
+    pub wi: &'a [f64],
+    pub wei: &'a [f64],
+    pub wc: [&'a [f64]; 4],
+    pub exp_as: &'a [f64],
+}
+
+impl<const N: usize> Fused<N> {
+    /// Number of cumulative channels.
+    const K: usize = 2 * N + 2;
+
+    /// The kernel for a composite rule of `panels` x `order` nodes (constants given
+    /// panel-major, node p * order + j) and its scaled in-panel matrix `cmat`.
+    pub(crate) fn new(order: usize, panels: usize, c: &NodeConstants<'_>, cmat: &[f64]) -> Self {
+        let pp = panels.div_ceil(L) * L;
+        let slots = order * pp;
+        let perm = |v: &[f64]| -> Vec<f64> {
+            let mut out = vec![0.0; slots];
+            for p in 0..panels {
+                for j in 0..order {
+                    out[j * pp + p] = v.get(p * order + j).copied().unwrap_or(0.0);
+                }
+            }
+            out
+        };
+        Self {
+            arch: pulp::Arch::new(),
+            order,
+            pp,
+            s: perm(c.s),
+            w: perm(c.w),
+            wa: perm(c.wa),
+            wi: perm(c.wi),
+            wei: perm(c.wei),
+            wc1: perm(c.wc[0]),
+            wc2: perm(c.wc[1]),
+            wc3: perm(c.wc[2]),
+            wc4: perm(c.wc[3]),
+            exp_as: perm(c.exp_as),
+            cmat: cmat.to_vec(),
+            jets: NodeJets::new(slots),
+            sn: vec![0.0; slots],
+            cs: vec![1.0; slots],
+            tt: vec![0.0; slots],
+            q2: vec![0.0; slots],
+            gfac: vec![0.0; slots],
+            mp: vec![0.0; slots],
+            chan: vec![0.0; Self::K * slots],
+            cum: vec![0.0; Self::K * slots],
+            tot: vec![0.0; pp],
+            base: vec![0.0; pp],
+        }
+    }
+
+    /// Uses the best instruction set the CPU has (true, the default) or the portable
+    /// baseline (false).
+    pub(crate) fn set_simd(&mut self, on: bool) {
+        self.arch = if on {
+            pulp::Arch::new()
+        } else {
+            pulp::Arch::Scalar
+        };
+    }
+
+    /// The Euler-Lagrange terms at (q, qdot) with the wave state `ws` (see [`LagrangeRhs`]).
+    pub(crate) fn eval<A: CurvatureAnsatz<N>>(
+        &mut self,
+        ansatz: &A,
+        ws: WaveState,
+        theta0: f64,
+        zeta2: f64,
+        q: &[f64; N],
+        qd: &[f64; N],
+    ) -> LagrangeRhs<N> {
+        let arch = self.arch;
+        arch.dispatch(Op {
+            k: self,
+            ansatz,
+            ws,
+            theta0,
+            zeta2,
+            q,
+            qd,
+        })
+    }
+
+    /// The kernel body (inlined into each instruction-set variant of [`Op`]).
+    #[inline(always)]
+    fn body<A: CurvatureAnsatz<N>>(
+        &mut self,
+        ansatz: &A,
+        ws: WaveState,
+        theta0: f64,
+        zeta2: f64,
+        q: &[f64; N],
+        qd: &[f64; N],
+    ) -> LagrangeRhs<N> {
+        ansatz.eval_nodes_soa(&self.s, q, &mut self.jets);
+        let bad = self.frames_and_channels(ws, theta0, zeta2, qd);
+        if bad {
+            self.fix_large_angles(theta0);
+        }
+        self.cumulate();
+        let (force, dissipated_power, m, muscle_power) = self.node_terms(qd);
+        LagrangeRhs {
+            mass: SMatrix::<f64, N, N>::from_fn(|a, b| m[a][b]),
+            force,
+            dissipated_power,
+            muscle_power,
+        }
+    }
+
+    /// First node loop: frames, Theta_t, Theta_qq[qdot, qdot], the 2N + 2 integrand channels,
+    /// the activation and the potential factors. Returns true if some angle needs libm
+    /// ([`Fused::fix_large_angles`]).
+    #[inline(always)]
+    fn frames_and_channels(
+        &mut self,
+        ws: WaveState,
+        theta0: f64,
+        zeta2: f64,
+        qd: &[f64; N],
+    ) -> bool {
+        let (beta, dbeta, ema, adot) = ws;
+        let Self {
+            jets,
+            wei,
+            exp_as,
+            sn,
+            cs,
+            tt,
+            q2,
+            gfac,
+            mp,
+            chan,
+            ..
+        } = self;
+        let nb = blocks(&jets.theta).len();
+        let th = &blocks(&jets.theta)[..nb];
+        let phi = blocks(&jets.phi);
+        let thq: [&[B]; N] = std::array::from_fn(|i| blocks(&jets.theta_q[i]));
+        let thqq: [[&[B]; N]; N] =
+            std::array::from_fn(|a| std::array::from_fn(|c| blocks(&jets.theta_qq[a][c])));
+        let (wei, exp_as) = (blocks(wei), blocks(exp_as));
+        let (sn, cs, tt, q2) = (
+            blocks_mut(sn),
+            blocks_mut(cs),
+            blocks_mut(tt),
+            blocks_mut(q2),
+        );
+        let (gfac, mp) = (blocks_mut(gfac), blocks_mut(mp));
+        let chan = blocks_mut(chan);
+        let ok = phi.len() == nb
+            && wei.len() == nb
+            && exp_as.len() == nb
+            && [sn.len(), cs.len(), tt.len(), q2.len(), gfac.len(), mp.len()]
+                .iter()
+                .all(|&l| l == nb)
+            && chan.len() == Self::K * nb
+            && thq.iter().all(|v| v.len() == nb)
+            && thqq.iter().flatten().all(|v| v.len() == nb);
+        if !ok {
+            return false;
+        }
+        let mut bad = false;
+        for bi in 0..nb {
+            let (th, phi, wei, exp_as) = (th[bi], phi[bi], wei[bi], exp_as[bi]);
+            let mut thq_b = [[0.0; L]; N];
+            let mut thqq_b = [[[0.0; L]; N]; N];
+            for a in 0..N {
+                thq_b[a] = thq[a][bi];
+                for c in 0..N {
+                    thqq_b[a][c] = thqq[a][c][bi];
+                }
+            }
+            let (mut s_b, mut c_b, mut t_b, mut v_b) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+            let (mut tq, mut nq) = ([[0.0; L]; N], [[0.0; L]; N]);
+            let (mut ax, mut ay, mut g_b, mut m_b) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+            for l in 0..L {
+                let x = theta0 + th[l];
+                // True for |x| > FAST_LIMIT and for NaN.
+                bad |= x.abs().partial_cmp(&FAST_LIMIT) != Some(std::cmp::Ordering::Less);
+                let (s, c) = sin_cos_reduced(x);
+                s_b[l] = s;
+                c_b[l] = c;
+                let mut t = 0.0;
+                let mut v = 0.0;
+                for a in 0..N {
+                    t += thq_b[a][l] * qd[a];
+                    let mut r = 0.0;
+                    for c2 in 0..N {
+                        r += thqq_b[a][c2][l] * qd[c2];
+                    }
+                    v += r * qd[a];
+                }
+                t_b[l] = t;
+                v_b[l] = v;
+                for i in 0..N {
+                    tq[i][l] = -s * thq_b[i][l];
+                    nq[i][l] = c * thq_b[i][l];
+                }
+                ax[l] = -c * t * t - s * v;
+                ay[l] = -s * t * t + c * v;
+                let e = exp_as[l] * ema;
+                let f = if e.is_finite() { 1.0 / (1.0 + e) } else { 0.0 };
+                let u = beta * f;
+                let ut = dbeta * f + beta * adot * f * (1.0 - f);
+                g_b[l] = wei[l] * phi[l] * (1.0 + zeta2 * u);
+                m_b[l] = zeta2 * ut * (0.5 * wei[l] * phi[l] * phi[l]);
+            }
+            sn[bi] = s_b;
+            cs[bi] = c_b;
+            tt[bi] = t_b;
+            q2[bi] = v_b;
+            gfac[bi] = g_b;
+            mp[bi] = m_b;
+            for i in 0..N {
+                chan[2 * i * nb + bi] = tq[i];
+                chan[(2 * i + 1) * nb + bi] = nq[i];
+            }
+            chan[2 * N * nb + bi] = ax;
+            chan[(2 * N + 1) * nb + bi] = ay;
+        }
+        bad
+    }
+
+    /// Angles the fast reduction does not cover (|theta| > FAST_LIMIT, NaN): libm's sin/cos,
+    /// then those nodes' channels again. Never taken on a physical state.
+    #[cold]
+    #[inline(never)]
+    fn fix_large_angles(&mut self, theta0: f64) {
+        let n = self.sn.len();
+        for j in 0..n {
+            let x = theta0 + self.jets.theta[j];
+            if x.abs() <= FAST_LIMIT {
+                continue;
+            }
+            let (s, c) = x.sin_cos();
+            self.sn[j] = s;
+            self.cs[j] = c;
+            for i in 0..N {
+                let g = self.jets.theta_q[i][j];
+                self.chan[2 * i * n + j] = -s * g;
+                self.chan[(2 * i + 1) * n + j] = c * g;
+            }
+            let (t, v) = (self.tt[j], self.q2[j]);
+            self.chan[2 * N * n + j] = -c * t * t - s * v;
+            self.chan[(2 * N + 1) * n + j] = -s * t * t + c * v;
+        }
+    }
+
+    /// Cumulative integrals of the channels: slot (p, j) gets
+    /// sum_{p' < p} sum_k w(p', k) f(p', k) + sum_k C[j][k] f(p, k), the same linear map as the
+    /// reference path's in-panel integration, as vector operations across blocks of panels.
+    #[inline(always)]
+    fn cumulate(&mut self) {
+        let order = self.order;
+        let pb = self.pp / L;
+        let Self {
+            w,
+            cmat,
+            chan,
+            cum,
+            tot,
+            base,
+            ..
+        } = self;
+        let (w, chan, cum) = (blocks(w), blocks(chan), blocks_mut(cum));
+        let nb = order * pb;
+        if w.len() != nb || chan.len() != Self::K * nb || cum.len() != chan.len() {
+            return;
+        }
+        if cmat.len() != order * order || tot.len() != pb * L || base.len() != tot.len() {
+            return;
+        }
+        for c in 0..Self::K {
+            let f = &chan[c * nb..(c + 1) * nb];
+            let o = &mut cum[c * nb..(c + 1) * nb];
+            {
+                let tot = blocks_mut(tot);
+                for t in tot.iter_mut() {
+                    *t = [0.0; L];
+                }
+                for k in 0..order {
+                    for b in 0..pb {
+                        let (wk, fk) = (w[k * pb + b], f[k * pb + b]);
+                        let t = &mut tot[b];
+                        for l in 0..L {
+                            t[l] += wk[l] * fk[l];
+                        }
+                    }
+                }
+            }
+            let mut run = 0.0;
+            for (bp, &t) in base.iter_mut().zip(tot.iter()) {
+                *bp = run;
+                run += t;
+            }
+            let base = blocks(base);
+            match order {
+                10 => in_panel::<10>(cmat, f, base, o, pb),
+                8 => in_panel::<8>(cmat, f, base, o, pb),
+                6 => in_panel::<6>(cmat, f, base, o, pb),
+                _ => {
+                    for j in 0..order {
+                        let row = &cmat[j * order..(j + 1) * order];
+                        for b in 0..pb {
+                            let mut acc = base[b];
+                            for (k, &ck) in row.iter().enumerate() {
+                                let fk = f[k * pb + b];
+                                for l in 0..L {
+                                    acc[l] += ck * fk[l];
+                                }
+                            }
+                            o[j * pb + b] = acc;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Second node loop: P_t, the material-frame velocity, drag and damping, and the per-node
+    /// terms of the force, the dissipated power and the mass matrix, summed in L lanes.
+    /// Returns (force, dissipated power, M, muscle power).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn node_terms(&self, qd: &[f64; N]) -> ([f64; N], f64, [[f64; N]; N], f64) {
+        let jets = &self.jets;
+        let cum = blocks(&self.cum);
+        let nb = blocks(&self.sn).len();
+        let thq: [&[B]; N] = std::array::from_fn(|i| blocks(&jets.theta_q[i]));
+        let phq: [&[B]; N] = std::array::from_fn(|i| blocks(&jets.phi_q[i]));
+        let (sn, cs) = (&blocks(&self.sn)[..nb], blocks(&self.cs));
+        let (tt, q2, gfac, mp) = (
+            blocks(&self.tt),
+            blocks(&self.q2),
+            blocks(&self.gfac),
+            blocks(&self.mp),
+        );
+        let (wa, wi) = (blocks(&self.wa), blocks(&self.wi));
+        let (wc1, wc2, wc3, wc4) = (
+            blocks(&self.wc1),
+            blocks(&self.wc2),
+            blocks(&self.wc3),
+            blocks(&self.wc4),
+        );
+        let mut acc_f = [[0.0; L]; N];
+        let mut acc_d = [0.0; L];
+        let mut acc_m = [[[0.0; L]; N]; N];
+        let mut acc_p = [0.0; L];
+        let ok = cum.len() == Self::K * nb
+            && [cs, tt, q2, gfac, mp, wa, wi, wc1, wc2, wc3, wc4]
+                .iter()
+                .all(|v| v.len() == nb)
+            && thq.iter().chain(&phq).all(|v| v.len() == nb);
+        if ok {
+            for bi in 0..nb {
+                let (s_b, c_b, t_b, v_b) = (sn[bi], cs[bi], tt[bi], q2[bi]);
+                let (g_b, wa_b, wi_b) = (gfac[bi], wa[bi], wi[bi]);
+                let (c1, c2, c3, c4) = (wc1[bi], wc2[bi], wc3[bi], wc4[bi]);
+                let mut thq_b = [[0.0; L]; N];
+                let mut phq_b = [[0.0; L]; N];
+                let mut px = [[0.0; L]; N];
+                let mut py = [[0.0; L]; N];
+                for i in 0..N {
+                    thq_b[i] = thq[i][bi];
+                    phq_b[i] = phq[i][bi];
+                    px[i] = cum[2 * i * nb + bi];
+                    py[i] = cum[(2 * i + 1) * nb + bi];
+                }
+                let (ax, ay) = (cum[2 * N * nb + bi], cum[(2 * N + 1) * nb + bi]);
+                let m_b = mp[bi];
+                for l in 0..L {
+                    let (s, c) = (s_b[l], c_b[l]);
+                    let mut ptx = 0.0;
+                    let mut pty = 0.0;
+                    for i in 0..N {
+                        ptx += px[i][l] * qd[i];
+                        pty += py[i][l] * qd[i];
+                    }
+                    let v1 = c * ptx + s * pty;
+                    let v2 = -s * ptx + c * pty;
+                    let f1 = c1[l] * v1.abs() * v1;
+                    let f2 = c2[l] * v2.abs() * v2;
+                    let fx = c * f1 - s * f2;
+                    let fy = s * f1 + c * f2;
+                    let gx = wa_b[l] * ax[l] + fx + c3[l] * ptx;
+                    let gy = wa_b[l] * ay[l] + fy + c3[l] * pty;
+                    let gs = wi_b[l] * v_b[l] + c4[l] * t_b[l];
+                    for i in 0..N {
+                        acc_f[i][l] -=
+                            px[i][l] * gx + py[i][l] * gy + thq_b[i][l] * gs + g_b[l] * phq_b[i][l];
+                    }
+                    acc_d[l] += f1 * v1
+                        + f2 * v2
+                        + c3[l] * (ptx * ptx + pty * pty)
+                        + c4[l] * t_b[l] * t_b[l];
+                    for a in 0..N {
+                        for b in a..N {
+                            acc_m[a][b][l] += wa_b[l] * (px[a][l] * px[b][l] + py[a][l] * py[b][l])
+                                + wi_b[l] * thq_b[a][l] * thq_b[b][l];
+                        }
+                    }
+                    acc_p[l] += m_b[l];
+                }
+            }
+        }
+        let mut force = [0.0; N];
+        for i in 0..N {
+            force[i] = combine(&acc_f[i]);
+        }
+        let mut mass = [[0.0; N]; N];
+        for a in 0..N {
+            for b in a..N {
+                mass[a][b] = combine(&acc_m[a][b]);
+                mass[b][a] = mass[a][b];
+            }
+        }
+        (force, combine(&acc_d), mass, combine(&acc_p))
+    }
+}
+
+/// The in-panel part of [`Fused::cumulate`] for a rule of order O known at compile time (the
+/// k loop unrolled): o(j, b) = base(b) + sum_k C[j][k] f(k, b), summed in k order.
+#[inline(always)]
+fn in_panel<const O: usize>(cmat: &[f64], f: &[B], base: &[B], o: &mut [B], pb: usize) {
+    if cmat.len() != O * O || f.len() != O * pb || o.len() != f.len() || base.len() != pb {
+        return;
+    }
+    for b in 0..pb {
+        // The block's O values stay in registers (AVX-512 has 32) for all O outputs.
+        let mut fcol = [[0.0; L]; O];
+        for k in 0..O {
+            fcol[k] = f[k * pb + b];
+        }
+        for j in 0..O {
+            let mut acc = base[b];
+            for k in 0..O {
+                let ck = cmat[j * O + k];
+                for l in 0..L {
+                    acc[l] += ck * fcol[k][l];
+                }
+            }
+            o[j * pb + b] = acc;
+        }
+    }
+}
+
+/// The kernel as a [`pulp::WithSimd`] operation, so that [`pulp::Arch::dispatch`] compiles
+/// [`Fused::body`] once per instruction set.
+struct Op<'a, A, const N: usize> {
+    k: &'a mut Fused<N>,
+    ansatz: &'a A,
+    ws: WaveState,
+    theta0: f64,
+    zeta2: f64,
+    q: &'a [f64; N],
+    qd: &'a [f64; N],
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> pulp::WithSimd for Op<'_, A, N> {
+    type Output = LagrangeRhs<N>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        self.k.body(
+            self.ansatz,
+            self.ws,
+            self.theta0,
+            self.zeta2,
+            self.q,
+            self.qd,
+        )
+    }
+}

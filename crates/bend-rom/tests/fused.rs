@@ -1,0 +1,145 @@
+//! The fused, vectorised Euler-Lagrange kernel (`RomModel::lagrange_rhs`) against the readable
+//! two-pass reference (`configuration_pass` + `velocity_pass`): the same discrete integrals, so
+//! they must agree to round-off, for every ansatz family, on rules whose panel count is and is
+//! not a multiple of the kernel's block width, for odd and even orders; and the vector and the
+//! portable instruction-set variants must give the same bits.
+
+use bend_rom::{QuadratureConfig, RomConfig, RomModel};
+use proptest::prelude::*;
+use rod_core::ansatz::{AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian};
+
+fn config(panels: usize, order: usize) -> RomConfig {
+    let mut c = RomConfig::paper_bend_propagation();
+    c.quadrature = QuadratureConfig { panels, order };
+    c
+}
+
+/// Largest relative deviation of the fused kernel from the two-pass path at (t, q, qd), with
+/// each quantity measured against the size of the terms it is made of (so a force that is a
+/// small difference of large terms is judged at the terms' scale).
+fn deviation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
+    a: A,
+    c: &RomConfig,
+    t: f64,
+    q: [f64; N],
+    qd: [f64; N],
+) -> f64 {
+    let mut m = RomModel::new(a, c).unwrap();
+    let cfg = m.configuration_pass(t, &q);
+    let vel = m.velocity_pass(&qd);
+    let f = m.lagrange_rhs(t, &q, &qd);
+    let mut worst: f64 = 0.0;
+    let mscale = cfg.mass.iter().fold(0.0f64, |x, v| x.max(v.abs()));
+    for (x, y) in f.mass.iter().zip(cfg.mass.iter()) {
+        worst = worst.max((x - y).abs() / mscale);
+    }
+    let parts = [
+        vel.coriolis,
+        cfg.grad_elastic,
+        cfg.grad_muscle,
+        vel.drag_force,
+        vel.damping_force,
+    ];
+    let fscale = parts
+        .iter()
+        .flatten()
+        .fold(f64::MIN_POSITIVE, |x, v| x.max(v.abs()));
+    for i in 0..N {
+        let reference: f64 = -parts.iter().map(|p| p[i]).sum::<f64>();
+        worst = worst.max((f.force[i] - reference).abs() / fscale);
+    }
+    let pscale = (vel.dissipated_power.abs()
+        + 3.0 * vel.drag_rayleigh.abs()
+        + 2.0 * vel.damping_rayleigh.abs())
+    .max(f64::MIN_POSITIVE);
+    worst = worst.max((f.dissipated_power - vel.dissipated_power).abs() / pscale);
+    let mp = cfg.muscle_power.abs().max(f64::MIN_POSITIVE);
+    worst = worst.max((f.muscle_power - cfg.muscle_power).abs() / mp.max(1e-300));
+    // The vector and portable variants give the same bits.
+    m.set_simd(false);
+    let g = m.lagrange_rhs(t, &q, &qd);
+    assert_eq!(
+        format!("{:?}", f),
+        format!("{:?}", g),
+        "instruction sets differ"
+    );
+    worst
+}
+
+/// Rules: the default, a panel count that is not a multiple of 8 (padded panels), an odd
+/// order (the generic in-panel loop), a coarse even order.
+const RULES: [(usize, usize); 5] = [(16, 10), (12, 10), (5, 7), (3, 6), (9, 8)];
+
+fn lorentz_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
+    (
+        0.0f64..0.2,
+        5.0f64..300.0,
+        -1.0f64..1.0,
+        -500.0f64..500.0,
+        0.0f64..1.25,
+    )
+        .prop_map(|(mu, eps, md, ed, t)| ([mu, eps], [md, ed], t))
+}
+
+fn affine_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
+    (
+        -30.0f64..30.0,
+        -150.0f64..150.0,
+        -50.0f64..50.0,
+        -300.0f64..300.0,
+        0.0f64..1.25,
+    )
+        .prop_map(|(a, b, ad, bd, t)| ([a, b], [ad, bd], t))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn lorentzian_fused_equals_two_pass((q, qd, t) in lorentz_state(), r in 0usize..5) {
+        let (p, o) = RULES[r];
+        let d = deviation(Lorentzian::new(1.2).unwrap(), &config(p, o), t, q, qd);
+        prop_assert!(d < 1e-12, "rule {p} x {o}: deviation {d:e}");
+    }
+
+    #[test]
+    fn affine_fused_equals_two_pass((q, qd, t) in affine_state(), r in 0usize..5) {
+        let (p, o) = RULES[r];
+        let d = deviation(AffineCurvature, &config(p, o), t, q, qd);
+        prop_assert!(d < 1e-12, "rule {p} x {o}: deviation {d:e}");
+    }
+
+    #[test]
+    fn constant_fused_equals_two_pass(k in -40.0f64..40.0, kd in -200.0f64..200.0, t in 0.0f64..1.25) {
+        let d = deviation(ConstantCurvature, &config(16, 10), t, [k], [kd]);
+        prop_assert!(d < 1e-12, "deviation {d:e}");
+    }
+}
+
+/// Without a wave (u = 0): the muscle power is exactly zero on both paths.
+#[test]
+fn no_activation_gives_zero_muscle_power() {
+    let mut c = config(16, 10);
+    c.activation = None;
+    let mut m = RomModel::new(Lorentzian::new(1.2).unwrap(), &c).unwrap();
+    let f = m.lagrange_rhs(0.3, &[0.05, 60.0], &[0.1, -10.0]);
+    assert!(f.muscle_power.abs() <= 0.0, "{}", f.muscle_power);
+    let d = deviation(
+        Lorentzian::new(1.2).unwrap(),
+        &c,
+        0.3,
+        [0.05, 60.0],
+        [0.1, -10.0],
+    );
+    assert!(d < 1e-12, "deviation {d:e}");
+}
+
+/// Angles beyond the fast sin/cos range (|theta| > 1e5 rad, an affine curvature of ~1e7 1/m)
+/// take libm's sin/cos on the fused path too.
+#[test]
+fn huge_angles_fall_back_to_libm() {
+    let q = [3.0e7, -1.0e6];
+    let qd = [10.0, 5.0];
+    let d = deviation(AffineCurvature, &config(16, 10), 0.4, q, qd);
+    assert!(d < 1e-9, "deviation {d:e}");
+}
