@@ -249,7 +249,7 @@ impl Numerics {
             atol: 1e-10,
             det_threshold: 1e-16,
             rom_panels: 16,
-            rom_order: 10,
+            rom_order: 8,
         }
     }
 }

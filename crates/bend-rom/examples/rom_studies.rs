@@ -58,7 +58,15 @@ fn quadrature() {
     let mut c = RomConfig::paper_bend_propagation();
     c.damping.rotational = 0.0;
     c.integrator = IntegratorConfig::dopri5(1e-12, 1e-14);
-    for (p, o) in [(8, 10), (16, 10), (32, 10), (64, 10), (128, 10)] {
+    for (p, o) in [
+        (8, 10),
+        (16, 6),
+        (16, 8),
+        (16, 10),
+        (32, 10),
+        (64, 10),
+        (128, 10),
+    ] {
         c.quadrature = QuadratureConfig {
             panels: p,
             order: o,

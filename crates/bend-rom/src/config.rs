@@ -57,13 +57,15 @@ pub struct QuadratureConfig {
 }
 
 impl Default for QuadratureConfig {
-    /// 16 panels x 10 nodes (160 nodes): the quadrature study (docs/rom.md) finds that it
-    /// reproduces a 128 x 10 rule to 3e-11 relative in (mu, eps) at t = 1 s of the paper's
-    /// bend-propagation run (8 x 10: 1e-8; 4 x 10: 4e-6), and the c4 = 0 stop time to 1e-8 s.
+    /// 16 panels x 8 nodes (128 nodes): the quadrature study (docs/rom.md) finds that it
+    /// reproduces a 128 x 10 rule to 6e-11 relative in (mu, eps) at t = 1 s of the paper's
+    /// bend-propagation run (16 x 10: 3e-11; 16 x 6: 1e-8; 8 x 10: 1e-8; 4 x 10: 4e-6), and
+    /// the c4 = 0 stop time to 1.4e-8 s. A panel count that is a multiple of 8 fills the fused
+    /// kernel's blocks exactly ([`crate::kernel`]).
     fn default() -> Self {
         Self {
             panels: 16,
-            order: 10,
+            order: 8,
         }
     }
 }

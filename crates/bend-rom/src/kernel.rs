@@ -105,6 +105,8 @@ pub(crate) struct Fused<const N: usize> {
     exp_as: Vec<f64>,
     /// In-panel integration matrix (order x order, row-major), scaled by the half panel width.
     cmat: Vec<f64>,
+    /// Its reflection-symmetric split (A, B) when the rule has one (`crate::model`).
+    csym: Option<(Vec<f64>, Vec<f64>)>,
     jets: NodeJets<N>,
     sn: Vec<f64>,
     cs: Vec<f64>,
@@ -116,7 +118,7 @@ pub(crate) struct Fused<const N: usize> {
     /// their cumulative integrals.
     chan: Vec<f64>,
     cum: Vec<f64>,
-    /// Panel totals and the integral up to each panel's start (pp entries).
+    /// Per channel: panel totals and the integral up to each panel's start (pp entries each).
     tot: Vec<f64>,
     base: Vec<f64>,
 }
@@ -138,7 +140,13 @@ impl<const N: usize> Fused<N> {
 
     /// The kernel for a composite rule of `panels` x `order` nodes (constants given
     /// panel-major, node p * order + j) and its scaled in-panel matrix `cmat`.
-    pub(crate) fn new(order: usize, panels: usize, c: &NodeConstants<'_>, cmat: &[f64]) -> Self {
+    pub(crate) fn new(
+        order: usize,
+        panels: usize,
+        c: &NodeConstants<'_>,
+        cmat: &[f64],
+        csym: Option<&(Vec<f64>, Vec<f64>)>,
+    ) -> Self {
         let pp = panels.div_ceil(L) * L;
         let slots = order * pp;
         let perm = |v: &[f64]| -> Vec<f64> {
@@ -165,6 +173,7 @@ impl<const N: usize> Fused<N> {
             wc4: perm(c.wc[3]),
             exp_as: perm(c.exp_as),
             cmat: cmat.to_vec(),
+            csym: csym.cloned(),
             jets: NodeJets::new(slots),
             sn: vec![0.0; slots],
             cs: vec![1.0; slots],
@@ -174,8 +183,8 @@ impl<const N: usize> Fused<N> {
             mp: vec![0.0; slots],
             chan: vec![0.0; Self::K * slots],
             cum: vec![0.0; Self::K * slots],
-            tot: vec![0.0; pp],
-            base: vec![0.0; pp],
+            tot: vec![0.0; Self::K * pp],
+            base: vec![0.0; Self::K * pp],
         }
     }
 
@@ -382,10 +391,12 @@ impl<const N: usize> Fused<N> {
     #[inline(always)]
     fn cumulate(&mut self) {
         let order = self.order;
-        let pb = self.pp / L;
+        let pp = self.pp;
+        let pb = pp / L;
         let Self {
             w,
             cmat,
+            csym,
             chan,
             cum,
             tot,
@@ -397,50 +408,44 @@ impl<const N: usize> Fused<N> {
         if w.len() != nb || chan.len() != Self::K * nb || cum.len() != chan.len() {
             return;
         }
-        if cmat.len() != order * order || tot.len() != pb * L || base.len() != tot.len() {
+        if cmat.len() != order * order || tot.len() != Self::K * pp || base.len() != tot.len() {
             return;
         }
+        // 1. Per channel: the in-panel integrals (without the panels before) and the panel
+        //    totals.
         for c in 0..Self::K {
             let f = &chan[c * nb..(c + 1) * nb];
             let o = &mut cum[c * nb..(c + 1) * nb];
-            {
-                let tot = blocks_mut(tot);
-                for t in tot.iter_mut() {
-                    *t = [0.0; L];
-                }
-                for k in 0..order {
-                    for b in 0..pb {
-                        let (wk, fk) = (w[k * pb + b], f[k * pb + b]);
-                        let t = &mut tot[b];
-                        for l in 0..L {
-                            t[l] += wk[l] * fk[l];
-                        }
-                    }
-                }
+            let t = blocks_mut(&mut tot[c * pp..(c + 1) * pp]);
+            match (order, csym.as_ref()) {
+                (10, Some((a, b))) => in_panel_sym::<10, 5>(a, b, w, f, o, t),
+                (8, Some((a, b))) => in_panel_sym::<8, 4>(a, b, w, f, o, t),
+                (6, Some((a, b))) => in_panel_sym::<6, 3>(a, b, w, f, o, t),
+                _ => in_panel_dense(order, cmat, w, f, o, t),
             }
-            let mut run = 0.0;
-            for (bp, &t) in base.iter_mut().zip(tot.iter()) {
-                *bp = run;
-                run += t;
+        }
+        // 2. The integral up to each panel's start: exclusive prefix sums of the totals, the
+        //    channels interleaved (independent chains).
+        for c in 0..Self::K {
+            base[c * pp] = 0.0;
+        }
+        for p in 1..pp {
+            for c in 0..Self::K {
+                base[c * pp + p] = base[c * pp + p - 1] + tot[c * pp + p - 1];
             }
-            let base = blocks(base);
-            match order {
-                10 => in_panel::<10>(cmat, f, base, o, pb),
-                8 => in_panel::<8>(cmat, f, base, o, pb),
-                6 => in_panel::<6>(cmat, f, base, o, pb),
-                _ => {
-                    for j in 0..order {
-                        let row = &cmat[j * order..(j + 1) * order];
-                        for b in 0..pb {
-                            let mut acc = base[b];
-                            for (k, &ck) in row.iter().enumerate() {
-                                let fk = f[k * pb + b];
-                                for l in 0..L {
-                                    acc[l] += ck * fk[l];
-                                }
-                            }
-                            o[j * pb + b] = acc;
-                        }
+        }
+        // 3. Every slot gets its panel's base: out = base + in-panel part.
+        for c in 0..Self::K {
+            let bs = blocks(&base[c * pp..(c + 1) * pp]);
+            let o = &mut cum[c * nb..(c + 1) * nb];
+            if bs.len() != pb {
+                return;
+            }
+            for j in 0..order {
+                for b in 0..pb {
+                    let (x, y) = (bs[b], &mut o[j * pb + b]);
+                    for l in 0..L {
+                        y[l] += x[l];
                     }
                 }
             }
@@ -548,28 +553,97 @@ impl<const N: usize> Fused<N> {
     }
 }
 
-/// The in-panel part of [`Fused::cumulate`] for a rule of order O known at compile time (the
-/// k loop unrolled): o(j, b) = base(b) + sum_k C[j][k] f(k, b), summed in k order.
+/// Step 1 of [`Fused::cumulate`] for any order: o(j, b) = sum_k C[j][k] f(k, b) and
+/// tot(b) = sum_k w(k, b) f(k, b), summed in k order (slots of in-panel index k and panel
+/// block b at k * pb + b, pb = tot.len()).
 #[inline(always)]
-fn in_panel<const O: usize>(cmat: &[f64], f: &[B], base: &[B], o: &mut [B], pb: usize) {
-    if cmat.len() != O * O || f.len() != O * pb || o.len() != f.len() || base.len() != pb {
+fn in_panel_dense(order: usize, cmat: &[f64], w: &[B], f: &[B], o: &mut [B], tot: &mut [B]) {
+    let pb = tot.len();
+    if cmat.len() != order * order
+        || f.len() != order * pb
+        || o.len() != f.len()
+        || w.len() != f.len()
+    {
         return;
     }
     for b in 0..pb {
-        // The block's O values stay in registers (AVX-512 has 32) for all O outputs.
-        let mut fcol = [[0.0; L]; O];
-        for k in 0..O {
-            fcol[k] = f[k * pb + b];
+        let mut t = [0.0; L];
+        for k in 0..order {
+            let (wk, fk) = (w[k * pb + b], f[k * pb + b]);
+            for l in 0..L {
+                t[l] += wk[l] * fk[l];
+            }
         }
-        for j in 0..O {
-            let mut acc = base[b];
-            for k in 0..O {
-                let ck = cmat[j * O + k];
+        tot[b] = t;
+        for j in 0..order {
+            let mut acc = [0.0; L];
+            for k in 0..order {
+                let ck = cmat[j * order + k];
+                let fk = f[k * pb + b];
                 for l in 0..L {
-                    acc[l] += ck * fcol[k][l];
+                    acc[l] += ck * fk[l];
                 }
             }
             o[j * pb + b] = acc;
+        }
+    }
+}
+
+/// Step 1 of [`Fused::cumulate`] for an even order O = 2H by the reflection-symmetric split of
+/// the in-panel matrix (`crate::model`'s `split_cmat`: (A, B), H x H each): with
+/// e_i = f_i + f_{O-1-i}, d_i = f_i - f_{O-1-i}, S_j = sum_i A[j][i] e_i, D_j = sum_i B[j][i] d_i
+/// and the panel total W = sum_{i < H} w_i e_i, the in-panel integral to node j is
+/// (S_j + D_j)/2 and to node O-1-j it is W - (S_j - D_j)/2: half the products of the dense map,
+/// and the same formulas (in the same order) as the reference path's symmetric kernel.
+#[inline(always)]
+fn in_panel_sym<const O: usize, const H: usize>(
+    a: &[f64],
+    bm: &[f64],
+    w: &[B],
+    f: &[B],
+    o: &mut [B],
+    tot: &mut [B],
+) {
+    let pb = tot.len();
+    if a.len() != H * H
+        || bm.len() != H * H
+        || f.len() != O * pb
+        || o.len() != f.len()
+        || w.len() != f.len()
+    {
+        return;
+    }
+    for b in 0..pb {
+        let mut e = [[0.0; L]; H];
+        let mut d = [[0.0; L]; H];
+        let mut t = [0.0; L];
+        for i in 0..H {
+            let (x, y, wi) = (f[i * pb + b], f[(O - 1 - i) * pb + b], w[i * pb + b]);
+            for l in 0..L {
+                e[i][l] = x[l] + y[l];
+                d[i][l] = x[l] - y[l];
+                t[l] += wi[l] * e[i][l];
+            }
+        }
+        tot[b] = t;
+        for j in 0..H {
+            let mut sj = [0.0; L];
+            let mut dj = [0.0; L];
+            for i in 0..H {
+                let (ra, rb) = (a[j * H + i], bm[j * H + i]);
+                for l in 0..L {
+                    sj[l] += ra * e[i][l];
+                    dj[l] += rb * d[i][l];
+                }
+            }
+            let mut lo = [0.0; L];
+            let mut hi = [0.0; L];
+            for l in 0..L {
+                lo[l] = 0.5 * (sj[l] + dj[l]);
+                hi[l] = t[l] - 0.5 * (sj[l] - dj[l]);
+            }
+            o[j * pb + b] = lo;
+            o[(O - 1 - j) * pb + b] = hi;
         }
     }
 }

@@ -292,6 +292,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                     exp_as: &[],
                 },
                 &[],
+                None,
             ),
             phys,
             s,
@@ -319,6 +320,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 exp_as: &m.exp_as,
             },
             &m.cmat,
+            m.csym.as_ref(),
         );
         Ok(m)
     }

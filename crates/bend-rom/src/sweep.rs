@@ -262,15 +262,24 @@ pub fn run_sweep(
     if let Some(t) = opts.t_end {
         rod_core::error::non_negative("t_end", t)?;
     }
-    let indices = match opts.shard {
+    let mut indices = match opts.shard {
         Some((k, n)) => shard_indices(grid.len(), k, n)?,
         None => (0..grid.len()).collect(),
     };
+    // Longest horizons first (a cell's cost grows with its horizon L0/v0), one cell per task:
+    // the long cells do not end up last on one thread. Each cell's result does not depend on
+    // the order; the rows are sorted by index at the end.
+    let horizon = |i: usize| {
+        grid.cell(i)
+            .map_or(0.0, |(v, b)| cell_config(base, v, b, opts.t_end).t_end)
+    };
+    indices.sort_by(|&a, &b| horizon(b).total_cmp(&horizon(a)));
     let total = indices.len();
     let done = AtomicUsize::new(0);
     let work = || -> Vec<SweepCell> {
         let mut rows: Vec<SweepCell> = indices
             .par_iter()
+            .with_max_len(1)
             .map(|&i| {
                 let (v, b) = grid.cell(i).unwrap_or((f64::NAN, f64::NAN));
                 let row = run_cell(base, i, v, b, opts.t_end, interrupt);
