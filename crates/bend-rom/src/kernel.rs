@@ -50,6 +50,19 @@ pub struct LagrangeRhs<const N: usize> {
     pub muscle_power: f64,
 }
 
+/// Configuration-only integrals for an output sample, from
+/// [`crate::model::RomModel::lagrange_sample`] (the same sums as
+/// [`crate::model::Configuration`]'s fields of the same names).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleTerms {
+    /// Elastic energy V^e = 1/2 int EI phi^2 ds [J].
+    pub elastic: f64,
+    /// Rigidity energy V^r = 1/2 int zeta2 EI phi^2 u ds [J].
+    pub muscle: f64,
+    /// Tip position P(L0) = int_0^L0 (cos theta, sin theta) ds [m].
+    pub tip: [f64; 2],
+}
+
 /// The activation's state at time t: (beta, dbeta/dt, exp(-a alpha), a dalpha/dt); all zero
 /// without a wave (then u = du/dt = 0 at every node).
 pub(crate) type WaveState = (f64, f64, f64, f64);
@@ -114,6 +127,9 @@ pub(crate) struct Fused<const N: usize> {
     q2: Vec<f64>,
     gfac: Vec<f64>,
     mp: Vec<f64>,
+    /// 1/2 w EI phi^2 and zeta2 u times it (filled for output samples only).
+    ve: Vec<f64>,
+    vr: Vec<f64>,
     /// 2N + 2 integrand channels (P_qi x, y for each i; A x, y), `slots` entries each, and
     /// their cumulative integrals.
     chan: Vec<f64>,
@@ -181,6 +197,8 @@ impl<const N: usize> Fused<N> {
             q2: vec![0.0; slots],
             gfac: vec![0.0; slots],
             mp: vec![0.0; slots],
+            ve: vec![0.0; slots],
+            vr: vec![0.0; slots],
             chan: vec![0.0; Self::K * slots],
             cum: vec![0.0; Self::K * slots],
             tot: vec![0.0; Self::K * pp],
@@ -198,8 +216,9 @@ impl<const N: usize> Fused<N> {
         };
     }
 
-    /// The Euler-Lagrange terms at (q, qdot) with the wave state `ws` (see [`LagrangeRhs`]).
-    pub(crate) fn eval<A: CurvatureAnsatz<N>>(
+    /// The Euler-Lagrange terms at (q, qdot) with the wave state `ws` (see [`LagrangeRhs`]),
+    /// and with `E` the output-sample integrals too.
+    pub(crate) fn eval<A: CurvatureAnsatz<N>, const E: bool>(
         &mut self,
         ansatz: &A,
         ws: WaveState,
@@ -207,9 +226,9 @@ impl<const N: usize> Fused<N> {
         zeta2: f64,
         q: &[f64; N],
         qd: &[f64; N],
-    ) -> LagrangeRhs<N> {
+    ) -> (LagrangeRhs<N>, Option<SampleTerms>) {
         let arch = self.arch;
-        arch.dispatch(Op {
+        arch.dispatch(Op::<A, N, E> {
             k: self,
             ansatz,
             ws,
@@ -222,7 +241,7 @@ impl<const N: usize> Fused<N> {
 
     /// The kernel body (inlined into each instruction-set variant of [`Op`]).
     #[inline(always)]
-    fn body<A: CurvatureAnsatz<N>>(
+    fn body<A: CurvatureAnsatz<N>, const E: bool>(
         &mut self,
         ansatz: &A,
         ws: WaveState,
@@ -230,19 +249,41 @@ impl<const N: usize> Fused<N> {
         zeta2: f64,
         q: &[f64; N],
         qd: &[f64; N],
-    ) -> LagrangeRhs<N> {
+    ) -> (LagrangeRhs<N>, Option<SampleTerms>) {
         ansatz.eval_nodes_soa(&self.s, q, &mut self.jets);
-        let bad = self.frames_and_channels(ws, theta0, zeta2, qd);
+        let bad = self.frames_and_channels::<E>(ws, theta0, zeta2, qd);
         if bad {
             self.fix_large_angles(theta0);
         }
         self.cumulate();
         let (force, dissipated_power, m, muscle_power) = self.node_terms(qd);
-        LagrangeRhs {
+        let rhs = LagrangeRhs {
             mass: SMatrix::<f64, N, N>::from_fn(|a, b| m[a][b]),
             force,
             dissipated_power,
             muscle_power,
+        };
+        (rhs, E.then(|| self.sample_terms()))
+    }
+
+    /// The output-sample integrals from the buffers of the last `body::<true>`.
+    #[inline(always)]
+    fn sample_terms(&self) -> SampleTerms {
+        let (ve, vr, w) = (blocks(&self.ve), blocks(&self.vr), blocks(&self.w));
+        let (sn, cs) = (blocks(&self.sn), blocks(&self.cs));
+        let mut acc = [[0.0; L]; 4];
+        for (((e, r), w), (s, c)) in ve.iter().zip(vr).zip(w).zip(sn.iter().zip(cs)) {
+            for l in 0..L {
+                acc[0][l] += e[l];
+                acc[1][l] += r[l];
+                acc[2][l] += w[l] * c[l];
+                acc[3][l] += w[l] * s[l];
+            }
+        }
+        SampleTerms {
+            elastic: combine(&acc[0]),
+            muscle: combine(&acc[1]),
+            tip: [combine(&acc[2]), combine(&acc[3])],
         }
     }
 
@@ -250,7 +291,7 @@ impl<const N: usize> Fused<N> {
     /// the activation and the potential factors. Returns true if some angle needs libm
     /// ([`Fused::fix_large_angles`]).
     #[inline(always)]
-    fn frames_and_channels(
+    fn frames_and_channels<const E: bool>(
         &mut self,
         ws: WaveState,
         theta0: f64,
@@ -268,6 +309,8 @@ impl<const N: usize> Fused<N> {
             q2,
             gfac,
             mp,
+            ve,
+            vr,
             chan,
             ..
         } = self;
@@ -285,13 +328,23 @@ impl<const N: usize> Fused<N> {
             blocks_mut(q2),
         );
         let (gfac, mp) = (blocks_mut(gfac), blocks_mut(mp));
+        let (ve, vr) = (blocks_mut(ve), blocks_mut(vr));
         let chan = blocks_mut(chan);
         let ok = phi.len() == nb
             && wei.len() == nb
             && exp_as.len() == nb
-            && [sn.len(), cs.len(), tt.len(), q2.len(), gfac.len(), mp.len()]
-                .iter()
-                .all(|&l| l == nb)
+            && [
+                sn.len(),
+                cs.len(),
+                tt.len(),
+                q2.len(),
+                gfac.len(),
+                mp.len(),
+                ve.len(),
+                vr.len(),
+            ]
+            .iter()
+            .all(|&l| l == nb)
             && chan.len() == Self::K * nb
             && thq.iter().all(|v| v.len() == nb)
             && thqq.iter().flatten().all(|v| v.len() == nb);
@@ -312,6 +365,7 @@ impl<const N: usize> Fused<N> {
             let (mut s_b, mut c_b, mut t_b, mut v_b) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
             let (mut tq, mut nq) = ([[0.0; L]; N], [[0.0; L]; N]);
             let (mut ax, mut ay, mut g_b, mut m_b) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+            let (mut e_b, mut r_b) = ([0.0; L], [0.0; L]);
             for l in 0..L {
                 let x = theta0 + th[l];
                 // True for |x| > FAST_LIMIT and for NaN.
@@ -342,7 +396,16 @@ impl<const N: usize> Fused<N> {
                 let u = beta * f;
                 let ut = dbeta * f + beta * adot * f * (1.0 - f);
                 g_b[l] = wei[l] * phi[l] * (1.0 + zeta2 * u);
-                m_b[l] = zeta2 * ut * (0.5 * wei[l] * phi[l] * phi[l]);
+                let half = 0.5 * wei[l] * phi[l] * phi[l];
+                m_b[l] = zeta2 * ut * half;
+                if E {
+                    e_b[l] = half;
+                    r_b[l] = zeta2 * u * half;
+                }
+            }
+            if E {
+                ve[bi] = e_b;
+                vr[bi] = r_b;
             }
             sn[bi] = s_b;
             cs[bi] = c_b;
@@ -650,7 +713,7 @@ fn in_panel_sym<const O: usize, const H: usize>(
 
 /// The kernel as a [`pulp::WithSimd`] operation, so that [`pulp::Arch::dispatch`] compiles
 /// [`Fused::body`] once per instruction set.
-struct Op<'a, A, const N: usize> {
+struct Op<'a, A, const N: usize, const E: bool> {
     k: &'a mut Fused<N>,
     ansatz: &'a A,
     ws: WaveState,
@@ -660,12 +723,12 @@ struct Op<'a, A, const N: usize> {
     qd: &'a [f64; N],
 }
 
-impl<A: CurvatureAnsatz<N>, const N: usize> pulp::WithSimd for Op<'_, A, N> {
-    type Output = LagrangeRhs<N>;
+impl<A: CurvatureAnsatz<N>, const N: usize, const E: bool> pulp::WithSimd for Op<'_, A, N, E> {
+    type Output = (LagrangeRhs<N>, Option<SampleTerms>);
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        self.k.body(
+        self.k.body::<A, E>(
             self.ansatz,
             self.ws,
             self.theta0,

@@ -681,7 +681,28 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     ) -> crate::kernel::LagrangeRhs<N> {
         let ws = self.wave_state(t).unwrap_or((0.0, 0.0, 0.0, 0.0));
         self.fused
-            .eval(&self.ansatz, ws, self.phys.theta0, self.phys.zeta2, q, qd)
+            .eval::<A, false>(&self.ansatz, ws, self.phys.theta0, self.phys.zeta2, q, qd)
+            .0
+    }
+
+    /// [`RomModel::lagrange_rhs`] plus the configuration-only integrals an output sample
+    /// reports (V^e, V^r, the tip), from the same fused sweep.
+    pub fn lagrange_sample(
+        &mut self,
+        t: f64,
+        q: &[f64; N],
+        qd: &[f64; N],
+    ) -> (crate::kernel::LagrangeRhs<N>, crate::kernel::SampleTerms) {
+        let ws = self.wave_state(t).unwrap_or((0.0, 0.0, 0.0, 0.0));
+        let (r, e) =
+            self.fused
+                .eval::<A, true>(&self.ansatz, ws, self.phys.theta0, self.phys.zeta2, q, qd);
+        let e = e.unwrap_or(crate::kernel::SampleTerms {
+            elastic: f64::NAN,
+            muscle: f64::NAN,
+            tip: [f64::NAN; 2],
+        });
+        (r, e)
     }
 
     /// Instruction set of [`RomModel::lagrange_rhs`]: the best the CPU offers (`true`, the

@@ -301,6 +301,19 @@ pub fn build_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     Ok((sys, y0))
 }
 
+/// T = 1/2 qdot^T M qdot [J].
+fn kinetic_energy<const N: usize>(m: &nalgebra::SMatrix<f64, N, N>, qd: &[f64; N]) -> f64 {
+    let mut kinetic = 0.0;
+    for a in 0..N {
+        let mut r = 0.0;
+        for b in 0..N {
+            r += m[(a, b)] * qd[b];
+        }
+        kinetic += 0.5 * qd[a] * r;
+    }
+    kinetic
+}
+
 /// One output sample at state y.
 pub fn sample_state<A: CurvatureAnsatz<N>, const N: usize>(
     sys: &mut RomSystem<A, N>,
@@ -308,19 +321,35 @@ pub fn sample_state<A: CurvatureAnsatz<N>, const N: usize>(
     y: &[f64],
 ) -> RomSample {
     let (dissipated, muscle_work) = sys.accumulators(y);
+    // Euler-Lagrange form: the fused kernel gives M, V^e, V^r and the tip in one sweep.
+    if sys.form() == crate::config::EquationForm::EulerLagrange && y.len() >= 2 * N {
+        let mut q = [0.0; N];
+        let mut qd = [0.0; N];
+        q.copy_from_slice(&y[..N]);
+        qd.copy_from_slice(&y[N..2 * N]);
+        let (r, e) = sys.model_mut().lagrange_sample(t, &q, &qd);
+        let (peak_kappa, s_peak) = sys.model().peak_curvature(&q);
+        return RomSample {
+            t,
+            q: q.to_vec(),
+            qdot: qd.to_vec(),
+            det_mass: crate::linalg::determinant(&r.mass),
+            kinetic: kinetic_energy(&r.mass, &qd),
+            elastic: e.elastic,
+            muscle: e.muscle,
+            dissipated,
+            muscle_work,
+            peak_kappa,
+            s_peak,
+            tip: e.tip,
+        };
+    }
     // Only the configuration sweep is needed: T = 1/2 qdot^T M qdot equals the velocity
     // sweep's int 1/2 (rho A |P_t|^2 + rho I Theta_t^2) on the same nodes (to round-off).
     match sys.decode(t, y) {
         Some((q, qd, cfg)) => {
             let (peak_kappa, s_peak) = sys.model().peak_curvature(&q);
-            let mut kinetic = 0.0;
-            for a in 0..N {
-                let mut r = 0.0;
-                for b in 0..N {
-                    r += cfg.mass[(a, b)] * qd[b];
-                }
-                kinetic += 0.5 * qd[a] * r;
-            }
+            let kinetic = kinetic_energy(&cfg.mass, &qd);
             RomSample {
                 t,
                 q: q.to_vec(),

@@ -55,6 +55,19 @@ fn deviation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     worst = worst.max((f.dissipated_power - vel.dissipated_power).abs() / pscale);
     let mp = cfg.muscle_power.abs().max(f64::MIN_POSITIVE);
     worst = worst.max((f.muscle_power - cfg.muscle_power).abs() / mp.max(1e-300));
+    // The output-sample integrals of the same sweep.
+    let (fs, e) = m.lagrange_sample(t, &q, &qd);
+    assert_eq!(
+        format!("{:?}", fs),
+        format!("{:?}", f),
+        "sample sweep differs"
+    );
+    let escale = cfg.elastic.abs().max(f64::MIN_POSITIVE);
+    worst = worst.max((e.elastic - cfg.elastic).abs() / escale);
+    worst = worst.max((e.muscle - cfg.muscle).abs() / escale);
+    let l0 = c.rod.length;
+    worst = worst.max((e.tip[0] - cfg.tip[0]).abs() / l0);
+    worst = worst.max((e.tip[1] - cfg.tip[1]).abs() / l0);
     // The vector and portable variants give the same bits.
     m.set_simd(false);
     let g = m.lagrange_rhs(t, &q, &qd);
