@@ -1,6 +1,8 @@
-//! One right-hand side of the ROM (Euler-Lagrange and Hamiltonian form) on the paper's
-//! bend-propagation state at t = 0.5 s, with the default quadrature (16 x 10 nodes) and the
-//! 64 x 10 rule of the numpy peer.
+//! One right-hand side of the ROM on the paper's bend-propagation state at t = 0.5 s: the
+//! Euler-Lagrange form through the fused kernel (`bend_rom::kernel`) with the default
+//! quadrature (16 x 8 nodes), the same on the portable baseline instruction set (to show what
+//! the vector path gains), 16 x 10 nodes, the 64 x 10 rule of the numpy peer, and the
+//! Hamiltonian form (two-pass reference path).
 //!
 //! Peer (issue 4): an accurate numpy/scipy implementation, 64 panels x 10 nodes, ~430 us per
 //! right-hand side on this machine.
@@ -13,15 +15,24 @@ use rod_core::integrate::OdeSystem;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    for (label, panels, form) in [
-        ("el_16x10", 16, EquationForm::EulerLagrange),
-        ("hamiltonian_16x10", 16, EquationForm::Hamiltonian),
-        ("el_64x10", 64, EquationForm::EulerLagrange),
+    for (label, panels, order, form, simd) in [
+        ("el_16x8", 16, 8, EquationForm::EulerLagrange, true),
+        (
+            "el_16x8_portable",
+            16,
+            8,
+            EquationForm::EulerLagrange,
+            false,
+        ),
+        ("el_16x10", 16, 10, EquationForm::EulerLagrange, true),
+        ("el_64x10", 64, 10, EquationForm::EulerLagrange, true),
+        ("hamiltonian_16x8", 16, 8, EquationForm::Hamiltonian, true),
     ] {
         let mut cfg = RomConfig::paper_bend_propagation();
-        cfg.quadrature = QuadratureConfig { panels, order: 10 };
+        cfg.quadrature = QuadratureConfig { panels, order };
         cfg.form = form;
         let (mut sys, mut y) = build_system(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
+        sys.model_mut().set_simd(simd);
         // A moving state: mu = 0.118 m, eps = 56.6 1/m (the paper run near t = 0.5 s).
         y[0] = 0.118;
         y[1] = 56.6;

@@ -92,6 +92,7 @@ fn tolerance() {
     println!("|---|---|---|---|---|---|---|");
     for integ in [
         IntegratorConfig::dopri5(1e-4, 1e-6),
+        IntegratorConfig::dopri5(1e-5, 1e-7),
         IntegratorConfig::dopri5(1e-6, 1e-8),
         IntegratorConfig::dopri5(1e-8, 1e-10),
         IntegratorConfig::dopri5(1e-10, 1e-12),
@@ -283,58 +284,48 @@ fn cost() {
     use bend_rom::simulate::build_system;
     use rod_core::ansatz::Lorentzian;
     use rod_core::integrate::OdeSystem;
-    println!("## Cost (CPU time of the thread, and wall time)");
-    for (panels, form) in [
-        (16, bend_rom::EquationForm::EulerLagrange),
-        (16, bend_rom::EquationForm::Hamiltonian),
-        (64, bend_rom::EquationForm::EulerLagrange),
+    println!("## Cost (CPU time of the thread, and wall time; best of 5 batches)");
+    for (panels, order, form, simd) in [
+        (16, 8, bend_rom::EquationForm::EulerLagrange, true),
+        (16, 8, bend_rom::EquationForm::EulerLagrange, false),
+        (16, 10, bend_rom::EquationForm::EulerLagrange, true),
+        (64, 10, bend_rom::EquationForm::EulerLagrange, true),
+        (16, 8, bend_rom::EquationForm::Hamiltonian, true),
     ] {
         let mut cfg = RomConfig::paper_bend_propagation();
-        cfg.quadrature = QuadratureConfig { panels, order: 10 };
+        cfg.quadrature = QuadratureConfig { panels, order };
         cfg.form = form;
         let (mut sys, mut y) = build_system(Lorentzian::new(1.2).expect("k"), &cfg).expect("cfg");
+        sys.model_mut().set_simd(simd);
         y[0] = 0.118;
         y[1] = 56.6;
         y[2] = 0.05;
         y[3] = -20.0;
         let mut dy = vec![0.0; y.len()];
-        let n = 100_000;
-        let (c0, w0) = (cpu_seconds(), Instant::now());
-        for i in 0..n {
-            sys.rhs(0.5 + 1e-9 * i as f64, &y, &mut dy);
-        }
-        let (c, w) = (cpu_seconds() - c0, w0.elapsed().as_secs_f64());
-        println!(
-            "rhs {panels}x10 {form:?}: {:.2} us CPU, {:.2} us wall",
-            c / n as f64 * 1e6,
-            w / n as f64 * 1e6
-        );
-    }
-    {
-        // The floor set by the ansatz: its jets and the frame at the 160 nodes.
-        use rod_core::ansatz::CurvatureAnsatz;
-        let a = Lorentzian::new(1.2).expect("k");
-        let quad = rod_core::quadrature::CompositeGauss::new(0.0, 0.2, 16, 10).expect("rule");
-        let q = [0.118, 56.6];
-        let n = 100_000;
-        let mut acc = 0.0;
-        let c0 = cpu_seconds();
-        for i in 0..n {
-            let qq = [q[0] + 1e-12 * i as f64, q[1]];
-            for &s in quad.nodes() {
-                let th = a.angle_jet(s, &qq);
-                let (phi, g) = a.value_grad(s, &qq);
-                let (sn, cs) = (0.5 + th.value).sin_cos();
-                acc += th.hess[0][1] + phi + g[1] + sn * cs;
+        let n = 20_000;
+        let (mut c_best, mut w_best) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..5 {
+            let (c0, w0) = (cpu_seconds(), Instant::now());
+            for i in 0..n {
+                sys.rhs(0.5 + 1e-9 * i as f64, &y, &mut dy);
             }
+            c_best = c_best.min(cpu_seconds() - c0);
+            w_best = w_best.min(w0.elapsed().as_secs_f64());
         }
-        let c = cpu_seconds() - c0;
+        let path = match (form, simd) {
+            (bend_rom::EquationForm::Hamiltonian, _) => "two-pass reference path",
+            (_, true) => "fused kernel, best instruction set",
+            (_, false) => "fused kernel, portable baseline",
+        };
         println!(
-            "ansatz jets + sin_cos at 160 nodes: {:.2} us CPU ({acc:.3e})",
-            c / n as f64 * 1e6
+            "rhs {panels}x{order} {form:?} ({path}): {:.2} us CPU, {:.2} us wall",
+            c_best / n as f64 * 1e6,
+            w_best / n as f64 * 1e6
         );
     }
     for (label, integ) in [
+        ("dopri5 1e-4", IntegratorConfig::dopri5(1e-4, 1e-6)),
+        ("dopri5 1e-5", IntegratorConfig::dopri5(1e-5, 1e-7)),
         ("dopri5 1e-6 (default)", IntegratorConfig::default()),
         ("dopri5 1e-8", IntegratorConfig::dopri5(1e-8, 1e-10)),
         ("rk4 1e-3", IntegratorConfig::rk4_paper()),
@@ -358,6 +349,27 @@ fn cost() {
             integ_wall * 1e3
         );
     }
+    // The paper's 20 x 21 control map on 2 threads (Table I literal, default integrator).
+    let base = RomConfig::paper_bend_propagation();
+    let opts = SweepOptions {
+        threads: Some(2),
+        ..Default::default()
+    };
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        let rows = run_sweep(
+            &base,
+            &SweepGrid::paper(),
+            &opts,
+            &AtomicBool::new(false),
+            &|_, _| {},
+        )
+        .expect("sweep");
+        best = best.min(t0.elapsed().as_secs_f64());
+        assert_eq!(rows.len(), 420);
+    }
+    println!("20 x 21 map, 2 threads: {best:.2} s wall (best of 3)");
 }
 
 fn main() {
