@@ -1,5 +1,5 @@
 //! The paper's 1.25 s bend-propagation run (Table I, literal damping) with the default
-//! integrator (dopri5, rtol 1e-6), a looser (rtol 1e-5) and a tighter one (rtol 1e-8) and RK4 at
+//! integrator (dopri5, rtol = atol = 1e-6), a looser (1e-5) and a tighter one (rtol 1e-8) and RK4 at
 //! Table I's dt = 1e-3 s (each with its 1251 output samples);
 //! and a 20 x 21 control map on 2 threads.
 //!
@@ -16,7 +16,7 @@ use std::time::Duration;
 fn bench(c: &mut Criterion) {
     let stop = AtomicBool::new(false);
     for (label, integ) in [
-        ("dopri5_1e-5", IntegratorConfig::dopri5(1e-5, 1e-7)),
+        ("dopri5_1e-5", IntegratorConfig::dopri5(1e-5, 1e-5)),
         ("dopri5_default_1e-6", IntegratorConfig::default()),
         ("dopri5_1e-8", IntegratorConfig::dopri5(1e-8, 1e-10)),
         ("rk4_1e-3", IntegratorConfig::rk4_paper()),

@@ -91,11 +91,13 @@ fn tolerance() {
     println!("| integrator | steps | rhs | wall [ms] | max |d mu| [m] | max |d eps|/eps | balance drift |");
     println!("|---|---|---|---|---|---|---|");
     for integ in [
-        IntegratorConfig::dopri5(1e-4, 1e-6),
-        IntegratorConfig::dopri5(1e-5, 1e-7),
+        IntegratorConfig::dopri5(1e-4, 1e-4),
+        IntegratorConfig::dopri5(1e-5, 1e-5),
+        IntegratorConfig::dopri5(1e-6, 1e-6),
         IntegratorConfig::dopri5(1e-6, 1e-8),
+        IntegratorConfig::dopri5(1e-8, 1e-8),
         IntegratorConfig::dopri5(1e-8, 1e-10),
-        IntegratorConfig::dopri5(1e-10, 1e-12),
+        IntegratorConfig::dopri5(1e-10, 1e-10),
         IntegratorConfig::rk4_paper(),
         IntegratorConfig::Rk4 { dt: 2.5e-4 },
     ] {
@@ -324,8 +326,8 @@ fn cost() {
         );
     }
     for (label, integ) in [
-        ("dopri5 1e-4", IntegratorConfig::dopri5(1e-4, 1e-6)),
-        ("dopri5 1e-5", IntegratorConfig::dopri5(1e-5, 1e-7)),
+        ("dopri5 1e-4", IntegratorConfig::dopri5(1e-4, 1e-4)),
+        ("dopri5 1e-5", IntegratorConfig::dopri5(1e-5, 1e-5)),
         ("dopri5 1e-6 (default)", IntegratorConfig::default()),
         ("dopri5 1e-8", IntegratorConfig::dopri5(1e-8, 1e-10)),
         ("rk4 1e-3", IntegratorConfig::rk4_paper()),

@@ -79,7 +79,10 @@ pub enum IntegratorConfig {
     Dopri5 {
         /// Relative tolerance (default 1e-6).
         rtol: f64,
-        /// Absolute tolerance (default 1e-8; the energy accumulators are scaled to O(1)).
+        /// Absolute tolerance as a fraction of each state component's characteristic size
+        /// (default 1e-6): component i gets atol |q0_i| for a coordinate, atol |q0_i| / (1 s)
+        /// for its rate, atol for the energy accumulators (already divided by E_ref); see
+        /// [`crate::dynamics::RomSystem::set_tolerance_scales`].
         atol: f64,
         /// Step-size floor [s] (default 1e-12): a smaller step stops the run as diverged.
         h_min: f64,
@@ -94,10 +97,12 @@ pub enum IntegratorConfig {
 }
 
 impl Default for IntegratorConfig {
-    /// Dopri5 at rtol 1e-6, atol 1e-8: on the paper's bend-propagation run 324 steps, eps
-    /// within 4e-8 relative and mu within 1e-9 m of an rtol-1e-13 run (docs/rom.md).
+    /// Dopri5 at rtol = atol = 1e-6 (atol relative to each component's size): on the paper's
+    /// bend-propagation run 233 steps (1412 right-hand sides), eps within 8e-8 relative, mu
+    /// within 1.3e-9 m and the energy balance within 2.1e-7 of E0 against an rtol-1e-13 run
+    /// (docs/rom.md §4).
     fn default() -> Self {
-        Self::dopri5(1e-6, 1e-8)
+        Self::dopri5(1e-6, 1e-6)
     }
 }
 

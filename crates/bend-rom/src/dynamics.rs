@@ -57,6 +57,8 @@ pub struct RomSystem<A: CurvatureAnsatz<N>, const N: usize> {
     fault: Option<Fault>,
     det_cache: Option<([f64; N], f64)>,
     rhs_evals: usize,
+    /// Characteristic size of each state component (see [`RomSystem::set_tolerance_scales`]).
+    tol_scale: Vec<f64>,
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
@@ -78,7 +80,41 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
             fault: None,
             det_cache: None,
             rhs_evals: 0,
+            tol_scale: vec![1.0; Self::DIM],
         }
+    }
+
+    /// Fixes the characteristic sizes that scale the integrator's absolute tolerance
+    /// ([`OdeSystem::abs_tol_scale`]) from the initial configuration: s(q_i) = |q0_i| (1 where
+    /// q0_i = 0), s(qdot_i) = s(q_i) / (1 s) in Euler-Lagrange form, s(p_i) = |(M(q0) s(q))_i| /
+    /// (1 s) in Hamiltonian form, and 1 for the two energy accumulators (already divided by
+    /// E_ref). So `atol` is a fraction of each coordinate's own size: with (mu, eps) =
+    /// (0.04 m, 100 1/m), atol = 1e-6 allows 4e-8 m in mu and 1e-4 1/m in eps, where one
+    /// absolute number for both would be 2500x too strict on one of them or too loose on the
+    /// other. Without this call every scale is 1.
+    pub fn set_tolerance_scales(&mut self, q0: &[f64; N]) {
+        let sq: [f64; N] = std::array::from_fn(|i| {
+            if q0[i].is_finite() && q0[i] != 0.0 {
+                q0[i].abs()
+            } else {
+                1.0
+            }
+        });
+        let sv: [f64; N] = match self.form {
+            EquationForm::EulerLagrange => sq,
+            EquationForm::Hamiltonian => {
+                let m = self.model.mass_matrix(q0);
+                std::array::from_fn(|i| {
+                    let p: f64 = (0..N).map(|j| m[(i, j)] * sq[j]).sum::<f64>().abs();
+                    if p.is_finite() && p > 0.0 {
+                        p
+                    } else {
+                        1.0
+                    }
+                })
+            }
+        };
+        self.tol_scale = sq.iter().chain(&sv).copied().chain([1.0, 1.0]).collect();
     }
 
     /// The model.
@@ -268,6 +304,10 @@ impl<A: CurvatureAnsatz<N>, const N: usize> OdeSystem for RomSystem<A, N> {
 
     fn n_events(&self) -> usize {
         1
+    }
+
+    fn abs_tol_scale(&self, i: usize) -> f64 {
+        self.tol_scale.get(i).copied().unwrap_or(1.0)
     }
 
     fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {

@@ -297,6 +297,7 @@ pub fn build_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     let e0 = vel.kinetic + cfg.elastic + cfg.muscle;
     let scale = if e0 > 1e-12 { e0 } else { 1e-12 };
     let mut sys = RomSystem::new(model, config.form, scale);
+    sys.set_tolerance_scales(&q0);
     let y0 = sys.initial_state(&q0, &qd0);
     Ok((sys, y0))
 }

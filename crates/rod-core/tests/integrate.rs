@@ -409,3 +409,57 @@ mod properties {
         }
     }
 }
+
+/// A damped oscillator whose position is stored in units of `c` (y0 = c x), with the
+/// characteristic sizes s = (c, 1): rescaling a component together with its size must leave
+/// the adaptive integrator's decisions unchanged (`OdeSystem::abs_tol_scale`).
+struct Scaled {
+    c: f64,
+    use_scale: bool,
+}
+
+impl rod_core::integrate::OdeSystem for Scaled {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        // x'' = -x - 0.3 x' with x = y0 / c, v = y1.
+        let x = y[0] / self.c;
+        dy[0] = self.c * y[1];
+        dy[1] = -x - 0.3 * y[1];
+    }
+    fn abs_tol_scale(&self, i: usize) -> f64 {
+        if self.use_scale && i == 0 {
+            self.c
+        } else {
+            1.0
+        }
+    }
+}
+
+#[test]
+fn dopri5_absolute_tolerance_follows_the_component_scale() {
+    let s = Dopri5::new(1e-6, 1e-6).unwrap();
+    let go = |c: f64, use_scale: bool| {
+        let mut sys = Scaled { c, use_scale };
+        s.integrate(&mut sys, 0.0, &[0.0, 1.0], 20.0, 0.5, &mut NoObserver)
+    };
+    let base = go(1.0, true);
+    assert_eq!(base.stop, OdeStop::Completed);
+    for c in [1e-6, 1e-3, 1e3, 1e6] {
+        let r = go(c, true);
+        // Same accepted and rejected steps, and the same solution in the original units.
+        assert_eq!(
+            (r.steps, r.rejected),
+            (base.steps, base.rejected),
+            "c = {c}"
+        );
+        assert!((r.y[0] / c - base.y[0]).abs() <= 1e-12, "c = {c}");
+        assert!((r.y[1] - base.y[1]).abs() <= 1e-12, "c = {c}");
+    }
+    // Without the scale, a small c makes the absolute floor dominate for the position and a
+    // large one makes it negligible: the step counts differ.
+    let small = go(1e-6, false);
+    let large = go(1e6, false);
+    assert_ne!(small.steps, large.steps);
+}

@@ -13,8 +13,11 @@
 //! k_i = f(t + c_i h, y + h sum_j a_ij k_j),  i = 2..7
 //! y_new = y + h sum_i b_i k_i            (5th order; b = a_7j, so k7 = f(t + h, y_new))
 //! err_i = h sum_i e_i k_i                (e = b - b_hat, b_hat the embedded 4th order)
-//! err = sqrt( (1/n) sum_i (err_i / (atol + rtol max(|y_i|, |y_new_i|)))^2 )
+//! err = sqrt( (1/n) sum_i (err_i / (atol_i + rtol max(|y_i|, |y_new_i|)))^2 )
 //! ```
+//!
+//! with atol_i = atol s_i, s_i = [`OdeSystem::abs_tol_scale`] (1 unless the system says
+//! otherwise).
 //!
 //! The step is accepted when err <= 1. Next step: h_new = h / fac with
 //! fac = clamp(err^(0.2 - 0.75 beta) / err_old^beta / 0.9, 1/10, 5), beta = 0.04, and after a
@@ -237,13 +240,14 @@ fn initial_step<S: OdeSystem + ?Sized>(
     y0: &[f64],
     f0: &[f64],
     opts: &Dopri5Options,
+    atol: &[f64],
     y1: &mut [f64],
     f1: &mut [f64],
 ) -> f64 {
     let n = y0.len();
     let (mut dnf, mut dny) = (0.0, 0.0);
     for i in 0..n {
-        let sk = opts.atol + opts.rtol * y0[i].abs();
+        let sk = atol[i] + opts.rtol * y0[i].abs();
         dnf += (f0[i] / sk).powi(2);
         dny += (y0[i] / sk).powi(2);
     }
@@ -259,7 +263,7 @@ fn initial_step<S: OdeSystem + ?Sized>(
     sys.rhs(t0 + h, y1, f1);
     let mut der2 = 0.0;
     for i in 0..n {
-        let sk = opts.atol + opts.rtol * y0[i].abs();
+        let sk = atol[i] + opts.rtol * y0[i].abs();
         der2 += ((f1[i] - f0[i]) / sk).powi(2);
     }
     let der2 = der2.sqrt() / h;
@@ -295,6 +299,12 @@ impl OdeStepper for Dopri5 {
             return invalid(t0, y0);
         }
         let mut w = Work::new(n);
+        let atol: Vec<f64> = (0..n)
+            .map(|i| {
+                let s = sys.abs_tol_scale(i);
+                opts.atol * if s.is_finite() && s > 0.0 { s } else { 1.0 }
+            })
+            .collect();
         let mut y = y0.to_vec();
         let mut out = Output::new(n, sys.n_events(), t0, t_end, dt_out);
         let (mut steps, mut rejected, mut rhs_evals) = (0usize, 0usize, 0usize);
@@ -324,7 +334,7 @@ impl OdeStepper for Dopri5 {
             None => {
                 let [k0, k1, ..] = &mut w.k;
                 rhs_evals += 1;
-                initial_step(sys, t, &y, k0, &opts, &mut w.tmp, k1)
+                initial_step(sys, t, &y, k0, &opts, &atol, &mut w.tmp, k1)
             }
         };
         let mut err_old: f64 = 1e-4;
@@ -372,7 +382,7 @@ impl OdeStepper for Dopri5 {
                 for j in 0..7 {
                     e += E[j] * w.k[j][i];
                 }
-                let sk = opts.atol + opts.rtol * y[i].abs().max(w.y_new[i].abs());
+                let sk = atol[i] + opts.rtol * y[i].abs().max(w.y_new[i].abs());
                 err_sum += (h_step * e / sk).powi(2);
             }
             let err = (err_sum / n.max(1) as f64).sqrt();

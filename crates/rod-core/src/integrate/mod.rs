@@ -206,6 +206,14 @@ pub trait OdeSystem {
     }
     /// Event functions g_k(t, y); an event fires where g_k changes from > 0 to <= 0.
     fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    /// Characteristic size s_i of component i (in its units; default 1): the adaptive
+    /// integrators use atol * s_i as that component's absolute tolerance, so that a scalar
+    /// atol means the same thing for components of very different magnitudes (a length in m
+    /// and a curvature in 1/m, say) and for components that pass through zero. Values that are
+    /// not finite and positive are read as 1.
+    fn abs_tol_scale(&self, _i: usize) -> f64 {
+        1.0
+    }
 }
 
 /// Receives output samples (t, y). Returning `ControlFlow::Break(())` stops the integration.
