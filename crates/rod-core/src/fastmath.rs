@@ -75,10 +75,15 @@ pub fn atan(x: f64) -> f64 {
     };
     let z = num / den;
     let t = z * z;
-    let mut p = P[10];
-    for &c in P[..10].iter().rev() {
-        p = p * t + c;
-    }
+    // P(t) by Estrin's scheme (a dependency chain of depth 5 instead of Horner's 10, so that
+    // many arguments in flight overlap).
+    let t2 = t * t;
+    let t4 = t2 * t2;
+    let t8 = t4 * t4;
+    let q0 = (P[0] + P[1] * t) + (P[2] + P[3] * t) * t2;
+    let q1 = (P[4] + P[5] * t) + (P[6] + P[7] * t) * t2;
+    let q2 = (P[8] + P[9] * t) + P[10] * t2;
+    let p = (q0 + q1 * t4) + q2 * t8;
     let r = hi + (z + (z * t * p + lo));
     r.copysign(x)
 }
