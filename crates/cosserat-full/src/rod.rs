@@ -69,6 +69,8 @@ const C8: f64 = 1.0 / 40320.0;
 /// The discretised rod with its forcing, implementing [`SplitSystem`].
 #[derive(Debug)]
 pub struct FullRod {
+    /// Instruction set of the kick (the best the CPU has; see [`FullRod::set_simd`]).
+    arch: pulp::Arch,
     n: usize,
     dl0: f64,
     inv_dl0: f64,
@@ -213,6 +215,7 @@ impl FullRod {
             work_drag: vec![0.0; n + 1],
             cache: Vec::with_capacity(CACHE_SLOTS),
             cache_next: 0,
+            arch: pulp::Arch::new(),
             ledger: EnergyLedger::default(),
             force_work: 0.0,
             damp_accum: 0.0,
@@ -435,6 +438,7 @@ impl FullRod {
     /// the previous kick (pred = h / (2 h_last) predicts the mid-kick velocity to O(h^2), so
     /// that the drag is second order; pred = 0 uses the current velocities). Returns dV^r/dt at fixed q [W]:
     /// 1/2 dl0 (sum_e zeta1 EA_e (nu1 - 1)^2 du_e/dt + sum_i zeta2 EI_i kappa_i^2 du_i/dt).
+    #[inline(always)]
     fn element_pass(&mut self, t: f64, pred: f64) -> f64 {
         let n = self.n;
         let dl0 = self.dl0;
@@ -500,6 +504,7 @@ impl FullRod {
         0.5 * dl0 * (dot3(z1, &self.e1sq[..n], du_e) + dot3(&z2[1..n], &k2[1..n], &du_n[1..n]))
     }
 
+    #[inline(always)]
     fn flush_drift(&mut self) {
         let h = self.pending_drift;
         if h != 0.0 {
@@ -513,6 +518,7 @@ impl FullRod {
     /// and 5 for max |a| <= 5e-3 (error below 2e-20), of degree 8 and 7 for max |a| <= 0.05
     /// (below 6e-18), else from sin_cos; frames are recomputed from the angles every 1024
     /// drifts to stop round-off drift.
+    #[inline(always)]
     fn apply_drift(&mut self, h: f64) {
         let n = self.n;
         let st = &mut self.state;
@@ -618,6 +624,43 @@ impl SplitSystem for FullRod {
     /// over the run by [`FullRod::ledger`] as sum F . int v - (T - T_0)), the drag dissipation
     /// -F_drag . int v and the muscle work h dV^r/dt.
     fn kick(&mut self, t: f64, h: f64) {
+        let arch = self.arch;
+        arch.dispatch(KickOp { rod: self, t, h });
+    }
+}
+
+/// One kick as a [`pulp::WithSimd`] operation: [`FullRod::kick_body`] (and the element pass
+/// and pending drift it runs) is compiled once per instruction set and picked at run time.
+struct KickOp<'a> {
+    rod: &'a mut FullRod,
+    t: f64,
+    h: f64,
+}
+
+impl pulp::WithSimd for KickOp<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.rod.kick_body(self.t, self.h);
+    }
+}
+
+impl FullRod {
+    /// Instruction set of the kick: the best the CPU offers (`true`, the default; AVX2 or
+    /// AVX-512 where available) or the portable baseline (`false`). Both give the same bits
+    /// (no fused multiply-add is used); the switch is for tests and for measuring the gain.
+    pub fn set_simd(&mut self, on: bool) {
+        self.arch = if on {
+            pulp::Arch::new()
+        } else {
+            pulp::Arch::Scalar
+        };
+    }
+
+    /// The kick of [`SplitSystem::kick`] (see there), inlined into each instruction-set variant.
+    #[inline(always)]
+    fn kick_body(&mut self, t: f64, h: f64) {
         self.flush_drift();
         self.rebase();
         // Drag at the predicted mid-kick velocity v + (h/2) dv_last / h_last (second order).
@@ -702,7 +745,7 @@ fn element_couple(tau_shear: &[f64], moment: &[f64], e: usize) -> f64 {
 }
 
 /// Sum with four partial sums (vectorisable without reassociation flags).
-#[inline]
+#[inline(always)]
 fn sum(v: &[f64]) -> f64 {
     let mut a = [0.0f64; 4];
     let mut it = v.chunks_exact(4);
@@ -719,7 +762,7 @@ fn sum(v: &[f64]) -> f64 {
 }
 
 /// sum_i a_i b_i c_i with four partial sums.
-#[inline]
+#[inline(always)]
 fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     let n = a.len().min(b.len()).min(c.len());
     let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
@@ -740,7 +783,7 @@ fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
 
 /// max_i |v_i| with four partial maxima. NaNs are skipped: a NaN angular velocity propagates
 /// into the angle and frame through either drift path and is caught by the divergence check.
-#[inline]
+#[inline(always)]
 fn max_abs(v: &[f64]) -> f64 {
     let mut a = [0.0f64; 4];
     let mut it = v.chunks_exact(4);
