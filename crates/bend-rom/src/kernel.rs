@@ -15,9 +15,12 @@
 //! - structure of arrays: one `Vec<f64>` per per-node quantity, so every node loop is
 //!   elementwise and branch-free (the Lorentzian's atan is [`rod_core::fastmath::atan`], sin/cos
 //!   is [`crate::fastmath`]'s kernel) and the compiler vectorises it;
-//! - nodes ordered panel-minor, node (panel p, in-panel index j) at j * panels + p, so that the
+//! - blocks of 8 nodes read into local arrays, computed and stored back (locals cannot alias
+//!   the buffers, so each block is straight-line vector code);
+//! - nodes ordered panel-minor, node (panel p, in-panel index j) at slot j * pp + p with the
+//!   panel count padded to pp, a multiple of 8 (padding nodes have zero weights), so that the
 //!   cumulative integrals int_0^{s_j} f = (panels before) + sum_k C[j][k] f_k are vector
-//!   operations across the panels;
+//!   operations across the panels; even orders use the reflection-symmetric split of C;
 //! - per-node integrands combined before summing: with P_t = P_q qdot,
 //!   (v1, v2) = Q^T P_t, f = (w c1 |v1| v1, w c2 |v2| v2), the lab vector
 //!   G = w rho A A + Q f + w c3 P_t (A = P_qq[qdot, qdot], the velocity-dependent channel) and
@@ -26,10 +29,10 @@
 //! - sums over the nodes in eight fixed lanes (node j into lane j mod 8, then a fixed pairwise
 //!   combination), an order that does not depend on the instruction set.
 //!
-//! The kernel is compiled twice, for the portable baseline and for x86-64-v3 (AVX2), and the
-//! best one the CPU has is picked at run time ([`pulp::Arch`]). No fused multiply-add is used, so
-//! both give the same bits. It agrees with the reference path to round-off (tested in
-//! `tests/fused.rs`).
+//! The kernel is compiled for the portable baseline, x86-64-v3 (AVX2) and x86-64-v4 (AVX-512),
+//! and the best one the CPU has is picked at run time ([`pulp::Arch`]). No fused multiply-add
+//! is used, so every variant gives the same bits. It agrees with the reference path to
+//! round-off (tested in `tests/fused.rs`).
 
 use crate::fastmath::{sin_cos_reduced, FAST_LIMIT};
 use nalgebra::SMatrix;
