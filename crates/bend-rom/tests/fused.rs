@@ -4,7 +4,10 @@
 //! not a multiple of the kernel's block width, for odd and even orders; and the vector and the
 //! portable instruction-set variants must give the same bits.
 
+mod common;
+
 use bend_rom::{QuadratureConfig, RomConfig, RomModel};
+use common::{affine_state, lorentz_state};
 use proptest::prelude::*;
 use rod_core::ansatz::{AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian};
 
@@ -82,28 +85,6 @@ fn deviation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
 /// Rules: the default, a panel count that is not a multiple of 8 (padded panels), an odd
 /// order (the generic in-panel loop), a coarse even order.
 const RULES: [(usize, usize); 5] = [(16, 10), (12, 10), (5, 7), (3, 6), (9, 8)];
-
-fn lorentz_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
-    (
-        0.0f64..0.2,
-        5.0f64..300.0,
-        -1.0f64..1.0,
-        -500.0f64..500.0,
-        0.0f64..1.25,
-    )
-        .prop_map(|(mu, eps, md, ed, t)| ([mu, eps], [md, ed], t))
-}
-
-fn affine_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
-    (
-        -30.0f64..30.0,
-        -150.0f64..150.0,
-        -50.0f64..50.0,
-        -300.0f64..300.0,
-        0.0f64..1.25,
-    )
-        .prop_map(|(a, b, ad, bd, t)| ([a, b], [ad, bd], t))
-}
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]

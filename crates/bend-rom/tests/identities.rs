@@ -5,7 +5,7 @@
 mod common;
 
 use bend_rom::{EquationForm, RomConfig, RomModel, RomSystem};
-use common::{d1, d1v, with, Reference};
+use common::{affine_state, d1, d1v, lorentz_state, with, Reference};
 use proptest::prelude::*;
 use rod_core::ansatz::{AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian};
 use rod_core::integrate::OdeSystem;
@@ -364,28 +364,6 @@ fn check_forms<A: CurvatureAnsatz<N> + Clone, const N: usize>(
         prop_assert!(rel(dy[k], dyh[k], dy[k].abs().max(1e-300)) < 1e-9);
     }
     Ok(())
-}
-
-fn lorentz_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
-    (
-        0.0f64..0.2,
-        5.0f64..300.0,
-        -1.0f64..1.0,
-        -500.0f64..500.0,
-        0.0f64..1.25,
-    )
-        .prop_map(|(mu, eps, md, ed, t)| ([mu, eps], [md, ed], t))
-}
-
-fn affine_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
-    (
-        -30.0f64..30.0,
-        -150.0f64..150.0,
-        -50.0f64..50.0,
-        -300.0f64..300.0,
-        0.0f64..1.25,
-    )
-        .prop_map(|(a, b, ad, bd, t)| ([a, b], [ad, bd], t))
 }
 
 const AFFINE_STEPS: [f64; 2] = [2e-3, 1e-2];

@@ -408,6 +408,43 @@ fn lorentz_antideriv(k: f64, s: f64, mu: f64, eps: f64) -> Jet<2> {
     }
 }
 
+/// One node of the Lorentzian's batched evaluation (shared by [`Lorentzian::eval_nodes`] and
+/// [`Lorentzian::eval_nodes_soa`], which differ only in the atan they pass): with x = s - mu,
+/// D = 1 + (eps x)^2 and `base` the antiderivative jet at s = 0, returns
+/// (Theta jet, phi, [phi_mu, phi_eps]).
+#[inline(always)]
+fn lorentz_node(
+    k: f64,
+    mu: f64,
+    eps: f64,
+    base: &Jet<2>,
+    sj: f64,
+    atan: impl Fn(f64) -> f64,
+) -> (Jet<2>, f64, [f64; 2]) {
+    let ke = k * eps;
+    let x = sj - mu;
+    let ex = eps * x;
+    let ex2 = ex * ex;
+    let inv = 1.0 / (1.0 + ex2);
+    let inv2 = inv * inv;
+    let phi = ke * inv;
+    let phi_eps = k * (1.0 - ex2) * inv2;
+    let phi_mu = 2.0 * k * eps * eps * ex * inv2;
+    let f = k * atan(ex);
+    let f_eps = k * x * inv;
+    let f_epseps = -2.0 * ke * x * x * x * inv2;
+    let mueps = -phi_eps - base.hess[0][1];
+    let jet = Jet {
+        value: f - base.value,
+        grad: [-phi - base.grad[0], f_eps - base.grad[1]],
+        hess: [
+            [-phi_mu - base.hess[0][0], mueps],
+            [mueps, f_epseps - base.hess[1][1]],
+        ],
+    };
+    (jet, phi, [phi_mu, phi_eps])
+}
+
 fn check_mu_eps(mu: f64, eps: f64) -> Result<(), RodError> {
     crate::error::finite("mu", mu)?;
     crate::error::positive("eps", eps)?;
@@ -470,30 +507,10 @@ impl CurvatureAnsatz<2> for Lorentzian {
     ) {
         let (k, mu, eps) = (self.k, q[0], q[1]);
         let base = lorentz_antideriv(k, 0.0, mu, eps);
-        let ke = k * eps;
-        let k2e2 = 2.0 * k * eps * eps;
         for ((&sj, a), c) in s.iter().zip(angle.iter_mut()).zip(curv.iter_mut()) {
-            let x = sj - mu;
-            let ex = eps * x;
-            let ex2 = ex * ex;
-            let inv = 1.0 / (1.0 + ex2);
-            let inv2 = inv * inv;
-            let phi = ke * inv;
-            let phi_eps = k * (1.0 - ex2) * inv2;
-            let phi_mu = k2e2 * ex * inv2;
-            let f = k * ex.atan();
-            let f_eps = k * x * inv;
-            let f_epseps = -2.0 * ke * x * x * x * inv2;
-            let mueps = -phi_eps - base.hess[0][1];
-            *a = Jet {
-                value: f - base.value,
-                grad: [-phi - base.grad[0], f_eps - base.grad[1]],
-                hess: [
-                    [-phi_mu - base.hess[0][0], mueps],
-                    [mueps, f_epseps - base.hess[1][1]],
-                ],
-            };
-            *c = (phi, [phi_mu, phi_eps]);
+            let (jet, phi, g) = lorentz_node(k, mu, eps, &base, sj, f64::atan);
+            *a = jet;
+            *c = (phi, g);
         }
     }
 
@@ -503,8 +520,6 @@ impl CurvatureAnsatz<2> for Lorentzian {
     fn eval_nodes_soa(&self, s: &[f64], q: &[f64; 2], out: &mut NodeJets<2>) {
         let (k, mu, eps) = (self.k, q[0], q[1]);
         let base = lorentz_antideriv(k, 0.0, mu, eps);
-        let ke = k * eps;
-        let k2e2 = 2.0 * k * eps * eps;
         let n = s.len().min(out.len());
         let s = &s[..n];
         let th = &mut out.theta[..n];
@@ -516,28 +531,17 @@ impl CurvatureAnsatz<2> for Lorentzian {
         let [pq0, pq1] = &mut out.phi_q;
         let (pq0, pq1) = (&mut pq0[..n], &mut pq1[..n]);
         for j in 0..n {
-            let x = s[j] - mu;
-            let ex = eps * x;
-            let ex2 = ex * ex;
-            let inv = 1.0 / (1.0 + ex2);
-            let inv2 = inv * inv;
-            let phi = ke * inv;
-            let phi_eps = k * (1.0 - ex2) * inv2;
-            let phi_mu = k2e2 * ex * inv2;
-            let f = k * crate::fastmath::atan(ex);
-            let f_eps = k * x * inv;
-            let f_epseps = -2.0 * ke * x * x * x * inv2;
-            let mueps = -phi_eps - base.hess[0][1];
-            th[j] = f - base.value;
-            tq0[j] = -phi - base.grad[0];
-            tq1[j] = f_eps - base.grad[1];
-            h00[j] = -phi_mu - base.hess[0][0];
-            h01[j] = mueps;
-            h10[j] = mueps;
-            h11[j] = f_epseps - base.hess[1][1];
+            let (jet, phi, g) = lorentz_node(k, mu, eps, &base, s[j], crate::fastmath::atan);
+            th[j] = jet.value;
+            tq0[j] = jet.grad[0];
+            tq1[j] = jet.grad[1];
+            h00[j] = jet.hess[0][0];
+            h01[j] = jet.hess[0][1];
+            h10[j] = jet.hess[1][0];
+            h11[j] = jet.hess[1][1];
             ph[j] = phi;
-            pq0[j] = phi_mu;
-            pq1[j] = phi_eps;
+            pq0[j] = g[0];
+            pq1[j] = g[1];
         }
     }
 

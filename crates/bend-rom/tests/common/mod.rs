@@ -7,6 +7,7 @@
 
 use bend_rom::RomConfig;
 use drag_muscle::{Activation, LinearDamping, QuadraticDrag};
+use proptest::prelude::*;
 use rod_core::ansatz::CurvatureAnsatz;
 use rod_core::quadrature::CompositeGauss;
 
@@ -274,4 +275,28 @@ impl<'a, A: CurvatureAnsatz<N>, const N: usize> Reference<'a, A, N> {
         }
         (dd, dl)
     }
+}
+
+/// Proptest states (q, qdot, t) of the Lorentzian: mu in [0, 0.2) m, eps in [5, 300) 1/m.
+pub fn lorentz_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
+    (
+        0.0f64..0.2,
+        5.0f64..300.0,
+        -1.0f64..1.0,
+        -500.0f64..500.0,
+        0.0f64..1.25,
+    )
+        .prop_map(|(mu, eps, md, ed, t)| ([mu, eps], [md, ed], t))
+}
+
+/// Proptest states (q, qdot, t) of the affine family kappa = q0 + q1 s.
+pub fn affine_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
+    (
+        -30.0f64..30.0,
+        -150.0f64..150.0,
+        -50.0f64..50.0,
+        -300.0f64..300.0,
+        0.0f64..1.25,
+    )
+        .prop_map(|(a, b, ad, bd, t)| ([a, b], [ad, bd], t))
 }
