@@ -269,11 +269,17 @@ pub fn run_sweep(
     // Longest horizons first (a cell's cost grows with its horizon L0/v0), one cell per task:
     // the long cells do not end up last on one thread. Each cell's result does not depend on
     // the order; the rows are sorted by index at the end.
-    let horizon = |i: usize| {
-        grid.cell(i)
-            .map_or(0.0, |(v, b)| cell_config(base, v, b, opts.t_end).t_end)
-    };
-    indices.sort_by(|&a, &b| horizon(b).total_cmp(&horizon(a)));
+    let mut keyed: Vec<(f64, usize)> = indices
+        .iter()
+        .map(|&i| {
+            let h = grid
+                .cell(i)
+                .map_or(0.0, |(v, b)| cell_config(base, v, b, opts.t_end).t_end);
+            (h, i)
+        })
+        .collect();
+    keyed.sort_by(|a, b| b.0.total_cmp(&a.0));
+    indices = keyed.into_iter().map(|(_, i)| i).collect();
     let total = indices.len();
     let done = AtomicUsize::new(0);
     let work = || -> Vec<SweepCell> {
