@@ -209,6 +209,12 @@ impl<const N: usize> Fused<N> {
         }
     }
 
+    /// Uses `arch` (tests: every variant the CPU supports must give the same bits).
+    #[cfg(test)]
+    pub(crate) fn set_arch(&mut self, arch: pulp::Arch) {
+        self.arch = arch;
+    }
+
     /// Uses the best instruction set the CPU has (true, the default) or the portable
     /// baseline (false).
     pub(crate) fn set_simd(&mut self, on: bool) {
@@ -739,5 +745,40 @@ impl<A: CurvatureAnsatz<N>, const N: usize, const E: bool> pulp::WithSimd for Op
             self.q,
             self.qd,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{RomConfig, RomModel};
+    use rod_core::ansatz::Lorentzian;
+
+    /// Every instruction-set variant this CPU supports (portable, AVX2, AVX-512) gives the same
+    /// bits. `tests/fused.rs` compares the best one with the portable one; this also covers
+    /// AVX2 on a machine whose best variant is AVX-512.
+    #[test]
+    fn every_supported_instruction_set_gives_the_same_bits() {
+        let cfg = RomConfig::paper_bend_propagation();
+        let mut m = RomModel::new(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
+        let mut archs = vec![pulp::Arch::Scalar, pulp::Arch::new()];
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = pulp::x86::V3::try_new() {
+            archs.push(pulp::Arch::V3(v3));
+        }
+        let states = [
+            ([0.118, 56.6], [0.05, -20.0], 0.5),
+            ([0.03, 140.0], [-0.2, 300.0], 0.1),
+            ([0.19, 8.0], [0.0, 0.0], 1.2),
+        ];
+        for (q, qd, t) in states {
+            let mut outs = Vec::new();
+            for &a in &archs {
+                m.fused_mut().set_arch(a);
+                outs.push(format!("{:?}", m.lagrange_sample(t, &q, &qd)));
+            }
+            for o in &outs[1..] {
+                assert_eq!(o, &outs[0], "instruction sets differ at q = {q:?}");
+            }
+        }
     }
 }

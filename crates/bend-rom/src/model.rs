@@ -713,6 +713,12 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         self.fused.set_simd(on);
     }
 
+    /// The fused kernel (for the crate's instruction-set tests).
+    #[cfg(test)]
+    pub(crate) fn fused_mut(&mut self) -> &mut crate::kernel::Fused<N> {
+        &mut self.fused
+    }
+
     /// Velocity terms of the Euler-Lagrange form (see [`Velocity::coriolis`]) at qdot, after a
     /// configuration pass.
     pub fn velocity_pass(&mut self, qd: &[f64; N]) -> Velocity<N> {
