@@ -240,25 +240,47 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let s = quad.nodes().to_vec();
         let w = quad.weights().to_vec();
         let steep = phys.activation.as_ref().map_or(0.0, |a| a.steepness);
-        let mut m = Self {
+        // Per-node constants, each already multiplied by its quadrature weight.
+        let weighted = |f: &dyn Fn(f64) -> f64| -> Vec<f64> {
+            s.iter().zip(&w).map(|(&x, &wj)| wj * f(x)).collect()
+        };
+        let wa = weighted(&|x| rod.rho_a(x));
+        let wi = weighted(&|x| rod.rho_i(x));
+        let wei = weighted(&|x| rod.ei(x));
+        let wc1 = weighted(&|x| phys.drag.coefficients(rod.radius(x))[0]);
+        let wc2 = weighted(&|x| phys.drag.coefficients(rod.radius(x))[1]);
+        let wc3 = weighted(&|x| phys.damping.coefficients(&rod, x)[0]);
+        let wc4 = weighted(&|x| phys.damping.coefficients(&rod, x)[1]);
+        let exp_as: Vec<f64> = s.iter().map(|&x| (steep * x).exp()).collect();
+        let h2 = 0.5 * rod.length / panels as f64;
+        let cmat: Vec<f64> = quad.cumulative_matrix().iter().map(|c| h2 * c).collect();
+        let csym = split_cmat(order, &cmat, &w);
+        let fused = crate::kernel::Fused::new(
+            order,
+            panels,
+            &crate::kernel::NodeConstants {
+                s: &s,
+                w: &w,
+                wa: &wa,
+                wi: &wi,
+                wei: &wei,
+                wc: [&wc1, &wc2, &wc3, &wc4],
+                exp_as: &exp_as,
+            },
+            &cmat,
+            csym.as_ref(),
+        );
+        Ok(Self {
             ansatz,
-            quad: quad.clone(),
-            wa: s
-                .iter()
-                .zip(&w)
-                .map(|(&x, &wj)| wj * rod.rho_a(x))
-                .collect(),
-            wi: s
-                .iter()
-                .zip(&w)
-                .map(|(&x, &wj)| wj * rod.rho_i(x))
-                .collect(),
-            wei: s.iter().zip(&w).map(|(&x, &wj)| wj * rod.ei(x)).collect(),
-            wc1: Vec::with_capacity(n),
-            wc2: Vec::with_capacity(n),
-            wc3: Vec::with_capacity(n),
-            wc4: Vec::with_capacity(n),
-            exp_as: s.iter().map(|&x| (steep * x).exp()).collect(),
+            quad,
+            wa,
+            wi,
+            wei,
+            wc1,
+            wc2,
+            wc3,
+            wc4,
+            exp_as,
             jets: vec![Jet::ZERO; n],
             curv: vec![(0.0, [0.0; N]); n],
             theta: vec![0.0; n],
@@ -270,59 +292,17 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             qq: vec![0.0; n],
             g: vec![[0.0; N]; n],
             lag: vec![LagTerms::ZERO; n],
-            cmat: {
-                let h2 = 0.5 * rod.length / panels as f64;
-                quad.cumulative_matrix().iter().map(|c| h2 * c).collect()
-            },
-            csym: None,
+            cmat,
+            csym,
             chan_n: vec![[[0.0; 2]; N]; n],
             cum_n: vec![[[0.0; 2]; N]; n],
             chan_1: vec![[[0.0; 2]; 1]; n],
             cum_1: vec![[[0.0; 2]; 1]; n],
-            fused: crate::kernel::Fused::new(
-                0,
-                0,
-                &crate::kernel::NodeConstants {
-                    s: &[],
-                    w: &[],
-                    wa: &[],
-                    wi: &[],
-                    wei: &[],
-                    wc: [&[], &[], &[], &[]],
-                    exp_as: &[],
-                },
-                &[],
-                None,
-            ),
+            fused,
             phys,
             s,
             w,
-        };
-        for (&x, &wj) in m.s.iter().zip(&m.w) {
-            let [c1, c2] = m.phys.drag.coefficients(rod.radius(x));
-            let [c3, c4] = m.phys.damping.coefficients(&rod, x);
-            m.wc1.push(wj * c1);
-            m.wc2.push(wj * c2);
-            m.wc3.push(wj * c3);
-            m.wc4.push(wj * c4);
-        }
-        m.csym = split_cmat(order, &m.cmat, &m.w);
-        m.fused = crate::kernel::Fused::new(
-            order,
-            panels,
-            &crate::kernel::NodeConstants {
-                s: &m.s,
-                w: &m.w,
-                wa: &m.wa,
-                wi: &m.wi,
-                wei: &m.wei,
-                wc: [&m.wc1, &m.wc2, &m.wc3, &m.wc4],
-                exp_as: &m.exp_as,
-            },
-            &m.cmat,
-            m.csym.as_ref(),
-        );
-        Ok(m)
+        })
     }
 
     /// The ansatz.

@@ -134,6 +134,12 @@ fn no_activation_gives_zero_muscle_power() {
 fn huge_angles_fall_back_to_libm() {
     let q = [3.0e7, -1.0e6];
     let qd = [10.0, 5.0];
+    // The fallback is really taken: the angle at the tip is far beyond the fast range.
+    let tip = AffineCurvature.angle(0.2, &q).abs();
+    assert!(
+        tip > 10.0 * bend_rom::fastmath::FAST_LIMIT,
+        "tip angle {tip}"
+    );
     let d = deviation(AffineCurvature, &config(16, 10), 0.4, q, qd);
-    assert!(d < 1e-9, "deviation {d:e}");
+    assert!(d < 1e-12, "deviation {d:e}");
 }
