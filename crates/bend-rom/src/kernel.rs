@@ -357,6 +357,8 @@ impl<const N: usize> Fused<N> {
             && chan.len() == Self::K * nb
             && thq.iter().all(|v| v.len() == nb)
             && thqq.iter().flatten().all(|v| v.len() == nb);
+        // The buffers are sized together in `Fused::new`; a mismatch is a bug, not an input.
+        debug_assert!(ok, "fused kernel buffers out of shape");
         if !ok {
             return false;
         }
@@ -477,6 +479,7 @@ impl<const N: usize> Fused<N> {
         } = self;
         let (w, chan, cum) = (blocks(w), blocks(chan), blocks_mut(cum));
         let nb = order * pb;
+        debug_assert!(w.len() == nb && chan.len() == Self::K * nb && cum.len() == chan.len());
         if w.len() != nb || chan.len() != Self::K * nb || cum.len() != chan.len() {
             return;
         }
@@ -558,6 +561,7 @@ impl<const N: usize> Fused<N> {
                 .iter()
                 .all(|v| v.len() == nb)
             && thq.iter().chain(&phq).all(|v| v.len() == nb);
+        debug_assert!(ok, "fused kernel buffers out of shape");
         if ok {
             for bi in 0..nb {
                 let (s_b, c_b, t_b, v_b) = (sn[bi], cs[bi], tt[bi], q2[bi]);
