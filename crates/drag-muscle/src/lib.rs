@@ -20,8 +20,11 @@ pub mod drag;
 pub mod error;
 pub mod rigidity;
 
-pub use activation::{Activation, NoActivation, Schedule, StiffeningWave};
-pub use damping::LinearDamping;
+pub use activation::{
+    Activation, ActivationLaw, NoActivation, NodeActivation, Schedule, StiffeningWave, WaveNodes,
+    WaveSnapshot,
+};
+pub use damping::{DampingLaw, DampingProfile, FnDamping, LinearDamping};
 pub use drag::QuadraticDrag;
 pub use error::LawError;
 pub use rigidity::RigidityModel;

@@ -27,7 +27,12 @@ fn affine(a: f64, b: f64) -> Schedule {
 fn stiffening_wave_never_overflows() {
     for steep in [0.0, 1.0, 200.0, 1e6, 1e300, f64::MAX] {
         for (beta, v) in [(0.0, 0.5), (0.5, 5.0), (1.0, -5.0), (7.0, 0.5), (-3.0, 0.5)] {
-            let w = StiffeningWave::new(affine(0.0, v), affine(beta, 0.1), steep).unwrap();
+            // The pointwise law stays finite beyond what validation accepts (MAX_STEEPNESS).
+            let w = StiffeningWave {
+                alpha: affine(0.0, v),
+                beta: affine(beta, 0.1),
+                steepness: steep,
+            };
             for ds in [-1e6, -1.0, -1e-9, 0.0, 1e-9, 1.0, 1e6] {
                 for t in [0.0, 0.3, 2.0] {
                     let s = w.alpha.eval(t) + ds;
@@ -216,4 +221,169 @@ fn presets_and_serde() {
         serde_json::from_str(r#"{"kind":"table","t":[0,1],"value":[0,0.5]}"#).unwrap();
     assert_eq!(t.eval(0.5), 0.25);
     assert!(serde_json::from_str::<Schedule>(r#"{"kind":"constant","value":1,"oops":2}"#).is_err());
+}
+
+/// Validation refuses a steepness the models cannot represent and names it.
+#[test]
+fn steepness_beyond_the_limit_is_refused() {
+    use drag_muscle::activation::MAX_STEEPNESS;
+    let ok = StiffeningWave::new(affine(0.0, 0.1), affine(0.5, 0.0), MAX_STEEPNESS);
+    assert!(ok.is_ok());
+    for bad in [2e6, 1e300, f64::INFINITY, f64::NAN, -1.0] {
+        let e = StiffeningWave::new(affine(0.0, 0.1), affine(0.5, 0.0), bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("steepness"), "{bad}: {e}");
+    }
+}
+
+/// The scale of du/dt at the front: |beta'| + beta a |alpha'| / 4.
+fn du_scale(w: &StiffeningWave, t: f64) -> f64 {
+    w.beta.rate(t).abs() + w.magnitude(t) * w.steepness * w.alpha.rate(t).abs() / 4.0 + 1e-300
+}
+
+/// The issue-11 case: steepness 4000 1/m on L0 = 0.2 m, where the old caches gave u = 0 or
+/// 0.5 against the law's 0.5 or 0, sampled on the ROM's and the full rod's kinds of node sets.
+#[test]
+fn node_sampler_is_the_law_for_the_steep_case_of_the_issue() {
+    use drag_muscle::{ActivationLaw, NodeActivation};
+    let w =
+        StiffeningWave::new(affine(0.0, 0.16), Schedule::Constant { value: 0.5 }, 4000.0).unwrap();
+    let s: Vec<f64> = (0..=200).map(|i| 0.2 * i as f64 / 200.0).collect();
+    let mut na = NodeActivation::new(ActivationLaw::from(w.clone()), &s);
+    assert!(na.reference_points() >= 1);
+    for t in [0.0, 0.1, 0.5, 1.0, 1.25, 3.0] {
+        let (u, du) = na.sample(t);
+        for j in 0..s.len() {
+            let (lu, ld) = (w.u(s[j], t), w.du_dt(s[j], t));
+            assert!(
+                (u[j] - lu).abs() <= 1e-14,
+                "u at s {} t {t}: {} vs {lu}",
+                s[j],
+                u[j]
+            );
+            assert!(
+                (du[j] - ld).abs() <= 1e-12 * du_scale(&w, t),
+                "du at s {} t {t}: {} vs {ld}",
+                s[j],
+                du[j]
+            );
+        }
+    }
+    // Far behind the front the law gives beta, far ahead 0: the sampler too.
+    let (u, _) = na.sample(1.0); // alpha = 0.16
+    assert_eq!(u[0], 0.5);
+    assert!(u[200] < 1e-60, "{}", u[200]);
+}
+
+proptest! {
+    /// The node sampler against the pointwise law for steepness up to 1e5 1/m (and the limit
+    /// 1e6), fronts anywhere from before the base to beyond the tip, rising and falling
+    /// magnitudes, on permuted node sets with repeated nodes (as the ROM's padded layout has).
+    #[test]
+    fn node_sampler_matches_the_pointwise_law(
+        log_a in 0.0..6.0f64, a0 in -0.3..0.5f64, v in -0.3..0.3f64,
+        b0 in 0.0..=1.0f64, b1 in -0.5..0.5f64, t in 0.0..2.0f64, len in 0.05..2.0f64,
+        seed in 0u64..1000,
+    ) {
+        use drag_muscle::{ActivationLaw, NodeActivation};
+        let steep = 10f64.powf(log_a);
+        let w = StiffeningWave::new(affine(a0, v), affine(b0, b1), steep).unwrap();
+        let mut s: Vec<f64> = (0..97).map(|i| len * ((i * 37 + seed as usize) % 97) as f64 / 96.0).collect();
+        s.extend([0.0, 0.0, len]);
+        let mut na = NodeActivation::new(ActivationLaw::from(w.clone()), &s);
+        let (u, du) = na.sample(t);
+        for j in 0..s.len() {
+            let (lu, ld) = (w.u(s[j], t), w.du_dt(s[j], t));
+            prop_assert!((u[j] - lu).abs() <= 1e-13, "u {} vs {} at s {}", u[j], lu, s[j]);
+            prop_assert!((du[j] - ld).abs() <= 1e-11 * du_scale(&w, t), "du {} vs {} at s {}", du[j], ld, s[j]);
+            prop_assert!(u[j].is_finite() && du[j].is_finite());
+        }
+    }
+
+    /// The bell schedule: f(0) = start, its rate is the derivative of its value (central
+    /// difference), and f(inf) - f(0) is the bell's area peak_rate width sqrt(2 pi) times the
+    /// part of the Gaussian after t = 0.
+    #[test]
+    fn bell_schedule_value_and_rate_agree(
+        start in -0.1..0.1f64, peak in 0.0..1.0f64, tp in 0.0..1.0f64, width in 0.02..0.5f64,
+        t in 0.0..2.0f64,
+    ) {
+        let b = Schedule::Bell { start, peak_rate: peak, peak_time: tp, width };
+        b.validate("alpha").unwrap();
+        prop_assert!((b.eval(0.0) - start).abs() <= 1e-15);
+        let h = 1e-6;
+        let fd = (b.eval(t + h) - b.eval(t - h)) / (2.0 * h);
+        prop_assert!((fd - b.rate(t)).abs() <= 1e-7 * (peak + 1.0), "{fd} vs {}", b.rate(t));
+        // f(t) - f(0) is the integral of the rate (composite Gauss-Legendre, 64 x 10 nodes).
+        let quad = rod_core::quadrature::CompositeGauss::new(0.0, t.max(1e-9), 64, 10).unwrap();
+        let area = quad.integrate(|x| b.rate(x));
+        prop_assert!((b.eval(t) - start - area).abs() <= 1e-12 * (peak + 1.0), "{} vs {area}", b.eval(t) - start);
+    }
+}
+
+/// A table schedule's knots are the wave's breakpoints; a bell width must be > 0.
+#[test]
+fn breakpoints_and_bell_validation() {
+    let w = StiffeningWave::new(
+        table(&[0.0, 0.5, 1.0], &[0.0, 0.1, 0.15]),
+        table(&[0.25, 0.5], &[0.2, 0.8]),
+        200.0,
+    )
+    .unwrap();
+    assert_eq!(w.breakpoints(), vec![0.0, 0.25, 0.5, 1.0]);
+    assert!(StiffeningWave::paper_bend_propagation(0.2)
+        .breakpoints()
+        .is_empty());
+    let bad = Schedule::Bell {
+        start: 0.0,
+        peak_rate: 0.2,
+        peak_time: 0.5,
+        width: 0.0,
+    };
+    assert!(bad.validate("alpha").is_err());
+    let e = Schedule::Bell {
+        start: f64::NAN,
+        peak_rate: 0.2,
+        peak_time: 0.5,
+        width: 0.1,
+    }
+    .validate("alpha")
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("alpha"), "{e}");
+}
+
+/// A custom law through ActivationLaw and NodeActivation is evaluated pointwise.
+#[test]
+fn custom_law_through_the_node_sampler() {
+    use drag_muscle::{ActivationLaw, NodeActivation};
+    struct TwoFronts;
+    impl Activation for TwoFronts {
+        fn u(&self, s: f64, t: f64) -> f64 {
+            0.5 * (StiffeningWave::switch(200.0 * (s - 0.1 * t))
+                + StiffeningWave::switch(200.0 * (s - 0.05 - 0.1 * t)))
+        }
+        fn du_dt(&self, s: f64, _t: f64) -> f64 {
+            let _ = s;
+            0.0
+        }
+        fn breakpoints(&self) -> Vec<f64> {
+            vec![0.5]
+        }
+    }
+    let law = ActivationLaw::custom(TwoFronts);
+    assert_eq!(law.breakpoints(), vec![0.5]);
+    let s = [0.0, 0.03, 0.1, 0.2];
+    let mut na = NodeActivation::new(law.clone(), &s);
+    assert_eq!(na.reference_points(), 0);
+    let (u, _) = na.sample(0.7);
+    for j in 0..s.len() {
+        assert_eq!(u[j], TwoFronts.u(s[j], 0.7));
+    }
+    let none = NodeActivation::new(ActivationLaw::None, &s)
+        .sample(1.0)
+        .0
+        .to_vec();
+    assert_eq!(none, vec![0.0; 4]);
 }

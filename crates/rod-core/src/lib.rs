@@ -16,7 +16,9 @@
 //! - [`fastmath`]: a branch-free atan for vectorised node loops;
 //! - [`quadrature`]: composite Gauss-Legendre rules and cumulative integrals on [0, L0];
 //! - [`integrate`]: the traits that separate models from integrators, and the steppers
-//!   (position Verlet, PEFRL, RK4, adaptive Dormand-Prince 5(4)).
+//!   (position Verlet, PEFRL, RK4, adaptive Dormand-Prince 5(4));
+//! - [`run`]: the run vocabulary both models share: stop reasons, run statistics, the
+//!   cancellation token and the observer shape.
 
 pub mod ansatz;
 pub mod error;
@@ -27,5 +29,6 @@ pub mod integrate;
 pub mod kinematics;
 pub mod params;
 pub mod quadrature;
+pub mod run;
 
 pub use error::RodError;
