@@ -754,3 +754,30 @@ impl NodeActivation {
         self.law.eval_nodes(&self.s, t, &mut self.u, &mut self.du);
     }
 }
+
+/// Serde form of an [`ActivationLaw`] field: the optional [`StiffeningWave`] table (absent or
+/// `null` for none). A custom law cannot be written (serialisation fails with a message);
+/// use with `#[serde(default, with = "drag_muscle::activation::serde_law", skip_serializing_if
+/// = "ActivationLaw::is_none")]`.
+pub mod serde_law {
+    use super::{ActivationLaw, StiffeningWave};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Writes none as `None`, the wave as its table; refuses a custom law.
+    pub fn serialize<S: Serializer>(law: &ActivationLaw, ser: S) -> Result<S::Ok, S::Error> {
+        match law {
+            ActivationLaw::None => Option::<StiffeningWave>::None.serialize(ser),
+            ActivationLaw::Wave(w) => Some(w).serialize(ser),
+            ActivationLaw::Custom(_) => Err(serde::ser::Error::custom(
+                "a custom activation law cannot be serialised (only the stiffening wave can)",
+            )),
+        }
+    }
+
+    /// Reads an optional stiffening wave.
+    pub fn deserialize<'de, D: Deserializer<'de>>(de: D) -> Result<ActivationLaw, D::Error> {
+        Ok(ActivationLaw::from(Option::<StiffeningWave>::deserialize(
+            de,
+        )?))
+    }
+}

@@ -197,3 +197,26 @@ mod profile_tests {
         assert_ne!(law, bad);
     }
 }
+
+/// Serde form of a [`DampingLaw`] field: the [`DampingParams`] table of the power law. A custom
+/// profile cannot be written (serialisation fails with a message); use with
+/// `#[serde(with = "drag_muscle::damping::serde_law")]`.
+pub mod serde_law {
+    use super::{DampingLaw, DampingParams};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Writes the power law's parameters; refuses a custom profile.
+    pub fn serialize<S: Serializer>(law: &DampingLaw, ser: S) -> Result<S::Ok, S::Error> {
+        match law {
+            DampingLaw::PowerLaw(p) => p.serialize(ser),
+            DampingLaw::Custom(_) => Err(serde::ser::Error::custom(
+                "a custom damping profile cannot be serialised (only the power law can)",
+            )),
+        }
+    }
+
+    /// Reads the power law's parameters.
+    pub fn deserialize<'de, D: Deserializer<'de>>(de: D) -> Result<DampingLaw, D::Error> {
+        Ok(DampingLaw::PowerLaw(DampingParams::deserialize(de)?))
+    }
+}
