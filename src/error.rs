@@ -1,9 +1,8 @@
-//! Error reporting of the command line: every error knows its exit code (interface.md: 1 for a
-//! simulation that could not run, 2 for bad usage or bad input) and names the file, line and
-//! field (or the flag) it is about.
+//! Errors of the command line and their exit codes (interface.md): 0 success, 1 a simulation
+//! that could not run (or diverged), 2 bad usage or bad input, 130 Ctrl-C, 143 SIGTERM.
 
+use scenario::ScenarioError;
 use std::fmt;
-use std::path::{Path, PathBuf};
 
 /// Exit code of a successful run.
 pub const EXIT_OK: i32 = 0;
@@ -11,10 +10,10 @@ pub const EXIT_OK: i32 = 0;
 pub const EXIT_RUN: i32 = 1;
 /// Exit code of bad usage or bad input.
 pub const EXIT_USAGE: i32 = 2;
-/// Exit code of a run stopped by Ctrl-C.
+/// Exit code of a run stopped by Ctrl-C (SIGINT).
 pub const EXIT_INTERRUPTED: i32 = 130;
 
-/// An error of the command line.
+/// An error of the command line: the library's error, or bad usage of a flag.
 #[derive(Debug)]
 pub enum CliError {
     /// Bad flag or flag combination (exit 2).
@@ -24,26 +23,8 @@ pub enum CliError {
         /// What is wrong.
         msg: String,
     },
-    /// Bad input file content (exit 2).
-    Input {
-        /// The file.
-        file: PathBuf,
-        /// 1-based line, when known.
-        line: Option<usize>,
-        /// Field (column or TOML key), when known.
-        field: Option<String>,
-        /// What is wrong.
-        msg: String,
-    },
-    /// A run that could not be done (exit 1).
-    Run(String),
-    /// An I/O failure (exit 1).
-    Io {
-        /// The path concerned.
-        path: PathBuf,
-        /// The failure.
-        source: std::io::Error,
-    },
+    /// An error of the library (exit 2 for bad input, 1 otherwise).
+    Lib(ScenarioError),
 }
 
 impl CliError {
@@ -55,35 +36,19 @@ impl CliError {
         }
     }
 
-    /// An input error in `file` at `line` (1-based), `field`.
-    pub fn input(
-        file: &Path,
-        line: Option<usize>,
-        field: Option<&str>,
-        msg: impl Into<String>,
-    ) -> Self {
-        CliError::Input {
-            file: file.to_path_buf(),
-            line,
-            field: field.map(str::to_string),
-            msg: msg.into(),
-        }
-    }
-
-    /// An I/O error on `path`.
-    pub fn io(path: &Path, source: std::io::Error) -> Self {
-        CliError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
-    }
-
     /// The process exit code of this error.
     pub fn exit_code(&self) -> i32 {
         match self {
-            CliError::Usage { .. } | CliError::Input { .. } => EXIT_USAGE,
-            CliError::Run(_) | CliError::Io { .. } => EXIT_RUN,
+            CliError::Usage { .. } => EXIT_USAGE,
+            CliError::Lib(e) if e.is_input() => EXIT_USAGE,
+            CliError::Lib(_) => EXIT_RUN,
         }
+    }
+}
+
+impl From<ScenarioError> for CliError {
+    fn from(e: ScenarioError) -> Self {
+        CliError::Lib(e)
     }
 }
 
@@ -91,23 +56,19 @@ impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             CliError::Usage { flag, msg } => write!(f, "{flag}: {msg}"),
-            CliError::Input {
-                file,
-                line,
-                field,
-                msg,
-            } => {
-                write!(f, "{}", file.display())?;
-                if let Some(l) = line {
-                    write!(f, ", line {l}")?;
+            CliError::Lib(e) => {
+                write!(f, "{e}")?;
+                // The chain of causes (a run's error keeps its source).
+                let mut src = std::error::Error::source(e);
+                while let Some(s) = src {
+                    let text = s.to_string();
+                    if !e.to_string().contains(&text) {
+                        write!(f, ": {text}")?;
+                    }
+                    src = s.source();
                 }
-                if let Some(fd) = field {
-                    write!(f, ", field `{fd}`")?;
-                }
-                write!(f, ": {msg}")
+                Ok(())
             }
-            CliError::Run(msg) => write!(f, "{msg}"),
-            CliError::Io { path, source } => write!(f, "{}: {source}", path.display()),
         }
     }
 }

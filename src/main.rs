@@ -3,18 +3,14 @@
 //!
 //! Exit codes: 0 success, 1 a simulation that could not run (or diverged), 2 bad usage or bad
 //! input, 130 interrupted by Ctrl-C (what was computed is written).
+//!
+//! The command line is the thinnest user of the library: it parses arguments, calls the
+//! `scenario` crate and prints.
 
-mod compare;
-mod csv_in;
 mod demo;
 mod error;
-mod figures;
 mod fit_cmd;
-mod models;
-mod output;
-mod run;
-mod scenario;
-mod scenario_cmd;
+mod signals;
 mod simulate;
 mod sweep;
 mod work_precision;
@@ -151,32 +147,68 @@ enum ScenarioCmd {
     },
 }
 
+/// Writes `text` to stdout; a closed pipe (e.g. `bendprop scenario show X | head`) is not an
+/// error.
+pub fn print_stdout(text: &str) -> error::CliResult<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(scenario::ScenarioError::io(std::path::Path::new("<stdout>"), e).into()),
+    }
+}
+
+fn scenario_show(name: &str) -> error::CliResult<i32> {
+    let sc = scenario::Scenario::builtin(name).map_err(|_| {
+        error::CliError::usage(
+            "scenario show",
+            format!(
+                "unknown scenario `{name}`; built-in scenarios: {}",
+                scenario::BUILTIN_NAMES.join(", ")
+            ),
+        )
+    })?;
+    print_stdout(&sc.to_toml())?;
+    Ok(0)
+}
+
+fn scenario_list() -> error::CliResult<i32> {
+    let mut text = String::new();
+    for n in scenario::BUILTIN_NAMES {
+        if let Ok(sc) = scenario::Scenario::builtin(n) {
+            text.push_str(&format!("{n:<20} {}\n", sc.description));
+        }
+    }
+    print_stdout(&text)?;
+    Ok(0)
+}
+
 fn dispatch(cli: Cli) -> error::CliResult<i32> {
-    figures::register_fonts();
     match cli.cmd {
-        Cmd::Demo { out, fig } => demo::run(&out, fig.png),
+        Cmd::Demo { out, fig } => demo::run(&out, &fig),
         Cmd::Simulate {
             model,
             src,
             t_end,
             out,
             fig,
-        } => simulate::run(
+        } => simulate::simulate(
             match model {
-                ModelArg::Full => models::Model::Full,
-                ModelArg::Rom => models::Model::Rom,
+                ModelArg::Full => scenario::Model::Full,
+                ModelArg::Rom => scenario::Model::Rom,
             },
             &src,
             t_end,
             out,
-            fig.png,
+            &fig,
         ),
         Cmd::Compare {
             src,
             t_end,
             out,
             fig,
-        } => compare::run(&src, t_end, out, fig.png),
+        } => simulate::compare(&src, t_end, out, &fig),
         Cmd::Sweep(a) => sweep::run(&a),
         Cmd::SweepMerge {
             dirs,
@@ -186,14 +218,18 @@ fn dispatch(cli: Cli) -> error::CliResult<i32> {
         } => sweep::merge(&dirs, &out, eps_bend, fig.png),
         Cmd::Fit(FitCmd::Curvature(a)) => fit_cmd::curvature(&a),
         Cmd::Fit(FitCmd::Points(a)) => fit_cmd::points(&a),
-        Cmd::Scenario(ScenarioCmd::List) => scenario_cmd::list(),
-        Cmd::Scenario(ScenarioCmd::Show { name }) => scenario_cmd::show(&name),
+        Cmd::Scenario(ScenarioCmd::List) => scenario_list(),
+        Cmd::Scenario(ScenarioCmd::Show { name }) => scenario_show(&name),
         Cmd::WorkPrecision { model, out } => work_precision::run(&model, out.as_deref()),
     }
 }
 
 fn main() {
     let cli = Cli::parse();
+    // Checks a command line without running it (the documented commands are tested this way).
+    if std::env::var_os("BENDPROP_PARSE_ONLY").is_some() {
+        std::process::exit(0);
+    }
     let code = match dispatch(cli) {
         Ok(code) => code,
         Err(e) => {

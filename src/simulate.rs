@@ -1,128 +1,86 @@
-//! `bendprop simulate`: one run of one model, and the writer of a model folder (states.csv,
-//! curvature.csv, shape.csv, summary.json, figures) shared with `compare` and `demo`.
+//! `bendprop simulate` and `bendprop compare`: one model or both on one scenario, written as
+//! interface.md's run folders.
 
-use crate::error::{CliError, CliResult};
-use crate::figures::{self, CurvatureFig, ShapeFig, StatesFig};
-use crate::models::{self, Model};
-use crate::output::{self, json_bytes, write_atomic};
-use crate::run::{install_interrupt_handler, RunResult};
-use crate::scenario::{self, Scenario};
-use crate::ScenarioArgs;
+use crate::error::{CliError, CliResult, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN};
+use crate::{signals, FigArgs, ScenarioArgs};
+use scenario::write::{json_bytes, json_num, write_atomic, write_run_dir, WriteOptions};
+use scenario::{Comparison, Model, ModelRun, RunOptions, Scenario};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-/// Loads the scenario of `--scenario`/`--config` and applies `--t-end`.
+/// The scenario of `--scenario NAME` / `--config FILE.toml` (exactly one), with `--t-end`.
 pub fn load_scenario(src: &ScenarioArgs, t_end: Option<f64>) -> CliResult<Scenario> {
-    let mut sc = scenario::from_flags(src.scenario.as_deref(), src.config.as_deref())?;
+    let mut sc = match (&src.scenario, &src.config) {
+        (Some(n), None) => Scenario::builtin(n).map_err(|e| {
+            CliError::usage(
+                "--scenario",
+                e.to_string().replace("field `scenario`: ", ""),
+            )
+        })?,
+        (None, Some(p)) => Scenario::load(p)?,
+        (Some(_), Some(_)) => {
+            return Err(CliError::usage(
+                "--scenario/--config",
+                "give exactly one of --scenario NAME and --config FILE.toml, not both",
+            ))
+        }
+        (None, None) => {
+            return Err(CliError::usage(
+                "--scenario/--config",
+                "give one of --scenario NAME or --config FILE.toml",
+            ))
+        }
+    };
     if let Some(t) = t_end {
-        apply_t_end(&mut sc, t)?;
+        sc.set_t_end(t).map_err(|_| {
+            CliError::usage(
+                "--t-end",
+                format!("horizon must be finite and > 0 s, got {t}"),
+            )
+        })?;
     }
     Ok(sc)
 }
 
-/// Replaces the horizon (snapshots beyond it are dropped).
-pub fn apply_t_end(sc: &mut Scenario, t: f64) -> CliResult<()> {
-    if !(t.is_finite() && t > 0.0) {
-        return Err(CliError::usage(
-            "--t-end",
-            format!("horizon must be finite and > 0 s, got {t}"),
-        ));
-    }
-    sc.t_end = t;
-    sc.snapshot_times.retain(|&x| x <= t * (1.0 + 1e-12));
-    if sc.snapshot_times.last().is_some_and(|&x| x < t) {
-        // Always include the end of the horizon as the last snapshot.
-        sc.snapshot_times.push(t);
-    }
-    Ok(())
+/// Write options of `--png`.
+pub fn write_options(fig: &FigArgs) -> CliResult<WriteOptions> {
+    scenario::figures::check_png(fig.png)?;
+    Ok(WriteOptions {
+        figures: true,
+        png: fig.png,
+    })
 }
 
-/// alpha(t) [m] sampled at the run's sample times, if the scenario is activated.
-pub fn alpha_series(sc: &Scenario, run: &RunResult) -> Option<Vec<(f64, f64)>> {
-    sc.activation.as_ref()?;
-    Some(
-        run.samples
-            .iter()
-            .filter_map(|s| sc.alpha(s.t).map(|a| (s.t, a)))
-            .collect(),
-    )
+/// The exit code of a run that stopped this way.
+pub fn exit_code(run: &ModelRun) -> i32 {
+    match run.stop.id() {
+        "completed" | "mass_matrix_singular" => EXIT_OK,
+        "interrupted" => EXIT_INTERRUPTED,
+        _ => EXIT_RUN,
+    }
 }
 
-/// Writes a model folder; returns the output wall time [s] (also stored in summary.json).
-pub fn write_run(dir: &Path, sc: &Scenario, run: &RunResult, png: bool) -> CliResult<f64> {
-    let t0 = Instant::now();
-    output::ensure_dir(dir)?;
-    write_atomic(
-        &dir.join("states.csv"),
-        output::states_csv(&run.samples).as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join("curvature.csv"),
-        output::curvature_csv(run).as_bytes(),
-    )?;
-    write_atomic(&dir.join("shape.csv"), output::shape_csv(run).as_bytes())?;
-    let model_name = if run.model == "full" {
-        "full Cosserat rod"
+/// The worst exit code of several runs (interrupted over diverged over success).
+pub fn combined_exit(runs: &[&ModelRun]) -> i32 {
+    let codes: Vec<i32> = runs.iter().map(|r| exit_code(r)).collect();
+    if codes.contains(&EXIT_INTERRUPTED) {
+        EXIT_INTERRUPTED
+    } else if codes.contains(&EXIT_RUN) {
+        EXIT_RUN
     } else {
-        "reduced-order model"
-    };
-    let shape = ShapeFig {
-        title: format!("{}: arm shapes, {model_name}", sc.name),
-        snaps: run
-            .snapshots
-            .iter()
-            .map(|s| (s.t, s.x.as_slice(), s.y.as_slice()))
-            .collect(),
-    };
-    figures::write_figure(&dir.join("shape.svg"), &shape, png)?;
-    let curv = CurvatureFig {
-        title: format!("{}: curvature snapshots, {model_name}", sc.name),
-        snaps: run
-            .snapshots
-            .iter()
-            .map(|s| (s.t, s.s_kappa.as_slice(), s.kappa.as_slice()))
-            .collect(),
-    };
-    figures::write_figure(&dir.join("curvature.svg"), &curv, png)?;
-    let label = if run.model == "full" {
-        "full model, projected"
-    } else {
-        "ROM"
-    };
-    let color = if run.model == "full" {
-        figures::FULL_COLOR
-    } else {
-        figures::ROM_COLOR
-    };
-    let states = StatesFig {
-        title: format!("{}: (mu, eps) over time, {model_name}", sc.name),
-        runs: vec![(
-            label.to_string(),
-            color,
-            false,
-            run.samples.iter().map(|s| (s.t, s.mu, s.eps)).collect(),
-        )],
-        alpha: alpha_series(sc, run),
-    };
-    figures::write_figure(&dir.join("states.svg"), &states, png)?;
-    let secs = t0.elapsed().as_secs_f64();
-    write_atomic(
-        &dir.join("summary.json"),
-        &json_bytes(&output::summary_json(run, secs)),
-    )?;
-    Ok(secs)
+        EXIT_OK
+    }
 }
 
 /// Prints a one-line report of a run on stderr.
-pub fn report(run: &RunResult, dir: &Path) {
+pub fn report(run: &ModelRun, dir: &Path) {
     eprintln!(
         "bendprop: {} on {}: {} at t = {:.4} s ({} steps, {:.3} s integration{}) -> {}",
-        run.model,
+        run.model.id(),
         run.scenario,
         run.stop.id(),
         run.t_reached,
-        run.steps,
-        run.wall_seconds,
+        run.stats.steps,
+        run.stats.wall_seconds,
         if run.projection_seconds > 0.0 {
             format!(", {:.3} s projection", run.projection_seconds)
         } else {
@@ -130,25 +88,86 @@ pub fn report(run: &RunResult, dir: &Path) {
         },
         dir.display()
     );
-    if !run.stop_detail.is_empty() && run.stop != crate::run::Stop::Completed {
-        eprintln!("bendprop: stop detail: {}", run.stop_detail);
+    if run.stop.id() != "completed" {
+        eprintln!("bendprop: stop detail: {}", run.stop.detail());
     }
 }
 
 /// `bendprop simulate`.
-pub fn run(
+pub fn simulate(
     model: Model,
     src: &ScenarioArgs,
     t_end: Option<f64>,
     out: Option<PathBuf>,
-    png: bool,
+    fig: &FigArgs,
 ) -> CliResult<i32> {
-    figures::check_png(png)?;
+    let wo = write_options(fig)?;
     let sc = load_scenario(src, t_end)?;
     let dir = out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", model.id(), sc.name)));
-    install_interrupt_handler();
-    let run = models::run(model, &sc)?;
-    write_run(&dir, &sc, &run, png)?;
+    signals::install();
+    let run = scenario::run(
+        &sc,
+        model,
+        &RunOptions::with_cancel(signals::token().clone()),
+    )?;
+    write_run_dir(&dir, &sc, &run, wo)?;
     report(&run, &dir);
-    Ok(run.stop.exit_code())
+    Ok(exit_code(&run))
+}
+
+/// Runs both models and writes `DIR/rom/`, `DIR/full/`, `comparison.json` and the figures.
+pub fn compare_into(sc: &Scenario, dir: &Path, wo: WriteOptions) -> CliResult<Comparison> {
+    signals::install();
+    let c = scenario::compare(sc, &RunOptions::with_cancel(signals::token().clone()))?;
+    for (run, sub) in [(&c.rom, "rom"), (&c.full, "full")] {
+        write_run_dir(&dir.join(sub), sc, run, wo)?;
+        report(run, &dir.join(sub));
+    }
+    let d = &c.diff;
+    let stop = |r: &ModelRun| {
+        serde_json::json!({"stop_reason": r.stop.id(), "t_reached": json_num(r.t_reached),
+            "wall_seconds": json_num(r.stats.wall_seconds)})
+    };
+    let mut full = stop(&c.full);
+    full["projection_seconds"] = json_num(c.full.projection_seconds);
+    let j = serde_json::json!({
+        "scenario": sc.name,
+        "t_common_end": json_num(d.t_common),
+        "samples_compared": d.n,
+        "mu_rms": json_num(d.mu_rms),
+        "mu_max_abs": json_num(d.mu_max),
+        "eps_rms": json_num(d.eps_rms),
+        "eps_max_abs": json_num(d.eps_max),
+        "units": {"mu": "m", "eps": "1/m"},
+        "rom": stop(&c.rom),
+        "full": full,
+    });
+    if wo.figures {
+        scenario::figures::write_compare_figures(dir, sc, &c, wo.png)?;
+    }
+    write_atomic(&dir.join("comparison.json"), &json_bytes(&j))?;
+    Ok(c)
+}
+
+/// `bendprop compare`.
+pub fn compare(
+    src: &ScenarioArgs,
+    t_end: Option<f64>,
+    out: Option<PathBuf>,
+    fig: &FigArgs,
+) -> CliResult<i32> {
+    let wo = write_options(fig)?;
+    let sc = load_scenario(src, t_end)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from(format!("out/compare-{}", sc.name)));
+    let c = compare_into(&sc, &dir, wo)?;
+    let d = &c.diff;
+    eprintln!(
+        "bendprop: ROM vs full over [0, {:.3}] s: mu RMS {:.3} mm (max {:.3} mm), eps RMS {:.3} 1/m (max {:.3} 1/m)",
+        d.t_common,
+        1e3 * d.mu_rms,
+        1e3 * d.mu_max,
+        d.eps_rms,
+        d.eps_max
+    );
+    Ok(combined_exit(&[&c.rom, &c.full]))
 }

@@ -1,10 +1,14 @@
-//! Output writers: every file is written to a temporary name in its own folder and renamed
-//! into place, so a failed or interrupted run never leaves a half-written file.
+//! Output writers: the CSV and JSON files of interface.md and whole run folders.
+//!
+//! Every file is written to a hidden temporary name in its own folder and renamed into place,
+//! so a failed or interrupted write never leaves a half-written file.
 
-use crate::error::{CliError, CliResult};
-use crate::run::{RunResult, Sample};
+use crate::error::{Result, ScenarioError};
+use crate::run::{ModelRun, Sample};
+use crate::schema::Scenario;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Header of states.csv (interface.md, exact).
 pub const STATES_HEADER: &str =
@@ -18,17 +22,6 @@ pub const PHASE_HEADER: &str = "v0_over_L0,beta0,min_eps,t_reached,stop_reason";
 /// Header of the fit output.
 pub const FIT_HEADER: &str = "t,mu,eps,k,residual_rms";
 
-/// Writes `text` to stdout; a closed pipe (e.g. `bendprop scenario show X | head`) is not an
-/// error.
-pub fn print_stdout(text: &str) -> CliResult<()> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Err(e) => Err(CliError::io(Path::new("<stdout>"), e)),
-    }
-}
-
 /// Temporary sibling name of `path` (hidden, unique per process).
 pub fn temp_path(path: &Path, suffix: &str) -> PathBuf {
     let name = path
@@ -39,10 +32,10 @@ pub fn temp_path(path: &Path, suffix: &str) -> PathBuf {
 }
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
+            std::fs::create_dir_all(dir).map_err(|e| ScenarioError::io(dir, e))?;
         }
     }
     let tmp = temp_path(path, "");
@@ -54,24 +47,22 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
     })();
     if let Err(e) = res {
         let _ = std::fs::remove_file(&tmp);
-        return Err(CliError::io(path, e));
+        return Err(ScenarioError::io(path, e));
     }
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        CliError::io(path, e)
+        ScenarioError::io(path, e)
     })
 }
 
 /// Creates the output folder.
-pub fn ensure_dir(dir: &Path) -> CliResult<()> {
-    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))
+pub fn ensure_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| ScenarioError::io(dir, e))
 }
 
-/// A float as CSV text: shortest round-trip representation, `NaN`/`inf` kept readable.
+/// A float as CSV text: the shortest round-trip representation (`NaN`, `inf` kept readable).
 #[inline]
 pub fn num(x: f64) -> String {
-    // `{:?}` of f64 is the shortest text that parses back to the same value (exponent form
-    // for very small and very large magnitudes).
     format!("{x:?}")
 }
 
@@ -113,7 +104,7 @@ pub fn states_csv(samples: &[Sample]) -> String {
 }
 
 /// curvature.csv text of the run's snapshots.
-pub fn curvature_csv(run: &RunResult) -> String {
+pub fn curvature_csv(run: &ModelRun) -> String {
     let mut o = String::new();
     o.push_str(CURVATURE_HEADER);
     o.push('\n');
@@ -126,7 +117,7 @@ pub fn curvature_csv(run: &RunResult) -> String {
 }
 
 /// shape.csv text of the run's snapshots.
-pub fn shape_csv(run: &RunResult) -> String {
+pub fn shape_csv(run: &ModelRun) -> String {
     let mut o = String::new();
     o.push_str(SHAPE_HEADER);
     o.push('\n');
@@ -139,28 +130,22 @@ pub fn shape_csv(run: &RunResult) -> String {
 }
 
 /// summary.json of a run (interface.md keys, plus model-specific extras).
-pub fn summary_json(run: &RunResult, output_seconds: f64) -> serde_json::Value {
-    let max_peak = run
-        .samples
-        .iter()
-        .map(|s| s.peak_kappa)
-        .filter(|x| x.is_finite())
-        .fold(f64::NAN, f64::max);
+pub fn summary_json(run: &ModelRun, output_seconds: f64) -> serde_json::Value {
     let mut m = serde_json::Map::new();
-    m.insert("model".into(), run.model.into());
+    m.insert("model".into(), run.model.id().into());
     m.insert("scenario".into(), run.scenario.clone().into());
     m.insert("t_end".into(), json_num(run.t_end));
     m.insert("t_reached".into(), json_num(run.t_reached));
     m.insert("stop_reason".into(), run.stop.id().into());
-    m.insert("stop_detail".into(), run.stop_detail.clone().into());
-    m.insert("steps".into(), run.steps.into());
-    m.insert("wall_seconds".into(), json_num(run.wall_seconds));
+    m.insert("stop_detail".into(), run.stop.detail().into());
+    m.insert("steps".into(), run.stats.steps.into());
+    m.insert("wall_seconds".into(), json_num(run.stats.wall_seconds));
     m.insert(
         "projection_seconds".into(),
         json_num(run.projection_seconds),
     );
     m.insert("output_seconds".into(), json_num(output_seconds));
-    m.insert("max_peak_kappa".into(), json_num(max_peak));
+    m.insert("max_peak_kappa".into(), json_num(run.max_peak_kappa()));
     m.insert("samples".into(), run.samples.len().into());
     for (k, v) in &run.extra {
         m.insert(k.clone(), v.clone());
@@ -180,4 +165,57 @@ pub fn json_bytes(v: &serde_json::Value) -> Vec<u8> {
     let mut b = serde_json::to_vec_pretty(v).unwrap_or_default();
     b.push(b'\n');
     b
+}
+
+/// What [`write_run_dir`] writes besides the CSV and JSON files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct WriteOptions {
+    /// SVG figures (shape, curvature, states; needs the `figures` feature).
+    pub figures: bool,
+    /// PNG beside each SVG (needs the `png` feature).
+    pub png: bool,
+}
+
+/// alpha(t) [m] of the scenario's activation at the run's sample times, if it has one.
+pub fn alpha_series(sc: &Scenario, run: &ModelRun) -> Option<Vec<(f64, f64)>> {
+    sc.activation.as_ref()?;
+    Some(
+        run.samples
+            .iter()
+            .filter_map(|s| sc.alpha(s.t).map(|a| (s.t, a)))
+            .collect(),
+    )
+}
+
+/// Writes a model folder: `states.csv`, `curvature.csv`, `shape.csv`, the resolved
+/// `scenario.toml` it ran, figures if asked, and `summary.json` last (with the output time,
+/// which is also returned [s]).
+pub fn write_run_dir(dir: &Path, sc: &Scenario, run: &ModelRun, opts: WriteOptions) -> Result<f64> {
+    let t0 = Instant::now();
+    ensure_dir(dir)?;
+    write_atomic(&dir.join("states.csv"), states_csv(&run.samples).as_bytes())?;
+    write_atomic(&dir.join("curvature.csv"), curvature_csv(run).as_bytes())?;
+    write_atomic(&dir.join("shape.csv"), shape_csv(run).as_bytes())?;
+    write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
+    if opts.figures {
+        write_run_figures(dir, sc, run, opts.png)?;
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    write_atomic(
+        &dir.join("summary.json"),
+        &json_bytes(&summary_json(run, secs)),
+    )?;
+    Ok(secs)
+}
+
+#[cfg(feature = "figures")]
+fn write_run_figures(dir: &Path, sc: &Scenario, run: &ModelRun, png: bool) -> Result<()> {
+    crate::figures::write_run_figures(dir, sc, run, png)
+}
+
+#[cfg(not(feature = "figures"))]
+fn write_run_figures(_dir: &Path, _sc: &Scenario, _run: &ModelRun, _png: bool) -> Result<()> {
+    Err(ScenarioError::Failed(
+        "figures need the `figures` feature of the scenario crate".into(),
+    ))
 }

@@ -1,7 +1,7 @@
 //! Reading numeric CSV input (fit files, sweep shards): every bad cell is reported with the
 //! file, the 1-based line and the column name.
 
-use crate::error::{CliError, CliResult};
+use crate::error::{Result, ScenarioError};
 use std::path::{Path, PathBuf};
 
 /// A numeric CSV table with a header line.
@@ -19,14 +19,17 @@ pub struct Table {
 
 impl Table {
     /// Reads `path`: first non-empty, non-`#` line is the header; blank and `#` lines skipped.
-    pub fn read(path: &Path) -> CliResult<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| CliError::input(path, None, None, format!("cannot read: {e}")))?;
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            ScenarioError::input(Some(path), None, None, format!("cannot read: {e}"))
+        })?;
         Self::parse(&text, path)
     }
 
     /// Parses CSV text (see [`Table::read`]).
-    pub fn parse(text: &str, path: &Path) -> CliResult<Self> {
+    pub fn parse(text: &str, path: &Path) -> Result<Self> {
+        // A UTF-8 byte-order mark (spreadsheet exports) is not part of the first column's name.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut header: Option<Vec<String>> = None;
         let mut rows = Vec::new();
         let mut lines = Vec::new();
@@ -40,8 +43,8 @@ impl Table {
                 None => header = Some(cells),
                 Some(h) => {
                     if cells.len() != h.len() {
-                        return Err(CliError::input(
-                            path,
+                        return Err(ScenarioError::input(
+                            Some(path),
                             Some(i + 1),
                             None,
                             format!(
@@ -57,8 +60,9 @@ impl Table {
                 }
             }
         }
-        let header = header
-            .ok_or_else(|| CliError::input(path, Some(1), None, "empty file: no header line"))?;
+        let header = header.ok_or_else(|| {
+            ScenarioError::input(Some(path), Some(1), None, "empty file: no header line")
+        })?;
         Ok(Self {
             path: path.to_path_buf(),
             header,
@@ -73,10 +77,10 @@ impl Table {
     }
 
     /// Index of a required column (error names the missing column and the header found).
-    pub fn require(&self, name: &str) -> CliResult<usize> {
+    pub fn require(&self, name: &str) -> Result<usize> {
         self.index(name).ok_or_else(|| {
-            CliError::input(
-                &self.path,
+            ScenarioError::input(
+                Some(&self.path),
                 Some(self.header_line()),
                 Some(name),
                 format!(
@@ -95,19 +99,19 @@ impl Table {
     }
 
     /// Cell (row r, column c) as a finite float; errors name the line and column.
-    pub fn num(&self, r: usize, c: usize) -> CliResult<f64> {
+    pub fn num(&self, r: usize, c: usize) -> Result<f64> {
         let cell = &self.rows[r][c];
         let v: f64 = cell.parse().map_err(|_| {
-            CliError::input(
-                &self.path,
+            ScenarioError::input(
+                Some(&self.path),
                 Some(self.lines[r]),
                 Some(&self.header[c]),
                 format!("`{cell}` is not a number"),
             )
         })?;
         if !v.is_finite() {
-            return Err(CliError::input(
-                &self.path,
+            return Err(ScenarioError::input(
+                Some(&self.path),
                 Some(self.lines[r]),
                 Some(&self.header[c]),
                 format!("`{cell}` is not a finite number"),
@@ -117,9 +121,9 @@ impl Table {
     }
 
     /// Error at row `r`, column `c`.
-    pub fn err(&self, r: usize, c: Option<usize>, msg: impl Into<String>) -> CliError {
-        CliError::input(
-            &self.path,
+    pub fn err(&self, r: usize, c: Option<usize>, msg: impl Into<String>) -> ScenarioError {
+        ScenarioError::input(
+            Some(&self.path),
             self.lines.get(r).copied(),
             c.map(|c| self.header[c].as_str()),
             msg,

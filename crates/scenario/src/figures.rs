@@ -4,17 +4,23 @@
 //! (assets/DejaVuSans.ttf, licence in assets/LICENSE-DejaVu.txt), so no system font library is
 //! needed on the build machine.
 
-use crate::error::{CliError, CliResult};
-use crate::output::{temp_path, write_atomic};
+use crate::error::{Result, ScenarioError};
+use crate::write::{temp_path, write_atomic};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONTS: std::sync::Once = std::sync::Once::new();
 
-/// Registers the embedded font as `sans-serif` (all styles). Idempotent.
+/// Registers the embedded font as `sans-serif` (all styles). Idempotent; every figure writer
+/// calls it.
 pub fn register_fonts() {
+    FONTS.call_once(register_all);
+}
+
+fn register_all() {
     for st in [
         FontStyle::Normal,
         FontStyle::Bold,
@@ -25,10 +31,10 @@ pub fn register_fonts() {
     }
 }
 
-/// Refuses `--png` in a build without the `png` feature.
-pub fn check_png(png: bool) -> CliResult<()> {
+/// Refuses PNG output in a build without the `png` feature.
+pub fn check_png(png: bool) -> Result<()> {
     if png && !cfg!(feature = "png") {
-        return Err(CliError::usage(
+        return Err(ScenarioError::field(
             "--png",
             "this bendprop was built without PNG support; rebuild with \
              `cargo build --release --features png` (SVG figures are always written)",
@@ -48,13 +54,14 @@ pub trait Figure {
 }
 
 /// Writes `fig` to `svg_path` (atomically) and, with `png`, to the same name with `.png`.
-pub fn write_figure<F: Figure>(svg_path: &Path, fig: &F, png: bool) -> CliResult<()> {
+pub fn write_figure<F: Figure>(svg_path: &Path, fig: &F, png: bool) -> Result<()> {
+    register_fonts();
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, fig.size()).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fig_err(svg_path, e))?;
         fig.draw(&root)
-            .map_err(|e| CliError::Run(format!("{}: {e}", svg_path.display())))?;
+            .map_err(|e| ScenarioError::Failed(format!("{}: {e}", svg_path.display())))?;
         root.present().map_err(|e| fig_err(svg_path, e))?;
     }
     write_atomic(svg_path, buf.as_bytes())?;
@@ -64,29 +71,29 @@ pub fn write_figure<F: Figure>(svg_path: &Path, fig: &F, png: bool) -> CliResult
     Ok(())
 }
 
-fn fig_err(p: &Path, e: impl std::fmt::Display) -> CliError {
-    CliError::Run(format!("{}: figure: {e}", p.display()))
+fn fig_err(p: &Path, e: impl std::fmt::Display) -> ScenarioError {
+    ScenarioError::Failed(format!("{}: figure: {e}", p.display()))
 }
 
 #[cfg(feature = "png")]
-fn write_png<F: Figure>(svg_path: &Path, fig: &F) -> CliResult<()> {
+fn write_png<F: Figure>(svg_path: &Path, fig: &F) -> Result<()> {
     let png_path = svg_path.with_extension("png");
     let tmp = temp_path(&png_path, ".png");
     {
         let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fig_err(&png_path, e))?;
         fig.draw(&root)
-            .map_err(|e| CliError::Run(format!("{}: {e}", png_path.display())))?;
+            .map_err(|e| ScenarioError::Failed(format!("{}: {e}", png_path.display())))?;
         root.present().map_err(|e| fig_err(&png_path, e))?;
     }
     std::fs::rename(&tmp, &png_path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        CliError::io(&png_path, e)
+        ScenarioError::io(&png_path, e)
     })
 }
 
 #[cfg(not(feature = "png"))]
-fn write_png<F: Figure>(svg_path: &Path, _fig: &F) -> CliResult<()> {
+fn write_png<F: Figure>(svg_path: &Path, _fig: &F) -> Result<()> {
     let _ = temp_path(svg_path, "");
     check_png(true)
 }
@@ -828,4 +835,377 @@ impl Figure for ReconstructionFig {
         p.legend = Some(SeriesLabelPosition::UpperLeft);
         draw_lines(&right, &p, &curv)
     }
+}
+
+/// Writes a model folder's figures: `shape.svg` (arm shapes at the snapshot times),
+/// `curvature.svg` (the curvature snapshots) and `states.svg` (mu(t) with alpha(t), eps(t)).
+pub fn write_run_figures(
+    dir: &Path,
+    sc: &crate::schema::Scenario,
+    run: &crate::run::ModelRun,
+    png: bool,
+) -> Result<()> {
+    use crate::run::Model;
+    let model_name = run.model.long_name();
+    let shape = ShapeFig {
+        title: format!("{}: arm shapes, {model_name}", sc.name),
+        snaps: run
+            .snapshots
+            .iter()
+            .map(|s| (s.t, s.x.as_slice(), s.y.as_slice()))
+            .collect(),
+    };
+    write_figure(&dir.join("shape.svg"), &shape, png)?;
+    let curv = CurvatureFig {
+        title: format!("{}: curvature snapshots, {model_name}", sc.name),
+        snaps: run
+            .snapshots
+            .iter()
+            .map(|s| (s.t, s.s_kappa.as_slice(), s.kappa.as_slice()))
+            .collect(),
+    };
+    write_figure(&dir.join("curvature.svg"), &curv, png)?;
+    let (label, color) = match run.model {
+        Model::Full => ("full model, projected", FULL_COLOR),
+        Model::Rom => ("ROM", ROM_COLOR),
+    };
+    let states = StatesFig {
+        title: format!("{}: (mu, eps) over time, {model_name}", sc.name),
+        runs: vec![(
+            label.to_string(),
+            color,
+            false,
+            run.samples.iter().map(|s| (s.t, s.mu, s.eps)).collect(),
+        )],
+        alpha: crate::write::alpha_series(sc, run),
+    };
+    write_figure(&dir.join("states.svg"), &states, png)
+}
+
+/// Writes the comparison figures into `dir`: `compare_states.svg` (mu(t), eps(t) of both
+/// models with alpha(t), the paper's Fig. compare-states) and `compare_shapes.svg` (shapes and
+/// curvature at six of the snapshot times, full solid and ROM dashed, Fig. compare-rod).
+pub fn write_compare_figures(
+    dir: &Path,
+    sc: &crate::schema::Scenario,
+    c: &crate::compare::Comparison,
+    png: bool,
+) -> Result<()> {
+    let (rom, full, d) = (&c.rom, &c.full, &c.diff);
+    let fig = StatesFig {
+        title: format!(
+            "{}: ROM vs full model (projected); RMS diff mu {:.2} mm, eps {:.2} 1/m",
+            sc.name,
+            1e3 * d.mu_rms,
+            d.eps_rms
+        ),
+        runs: vec![
+            (
+                "full model (projected)".into(),
+                FULL_COLOR,
+                false,
+                full.samples.iter().map(|s| (s.t, s.mu, s.eps)).collect(),
+            ),
+            (
+                "ROM".into(),
+                ROM_COLOR,
+                true,
+                rom.samples.iter().map(|s| (s.t, s.mu, s.eps)).collect(),
+            ),
+        ],
+        alpha: crate::write::alpha_series(sc, rom),
+    };
+    write_figure(&dir.join("compare_states.svg"), &fig, png)?;
+    let n = rom.snapshots.len().min(full.snapshots.len());
+    let step = n.div_ceil(6).max(1);
+    let snaps = (0..n)
+        .filter(|i| i % step == 0 || i + 1 == n)
+        .map(|i| (full.snapshots[i].t, &full.snapshots[i], &rom.snapshots[i]))
+        .collect();
+    let fig = CompareSnapsFig {
+        title: format!("{}: full model (solid) vs ROM (dashed)", sc.name),
+        snaps,
+    };
+    write_figure(&dir.join("compare_shapes.svg"), &fig, png)
+}
+
+/// Colour of a stepper's series.
+fn stepper_color(id: &str) -> RGBColor {
+    match id {
+        "position-verlet" => RGBColor(31, 119, 180),
+        "pefrl" => RGBColor(44, 160, 44),
+        "rk4" => RGBColor(255, 127, 14),
+        "dopri5" => RGBColor(214, 39, 40),
+        _ => RGBColor(148, 103, 189),
+    }
+}
+
+/// Work-precision figure: error against wall time (left) and against right-hand-side
+/// evaluations (right), log-log, one series per stepper.
+pub struct WorkPrecisionFig<'a> {
+    /// The suite.
+    pub suite: &'a rod_core::integrate::work_precision::Suite,
+    /// Title.
+    pub title: String,
+    /// y-axis label (the model's error measure).
+    pub ylabel: String,
+}
+
+/// The error measure of `model`, as an axis label.
+pub fn error_label(model: &str) -> &'static str {
+    match model {
+        "oscillator" | "pendulum" => "error: max over samples of max(|dq|, |dp|) vs exact",
+        "rom" => "error: max relative error in (mu, eps) over samples",
+        "full" => "error: max relative error in tip position and curvature",
+        _ => "error",
+    }
+}
+
+fn log_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for v in vals.filter(|v| v.is_finite() && *v > 0.0) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (1e-3, 1.0);
+    }
+    let (l, h) = (lo.log10().floor(), hi.log10().ceil());
+    let h = if h <= l { l + 1.0 } else { h };
+    // Slightly wider than the decades so that their end ticks are labelled.
+    (0.999 * 10f64.powi(l as i32), 1.001 * 10f64.powi(h as i32))
+}
+
+fn sci(v: f64) -> String {
+    let e = v.log10().round() as i32;
+    if (v / 10f64.powi(e) - 1.0).abs() < 1e-6 {
+        format!("1e{e}")
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
+impl WorkPrecisionFig<'_> {
+    fn panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        xlabel: &str,
+        cost: impl Fn(&rod_core::integrate::work_precision::Measurement) -> f64,
+    ) -> Result<(), String> {
+        let rows: Vec<_> = self
+            .suite
+            .rows
+            .iter()
+            .filter(|r| r.error.is_finite() && r.error > 0.0 && cost(r) > 0.0)
+            .collect();
+        let (x0, x1) = log_range(rows.iter().map(|r| cost(r)));
+        let (y0, y1) = log_range(rows.iter().map(|r| r.error));
+        let mut chart = ChartBuilder::on(area)
+            .margin(14)
+            .x_label_area_size(52)
+            .y_label_area_size(78)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc(self.ylabel.as_str())
+            .x_label_formatter(&|v| sci(*v))
+            .y_label_formatter(&|v| sci(*v))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for id in self.suite.steppers() {
+            let c = stepper_color(&id);
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.stepper == id)
+                .map(|r| (cost(r), r.error))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let style = ShapeStyle {
+                color: c.to_rgba(),
+                filled: false,
+                stroke_width: 2,
+            };
+            chart
+                .draw_series(LineSeries::new(pts.clone(), style))
+                .map_err(|e| e.to_string())?
+                .label(id.clone())
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (22, 0)], style)
+                        + Circle::new((11, 0), 4, c.filled())
+                });
+            chart
+                .draw_series(pts.iter().map(|p| Circle::new(*p, 4, c.filled())))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())
+    }
+}
+
+impl Figure for WorkPrecisionFig<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1300, 620)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (top, rest) = root.split_vertically(40);
+        top.draw(&Text::new(
+            self.title.clone(),
+            (20, 10),
+            ("sans-serif", 20).into_font(),
+        ))
+        .map_err(|e| e.to_string())?;
+        let failed: Vec<String> = self
+            .suite
+            .rows
+            .iter()
+            .filter(|r| r.failure.is_some())
+            .map(|r| format!("{} {:e}", r.stepper, r.setting))
+            .collect();
+        let rest = if failed.is_empty() {
+            rest
+        } else {
+            let (main, foot) = rest.split_vertically(rest.dim_in_pixel().1 - 28);
+            foot.draw(&Text::new(
+                format!("not shown, run failed (unstable): {}", failed.join(", ")),
+                (20, 4),
+                ("sans-serif", 14).into_font(),
+            ))
+            .map_err(|e| e.to_string())?;
+            main
+        };
+        let (left, right) = rest.split_horizontally(650);
+        self.panel(&left, "wall time [s] (median of repeats)", |r| {
+            r.wall_seconds
+        })?;
+        self.panel(&right, "right-hand-side evaluations (kicks)", |r| {
+            r.rhs_evals as f64
+        })
+    }
+}
+
+/// At most `max` indices of `0..n`, evenly spread, first and last included.
+fn evenly_chosen(n: usize, max: usize) -> Vec<usize> {
+    if n <= max || max < 2 {
+        return (0..n.min(max)).collect();
+    }
+    (0..max)
+        .map(|i| ((i * (n - 1)) as f64 / (max - 1) as f64).round() as usize)
+        .collect()
+}
+
+/// Frames shown in `reconstruction.svg`.
+pub const FIGURE_FRAMES: usize = 4;
+
+/// The reconstruction figure of `fit points`, drawn from the files just written to `out` by
+/// [`crate::fit_io::write_points_dir`]
+/// (fit.csv, curvature.csv, shape.csv: the figure shows exactly what the files hold) and the
+/// labeled points; frames without a reconstruction (NaN row in fit.csv) are left out.
+pub fn reconstruction_figure(
+    frames: &[crate::fit_io::Frame],
+    method: fit::Method,
+    out: &Path,
+) -> Result<ReconstructionFig> {
+    use crate::csv::Table;
+    use crate::write::num;
+    use rod_core::ansatz::{CurvatureAnsatz, Lorentzian};
+    let fit_tab = Table::read(&out.join("fit.csv"))?;
+    let curv_tab = Table::read(&out.join("curvature.csv"))?;
+    let shape_tab = Table::read(&out.join("shape.csv"))?;
+    let col = |t: &Table, names: &[&str]| -> Result<Vec<usize>> {
+        names.iter().map(|n| t.require(n)).collect()
+    };
+    let fc = col(&fit_tab, &["t", "mu", "eps", "k", "residual_rms"])?;
+    let cc = col(&curv_tab, &["t", "s", "kappa"])?;
+    let sc = col(&shape_tab, &["t", "s", "x", "y"])?;
+    // Rows are keyed by the t cell's text: every file writes t with the same `num`.
+    let rows_of = |t: &Table, c: usize, key: &str| -> Vec<usize> {
+        (0..t.rows.len()).filter(|&r| t.rows[r][c] == key).collect()
+    };
+    let mut done = Vec::new();
+    for (i, f) in frames.iter().enumerate() {
+        let key = num(f.t);
+        let Some(&r) = rows_of(&fit_tab, fc[0], &key).first() else {
+            continue;
+        };
+        if fit_tab.rows[r][fc[1]] == "NaN" {
+            continue;
+        }
+        done.push((i, r, key));
+    }
+    let shown = evenly_chosen(done.len(), FIGURE_FRAMES);
+    let mut figs = Vec::with_capacity(shown.len());
+    for &d in &shown {
+        let (i, r, key) = &done[d];
+        let f = &frames[*i];
+        let (mu, eps, k, residual_rms) = (
+            fit_tab.num(*r, fc[1])?,
+            fit_tab.num(*r, fc[2])?,
+            fit_tab.num(*r, fc[3])?,
+            fit_tab.num(*r, fc[4])?,
+        );
+        let ans = Lorentzian::new(k).map_err(|e| ScenarioError::Failed(e.to_string()))?;
+        let mut kappa = Vec::new();
+        let mut phi = Vec::new();
+        for rr in rows_of(&curv_tab, cc[0], key) {
+            let s = curv_tab.num(rr, cc[1])?;
+            kappa.push((s, curv_tab.num(rr, cc[2])?));
+            phi.push((s, ans.value(s, &[mu, eps])));
+        }
+        let mut centreline = Vec::new();
+        for rr in rows_of(&shape_tab, sc[0], key) {
+            centreline.push((shape_tab.num(rr, sc[2])?, shape_tab.num(rr, sc[3])?));
+        }
+        figs.push(ReconFrame {
+            t: f.t,
+            points: f.x.iter().copied().zip(f.y.iter().copied()).collect(),
+            centreline,
+            kappa,
+            phi,
+            mu,
+            eps,
+            k,
+            residual_rms,
+        });
+    }
+    let how = match method {
+        fit::Method::Model => "model method: kappa(s) is the fitted phi, solid and dashed coincide",
+        fit::Method::Spline => {
+            "spline method: kappa(s) of the smoothing spline, projected onto phi"
+        }
+    };
+    let which = if done.len() > shown.len() {
+        format!(
+            "{} of {} reconstructed frames, evenly chosen",
+            shown.len(),
+            done.len()
+        )
+    } else if done.len() == 1 {
+        "1 frame".to_string()
+    } else {
+        format!("{} frames", done.len())
+    };
+    let failed = frames.len() - done.len();
+    let note = if failed > 0 {
+        format!(", {failed} frame(s) not reconstructed")
+    } else {
+        String::new()
+    };
+    Ok(ReconstructionFig {
+        title: format!("fit points ({how}): {which}{note}"),
+        frames: figs,
+    })
 }

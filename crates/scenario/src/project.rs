@@ -1,0 +1,88 @@
+//! The (mu, eps) projection of a full-rod run: the least-squares fit of the paper's eq.
+//! fit-kappa, min over q of int (kappa(s) - phi(s; q))^2 ds, at every output sample, for any
+//! fittable curvature ansatz. This is the one implementation every command, test and example
+//! uses.
+//!
+//! The discrete integral is the rod's: the curvature lives at the N - 1 internal nodes with
+//! their Voronoi lengths as weights (the weights of the rod's own bending energy). Frames are
+//! projected in time order, each warm-started from the last good result
+//! ([`fit::project_series`]); a frame that cannot be projected keeps NaN coordinates and is
+//! counted.
+
+use cosserat_full::FullRun;
+use fit::{FitAnsatz, ProjectOptions, Samples};
+use std::time::Instant;
+
+/// The projection of a run's samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Projection<const N: usize> {
+    /// Fitted coordinates per sample (NaN where the projection failed), in the order of the
+    /// ansatz's `names()`.
+    pub q: Vec<[f64; N]>,
+    /// RMS residual per sample [1/m] (NaN where it failed).
+    pub residual_rms: Vec<f64>,
+    /// Number of samples that could not be projected.
+    pub failures: usize,
+    /// Time of the first failure [s], if any.
+    pub first_failure: Option<f64>,
+    /// Wall time of the projection [s].
+    pub seconds: f64,
+}
+
+/// Projects every sample of `run` onto `ansatz` with the default options.
+pub fn project_full_run<A: FitAnsatz<N>, const N: usize>(
+    run: &FullRun,
+    ansatz: &A,
+) -> Projection<N> {
+    project_full_run_with(run, ansatz, &ProjectOptions::default())
+}
+
+/// [`project_full_run`] with explicit least-squares options.
+pub fn project_full_run_with<A: FitAnsatz<N>, const N: usize>(
+    run: &FullRun,
+    ansatz: &A,
+    opts: &ProjectOptions,
+) -> Projection<N> {
+    let t0 = Instant::now();
+    let mut frames = Vec::with_capacity(run.samples.len());
+    let mut index = Vec::with_capacity(run.samples.len());
+    for s in &run.samples {
+        match Samples::with_weights(run.s_internal.clone(), s.kappa.clone(), run.weights.clone()) {
+            Ok(f) => {
+                index.push(Some(frames.len()));
+                frames.push(f);
+            }
+            Err(_) => index.push(None),
+        }
+    }
+    let fits = fit::project_series(ansatz, &frames, opts);
+    let mut q = Vec::with_capacity(run.samples.len());
+    let mut residual_rms = Vec::with_capacity(run.samples.len());
+    let mut failures = 0;
+    let mut first_failure = None;
+    for (s, ix) in run.samples.iter().zip(&index) {
+        let ok = ix.and_then(|i| match &fits[i] {
+            Ok(fr) if fr.converged => Some((fr.params, fr.residual_rms)),
+            _ => None,
+        });
+        match ok {
+            Some((p, r)) => {
+                q.push(p);
+                residual_rms.push(r);
+            }
+            None => {
+                failures += 1;
+                first_failure.get_or_insert(s.t);
+                q.push([f64::NAN; N]);
+                residual_rms.push(f64::NAN);
+            }
+        }
+    }
+    Projection {
+        q,
+        residual_rms,
+        failures,
+        first_failure,
+        seconds: t0.elapsed().as_secs_f64(),
+    }
+}

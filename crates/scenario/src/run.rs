@@ -1,0 +1,408 @@
+//! Running a scenario with either model, into one model-agnostic result ([`ModelRun`]) that
+//! the writers, the comparison and the figures consume.
+//!
+//! ```no_run
+//! use scenario::{run, Model, RunOptions, Scenario};
+//! let sc = Scenario::builtin("bend-propagation").unwrap();
+//! let rom = run(&sc, Model::Rom, &RunOptions::default()).unwrap();
+//! let full = run(&sc, Model::Full, &RunOptions::default()).unwrap();
+//! println!("{} / {}", rom.stop.id(), full.stop.id());
+//! ```
+
+use crate::error::{Result, ScenarioError};
+use crate::schema::{FullStepper, RomIntegrator, Scenario};
+use crate::snapshot::{ansatz_snapshot, SNAPSHOT_POINTS};
+use bend_rom::{EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
+use cosserat_full::{DivergenceBounds, FullModelConfig, InitialCurvature, StepperId};
+use drag_muscle::ActivationLaw;
+use rod_core::run::{CancelToken, RunStats, StopReason};
+
+/// Which model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Model {
+    /// The discretised Cosserat rod (projected onto (mu, eps) at every sample).
+    Full,
+    /// The reduced-order model in (mu, eps).
+    Rom,
+}
+
+impl Model {
+    /// `full` or `rom`.
+    pub fn id(self) -> &'static str {
+        match self {
+            Model::Full => "full",
+            Model::Rom => "rom",
+        }
+    }
+
+    /// `full Cosserat rod` or `reduced-order model`.
+    pub fn long_name(self) -> &'static str {
+        match self {
+            Model::Full => "full Cosserat rod",
+            Model::Rom => "reduced-order model",
+        }
+    }
+}
+
+/// One output sample: one row of states.csv (SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Time [s].
+    pub t: f64,
+    /// Bend centre mu [m] (ROM coordinate, or the projection of the full model; NaN where
+    /// the projection failed).
+    pub mu: f64,
+    /// Bend sharpness eps [1/m].
+    pub eps: f64,
+    /// Largest curvature along the arm [1/m].
+    pub peak_kappa: f64,
+    /// Its arc length [m].
+    pub s_peak: f64,
+    /// Tip x [m] (base at the origin).
+    pub tip_x: f64,
+    /// Tip y [m].
+    pub tip_y: f64,
+    /// Kinetic energy [J].
+    pub kinetic: f64,
+    /// Elastic potential V^e [J].
+    pub elastic: f64,
+    /// Rigidity potential V^r [J].
+    pub muscle: f64,
+    /// Energy dissipated since t = 0 [J].
+    pub dissipated: f64,
+    /// Work of the activation since t = 0 [J].
+    pub muscle_work: f64,
+}
+
+/// A curvature and shape snapshot.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Snapshot {
+    /// Time [s].
+    pub t: f64,
+    /// Arc lengths of the curvature samples [m].
+    pub s_kappa: Vec<f64>,
+    /// Curvature [1/m].
+    pub kappa: Vec<f64>,
+    /// Arc lengths of the shape samples [m].
+    pub s_shape: Vec<f64>,
+    /// x [m].
+    pub x: Vec<f64>,
+    /// y [m].
+    pub y: Vec<f64>,
+}
+
+/// A finished (or stopped) run of one model on one scenario.
+#[derive(Debug, Clone)]
+pub struct ModelRun {
+    /// Which model.
+    pub model: Model,
+    /// Scenario name.
+    pub scenario: String,
+    /// Requested horizon [s].
+    pub t_end: f64,
+    /// Time reached [s].
+    pub t_reached: f64,
+    /// Output samples (states.csv rows).
+    pub samples: Vec<Sample>,
+    /// Snapshots at the scenario's snapshot times (those reached).
+    pub snapshots: Vec<Snapshot>,
+    /// Why it stopped.
+    pub stop: StopReason,
+    /// Steps, evaluations, wall time of the integration loop.
+    pub stats: RunStats,
+    /// (mu, eps) projection time of the full model [s] (0 for the ROM).
+    pub projection_seconds: f64,
+    /// Model-specific summary entries (stepper, dt, rhs_evals, projection_failures, ...).
+    pub extra: Vec<(String, serde_json::Value)>,
+}
+
+impl ModelRun {
+    /// Largest finite peak curvature over the samples [1/m] (NaN without samples).
+    pub fn max_peak_kappa(&self) -> f64 {
+        self.samples
+            .iter()
+            .map(|s| s.peak_kappa)
+            .filter(|x| x.is_finite())
+            .fold(f64::NAN, f64::max)
+    }
+
+    /// The sample nearest to time `t` (None without samples).
+    pub fn sample_near(&self, t: f64) -> Option<&Sample> {
+        self.samples
+            .iter()
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+    }
+}
+
+/// Options of a scenario run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Cancellation (Ctrl-C, SIGTERM, a Python signal check): polled at every step.
+    pub cancel: CancelToken,
+    /// Replaces the scenario's activation (e.g. a user [`drag_muscle::Activation`] through
+    /// [`ActivationLaw::custom`]); `None` keeps the scenario's.
+    pub activation: Option<ActivationLaw>,
+}
+
+impl RunOptions {
+    /// Options with this cancellation token.
+    pub fn with_cancel(cancel: CancelToken) -> Self {
+        Self {
+            cancel,
+            ..Self::default()
+        }
+    }
+}
+
+impl Scenario {
+    /// The ROM configuration of this scenario (the Lorentzian with gain `initial.k`, Euler-
+    /// Lagrange form, the scenario's quadrature, integrator and horizon).
+    pub fn rom_config(&self) -> Result<RomConfig> {
+        self.validate()?;
+        let n = &self.numerics;
+        Ok(RomConfig {
+            ansatz: bend_rom::AnsatzChoice::Lorentzian { k: self.initial.k },
+            rod: self.rod,
+            drag: self.drag,
+            damping: self.damping_params()?,
+            muscle: self.muscle,
+            theta0: self.initial.theta0,
+            activation: self.activation.clone(),
+            q0: vec![self.initial.mu0, self.initial.eps0],
+            qdot0: vec![0.0, 0.0],
+            quadrature: QuadratureConfig {
+                panels: n.rom_panels,
+                order: n.rom_order,
+            },
+            det_threshold: n.det_threshold,
+            integrator: match n.rom_integrator {
+                RomIntegrator::Dopri5 => IntegratorConfig::dopri5(n.rtol, n.atol),
+                RomIntegrator::Rk4 => IntegratorConfig::Rk4 { dt: n.dt_rom },
+            },
+            form: EquationForm::EulerLagrange,
+            t_end: self.t_end,
+            output_interval: self.output_interval,
+        })
+    }
+
+    /// The full-rod configuration of this scenario (pure bending phi(s; mu0, eps0) at rest,
+    /// the scenario's stepper, dt, elements and horizon, default divergence bounds).
+    pub fn full_config(&self) -> Result<FullModelConfig> {
+        self.validate()?;
+        let n = &self.numerics;
+        Ok(FullModelConfig {
+            rod: self.rod,
+            drag: self.drag,
+            damping: self.damping_params()?,
+            muscle: self.muscle,
+            n_elements: n.n_elements,
+            theta0: self.initial.theta0,
+            initial: InitialCurvature::Lorentzian {
+                k: self.initial.k,
+                mu: self.initial.mu0,
+                eps: self.initial.eps0,
+            },
+            activation: self.activation.clone(),
+            stepper: match n.full_stepper {
+                FullStepper::PositionVerlet => StepperId::PositionVerlet,
+                FullStepper::Pefrl => StepperId::Pefrl,
+            },
+            dt: n.dt_full,
+            t_end: self.t_end,
+            output_interval: self.output_interval,
+            snapshot_times: self.snapshot_times.clone(),
+            bounds: DivergenceBounds::default(),
+            tip_force: [0.0, 0.0],
+        })
+    }
+}
+
+/// Runs `model` on `sc`.
+pub fn run(sc: &Scenario, model: Model, opts: &RunOptions) -> Result<ModelRun> {
+    match model {
+        Model::Rom => run_rom(sc, opts),
+        Model::Full => run_full(sc, opts),
+    }
+}
+
+/// Index of the sample nearest to each snapshot time, for times not beyond the last sample
+/// (by more than half an output interval).
+pub fn snapshot_indices(times: &[f64], sample_t: &[f64], interval: f64) -> Vec<(f64, usize)> {
+    let mut out = Vec::new();
+    let Some(&last) = sample_t.last() else {
+        return out;
+    };
+    for &ts in times {
+        if ts > last + 0.5 * interval {
+            break;
+        }
+        let i = sample_t.partition_point(|&x| x < ts);
+        let j = if i == 0 {
+            0
+        } else if i >= sample_t.len() {
+            sample_t.len() - 1
+        } else if (sample_t[i] - ts).abs() < (ts - sample_t[i - 1]).abs() {
+            i
+        } else {
+            i - 1
+        };
+        out.push((ts, j));
+    }
+    out
+}
+
+/// One ROM run of the scenario.
+pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
+    let cfg = sc.rom_config()?;
+    let _ = &opts.activation;
+    let r = bend_rom::simulate_rom(&cfg, opts.cancel.flag())
+        .map_err(|e| ScenarioError::run("ROM run", e))?;
+    let samples: Vec<Sample> = r
+        .samples
+        .iter()
+        .map(|s| Sample {
+            t: s.t,
+            mu: s.q[0],
+            eps: s.q[1],
+            peak_kappa: s.peak_kappa,
+            s_peak: s.s_peak,
+            tip_x: s.tip[0],
+            tip_y: s.tip[1],
+            kinetic: s.kinetic,
+            elastic: s.elastic,
+            muscle: s.muscle,
+            dissipated: s.dissipated,
+            muscle_work: s.muscle_work,
+        })
+        .collect();
+    let ansatz = sc.ansatz()?;
+    let ts: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    let snapshots = snapshot_indices(&sc.snapshot_times, &ts, sc.output_interval)
+        .into_iter()
+        .map(|(_, i)| {
+            let s = &samples[i];
+            ansatz_snapshot(
+                &ansatz,
+                &[s.mu, s.eps],
+                sc.rod.length,
+                sc.initial.theta0,
+                s.t,
+                SNAPSHOT_POINTS,
+            )
+        })
+        .collect();
+    let stop = match &r.stop {
+        bend_rom::StopReason::Completed => StopReason::Completed,
+        bend_rom::StopReason::MassMatrixSingular => StopReason::MassMatrixSingular,
+        bend_rom::StopReason::Interrupted => StopReason::Interrupted,
+        other => StopReason::Diverged(rod_core::run::Divergence::Domain {
+            reason: other.detail(),
+            t: r.t_reached,
+        }),
+    };
+    Ok(ModelRun {
+        model: Model::Rom,
+        scenario: sc.name.clone(),
+        t_end: sc.t_end,
+        t_reached: r.t_reached,
+        samples,
+        snapshots,
+        stop,
+        stats: RunStats {
+            steps: r.steps as u64,
+            rejected: r.rejected as u64,
+            rhs_evals: r.rhs_evals as u64,
+            kicks: 0,
+            wall_seconds: r.wall_seconds,
+        },
+        projection_seconds: 0.0,
+        extra: vec![
+            ("integrator".into(), r.integrator.clone().into()),
+            ("rejected_steps".into(), r.rejected.into()),
+            ("rhs_evals".into(), r.rhs_evals.into()),
+        ],
+    })
+}
+
+/// One full-rod run of the scenario, projected onto (mu, eps) at every sample
+/// ([`crate::project::project_full_run`] with the scenario's gain k; `projection_seconds`
+/// apart).
+pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
+    let cfg = sc.full_config()?;
+    let r = cosserat_full::simulate(
+        &cfg,
+        &mut |_| std::ops::ControlFlow::Continue(()),
+        opts.cancel.flag(),
+    )
+    .map_err(|e| ScenarioError::run("full-model run", e))?;
+    let ansatz = sc.ansatz()?;
+    let proj = crate::project::project_full_run(&r, &ansatz);
+    let samples: Vec<Sample> = r
+        .samples
+        .iter()
+        .zip(&proj.q)
+        .map(|(s, q)| Sample {
+            t: s.t,
+            mu: q[0],
+            eps: q[1],
+            peak_kappa: s.peak_kappa,
+            s_peak: s.s_peak,
+            tip_x: s.tip[0],
+            tip_y: s.tip[1],
+            kinetic: s.kinetic,
+            elastic: s.elastic,
+            muscle: s.rigidity,
+            dissipated: s.dissipated(),
+            muscle_work: s.muscle_work,
+        })
+        .collect();
+    let snapshots = r
+        .snapshot_indices(&sc.snapshot_times)
+        .into_iter()
+        .map(|i| {
+            let s = &r.samples[i];
+            Snapshot {
+                t: s.t,
+                s_kappa: r.s_internal.clone(),
+                kappa: s.kappa.clone(),
+                s_shape: r.s_nodes.clone(),
+                x: s.x.clone(),
+                y: s.y.clone(),
+            }
+        })
+        .collect();
+    let stop = match r.stop {
+        cosserat_full::StopReason::Completed => StopReason::Completed,
+        cosserat_full::StopReason::Interrupted => StopReason::Interrupted,
+        other => StopReason::Diverged(rod_core::run::Divergence::NonFinite {
+            t: {
+                let _ = other;
+                r.t_reached
+            },
+        }),
+    };
+    Ok(ModelRun {
+        model: Model::Full,
+        scenario: sc.name.clone(),
+        t_end: sc.t_end,
+        t_reached: r.t_reached,
+        samples,
+        snapshots,
+        stop,
+        stats: RunStats {
+            steps: r.steps as u64,
+            rejected: 0,
+            rhs_evals: 0,
+            kicks: r.kicks as u64,
+            wall_seconds: r.wall_seconds,
+        },
+        projection_seconds: proj.seconds,
+        extra: vec![
+            ("stepper".into(), cfg.stepper.id().into()),
+            ("dt".into(), crate::write::json_num(cfg.dt)),
+            ("n_elements".into(), cfg.n_elements.into()),
+            ("kicks".into(), r.kicks.into()),
+            ("projection_failures".into(), proj.failures.into()),
+        ],
+    })
+}

@@ -1,0 +1,597 @@
+//! The ROM's control-parameter map of a scenario (paper Fig. control-param), its files and the
+//! merge of shard folders.
+//!
+//! The per-cell computation is `bend_rom::sweep`; this module adds the scenario (the base
+//! configuration of every cell), the `A:B:N` grids, `phase.csv`, `summary.json`, the heat-map
+//! figure and the shard merge with its checks.
+
+use crate::csv::Table;
+use crate::error::{Result, ScenarioError};
+use crate::schema::Scenario;
+use crate::write::{json_bytes, json_num, num, write_atomic, PHASE_HEADER};
+use rod_core::run::CancelToken;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::time::Instant;
+
+/// A grid `A:B:N`: N values from A to B inclusive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    /// First value.
+    pub a: f64,
+    /// Last value.
+    pub b: f64,
+    /// Number of values (>= 1).
+    pub n: usize,
+}
+
+impl Grid {
+    /// The values a + (b - a) i / (n - 1), the last one exactly b.
+    pub fn values(&self) -> Vec<f64> {
+        bend_rom::sweep::linspace(self.a, self.b, self.n).unwrap_or_else(|_| vec![self.a])
+    }
+
+    /// `A:B:N` text (shortest round-trip floats).
+    pub fn text(&self) -> String {
+        format!("{}:{}:{}", num(self.a), num(self.b), self.n)
+    }
+
+    /// The JSON form written in summary.json: `{"a": A, "b": B, "n": N}`.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({"a": json_num(self.a), "b": json_num(self.b), "n": self.n})
+    }
+
+    /// Reads the JSON form back (None if malformed).
+    pub fn from_json(v: &serde_json::Value) -> Option<Grid> {
+        let g = Grid {
+            a: v.get("a")?.as_f64()?,
+            b: v.get("b")?.as_f64()?,
+            n: usize::try_from(v.get("n")?.as_u64()?).ok()?,
+        };
+        (g.a.is_finite() && g.b.is_finite() && g.n > 0 && (g.n == 1 || g.b >= g.a)).then_some(g)
+    }
+}
+
+impl FromStr for Grid {
+    type Err = String;
+
+    /// Parses `A:B:N` (finite A <= B, N >= 1).
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let bad = |why: String| format!("`{s}`: {why} (expected A:B:N, e.g. 0.1:2.0:20)");
+        if parts.len() != 3 {
+            return Err(bad("need three fields".into()));
+        }
+        let a: f64 = parts[0]
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("`{}` is not a number", parts[0])))?;
+        let b: f64 = parts[1]
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("`{}` is not a number", parts[1])))?;
+        let n: usize = parts[2]
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("`{}` is not a positive count", parts[2])))?;
+        if !(a.is_finite() && b.is_finite()) {
+            return Err(bad("bounds must be finite".into()));
+        }
+        if n == 0 {
+            return Err(bad("N must be at least 1".into()));
+        }
+        if n > 1 && b < a {
+            return Err(bad("B must be >= A".into()));
+        }
+        Ok(Grid { a, b, n })
+    }
+}
+
+/// One cell's outcome (one row of phase.csv).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    /// v0/L0 [1/s].
+    pub v0_over_l0: f64,
+    /// beta0 [-].
+    pub beta0: f64,
+    /// min eps over the horizon [1/m] (NaN if no sample).
+    pub min_eps: f64,
+    /// Time reached [s].
+    pub t_reached: f64,
+    /// Stop reason id.
+    pub stop_reason: String,
+    /// Stop detail (not written to phase.csv).
+    pub stop_detail: String,
+}
+
+/// What to sweep.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    /// v0/L0 grid [1/s].
+    pub v0: Grid,
+    /// beta0 grid [-].
+    pub beta0: Grid,
+    /// Fixed horizon [s] instead of L0/v0 (front at the tip).
+    pub t_end: Option<f64>,
+    /// Shard (K, N): only the cells with index % N == K.
+    pub shard: (usize, usize),
+    /// Threads (None: all cores).
+    pub jobs: Option<usize>,
+}
+
+/// A computed map (or shard of one).
+#[derive(Debug, Clone)]
+pub struct SweepMap {
+    /// The scenario every cell is based on.
+    pub scenario: Scenario,
+    /// What was swept.
+    pub spec: SweepSpec,
+    /// The cells of this shard, in index order.
+    pub cells: Vec<Cell>,
+    /// Wall time [s].
+    pub wall_seconds: f64,
+    /// Whether the cancellation token stopped the sweep early.
+    pub interrupted: bool,
+}
+
+/// Runs the map of `sc` (its activation replaced by alpha = v0 t, beta = beta0 in every cell);
+/// `progress(done, total)` is called as cells finish.
+pub fn sweep(
+    sc: &Scenario,
+    spec: &SweepSpec,
+    cancel: &CancelToken,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<SweepMap> {
+    let base = sc.rom_config()?;
+    let v0 = spec.v0.values();
+    let beta0 = spec.beta0.values();
+    if let Some(t) = spec.t_end {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(ScenarioError::field(
+                "--t-end",
+                format!("horizon must be finite and > 0 s, got {t}"),
+            ));
+        }
+    }
+    if v0.iter().any(|&v| v <= 0.0) && spec.t_end.is_none() {
+        return Err(ScenarioError::field(
+            "--v0",
+            "v0/L0 <= 0 has no front-at-tip horizon; give positive values or --t-end",
+        ));
+    }
+    if spec.jobs == Some(0) {
+        return Err(ScenarioError::field("--jobs", "need at least 1 thread"));
+    }
+    let (k, n) = spec.shard;
+    if n == 0 || k >= n {
+        return Err(ScenarioError::field(
+            "--shard",
+            format!("need 0 <= K < N, got {k}/{n}"),
+        ));
+    }
+    let grid = bend_rom::sweep::SweepGrid::new(v0, beta0)
+        .map_err(|e| ScenarioError::field("--v0/--beta0", e.to_string()))?;
+    let opts = bend_rom::sweep::SweepOptions {
+        t_end: spec.t_end,
+        threads: spec.jobs,
+        shard: Some((k, n)),
+    };
+    let t0 = Instant::now();
+    let rows = bend_rom::sweep::run_sweep(&base, &grid, &opts, cancel.flag(), progress)
+        .map_err(|e| ScenarioError::run("sweep", e))?;
+    let cells = rows
+        .into_iter()
+        .map(|r| Cell {
+            v0_over_l0: r.v0_over_l0,
+            beta0: r.beta0,
+            min_eps: r.min_eps,
+            t_reached: r.t_reached,
+            stop_reason: r.stop_reason,
+            stop_detail: r.stop_detail,
+        })
+        .collect();
+    Ok(SweepMap {
+        scenario: sc.clone(),
+        spec: spec.clone(),
+        cells,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        interrupted: cancel.is_cancelled(),
+    })
+}
+
+/// phase.csv text of `cells`.
+pub fn phase_csv(cells: &[Cell]) -> String {
+    let mut o = String::from(PHASE_HEADER);
+    o.push('\n');
+    for c in cells {
+        o.push_str(&format!(
+            "{},{},{},{},{}\n",
+            num(c.v0_over_l0),
+            num(c.beta0),
+            num(c.min_eps),
+            num(c.t_reached),
+            c.stop_reason
+        ));
+    }
+    o
+}
+
+/// Counts of stop reasons.
+fn stop_counts(cells: &[Cell]) -> serde_json::Value {
+    let mut counts = serde_json::Map::new();
+    for c in cells {
+        let e = counts
+            .entry(c.stop_reason.clone())
+            .or_insert(serde_json::Value::from(0u64));
+        *e = serde_json::Value::from(e.as_u64().unwrap_or(0) + 1);
+    }
+    serde_json::Value::Object(counts)
+}
+
+impl SweepMap {
+    /// The summary.json of the map.
+    pub fn summary(&self, eps_bend: f64) -> serde_json::Value {
+        let (k, n) = self.spec.shard;
+        let total = self.spec.v0.n * self.spec.beta0.n;
+        serde_json::json!({
+            "kind": "sweep",
+            "scenario": self.scenario.name,
+            "damping": self.scenario.damping.preset.id(),
+            "v0_over_L0": self.spec.v0.to_json(),
+            "beta0": self.spec.beta0.to_json(),
+            "t_end": self.spec.t_end.map(json_num).unwrap_or(serde_json::Value::Null),
+            "horizon": if self.spec.t_end.is_some() { "fixed t_end" } else { "L0/v0 (front at the tip) or ROM stop" },
+            "shard": {"k": k, "n": n},
+            "cells": self.cells.len(),
+            "cells_total": total,
+            "eps_bend": json_num(eps_bend),
+            "stop_reasons": stop_counts(&self.cells),
+            "interrupted": self.interrupted,
+            "wall_seconds": json_num(self.wall_seconds),
+            "cells_per_second": json_num(self.cells.len() as f64 / self.wall_seconds.max(1e-12)),
+            "jobs": self.spec.jobs.unwrap_or_else(rayon::current_num_threads),
+        })
+    }
+
+    /// Writes `phase.csv`, the heat map `phase.svg` (with `figures`) and `summary.json` (last)
+    /// into `dir`.
+    pub fn write(&self, dir: &Path, eps_bend: f64, figures: bool, png: bool) -> Result<()> {
+        crate::write::ensure_dir(dir)?;
+        let (k, n) = self.spec.shard;
+        let title = format!(
+            "min eps over the horizon (ROM, {}, damping {}){}",
+            self.scenario.name,
+            self.scenario.damping.preset.id(),
+            if n > 1 {
+                format!(", shard {k}/{n}")
+            } else {
+                String::new()
+            }
+        );
+        write_map(
+            dir,
+            &self.spec.v0.values(),
+            &self.spec.beta0.values(),
+            &self.cells,
+            eps_bend,
+            title,
+            figures,
+            png,
+        )?;
+        write_atomic(
+            &dir.join("summary.json"),
+            &json_bytes(&self.summary(eps_bend)),
+        )
+    }
+}
+
+/// Writes phase.csv and (with `figures`) phase.svg of a map.
+// Exact float equality is intended: grid values are keys, compared with the values they were
+// written from.
+#[allow(clippy::float_cmp, clippy::too_many_arguments)]
+fn write_map(
+    dir: &Path,
+    v0: &[f64],
+    beta0: &[f64],
+    cells: &[Cell],
+    eps_bend: f64,
+    title: String,
+    figures: bool,
+    png: bool,
+) -> Result<()> {
+    write_atomic(&dir.join("phase.csv"), phase_csv(cells).as_bytes())?;
+    if !figures {
+        return Ok(());
+    }
+    #[cfg(feature = "figures")]
+    {
+        let nb = beta0.len();
+        let mut grid = vec![f64::NAN; v0.len() * nb];
+        for c in cells {
+            let iv = v0.iter().position(|&x| x == c.v0_over_l0);
+            let ib = beta0.iter().position(|&x| x == c.beta0);
+            if let (Some(iv), Some(ib)) = (iv, ib) {
+                grid[iv * nb + ib] = c.min_eps;
+            }
+        }
+        let fig = crate::figures::PhaseFig {
+            title,
+            v0: v0.to_vec(),
+            beta0: beta0.to_vec(),
+            min_eps: grid,
+            eps_bend,
+        };
+        crate::figures::write_figure(&dir.join("phase.svg"), &fig, png)
+    }
+    #[cfg(not(feature = "figures"))]
+    {
+        let _ = (v0, beta0, eps_bend, title, png);
+        Err(ScenarioError::Failed(
+            "figures need the `figures` feature of the scenario crate".into(),
+        ))
+    }
+}
+
+/// A shard folder read back: its summary, its cells with their line numbers, its phase.csv.
+#[derive(Debug, Clone)]
+pub struct Shard {
+    /// The folder.
+    pub dir: PathBuf,
+    /// summary.json.
+    pub summary: serde_json::Value,
+    /// Cells with the 1-based line of phase.csv they were read from.
+    pub cells: Vec<(Cell, usize)>,
+}
+
+/// Reads a `bendprop sweep` output folder (summary.json and phase.csv).
+pub fn read_shard(dir: &Path) -> Result<Shard> {
+    let sp = dir.join("summary.json");
+    let text = std::fs::read_to_string(&sp).map_err(|e| {
+        ScenarioError::input(
+            Some(&sp),
+            None,
+            None,
+            format!("cannot read shard summary: {e}"),
+        )
+    })?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    let summary: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        ScenarioError::input(
+            Some(&sp),
+            Some(e.line()),
+            None,
+            format!("not valid JSON: {e}"),
+        )
+    })?;
+    if summary.get("kind").and_then(|k| k.as_str()) != Some("sweep") {
+        return Err(ScenarioError::input(
+            Some(&sp),
+            None,
+            Some("kind"),
+            "not the summary of a `bendprop sweep`",
+        ));
+    }
+    let pp = dir.join("phase.csv");
+    let tab = Table::read(&pp)?;
+    if tab.header.join(",") != PHASE_HEADER {
+        return Err(ScenarioError::input(
+            Some(&pp),
+            Some(1),
+            None,
+            format!(
+                "header must be `{PHASE_HEADER}`, found `{}`",
+                tab.header.join(",")
+            ),
+        ));
+    }
+    let mut cells = Vec::new();
+    for r in 0..tab.rows.len() {
+        let v = tab.num(r, 0)?;
+        let b = tab.num(r, 1)?;
+        let cell = &tab.rows[r][2];
+        let me: f64 = cell
+            .parse()
+            .map_err(|_| tab.err(r, Some(2), format!("`{cell}` is not a number")))?;
+        let tr = tab.num(r, 3)?;
+        cells.push((
+            Cell {
+                v0_over_l0: v,
+                beta0: b,
+                min_eps: me,
+                t_reached: tr,
+                stop_reason: tab.rows[r][4].clone(),
+                stop_detail: String::new(),
+            },
+            tab.lines[r],
+        ));
+    }
+    Ok(Shard {
+        dir: dir.to_path_buf(),
+        summary,
+        cells,
+    })
+}
+
+/// A merged map.
+#[derive(Debug, Clone)]
+pub struct Merged {
+    /// The v0/L0 grid.
+    pub v0: Grid,
+    /// The beta0 grid.
+    pub beta0: Grid,
+    /// Every cell, in index order.
+    pub cells: Vec<Cell>,
+    /// The first shard's summary, updated for the merged map.
+    pub summary: serde_json::Value,
+}
+
+/// Joins shard folders into one map; refuses shards of different grids, horizons or
+/// scenarios, overlapping cells, cells off the grid and missing cells, with messages that name
+/// the file and line.
+// Exact float equality is intended: grid values are keys.
+#[allow(clippy::float_cmp)]
+pub fn merge(dirs: &[PathBuf], eps_bend: f64) -> Result<Merged> {
+    let mut shards = Vec::new();
+    for d in dirs {
+        shards.push(read_shard(d)?);
+    }
+    let Some(first) = shards.first() else {
+        return Err(ScenarioError::field("sweep-merge", "no shard folder given"));
+    };
+    let key = |s: &serde_json::Value| {
+        serde_json::json!([
+            s["scenario"],
+            s["damping"],
+            s["v0_over_L0"],
+            s["beta0"],
+            s["t_end"]
+        ])
+    };
+    let k0 = key(&first.summary);
+    for s in &shards[1..] {
+        if key(&s.summary) != k0 {
+            return Err(ScenarioError::input(
+                Some(&s.dir.join("summary.json")),
+                None,
+                None,
+                format!(
+                    "shard grid/horizon/scenario {} differs from {} in {}",
+                    key(&s.summary),
+                    k0,
+                    first.dir.display()
+                ),
+            ));
+        }
+    }
+    let sp0 = first.dir.join("summary.json");
+    let grid = |field: &str| -> Result<Grid> {
+        Grid::from_json(&first.summary[field])
+            .ok_or_else(|| ScenarioError::input(Some(&sp0), None, Some(field), "malformed grid"))
+    };
+    let gv = grid("v0_over_L0")?;
+    let gb = grid("beta0")?;
+    let v0 = gv.values();
+    let beta0 = gb.values();
+    let nb = beta0.len();
+    let mut slots: Vec<Option<(Cell, PathBuf, usize)>> = vec![None; v0.len() * nb];
+    for s in &shards {
+        let pp = s.dir.join("phase.csv");
+        for (c, line) in &s.cells {
+            let iv = v0.iter().position(|&x| x == c.v0_over_l0);
+            let ib = beta0.iter().position(|&x| x == c.beta0);
+            let (Some(iv), Some(ib)) = (iv, ib) else {
+                return Err(ScenarioError::input(
+                    Some(&pp),
+                    Some(*line),
+                    Some("v0_over_L0"),
+                    format!(
+                        "cell (v0/L0 = {}, beta0 = {}) is not on the grid {} x {}",
+                        c.v0_over_l0,
+                        c.beta0,
+                        gv.text(),
+                        gb.text()
+                    ),
+                ));
+            };
+            let slot = &mut slots[iv * nb + ib];
+            if let Some((_, pd, pl)) = slot {
+                return Err(ScenarioError::input(
+                    Some(&pp),
+                    Some(*line),
+                    None,
+                    format!(
+                        "overlapping shards: cell (v0/L0 = {}, beta0 = {}) also in {} line {}",
+                        c.v0_over_l0,
+                        c.beta0,
+                        pd.display(),
+                        pl
+                    ),
+                ));
+            }
+            *slot = Some((c.clone(), pp.clone(), *line));
+        }
+    }
+    let missing: Vec<String> = slots
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.is_none())
+        .map(|(i, _)| format!("(v0/L0 = {}, beta0 = {})", v0[i / nb], beta0[i % nb]))
+        .collect();
+    if !missing.is_empty() {
+        return Err(ScenarioError::field(
+            "sweep-merge",
+            format!(
+                "{} of {} cells missing, e.g. {}; pass every shard folder",
+                missing.len(),
+                slots.len(),
+                missing
+                    .iter()
+                    .take(5)
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    let cells: Vec<Cell> = slots.into_iter().flatten().map(|s| s.0).collect();
+    let mut summary = first.summary.clone();
+    summary["stop_reasons"] = stop_counts(&cells);
+    summary["shard"] = serde_json::json!({"k": 0, "n": 1});
+    summary["cells"] = serde_json::json!(cells.len());
+    summary["eps_bend"] = json_num(eps_bend);
+    summary["merged_from"] = serde_json::json!(dirs
+        .iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>());
+    let wall: f64 = shards
+        .iter()
+        .filter_map(|s| s.summary["wall_seconds"].as_f64())
+        .sum();
+    summary["wall_seconds"] = json_num(wall);
+    Ok(Merged {
+        v0: gv,
+        beta0: gb,
+        cells,
+        summary,
+    })
+}
+
+impl Merged {
+    /// Writes the merged map into `dir` (phase.csv, phase.svg with `figures`, summary.json).
+    pub fn write(&self, dir: &Path, eps_bend: f64, figures: bool, png: bool) -> Result<()> {
+        crate::write::ensure_dir(dir)?;
+        let scen = format!(
+            "{}, damping {}",
+            self.summary["scenario"].as_str().unwrap_or("?"),
+            self.summary["damping"].as_str().unwrap_or("?")
+        );
+        write_map(
+            dir,
+            &self.v0.values(),
+            &self.beta0.values(),
+            &self.cells,
+            eps_bend,
+            format!("min eps over the horizon (ROM, {scen})"),
+            figures,
+            png,
+        )?;
+        write_atomic(&dir.join("summary.json"), &json_bytes(&self.summary))
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_parse_and_refuse() {
+        let g: Grid = "0.1:2.0:20".parse().unwrap();
+        assert_eq!(g.values().len(), 20);
+        assert_eq!(*g.values().last().unwrap(), 2.0);
+        for bad in ["1:2", "a:2:3", "1:2:0", "2:1:3", "1:inf:3", "1:2:-1"] {
+            assert!(bad.parse::<Grid>().is_err(), "{bad}");
+        }
+        assert_eq!(Grid::from_json(&g.to_json()), Some(g));
+    }
+}
