@@ -7,9 +7,8 @@ use cosserat_full::{simulate, FullModelConfig, FullRod, StepperId};
 use criterion::{criterion_group, criterion_main, Criterion};
 use rod_core::integrate::SplitStepper;
 use rod_core::params::DampingParams;
+use rod_core::run::{CancelToken, Never};
 use std::hint::black_box;
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
 
 fn step(c: &mut Criterion) {
     let mut g = c.benchmark_group("full_step");
@@ -46,12 +45,7 @@ fn whole_run(c: &mut Criterion) {
     let cfg = FullModelConfig::bend_propagation();
     g.bench_function("bend_propagation_1.25s_verlet_dt1e-5", |b| {
         b.iter(|| {
-            let r = simulate(
-                &cfg,
-                &mut |_| ControlFlow::Continue(()),
-                &AtomicBool::new(false),
-            )
-            .unwrap();
+            let r = simulate(&cfg, &mut Never, &CancelToken::new()).unwrap();
             black_box(r.samples.len())
         })
     });

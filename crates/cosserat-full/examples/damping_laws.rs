@@ -8,8 +8,7 @@ use cosserat_full::{simulate, FullModelConfig};
 use fit::{project_series, ProjectOptions, Samples};
 use rod_core::ansatz::Lorentzian;
 use rod_core::params::DampingParams;
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use rod_core::run::{CancelToken, Never};
 
 fn main() {
     let rod = FullModelConfig::bend_propagation().rod;
@@ -25,12 +24,7 @@ fn main() {
     let ansatz = Lorentzian::new(1.2).expect("k > 0");
     for (name, d) in laws {
         let cfg = FullModelConfig::bend_propagation().with_damping(d);
-        let r = simulate(
-            &cfg,
-            &mut |_| ControlFlow::Continue(()),
-            &AtomicBool::new(false),
-        )
-        .expect("valid");
+        let r = simulate(&cfg, &mut Never, &CancelToken::new()).expect("valid");
         let frames: Vec<Samples> = r
             .samples
             .iter()
@@ -46,8 +40,8 @@ fn main() {
         let mut t_tip = None;
         print!(
             "{name}: stop {} wall {:.2} s;",
-            r.stop.as_str(),
-            r.wall_seconds
+            r.stop.id(),
+            r.stats.wall_seconds
         );
         for (s, f) in r.samples.iter().zip(&fits) {
             if let Ok(f) = f {

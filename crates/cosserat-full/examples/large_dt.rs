@@ -5,8 +5,7 @@
 
 use cosserat_full::{simulate, FullModelConfig, FullRun, StepperId};
 use fit::{project_lorentz_series, Gain, ProjectOptions, Samples};
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use rod_core::run::{CancelToken, Never};
 
 fn mu_eps(r: &FullRun) -> Vec<(f64, f64)> {
     let frames: Vec<Samples> = r
@@ -25,12 +24,7 @@ fn mu_eps(r: &FullRun) -> Vec<(f64, f64)> {
 fn main() {
     let run = |dt: f64| {
         let cfg = FullModelConfig::bend_propagation().with_stepper(StepperId::PositionVerlet, dt);
-        simulate(
-            &cfg,
-            &mut |_| ControlFlow::Continue(()),
-            &AtomicBool::new(false),
-        )
-        .expect("valid")
+        simulate(&cfg, &mut Never, &CancelToken::new()).expect("valid")
     };
     let reference = mu_eps(&run(2.5e-6));
     for dt in [1e-5, 2e-5, 5e-5, 1e-4, 2e-4] {
@@ -43,9 +37,9 @@ fn main() {
         }
         println!(
             "dt = {dt:.1e}: {} steps, wall {:.1} ms, stop {}, max |d mu| = {dm:.2e} m, max |d eps|/eps = {de:.2e}",
-            r.steps,
-            r.wall_seconds * 1e3,
-            r.stop.as_str()
+            r.stats.steps,
+            r.stats.wall_seconds * 1e3,
+            r.stop.id()
         );
     }
 }

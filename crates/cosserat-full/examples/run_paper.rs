@@ -5,8 +5,7 @@
 
 use cosserat_full::{simulate, FullModelConfig, StepperId};
 use rod_core::params::DampingParams;
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use rod_core::run::{CancelToken, Never};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -28,7 +27,8 @@ fn main() {
         }
         "none" => DampingParams::none(),
         _ => DampingParams::table_i_literal(),
-    };
+    }
+    .into();
     if std::env::var("NODRAG").is_ok() {
         cfg.drag = rod_core::params::DragParams::none();
     }
@@ -47,12 +47,7 @@ fn main() {
         cfg.t_end = t.parse().expect("T_END");
     }
     cfg = cfg.with_stepper(stepper, dt);
-    let run = simulate(
-        &cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
-    )
-    .expect("valid configuration");
+    let run = simulate(&cfg, &mut Never, &CancelToken::new()).expect("valid configuration");
     let first = &run.samples[0];
     let e0 = first.energy();
     let mut worst: f64 = 0.0;
@@ -62,11 +57,11 @@ fn main() {
     println!(
         "{scenario} damping={damping} dt={dt} stepper={} stop={} ({}) steps={} wall={:.3}s us/step={:.3}",
         stepper.id(),
-        run.stop.as_str(),
+        run.stop.id(),
         run.stop.detail(),
-        run.steps,
-        run.wall_seconds,
-        run.wall_seconds / run.steps.max(1) as f64 * 1e6
+        run.stats.steps,
+        run.stats.wall_seconds,
+        run.stats.wall_seconds / run.stats.steps.max(1) as f64 * 1e6
     );
     println!(
         "E0={e0:.6e} J, max |balance residual| = {worst:.3e} J ({:.3e} of E0)",
@@ -80,7 +75,7 @@ fn main() {
     ) {
         println!(
             "t={:.3} peak={:8.3} s_peak={:.4} tip=({:.4},{:.4}) T={:.3e} Ve={:.3e} Vr={:.3e} Dd={:.3e} Dg={:.3e} W={:.3e} res={:.2e}",
-            s.t, s.peak_kappa, s.s_peak, s.tip[0], s.tip[1], s.kinetic, s.elastic, s.rigidity,
+            s.t, s.peak_kappa, s.s_peak, s.tip[0], s.tip[1], s.kinetic, s.elastic, s.muscle,
             s.dissipated_damping, s.dissipated_drag, s.muscle_work, s.balance_residual(first)
         );
     }

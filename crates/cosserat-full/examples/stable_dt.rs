@@ -5,16 +5,10 @@
 
 use cosserat_full::{simulate, FullModelConfig, FullRun, StepperId};
 use rod_core::params::DampingParams;
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use rod_core::run::{CancelToken, Never};
 
 fn run(cfg: &FullModelConfig) -> FullRun {
-    simulate(
-        cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
-    )
-    .expect("valid")
+    simulate(cfg, &mut Never, &CancelToken::new()).expect("valid")
 }
 
 fn stable(base: &FullModelConfig, stepper: StepperId, dt: f64, tip_ref: [f64; 2]) -> bool {
@@ -22,7 +16,7 @@ fn stable(base: &FullModelConfig, stepper: StepperId, dt: f64, tip_ref: [f64; 2]
     // Sample on the step grid nearest to 1 ms.
     cfg.output_interval = (1e-3 / dt).round().max(1.0) * dt;
     let r = run(&cfg);
-    if r.stop.as_str() != "completed" {
+    if r.stop.id() != "completed" {
         return false;
     }
     let tip = r.samples.last().map_or([f64::NAN; 2], |s| s.tip);

@@ -1,9 +1,11 @@
 //! Run configuration of the full rod (serde, validated) and the paper's scenario presets.
 
 use crate::error::FullError;
-use drag_muscle::StiffeningWave;
+use crate::forcing::Forcing;
+use drag_muscle::{ActivationLaw, DampingLaw, StiffeningWave};
 use rod_core::params::{DampingParams, DragParams, MuscleParams, RodParams};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Splitting scheme of a run (interface.md stepper ids).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -143,7 +145,7 @@ impl InitialCurvature {
     }
 }
 
-/// Divergence detection: a run stops with [`crate::simulate::StopReason::Diverged`] when the
+/// Divergence detection: a run stops with [`rod_core::run::StopReason::Diverged`] when the
 /// state is not finite or a strain leaves these bounds. Checked every `check_every` steps and
 /// at every output sample.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -213,6 +215,12 @@ fn default_output_interval() -> f64 {
 
 /// Everything a full-rod run needs (SI units). Deserialize and call [`FullModelConfig::validate`],
 /// or start from a preset ([`FullModelConfig::unfolding`], [`FullModelConfig::bend_propagation`]).
+///
+/// The serde form (TOML, JSON) holds the plain-data parts: a custom activation or damping
+/// profile cannot be written (serialisation fails with a message) and the forcing plug-ins are
+/// code, not data (skipped; add them with [`FullModelConfig::with_forcing`]). Two
+/// configurations are equal when their data are equal and their custom laws and forcings are
+/// the same objects.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FullModelConfig {
@@ -220,8 +228,12 @@ pub struct FullModelConfig {
     pub rod: RodParams,
     /// Quadratic drag (Table I; zeros switch it off).
     pub drag: DragParams,
-    /// Linear damping profiles (presets in [`DampingParams`]).
-    pub damping: DampingParams,
+    /// Linear damping profiles c_t(s) [kg/(m s)], c_r(s) [kg m/s]: the power law of
+    /// [`DampingParams`] (the presets, written as its table) or any
+    /// [`drag_muscle::DampingProfile`] ([`DampingLaw::custom`], e.g. a
+    /// [`drag_muscle::FnDamping`] closure; code only).
+    #[serde(with = "drag_muscle::damping::serde_law")]
+    pub damping: DampingLaw,
     /// Muscle rigidity factors zeta1, zeta2.
     pub muscle: MuscleParams,
     /// Number of elements N (default 100, Table I).
@@ -231,9 +243,15 @@ pub struct FullModelConfig {
     pub theta0: f64,
     /// Initial curvature (pure bending, zero velocity).
     pub initial: InitialCurvature,
-    /// Muscle activation (stiffening wave); `None`: u = 0.
-    #[serde(default)]
-    pub activation: Option<StiffeningWave>,
+    /// Muscle activation u(s, t) in [0, 1]: none (u = 0, the default), the stiffening wave
+    /// (written as its table) or any [`drag_muscle::Activation`] ([`ActivationLaw::custom`];
+    /// code only).
+    #[serde(
+        default,
+        with = "drag_muscle::activation::serde_law",
+        skip_serializing_if = "ActivationLaw::is_none"
+    )]
+    pub activation: ActivationLaw,
     /// Splitting scheme (default `position-verlet`).
     #[serde(default)]
     pub stepper: StepperId,
@@ -253,14 +271,22 @@ pub struct FullModelConfig {
     /// Divergence bounds.
     #[serde(default)]
     pub bounds: DivergenceBounds,
-    /// Constant (dead) load on the tip node in the lab frame [N] (default 0; used by statics).
+    /// Constant (dead) load on the tip node in the lab frame [N] (default 0): a shorthand for
+    /// a [`crate::forcing::TipLoad`] forcing, which the rod adds after `forcings` when the
+    /// load is not zero.
     #[serde(default)]
     pub tip_force: [f64; 2],
+    /// External forcing plug-ins ([`Forcing`]: gravity, point loads, user modules), applied in
+    /// this order at every kick; their work is the ledger's `external_work`. Not serialised.
+    #[serde(skip)]
+    pub forcings: Vec<Arc<dyn Forcing>>,
 }
 
 impl FullModelConfig {
-    /// Validates every part: parameters, N >= 2, theta0 finite, the curvature, the wave,
-    /// dt > 0, t_end >= 0, output interval > 0, snapshot times finite, bounds, tip force finite.
+    /// Validates every part: parameters, the damping power law, N >= 2, theta0 finite, the
+    /// curvature, the wave, dt > 0, t_end >= 0, output interval > 0, snapshot times finite,
+    /// bounds, tip force finite, and every forcing ([`Forcing::validate`]). (A custom damping
+    /// profile is checked where the rod samples it, at construction.)
     pub fn validate(&self) -> Result<(), FullError> {
         self.rod.validate()?;
         self.drag.validate()?;
@@ -279,9 +305,7 @@ impl FullModelConfig {
             });
         }
         self.initial.validate()?;
-        if let Some(w) = &self.activation {
-            w.validate()?;
-        }
+        self.activation.validate()?;
         positive("dt", self.dt)?;
         if !(self.t_end.is_finite() && self.t_end >= 0.0) {
             return Err(FullError::BadSetting {
@@ -310,6 +334,9 @@ impl FullModelConfig {
                 });
             }
         }
+        for f in &self.forcings {
+            f.validate()?;
+        }
         Ok(())
     }
 
@@ -322,7 +349,7 @@ impl FullModelConfig {
         Self {
             rod,
             drag: DragParams::paper(),
-            damping: DampingParams::table_i_literal(),
+            damping: DampingParams::table_i_literal().into(),
             muscle: MuscleParams::paper(),
             n_elements: 100,
             theta0: std::f64::consts::FRAC_PI_6,
@@ -331,7 +358,7 @@ impl FullModelConfig {
                 mu: 0.2 * l0,
                 eps: 20.0 / l0,
             },
-            activation: None,
+            activation: ActivationLaw::None,
             stepper: StepperId::PositionVerlet,
             dt: 1e-5,
             t_end: 5.0,
@@ -339,6 +366,7 @@ impl FullModelConfig {
             snapshot_times: (0..=20).map(|i| 0.25 * i as f64).collect(),
             bounds: DivergenceBounds::default(),
             tip_force: [0.0, 0.0],
+            forcings: Vec::new(),
         }
     }
 
@@ -347,15 +375,28 @@ impl FullModelConfig {
     /// every 0.05 s.
     pub fn bend_propagation() -> Self {
         let mut c = Self::unfolding();
-        c.activation = Some(StiffeningWave::paper_bend_propagation(c.rod.length));
+        c.activation = StiffeningWave::paper_bend_propagation(c.rod.length).into();
         c.t_end = 1.25;
         c.snapshot_times = (0..=25).map(|i| 0.05 * i as f64).collect();
         c
     }
 
-    /// Builder: replaces the damping profiles.
-    pub fn with_damping(mut self, damping: DampingParams) -> Self {
-        self.damping = damping;
+    /// Builder: replaces the damping profiles (a [`DampingParams`] preset or any
+    /// [`DampingLaw`]).
+    pub fn with_damping(mut self, damping: impl Into<DampingLaw>) -> Self {
+        self.damping = damping.into();
+        self
+    }
+
+    /// Builder: replaces the activation (a [`StiffeningWave`] or any [`ActivationLaw`]).
+    pub fn with_activation(mut self, activation: impl Into<ActivationLaw>) -> Self {
+        self.activation = activation.into();
+        self
+    }
+
+    /// Builder: appends a forcing plug-in ([`Forcing`]), e.g. [`crate::forcing::Gravity`].
+    pub fn with_forcing(mut self, forcing: impl Forcing + 'static) -> Self {
+        self.forcings.push(Arc::new(forcing));
         self
     }
 

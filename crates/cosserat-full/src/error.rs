@@ -8,7 +8,9 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum FullError {
-    /// A rod-core parameter struct failed its validation.
+    /// A rod-core parameter struct failed its validation (also: a custom damping profile
+    /// that returned a negative or non-finite coefficient, naming `damping.c_t(s)` or
+    /// `damping.c_r(s)` and the arc length).
     #[error(transparent)]
     Param(#[from] RodError),
     /// A drag-muscle law (activation schedule) failed its validation.
@@ -29,6 +31,14 @@ pub enum FullError {
     TooFewElements {
         /// The value given.
         value: usize,
+    },
+    /// A forcing plug-in refused its parameters ([`crate::forcing::Forcing::validate`]).
+    #[error("forcing `{forcing}`: {reason}")]
+    Forcing {
+        /// The forcing's name ([`crate::forcing::Forcing::name`]).
+        forcing: String,
+        /// Why it is refused, naming the field and the value.
+        reason: String,
     },
     /// The initial curvature is malformed or not finite somewhere on the arm.
     #[error("initial curvature: {reason}")]

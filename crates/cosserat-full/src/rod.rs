@@ -23,12 +23,16 @@
 use crate::boundary::{ClampedBase, FIRST_FREE_ELEMENT, FIRST_FREE_NODE};
 use crate::config::FullModelConfig;
 use crate::error::FullError;
-use crate::forcing::{damping_lumps, drag_half_coefficients, ActivationField, KickFactors};
+use crate::forcing::{
+    damping_lumps, drag_half_coefficients, ActivationSampler, Forcing, KickFactors, Loads, RodView,
+    TipLoad,
+};
 use crate::state::RodState;
-use drag_muscle::Activation;
+use drag_muscle::ActivationLaw;
 use rod_core::ansatz::CurvatureAnsatz;
 use rod_core::integrate::SplitSystem;
 use rod_core::params::RodParams;
+use std::sync::Arc;
 
 /// Energies of the rod at one instant [J].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -37,8 +41,8 @@ pub struct Energies {
     pub kinetic: f64,
     /// Elastic potential V^e (u = 0 rigidities).
     pub elastic: f64,
-    /// Rigidity potential V^r(q; u(t)) (Proposition 1).
-    pub rigidity: f64,
+    /// Muscle (rigidity) potential V^r(q; u(t)) (Proposition 1).
+    pub muscle: f64,
 }
 
 /// Cumulative energy bookkeeping since the start of the run [J].
@@ -51,6 +55,9 @@ pub struct EnergyLedger {
     /// Muscle work: sum over kicks of h dV^r/dt(q, t_k) at fixed q (the stage-time quadrature of
     /// int dV^r/dt dt that the splitting itself implies when t is drifted as a coordinate).
     pub muscle_work: f64,
+    /// Work of the forcing plug-ins ([`Forcing`]): sum over the kick sub-steps of
+    /// F_ext . int v + tau_ext int omega, booked like the drag.
+    pub external_work: f64,
 }
 
 const CACHE_SLOTS: usize = 4;
@@ -89,9 +96,18 @@ pub struct FullRod {
     node_damp: Vec<f64>,
     ei: Vec<f64>,
     zeta2_ei: Vec<f64>,
-    tip_force: [f64; 2],
+    // Reference arc lengths of the nodes (N + 1) and element centres (N).
+    s_node: Vec<f64>,
+    s_elem: Vec<f64>,
+    forcings: Vec<Arc<dyn Forcing>>,
+    // Forcing accumulators (nodes N + 1, elements N) and their work per degree of freedom.
+    ext_fx: Vec<f64>,
+    ext_fy: Vec<f64>,
+    ext_tau: Vec<f64>,
+    work_ext_node: Vec<f64>,
+    work_ext_elem: Vec<f64>,
     state: RodState,
-    activation: ActivationField,
+    activation: ActivationSampler,
     // Scratch (allocated once).
     nx: Vec<f64>,
     ny: Vec<f64>,
@@ -125,7 +141,11 @@ pub struct FullRod {
 
 impl FullRod {
     /// The rod of a validated configuration, in its initial state (curvature from
-    /// `config.initial`, activation from `config.activation`).
+    /// `config.initial`, activation from `config.activation`, damping lumped from
+    /// `config.damping`, forcings `config.forcings` then the `tip_force` shorthand).
+    ///
+    /// Errors: the configuration's ([`FullModelConfig::validate`]) and a custom damping
+    /// profile's negative or non-finite coefficient ([`FullError::Param`]).
     pub fn new(config: &FullModelConfig) -> Result<Self, FullError> {
         let init = config.initial.clone();
         Self::with_curvature(config, move |s| init.eval(s))
@@ -162,7 +182,7 @@ impl FullRod {
             .collect();
         let zeta2_ei = ei.iter().map(|v| zeta2 * v).collect();
         let [drag_c1, drag_c2] = drag_half_coefficients(&config.drag, &rod, n);
-        let (mut node_damp, mut elem_damp) = damping_lumps(&config.damping, &rod, n);
+        let (mut node_damp, mut elem_damp) = damping_lumps(&config.damping, &rod, n)?;
         let mut node_mass = vec![0.0; n + 1];
         let mut elem_inertia = vec![0.0; n];
         for e in 0..n {
@@ -176,10 +196,13 @@ impl FullRod {
         node_damp[0] = 0.0;
         elem_inertia[0] = 0.0;
         elem_damp[0] = 0.0;
-        let activation = match &config.activation {
-            Some(w) => ActivationField::wave(w.clone(), n, dl0),
-            None => ActivationField::none(n, dl0),
-        };
+        let activation = ActivationSampler::new(config.activation.clone(), n, dl0);
+        let mut forcings = config.forcings.clone();
+        if config.tip_force != [0.0, 0.0] {
+            forcings.push(Arc::new(TipLoad {
+                force: config.tip_force,
+            }));
+        }
         Ok(Self {
             n,
             dl0,
@@ -197,7 +220,14 @@ impl FullRod {
             node_damp,
             ei,
             zeta2_ei,
-            tip_force: config.tip_force,
+            s_node: (0..=n).map(|i| i as f64 * dl0).collect(),
+            s_elem: (0..n).map(s_elem).collect(),
+            forcings,
+            ext_fx: vec![0.0; n + 1],
+            ext_fy: vec![0.0; n + 1],
+            ext_tau: vec![0.0; n],
+            work_ext_node: vec![0.0; n + 1],
+            work_ext_elem: vec![0.0; n],
             state,
             activation,
             nx: vec![0.0; n + 1],
@@ -242,10 +272,37 @@ impl FullRod {
         Self::with_curvature(config, |s| ansatz.value(s, q))
     }
 
-    /// Replaces the activation by any law u(s, t) (evaluated pointwise at each stage: slower
-    /// than the built-in stiffening wave).
-    pub fn set_activation(&mut self, act: Box<dyn Activation>) {
-        self.activation = ActivationField::custom(act, self.n, self.dl0);
+    /// Replaces the activation by any law u(s, t): none, the stiffening wave (the fast path,
+    /// one exp per stage) or a custom [`drag_muscle::Activation`] (evaluated at the element
+    /// centres and nodes at each stage). The muscle work booked so far is kept.
+    pub fn set_activation(&mut self, law: impl Into<ActivationLaw>) {
+        self.activation = ActivationSampler::new(law.into(), self.n, self.dl0);
+    }
+
+    /// The activation law.
+    pub fn activation_law(&self) -> &ActivationLaw {
+        self.activation.law()
+    }
+
+    /// The activation sampled at time `t` [s]: u and du/dt at the element centres
+    /// ([`FullRod::element_arc_lengths`]) and at the nodes ([`FullRod::node_arc_lengths`]),
+    /// exactly the values the potential and the kick use.
+    pub fn activation_at(&mut self, t: f64) -> &ActivationSampler {
+        self.activation.update(t);
+        &self.activation
+    }
+
+    /// Appends a forcing plug-in (applied after the existing ones at every kick; its work is
+    /// booked from the next kick on). Errors: [`Forcing::validate`]'s.
+    pub fn add_forcing(&mut self, forcing: Arc<dyn Forcing>) -> Result<(), FullError> {
+        forcing.validate()?;
+        self.forcings.push(forcing);
+        Ok(())
+    }
+
+    /// The forcing plug-ins, in the order they are applied.
+    pub fn forcings(&self) -> &[Arc<dyn Forcing>] {
+        &self.forcings
     }
 
     /// Number of elements N.
@@ -332,11 +389,6 @@ impl FullRod {
         self.damp_accum + self.force_work - (self.kinetic() - self.kinetic0)
     }
 
-    /// The constant dead load on the tip [N].
-    pub fn tip_force(&self) -> [f64; 2] {
-        self.tip_force
-    }
-
     /// Arc lengths of the internal nodes s_i = i dl0, i = 1..N-1 [m] (where curvature lives).
     pub fn internal_arc_lengths(&self) -> Vec<f64> {
         (1..self.n).map(|i| i as f64 * self.dl0).collect()
@@ -350,7 +402,12 @@ impl FullRod {
 
     /// Arc lengths of the nodes s_i = i dl0, i = 0..=N [m].
     pub fn node_arc_lengths(&self) -> Vec<f64> {
-        (0..=self.n).map(|i| i as f64 * self.dl0).collect()
+        self.s_node.clone()
+    }
+
+    /// Arc lengths of the element centres s_e = (e + 1/2) dl0, e = 0..N-1 [m].
+    pub fn element_arc_lengths(&self) -> &[f64] {
+        &self.s_elem
     }
 
     /// Lumped node masses [kg] (node 0, clamped, reported as 0).
@@ -385,51 +442,93 @@ impl FullRod {
         let kinetic = self.kinetic();
         let st = &self.state;
         let dl0 = self.dl0;
-        let (mut elastic, mut rigidity) = (0.0, 0.0);
+        let (u_elem, u_node) = (self.activation.u_elements(), self.activation.u_nodes());
+        let (mut elastic, mut muscle) = (0.0, 0.0);
         for e in 0..self.n {
             let [nu1, nu2] = st.element_strain(e, dl0);
             let e1 = nu1 - 1.0;
             elastic += 0.5 * (self.ea[e] * e1 * e1 + self.ga[e] * nu2 * nu2) * dl0;
-            rigidity += 0.5 * self.zeta1_ea[e] * self.activation.u_elem[e] * e1 * e1 * dl0;
+            muscle += 0.5 * self.zeta1_ea[e] * u_elem[e] * e1 * e1 * dl0;
         }
         for i in 1..self.n {
             let k = st.curvature(i, dl0);
             elastic += 0.5 * self.ei[i] * k * k * dl0;
-            rigidity += 0.5 * self.zeta2_ei[i] * self.activation.u_node[i] * k * k * dl0;
+            muscle += 0.5 * self.zeta2_ei[i] * u_node[i] * k * k * dl0;
         }
         Energies {
             kinetic,
             elastic,
-            rigidity,
+            muscle,
         }
     }
 
     /// Total potential V = V^e + V^r at time `t` [J] (the function whose gradient the forces are).
     pub fn potential(&mut self, t: f64) -> f64 {
         let e = self.energies(t);
-        e.elastic + e.rigidity
+        e.elastic + e.muscle
     }
 
     /// Forces at time `t` with the current state: node forces (fx, fy) [N] (N + 1 entries, node 0
     /// reported as 0) and element couples tau [N m] (N entries, element 0 as 0). Internal
-    /// (= -dV/dq), drag and tip load together; with zero velocity and zero tip load they are
-    /// exactly -dV/dq. Returns also dV^r/dt at fixed q [W]. Same code as the kick.
+    /// (= -dV/dq), drag and forcing plug-ins together (the plug-ins seeing the current
+    /// velocities); with zero velocity and no forcings they are exactly -dV/dq. Returns also
+    /// dV^r/dt at fixed q [W]. Same code as the kick.
     pub fn generalized_forces(&mut self, t: f64) -> (&[f64], &[f64], &[f64], f64) {
         self.flush_drift();
         let pw = self.element_pass(t, 0.0);
+        let ext = !self.forcings.is_empty();
+        if ext {
+            self.apply_forcings(t, 0.0);
+        }
         let n = self.n;
         self.fx[0] = 0.0;
         self.fy[0] = 0.0;
         for i in FIRST_FREE_NODE..=n {
-            let [fx, fy, _, _] = node_force(&self.nx, &self.ny, &self.fdx, &self.fdy, i);
+            let [mut fx, mut fy, _, _] = node_force(&self.nx, &self.ny, &self.fdx, &self.fdy, i);
+            if ext {
+                fx += self.ext_fx[i];
+                fy += self.ext_fy[i];
+            }
             self.fx[i] = fx;
             self.fy[i] = fy;
         }
         self.tau[0] = 0.0;
         for e in FIRST_FREE_ELEMENT..n {
-            self.tau[e] = element_couple(&self.tau_shear, &self.moment, e);
+            let mut c = element_couple(&self.tau_shear, &self.moment, e);
+            if ext {
+                c += self.ext_tau[e];
+            }
+            self.tau[e] = c;
         }
         (&self.fx, &self.fy, &self.tau, pw)
+    }
+
+    /// Zeroes the forcing accumulators and lets every plug-in add its loads at stage time `t`
+    /// (velocities predicted with `pred`, see [`RodView::mid_kick_velocity`]).
+    fn apply_forcings(&mut self, t: f64, pred: f64) {
+        self.ext_fx.fill(0.0);
+        self.ext_fy.fill(0.0);
+        self.ext_tau.fill(0.0);
+        let view = RodView {
+            state: &self.state,
+            params: &self.rod,
+            dl0: self.dl0,
+            node_mass: &self.node_mass,
+            element_inertia: &self.elem_inertia,
+            s_nodes: &self.s_node,
+            s_elements: &self.s_elem,
+            dvx: &self.dvx,
+            dvy: &self.dvy,
+            pred,
+        };
+        let mut loads = Loads {
+            fx: &mut self.ext_fx,
+            fy: &mut self.ext_fy,
+            tau: &mut self.ext_tau,
+        };
+        for f in &self.forcings {
+            f.apply(t, &view, &mut loads);
+        }
     }
 
     /// Element and internal-node pass at stage time `t`: element internal forces n_e (lab
@@ -444,8 +543,8 @@ impl FullRod {
         let dl0 = self.dl0;
         let inv = self.inv_dl0;
         self.activation.update(t);
-        let u_e = &self.activation.u_elem[..n];
-        let u_n = &self.activation.u_node[..=n];
+        let u_e = &self.activation.u_elements()[..n];
+        let u_n = &self.activation.u_nodes()[..=n];
         let st = &self.state;
         let (x, y) = (&st.x[..=n], &st.y[..=n]);
         let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
@@ -481,9 +580,10 @@ impl FullRod {
             fdx[e] = c * f1 - s * f2;
             fdy[e] = s * f1 + c * f2;
         }
-        // The tip load as the boundary force n(L) = F_tip beyond the last element.
-        nx[n] = self.tip_force[0];
-        ny[n] = self.tip_force[1];
+        // The free tip: no boundary force n(L) beyond the last element (point loads are
+        // forcing plug-ins).
+        nx[n] = 0.0;
+        ny[n] = 0.0;
         fdx[n] = 0.0;
         fdy[n] = 0.0;
         let (ei, z2) = (&self.ei[..=n], &self.zeta2_ei[..=n]);
@@ -499,8 +599,8 @@ impl FullRod {
         if self.activation.is_none() {
             return 0.0;
         }
-        let du_e = &self.activation.du_elem[..n];
-        let du_n = &self.activation.du_node[..=n];
+        let du_e = &self.activation.du_elements()[..n];
+        let du_n = &self.activation.du_nodes()[..=n];
         0.5 * dl0 * (dot3(z1, &self.e1sq[..n], du_e) + dot3(&z2[1..n], &k2[1..n], &du_n[1..n]))
     }
 
@@ -622,7 +722,7 @@ impl SplitSystem for FullRod {
     /// exactly: v <- E v + P F, int v = Q v + R F ([`KickFactors`]); books the work F . int v
     /// of all other forces (the damping dissipation of the sub-step is F . int v - dT, summed
     /// over the run by [`FullRod::ledger`] as sum F . int v - (T - T_0)), the drag dissipation
-    /// -F_drag . int v and the muscle work h dV^r/dt.
+    /// -F_drag . int v, the forcings' work F_ext . int v and the muscle work h dV^r/dt.
     fn kick(&mut self, t: f64, h: f64) {
         let arch = self.arch;
         arch.dispatch(KickOp { rod: self, t, h });
@@ -642,7 +742,12 @@ impl pulp::WithSimd for KickOp<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        self.rod.kick_body(self.t, self.h);
+        // Without forcing plug-ins the kick is compiled without their accumulators.
+        if self.rod.forcings.is_empty() {
+            self.rod.kick_body::<false>(self.t, self.h);
+        } else {
+            self.rod.kick_body::<true>(self.t, self.h);
+        }
     }
 }
 
@@ -658,9 +763,10 @@ impl FullRod {
         };
     }
 
-    /// The kick of [`SplitSystem::kick`] (see there), inlined into each instruction-set variant.
+    /// The kick of [`SplitSystem::kick`] (see there), inlined into each instruction-set variant;
+    /// `EXT`: with the forcing plug-ins' loads and work.
     #[inline(always)]
-    fn kick_body(&mut self, t: f64, h: f64) {
+    fn kick_body<const EXT: bool>(&mut self, t: f64, h: f64) {
         self.flush_drift();
         self.rebase();
         // Drag at the predicted mid-kick velocity v + (h/2) dv_last / h_last (second order).
@@ -672,6 +778,9 @@ impl FullRod {
         self.last_kick = h;
         let pw = self.element_pass(t, pred);
         self.ledger.muscle_work += h * pw;
+        if EXT {
+            self.apply_forcings(t, pred);
+        }
         let k = self.factors_index(h);
         let n = self.n;
         let f = &self.cache[k];
@@ -688,12 +797,18 @@ impl FullRod {
         let (kq, kr) = (&f.node_q[1..=n], &f.node_r[1..=n]);
         let (wd, wg) = (&mut self.work_damp[1..=n], &mut self.work_drag[1..=n]);
         let (dvx, dvy) = (&mut self.dvx[1..=n], &mut self.dvy[1..=n]);
+        let (ex, ey) = (&self.ext_fx[1..=n], &self.ext_fy[1..=n]);
+        let we = &mut self.work_ext_node[1..=n];
         for j in 0..nn {
-            // F_i = n_i - n_{i-1} + F^d_{i-1} + F^d_i (see node_force).
+            // F_i = n_i - n_{i-1} + F^d_{i-1} + F^d_i (see node_force) + F^ext_i.
             let gx = gx0[j] + gx1[j];
             let gy = gy0[j] + gy1[j];
-            let fxi = nx1[j] - nx0[j] + gx;
-            let fyi = ny1[j] - ny0[j] + gy;
+            let mut fxi = nx1[j] - nx0[j] + gx;
+            let mut fyi = ny1[j] - ny0[j] + gy;
+            if EXT {
+                fxi += ex[j];
+                fyi += ey[j];
+            }
             let (v0x, v0y) = (vx[j], vy[j]);
             let nvx = ke[j] * v0x + kp[j] * fxi;
             let nvy = ke[j] * v0y + kp[j] * fyi;
@@ -701,6 +816,9 @@ impl FullRod {
             let ivy = kq[j] * v0y + kr[j] * fyi;
             wd[j] = fxi * ivx + fyi * ivy;
             wg[j] = -(gx * ivx + gy * ivy);
+            if EXT {
+                we[j] = ex[j] * ivx + ey[j] * ivy;
+            }
             dvx[j] = nvx - v0x;
             dvy[j] = nvy - v0y;
             vx[j] = nvx;
@@ -713,24 +831,35 @@ impl FullRod {
         let ts = &self.tau_shear[1..n];
         let (m1, m0) = (&self.moment[2..=n], &self.moment[1..n]);
         let wr = &mut self.tau[1..n];
+        let et = &self.ext_tau[1..n];
+        let wre = &mut self.work_ext_elem[1..n];
         for j in 0..ne {
             let w0 = omega[j];
-            // Couple dl0 (n2 nu1 - n1 nu2) + m_{e+1} - m_e (see element_couple).
-            let te = ts[j] + m1[j] - m0[j];
+            // Couple dl0 (n2 nu1 - n1 nu2) + m_{e+1} - m_e (see element_couple) + tau^ext_e.
+            let mut te = ts[j] + m1[j] - m0[j];
+            if EXT {
+                te += et[j];
+            }
             let nw = ee[j] * w0 + ep[j] * te;
             let iw = eq[j] * w0 + er[j] * te;
             wr[j] = te * iw;
+            if EXT {
+                wre[j] = et[j] * iw;
+            }
             omega[j] = nw;
         }
         self.omega_max = max_abs(omega);
         self.force_work += sum(wd) + sum(wr);
         self.ledger.dissipated_drag += sum(wg);
+        if EXT {
+            self.ledger.external_work += sum(we) + sum(wre);
+        }
     }
 }
 
 /// Total force, and its drag part, on node i >= 1:
-/// F_i = n_i - n_{i-1} + (F^d_{i-1} + F^d_i) (n_N = F_tip, the boundary force, F^d_N = 0; the
-/// F^d are half element drag forces). Returns [Fx, Fy, Fdrag_x, Fdrag_y] [N].
+/// F_i = n_i - n_{i-1} + (F^d_{i-1} + F^d_i) (n_N = 0, the free tip, F^d_N = 0; the F^d are half
+/// element drag forces). Returns [Fx, Fy, Fdrag_x, Fdrag_y] [N].
 #[inline(always)]
 fn node_force(nx: &[f64], ny: &[f64], fdx: &[f64], fdy: &[f64], i: usize) -> [f64; 4] {
     let gx = fdx[i - 1] + fdx[i];

@@ -1,86 +1,44 @@
 //! The run loop: fixed-step splitting, in-memory samples on the output grid, divergence
-//! detection, interruption, wall time.
+//! detection, cancellation, run statistics — in rod-core's run vocabulary
+//! ([`StopReason`], [`Divergence`], [`RunStats`], [`CancelToken`], [`Observe`]), shared with
+//! the ROM.
 
 use crate::config::FullModelConfig;
 use crate::error::FullError;
 use crate::rod::FullRod;
 use rod_core::integrate::SplitStepper;
-use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicBool, Ordering};
+use rod_core::run::{CancelToken, Divergence, Observe, RunStats, StopReason};
 use std::time::Instant;
 
-/// Which divergence was detected.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[non_exhaustive]
-pub enum Divergence {
-    /// A position, velocity, angle or frame became NaN or infinite.
-    NonFinite,
-    /// A strain left its bound ([`crate::config::DivergenceBounds`]).
-    StrainBound {
-        /// `stretch` (|nu1 - 1|), `shear` (|nu2|) or `bend` (|kappa| dl0).
-        quantity: &'static str,
-        /// The value found.
-        value: f64,
-        /// The bound.
-        bound: f64,
-    },
-}
-
-/// Why a run stopped.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[non_exhaustive]
-pub enum StopReason {
-    /// Reached t_end.
-    Completed,
-    /// Diverged at time `t` [s] (detected at the end of the step reaching `t`); the samples end
-    /// with the last good one.
-    Diverged {
-        /// What was detected.
-        kind: Divergence,
-        /// Time of detection [s].
-        t: f64,
-    },
-    /// The interrupt flag was set or the observer asked to stop.
-    Interrupted,
-}
-
-impl StopReason {
-    /// `completed`, `diverged` or `interrupted` (interface.md `stop_reason`).
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            StopReason::Completed => "completed",
-            StopReason::Diverged { .. } => "diverged",
-            StopReason::Interrupted => "interrupted",
-        }
-    }
-
-    /// Human-readable detail (interface.md `stop_detail`).
-    pub fn detail(&self) -> String {
-        match self {
-            StopReason::Completed => "reached t_end".into(),
-            StopReason::Interrupted => "interrupted".into(),
-            StopReason::Diverged {
-                kind: Divergence::NonFinite,
-                t,
-            } => format!("non-finite state at t = {t} s"),
-            StopReason::Diverged {
-                kind:
-                    Divergence::StrainBound {
-                        quantity,
-                        value,
-                        bound,
-                    },
-                t,
-            } => format!("strain bound: {quantity} strain {value} > {bound} at t = {t} s"),
-        }
-    }
-}
-
-/// One output sample of a full-rod run (SI units).
+/// One output sample of a full-rod run (SI units; the field names of the ROM's samples).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FullSample {
     /// Time t [s].
     pub t: f64,
+    /// Kinetic energy T [J].
+    pub kinetic: f64,
+    /// Elastic potential V^e [J].
+    pub elastic: f64,
+    /// Muscle (rigidity) potential V^r(q; u(t)) [J] (Proposition 1).
+    pub muscle: f64,
+    /// Energy dissipated since t = 0 by damping and drag, `dissipated_damping +
+    /// dissipated_drag` [J] (>= 0).
+    pub dissipated: f64,
+    /// Energy dissipated by linear damping since t = 0 [J].
+    pub dissipated_damping: f64,
+    /// Energy dissipated by drag since t = 0 [J].
+    pub dissipated_drag: f64,
+    /// Work of the activation since t = 0, int dV^r/dt dt at fixed q [J].
+    pub muscle_work: f64,
+    /// Work of the forcing plug-ins since t = 0 (gravity, point loads, user forcings), booked
+    /// per kick sub-step as F_ext . int v [J].
+    pub external_work: f64,
+    /// kappa at the internal node of largest |kappa| [1/m].
+    pub peak_kappa: f64,
+    /// Arc length of that node [m].
+    pub s_peak: f64,
+    /// Tip position (x_N, y_N) [m].
+    pub tip: [f64; 2],
     /// Curvature kappa_i at the internal nodes i = 1..N-1 [1/m] (arc lengths in
     /// [`FullRun::s_internal`]).
     pub kappa: Vec<f64>,
@@ -88,37 +46,12 @@ pub struct FullSample {
     pub x: Vec<f64>,
     /// Node y positions [m] (N + 1).
     pub y: Vec<f64>,
-    /// Tip position (x_N, y_N) [m].
-    pub tip: [f64; 2],
-    /// kappa at the internal node of largest |kappa| [1/m].
-    pub peak_kappa: f64,
-    /// Arc length of that node [m].
-    pub s_peak: f64,
-    /// Kinetic energy T [J].
-    pub kinetic: f64,
-    /// Elastic potential V^e [J].
-    pub elastic: f64,
-    /// Rigidity potential V^r(q; u(t)) [J].
-    pub rigidity: f64,
-    /// Energy dissipated by linear damping since t = 0 [J].
-    pub dissipated_damping: f64,
-    /// Energy dissipated by drag since t = 0 [J].
-    pub dissipated_drag: f64,
-    /// Work of the activation since t = 0, int dV^r/dt dt at fixed q [J].
-    pub muscle_work: f64,
-    /// Work of the tip dead load since t = 0, F . (r_tip(t) - r_tip(0)) [J].
-    pub external_work: f64,
 }
 
 impl FullSample {
     /// E = T + V^e + V^r [J].
     pub fn energy(&self) -> f64 {
-        self.kinetic + self.elastic + self.rigidity
-    }
-
-    /// Damping plus drag dissipation [J].
-    pub fn dissipated(&self) -> f64 {
-        self.dissipated_damping + self.dissipated_drag
+        self.kinetic + self.elastic + self.muscle
     }
 
     /// Energy-balance residual (E(t) - E(0)) - (W_muscle + W_ext - D) against the first sample
@@ -126,7 +59,7 @@ impl FullSample {
     pub fn balance_residual(&self, first: &FullSample) -> f64 {
         (self.energy() - first.energy())
             - (self.muscle_work - first.muscle_work + self.external_work - first.external_work)
-            + (self.dissipated() - first.dissipated())
+            + (self.dissipated - first.dissipated)
     }
 }
 
@@ -142,16 +75,14 @@ pub struct FullRun {
     pub s_nodes: Vec<f64>,
     /// Samples on the output grid, t = 0 first; the last one is the last good state.
     pub samples: Vec<FullSample>,
-    /// Why the run stopped.
+    /// Why the run stopped (`completed` with detail "reached t_end", `diverged`,
+    /// `interrupted` by the [`CancelToken`], or `observer_stop`).
     pub stop: StopReason,
     /// Time of the last sample [s].
     pub t_reached: f64,
-    /// Steps taken (including a diverging one).
-    pub steps: usize,
-    /// Force evaluations (kicks) done.
-    pub kicks: usize,
-    /// Wall time of the step loop including in-memory sampling [s].
-    pub wall_seconds: f64,
+    /// Steps taken (including a diverging one), kicks (force evaluations) and the wall time of
+    /// the step loop including in-memory sampling [s]; `rejected` and `rhs_evals` are 0.
+    pub stats: RunStats,
 }
 
 impl FullRun {
@@ -194,11 +125,10 @@ impl FullRun {
     }
 }
 
-/// Takes a sample of `rod` at time `t`.
-pub fn sample(rod: &mut FullRod, t: f64, tip0: [f64; 2]) -> FullSample {
+/// Takes a sample of `rod` at time `t` [s] (energies with u(t), the ledger since its start).
+pub fn sample(rod: &mut FullRod, t: f64) -> FullSample {
     let e = rod.energies(t);
     let ledger = rod.ledger();
-    let f = rod.tip_force();
     let dl0 = rod.dl0();
     let n = rod.n_elements();
     let st = rod.state();
@@ -215,33 +145,36 @@ pub fn sample(rod: &mut FullRod, t: f64, tip0: [f64; 2]) -> FullSample {
     let tip = [st.x[n], st.y[n]];
     FullSample {
         t,
-        kappa,
-        x: st.x.clone(),
-        y: st.y.clone(),
-        tip,
-        peak_kappa,
-        s_peak,
         kinetic: e.kinetic,
         elastic: e.elastic,
-        rigidity: e.rigidity,
+        muscle: e.muscle,
+        dissipated: ledger.dissipated_damping + ledger.dissipated_drag,
         dissipated_damping: ledger.dissipated_damping,
         dissipated_drag: ledger.dissipated_drag,
         muscle_work: ledger.muscle_work,
-        external_work: f[0] * (tip[0] - tip0[0]) + f[1] * (tip[1] - tip0[1]),
+        external_work: ledger.external_work,
+        peak_kappa,
+        s_peak,
+        tip,
+        kappa,
+        x: st.x.clone(),
+        y: st.y.clone(),
     }
 }
 
-fn check(rod: &mut FullRod, config: &FullModelConfig) -> Option<Divergence> {
+/// The divergence checks at time `t` [s]: a non-finite state, then the strain bounds.
+fn check(rod: &mut FullRod, config: &FullModelConfig, t: f64) -> Option<Divergence> {
     if !rod.state().is_finite() {
-        return Some(Divergence::NonFinite);
+        return Some(Divergence::NonFinite { t });
     }
     let [st, sh, bd] = rod.strain_extremes();
     let b = &config.bounds;
-    let hit = |quantity, value: f64, bound: f64| {
-        (value > bound).then_some(Divergence::StrainBound {
-            quantity,
+    let hit = |quantity: &str, value: f64, bound: f64| {
+        (value > bound).then(|| Divergence::StrainBound {
+            quantity: quantity.to_string(),
             value,
             bound,
+            t,
         })
     };
     hit("stretch", st, b.max_stretch)
@@ -250,29 +183,52 @@ fn check(rod: &mut FullRod, config: &FullModelConfig) -> Option<Divergence> {
 }
 
 /// Runs `config` from its initial state; see [`simulate_rod`].
+///
+/// ```
+/// use cosserat_full::{simulate, FullModelConfig, FullSample};
+/// use rod_core::run::CancelToken;
+/// use std::ops::ControlFlow;
+/// let cfg = FullModelConfig::bend_propagation().with_t_end(0.002);
+/// let mut peak = 0.0f64;
+/// let run = simulate(
+///     &cfg,
+///     &mut |s: &FullSample| {
+///         peak = peak.max(s.peak_kappa);
+///         ControlFlow::Continue(())
+///     },
+///     &CancelToken::new(),
+/// )
+/// .unwrap();
+/// assert_eq!(run.stop.id(), "completed");
+/// assert_eq!(run.stats.steps, 200);
+/// assert!(peak > 100.0);
+/// ```
 pub fn simulate(
     config: &FullModelConfig,
-    observer: &mut dyn FnMut(&FullSample) -> ControlFlow<()>,
-    interrupt: &AtomicBool,
+    observer: &mut (impl Observe<FullSample> + ?Sized),
+    cancel: &CancelToken,
 ) -> Result<FullRun, FullError> {
     let rod = FullRod::new(config)?;
-    simulate_rod(rod, config, observer, interrupt)
+    simulate_rod(rod, config, observer, cancel)
 }
 
-/// Runs `rod` (already built, e.g. with a custom curvature or activation) with the stepper,
-/// dt, t_end, output interval and bounds of `config`, from t = 0.
+/// Runs `rod` (already built, e.g. with a custom curvature, activation or extra forcings) with
+/// the stepper, dt, t_end, output interval and bounds of `config`, from t = 0 (the rod's own
+/// activation, damping and forcings are used, not those of `config`).
 ///
 /// Step k runs from k dt to min((k + 1) dt, t_end). A sample is taken at t = 0 and after every
 /// step that reaches the next multiple of `output_interval` (to 1e-9 dt), and at t_end. The
 /// state is checked for divergence every `bounds.check_every` steps and before every sample;
-/// a divergence stops the run, keeping the samples taken so far (the last good one last). The
-/// interrupt flag is read every `check_every` steps; the observer sees every sample and may
-/// stop the run (`ControlFlow::Break`, reported as interrupted).
+/// a divergence stops the run ([`StopReason::Diverged`]), keeping the samples taken so far
+/// (the last good one last). The cancellation token is read after every step (one relaxed
+/// atomic load); once it is set the run checks the state, takes a last sample and stops with
+/// [`StopReason::Interrupted`]. The observer sees every sample, the first included, and may
+/// stop the run with `ControlFlow::Break` ([`StopReason::ObserverStop`]).
 pub fn simulate_rod(
     mut rod: FullRod,
     config: &FullModelConfig,
-    observer: &mut dyn FnMut(&FullSample) -> ControlFlow<()>,
-    interrupt: &AtomicBool,
+    observer: &mut (impl Observe<FullSample> + ?Sized),
+    cancel: &CancelToken,
 ) -> Result<FullRun, FullError> {
     config.validate()?;
     let stepper = config.stepper.splitting();
@@ -280,20 +236,18 @@ pub fn simulate_rod(
     let t_end = config.t_end;
     let dt_out = config.output_interval;
     let check_every = config.bounds.check_every;
-    let n = rod.n_elements();
-    let tip0 = [rod.state().x[n], rod.state().y[n]];
     let expected = (t_end / dt_out).ceil() as usize + 2;
     let mut samples = Vec::with_capacity(expected.min(1 << 20));
     let start = Instant::now();
-    let first = sample(&mut rod, 0.0, tip0);
+    let first = sample(&mut rod, 0.0);
     let mut stop = StopReason::Completed;
-    let stopped_by_observer = observer(&first).is_break();
+    let stopped_by_observer = observer.observe(&first).is_break();
     samples.push(first);
     let mut steps = 0usize;
     let mut t = 0.0;
     let mut next_out = 1usize;
     if stopped_by_observer {
-        stop = StopReason::Interrupted;
+        stop = StopReason::ObserverStop;
     } else {
         while t < t_end {
             let mut t_next = (steps + 1) as f64 * dt;
@@ -305,27 +259,27 @@ pub fn simulate_rod(
             t = t_next;
             let last = t >= t_end;
             let due = last || t >= next_out as f64 * dt_out - 1e-9 * dt;
-            if due || steps % check_every == 0 {
-                if let Some(kind) = check(&mut rod, config) {
-                    stop = StopReason::Diverged { kind, t };
-                    break;
-                }
-                if interrupt.load(Ordering::Relaxed) {
-                    stop = StopReason::Interrupted;
-                    let s = sample(&mut rod, t, tip0);
-                    samples.push(s);
+            let cancelled = cancel.is_cancelled();
+            if due || cancelled || steps % check_every == 0 {
+                if let Some(d) = check(&mut rod, config, t) {
+                    stop = StopReason::Diverged(d);
                     break;
                 }
             }
+            if cancelled {
+                stop = StopReason::Interrupted;
+                samples.push(sample(&mut rod, t));
+                break;
+            }
             if due {
-                let s = sample(&mut rod, t, tip0);
-                let flow = observer(&s);
+                let s = sample(&mut rod, t);
+                let flow = observer.observe(&s);
                 samples.push(s);
                 while next_out as f64 * dt_out <= t + 1e-9 * dt {
                     next_out += 1;
                 }
                 if flow.is_break() {
-                    stop = StopReason::Interrupted;
+                    stop = StopReason::ObserverStop;
                     break;
                 }
             }
@@ -340,8 +294,11 @@ pub fn simulate_rod(
         samples,
         stop,
         t_reached,
-        steps,
-        kicks: steps * stepper.kicks_per_step(),
-        wall_seconds,
+        stats: RunStats {
+            steps: steps as u64,
+            kicks: (steps * stepper.kicks_per_step()) as u64,
+            wall_seconds,
+            ..RunStats::default()
+        },
     })
 }

@@ -4,17 +4,11 @@
 
 use cosserat_full::{simulate, FullModelConfig, FullRun, StepperId};
 use rod_core::params::{DampingParams, DragParams};
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use rod_core::run::{CancelToken, Never};
 
 fn run(cfg: &FullModelConfig) -> FullRun {
-    let r = simulate(
-        cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
-    )
-    .unwrap();
-    assert_eq!(r.stop.as_str(), "completed", "{}", r.stop.detail());
+    let r = simulate(cfg, &mut Never, &CancelToken::new()).unwrap();
+    assert_eq!(r.stop.id(), "completed", "{}", r.stop.detail());
     r
 }
 
@@ -103,5 +97,5 @@ fn pefrl_bookkeeping_holds_with_the_octopus_damping() {
     let res = max_residual(&r);
     println!("pefrl octopus: residual {res:.3e} J, E0 {e0:.3e} J");
     assert!(res < 1e-6 * e0);
-    assert!(r.samples.last().unwrap().dissipated() > 0.1 * e0);
+    assert!(r.samples.last().unwrap().dissipated > 0.1 * e0);
 }

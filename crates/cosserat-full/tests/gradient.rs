@@ -27,7 +27,7 @@ fn rod(n: usize) -> FullRod {
     cfg.initial = InitialCurvature::Straight;
     cfg.drag = DragParams::none();
     let mut rod = FullRod::new(&cfg).unwrap();
-    rod.set_activation(Box::new(Smooth));
+    rod.set_activation(drag_muscle::ActivationLaw::custom(Smooth));
     rod
 }
 
@@ -147,7 +147,7 @@ fn an_undamped_kick_from_rest_applies_exactly_the_generalized_forces() {
     use rod_core::integrate::SplitSystem;
     let n = 8;
     let mut cfg = FullModelConfig::bend_propagation().with_elements(n);
-    cfg.damping = rod_core::params::DampingParams::none();
+    cfg.damping = rod_core::params::DampingParams::none().into();
     cfg.tip_force = [1e-3, -2e-3];
     let mut r = FullRod::new(&cfg).unwrap();
     let stretch = [0.01, -0.02, 0.03, 0.0, 0.01, -0.01, 0.02, 0.01];

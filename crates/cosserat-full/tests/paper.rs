@@ -5,16 +5,10 @@
 use cosserat_full::{simulate, FullModelConfig, FullRun};
 use fit::{project_series, ProjectOptions, Samples};
 use rod_core::ansatz::Lorentzian;
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use rod_core::run::{CancelToken, Never};
 
 fn run(cfg: &FullModelConfig) -> FullRun {
-    simulate(
-        cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
-    )
-    .unwrap()
+    simulate(cfg, &mut Never, &CancelToken::new()).unwrap()
 }
 
 /// (t, mu, eps) of every `every`-th sample.
@@ -49,7 +43,7 @@ fn both_paper_scenarios_run_to_the_end_with_their_energy_balance() {
         FullModelConfig::bend_propagation(),
     ] {
         let r = run(&cfg);
-        assert_eq!(r.stop.as_str(), "completed", "{}", r.stop.detail());
+        assert_eq!(r.stop.id(), "completed", "{}", r.stop.detail());
         assert!((r.t_reached - cfg.t_end).abs() < 1e-12);
         assert_eq!(
             r.samples.len(),
@@ -62,9 +56,9 @@ fn both_paper_scenarios_run_to_the_end_with_their_energy_balance() {
         let e0 = first.energy();
         let last = r.samples.last().unwrap();
         assert!(
-            last.dissipated() > 0.5 * e0,
+            last.dissipated > 0.5 * e0,
             "dissipated {} of E0 {e0}",
-            last.dissipated()
+            last.dissipated
         );
         for s in &r.samples {
             let res = s.balance_residual(first);
@@ -75,7 +69,7 @@ fn both_paper_scenarios_run_to_the_end_with_their_energy_balance() {
             );
             assert!(s.dissipated_damping >= 0.0 && s.dissipated_drag >= -1e-15);
         }
-        if cfg.activation.is_some() {
+        if !cfg.activation.is_none() {
             assert!(last.muscle_work > 0.1 * e0);
         } else {
             assert!(last.muscle_work.abs() < 1e-300, "no activation, no work");

@@ -1,19 +1,13 @@
 //! Run control: validation refuses bad configurations with typed errors, the configuration
 //! round-trips through serde, a diverging run stops with a typed reason keeping only good
-//! samples, and the interrupt flag and the observer stop a run.
+//! samples, and the cancellation token (read at every step) and the observer stop a run.
 
-use cosserat_full::{
-    simulate, Divergence, FullError, FullModelConfig, InitialCurvature, StopReason,
-};
+use cosserat_full::{simulate, FullError, FullModelConfig, FullSample, InitialCurvature};
+use rod_core::run::{CancelToken, Divergence, Never, Observe, StopReason};
 use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
 
 fn go(cfg: &FullModelConfig) -> Result<cosserat_full::FullRun, FullError> {
-    simulate(
-        cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
-    )
+    simulate(cfg, &mut Never, &CancelToken::new())
 }
 
 #[test]
@@ -94,17 +88,14 @@ fn an_unstable_step_stops_with_a_divergence_and_keeps_only_good_samples() {
     // 5e-4 s is above position Verlet's stability limit (2.2e-4 s) for this run.
     let cfg = FullModelConfig::bend_propagation().with_stepper(Default::default(), 5e-4);
     let r = go(&cfg).unwrap();
-    match r.stop {
-        StopReason::Diverged { kind, t } => {
-            assert!(t < cfg.t_end);
-            assert!(matches!(
-                kind,
-                Divergence::NonFinite | Divergence::StrainBound { .. }
-            ));
+    match &r.stop {
+        StopReason::Diverged(Divergence::NonFinite { t })
+        | StopReason::Diverged(Divergence::StrainBound { t, .. }) => {
+            assert!(*t < cfg.t_end);
         }
         other => panic!("expected a divergence, got {other:?}"),
     }
-    assert_eq!(r.stop.as_str(), "diverged");
+    assert_eq!(r.stop.id(), "diverged");
     assert!(!r.samples.is_empty());
     for s in &r.samples {
         assert!(s
@@ -119,20 +110,47 @@ fn an_unstable_step_stops_with_a_divergence_and_keeps_only_good_samples() {
 }
 
 #[test]
-fn interrupt_flag_and_observer_stop_the_run() {
+fn a_cancelled_token_stops_the_run_at_the_next_step() {
     let cfg = FullModelConfig::bend_propagation();
+    // Cancelled before the start: one step, then a last sample of the state reached.
+    let token = CancelToken::new();
+    token.cancel();
+    let r = simulate(&cfg, &mut Never, &token).unwrap();
+    assert_eq!(r.stop, StopReason::Interrupted);
+    assert_eq!(r.stop.detail(), "interrupted");
+    assert_eq!(r.stats.steps, 1);
+    assert_eq!(r.samples.len(), 2);
+    assert!((r.t_reached - cfg.dt).abs() < 1e-15);
+    // Cancelled by a clone from inside the observer at t = 3 ms: the token is read at every
+    // step (not only at the divergence checks every 100 steps), so the run stops one step
+    // later, at 3.01 ms.
+    let token = CancelToken::new();
+    let handle = token.clone();
     let r = simulate(
         &cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(true),
+        &mut |s: &FullSample| {
+            if s.t >= 0.003 - 1e-12 {
+                handle.cancel();
+            }
+            ControlFlow::Continue(())
+        },
+        &token,
     )
     .unwrap();
-    assert_eq!(r.stop, StopReason::Interrupted);
-    assert!(r.t_reached < 0.01 && r.samples.len() >= 2);
+    assert_eq!(r.stop.id(), "interrupted");
+    assert_eq!(r.stats.steps, 301);
+    assert_eq!(r.stats.kicks, 301);
+    assert!((r.t_reached - 0.00301).abs() < 1e-12, "{}", r.t_reached);
+    assert_eq!(r.samples.len(), 5);
+}
+
+#[test]
+fn the_observer_stops_the_run_and_a_full_run_completes() {
+    let cfg = FullModelConfig::bend_propagation();
     let mut seen = 0;
     let r = simulate(
         &cfg,
-        &mut |s| {
+        &mut |s: &FullSample| {
             seen += 1;
             if s.t >= 0.005 - 1e-12 {
                 ControlFlow::Break(())
@@ -140,11 +158,39 @@ fn interrupt_flag_and_observer_stop_the_run() {
                 ControlFlow::Continue(())
             }
         },
-        &AtomicBool::new(false),
+        &CancelToken::new(),
     )
     .unwrap();
-    assert_eq!(r.stop.as_str(), "interrupted");
+    assert_eq!(r.stop, StopReason::ObserverStop);
+    assert_eq!(r.stop.id(), "observer_stop");
     assert_eq!(r.samples.len(), 6);
     assert_eq!(seen, 6);
     assert!((r.t_reached - 0.005).abs() < 1e-12);
+    // A stop at the very first sample takes no step.
+    let r = simulate(
+        &cfg,
+        &mut |_: &FullSample| ControlFlow::Break(()),
+        &CancelToken::new(),
+    )
+    .unwrap();
+    assert_eq!(
+        (r.stop.id(), r.stats.steps, r.samples.len()),
+        ("observer_stop", 0, 1)
+    );
+    // A dyn observer works as well; a completed run reports rod-core's detail and its cost.
+    let mut count = 0usize;
+    let mut counter = |_: &FullSample| {
+        count += 1;
+        ControlFlow::Continue(())
+    };
+    let obs: &mut dyn Observe<FullSample> = &mut counter;
+    let r = simulate(&cfg.clone().with_t_end(0.01), obs, &CancelToken::new()).unwrap();
+    assert_eq!(r.stop, StopReason::Completed);
+    assert_eq!(r.stop.detail(), "reached t_end");
+    assert_eq!(count, 11);
+    assert_eq!(
+        (r.stats.steps, r.stats.kicks, r.stats.rejected),
+        (1000, 1000, 0)
+    );
+    assert!(r.stats.wall_seconds > 0.0);
 }

@@ -6,8 +6,7 @@
 
 use cosserat_full::{simulate, FullModelConfig, InitialCurvature, StepperId};
 use rod_core::params::{DampingParams, DragParams};
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use rod_core::run::{CancelToken, Never};
 
 /// Settled tip deflection of the uniform cantilever with N elements under the load that gives an
 /// Euler-Bernoulli deflection `delta` = 0.5 % L; returns (deflection / delta, dl0 / L).
@@ -24,7 +23,9 @@ fn cantilever(n: usize) -> (f64, f64) {
     // damping: a couple coefficient nu rho A would slow the bending relaxation to
     // EI k^2 / c_r ~ 1e-2 1/s.)
     let omega1 = 1.875f64.powi(2) * (ei / (cfg.rod.rho_a(0.0) * l.powi(4))).sqrt();
-    cfg.damping = DampingParams::new(2.0 * omega1 * cfg.rod.rho_a(0.0), 0.0, 0.0, 0.0).unwrap();
+    cfg.damping = DampingParams::new(2.0 * omega1 * cfg.rod.rho_a(0.0), 0.0, 0.0, 0.0)
+        .unwrap()
+        .into();
     // A load giving a tip deflection of 0.5 % of L (linear regime).
     let delta = 0.005 * l;
     let f = 3.0 * ei * delta / l.powi(3);
@@ -33,13 +34,8 @@ fn cantilever(n: usize) -> (f64, f64) {
         .with_stepper(StepperId::PositionVerlet, 1e-4)
         .with_t_end(12.0);
     cfg.output_interval = 0.1;
-    let r = simulate(
-        &cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
-    )
-    .unwrap();
-    assert_eq!(r.stop.as_str(), "completed");
+    let r = simulate(&cfg, &mut Never, &CancelToken::new()).unwrap();
+    assert_eq!(r.stop.id(), "completed");
     let last = r.samples.last().unwrap();
     let got = -last.tip[1];
     println!(
@@ -80,19 +76,14 @@ fn uniform_cantilever_settles_to_the_euler_bernoulli_tip_deflection() {
 fn straight_rod_at_rest_stays_at_rest() {
     let mut cfg = FullModelConfig::bend_propagation().with_t_end(0.05);
     cfg.initial = InitialCurvature::Straight;
-    let r = simulate(
-        &cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
-    )
-    .unwrap();
-    assert_eq!(r.stop.as_str(), "completed");
+    let r = simulate(&cfg, &mut Never, &CancelToken::new()).unwrap();
+    assert_eq!(r.stop.id(), "completed");
     let first = &r.samples[0];
     // The straight state is an equilibrium up to the round-off of r_i = i dl0 (cos, sin)(pi/6):
     // strains of 1e-16 give energies of 1e-30 J and motions far below 1e-12 m.
     for s in &r.samples {
         assert!(s.kinetic < 1e-25, "t = {}: T = {}", s.t, s.kinetic);
-        assert!(s.elastic < 1e-25 && s.rigidity < 1e-25);
+        assert!(s.elastic < 1e-25 && s.muscle < 1e-25);
         for (a, b) in s.x.iter().zip(&first.x).chain(s.y.iter().zip(&first.y)) {
             assert!((a - b).abs() < 1e-12);
         }
