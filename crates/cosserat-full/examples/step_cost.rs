@@ -1,10 +1,17 @@
-//! CPU time per step of the full rod (N = 100, bend propagation, all forcings on), measured by
-//! the thread's on-CPU time (/proc/thread-self/schedstat, ns), so that other processes sharing
-//! the cores do not inflate it: `cargo run --release -p cosserat-full --example step_cost`.
+//! CPU time per step of the full rod (N = 100, bend propagation: drag, damping and the muscle
+//! wave on), measured by the thread's on-CPU time (/proc/thread-self/schedstat, ns), so that
+//! other processes sharing the cores do not inflate it:
+//! `cargo run --release -p cosserat-full --example step_cost [STEPS]`.
+//!
+//! Lines: each stepper without forcing plug-ins (the fast path), position Verlet with two
+//! plug-ins (gravity and a tip load), and the whole run through `simulate` (sampling every
+//! 1 ms, divergence checks, the cancellation token read at every step) per step.
+//! `ONLY=position-verlet` (or `pefrl`, `forcings`, `simulate`) restricts it to one line.
 
-use cosserat_full::{FullModelConfig, FullRod, StepperId};
+use cosserat_full::{simulate, FullModelConfig, FullRod, Gravity, StepperId, TipLoad};
 use rod_core::integrate::SplitStepper;
 use rod_core::params::DampingParams;
+use rod_core::run::{CancelToken, Never};
 use std::hint::black_box;
 
 /// On-CPU time of this thread [s] (Linux), or wall time elsewhere.
@@ -25,6 +32,7 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(125_000);
+    let only = |id: &str| std::env::var("ONLY").map_or(true, |o| o == id);
     for (stepper, damping, name) in [
         (
             StepperId::PositionVerlet,
@@ -38,7 +46,7 @@ fn main() {
         ),
     ] {
         // ONLY=position-verlet (or pefrl) restricts the run to one stepper.
-        if std::env::var("ONLY").is_ok_and(|o| o != stepper.id()) {
+        if !only(stepper.id()) {
             continue;
         }
         let cfg = FullModelConfig::bend_propagation()
@@ -59,6 +67,43 @@ fn main() {
         println!(
             "{} ({name} damping, N = 100, all forcings): {:.3} us/step CPU (best of 3 x {steps} steps)",
             stepper.id(),
+            best * 1e6
+        );
+    }
+    if only("forcings") {
+        let cfg = FullModelConfig::bend_propagation()
+            .with_forcing(Gravity::new([0.0, -9.81], 1022.0).expect("valid"))
+            .with_forcing(TipLoad::new([0.0, -1e-4]).expect("valid"));
+        let split = cfg.stepper.splitting();
+        let mut best = f64::INFINITY;
+        for _ in 0..3 {
+            let mut rod = FullRod::new(&cfg).expect("valid");
+            let c0 = cpu_seconds();
+            for k in 0..steps {
+                split.step(&mut rod, k as f64 * cfg.dt, cfg.dt);
+            }
+            let c1 = cpu_seconds();
+            black_box(rod.state().x[100]);
+            best = best.min((c1 - c0) / steps as f64);
+        }
+        println!(
+            "position-verlet (literal damping, N = 100, + gravity + tip load plug-ins): {:.3} us/step CPU (best of 3 x {steps} steps)",
+            best * 1e6
+        );
+    }
+    if only("simulate") {
+        let cfg = FullModelConfig::bend_propagation();
+        let mut best = f64::INFINITY;
+        let mut n = 0;
+        for _ in 0..3 {
+            let c0 = cpu_seconds();
+            let r = simulate(&cfg, &mut Never, &CancelToken::new()).expect("valid");
+            let c1 = cpu_seconds();
+            n = r.stats.steps;
+            best = best.min((c1 - c0) / n as f64);
+        }
+        println!(
+            "simulate (bend propagation 1.25 s, sampling every 1 ms, token read every step): {:.3} us/step CPU (best of 3 x {n} steps)",
             best * 1e6
         );
     }

@@ -78,3 +78,4 @@ pub use rod::{Energies, EnergyLedger, FullRod};
 /// [`run::CancelToken`], [`run::Observe`]), re-exported: the same types the ROM uses.
 pub use rod_core::run;
 pub use simulate::{simulate, simulate_rod, FullRun, FullSample};
+pub use state::RodState;
