@@ -1,9 +1,10 @@
 //! `full_step`: one step of the full rod, N = 100, all forcings on (drag, damping, muscle
 //! wave), for position Verlet (Table I literal damping) and PEFRL (Elastica octopus damping:
-//! PEFRL's negative kicks cannot carry the literal damping, see the docs); and the whole
+//! PEFRL's negative kicks cannot carry the literal damping, see the docs); position Verlet with
+//! two forcing plug-ins (gravity, a tip load: the kick's plug-in path); and the whole
 //! bend-propagation run (1.25 s, dt = 1e-5, 125 000 steps, sampling every 1 ms).
 
-use cosserat_full::{simulate, FullModelConfig, FullRod, StepperId};
+use cosserat_full::{simulate, FullModelConfig, FullRod, Gravity, StepperId, TipLoad};
 use criterion::{criterion_group, criterion_main, Criterion};
 use rod_core::integrate::SplitStepper;
 use rod_core::params::DampingParams;
@@ -12,18 +13,30 @@ use std::hint::black_box;
 
 fn step(c: &mut Criterion) {
     let mut g = c.benchmark_group("full_step");
-    for (stepper, damping) in [
-        (StepperId::PositionVerlet, DampingParams::table_i_literal()),
-        (StepperId::Pefrl, DampingParams::elastica_octopus()),
+    let forced = FullModelConfig::bend_propagation()
+        .with_forcing(Gravity::new([0.0, -9.81], 1022.0).unwrap())
+        .with_forcing(TipLoad::new([0.0, -1e-4]).unwrap());
+    for (name, cfg) in [
+        (
+            "position-verlet_n100",
+            FullModelConfig::bend_propagation()
+                .with_damping(DampingParams::table_i_literal())
+                .with_stepper(StepperId::PositionVerlet, 1e-5),
+        ),
+        (
+            "pefrl_n100",
+            FullModelConfig::bend_propagation()
+                .with_damping(DampingParams::elastica_octopus())
+                .with_stepper(StepperId::Pefrl, 1e-5),
+        ),
+        ("position-verlet_n100_forcings", forced),
     ] {
-        let cfg = FullModelConfig::bend_propagation()
-            .with_damping(damping)
-            .with_stepper(stepper, 1e-5);
+        let stepper = cfg.stepper;
         let split = stepper.splitting();
         let mut rod = FullRod::new(&cfg).unwrap();
         let dt = cfg.dt;
         let mut k = 0u64;
-        g.bench_function(format!("{}_n100", stepper.id()), |b| {
+        g.bench_function(name, |b| {
             b.iter(|| {
                 // Restart every simulated second so the state stays in the paper's regime.
                 if k == 100_000 {
