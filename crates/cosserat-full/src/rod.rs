@@ -19,6 +19,12 @@
 //!
 //! Kinetic energy T = sum_i 1/2 m_i |v_i|^2 + sum_e 1/2 J_e omega_e^2 with lumped node masses
 //! m_i = 1/2 (rho A(s_{i-1/2}) + rho A(s_{i+1/2})) dl0 and element inertias J_e = rho I(s_e) dl0.
+//!
+//! [`FullRod`] is made of parts with one job each: the read-only [`RodCoefficients`], the
+//! [`RodState`] with its pending (fused, lazy) drift, the activation sampler and the forcing
+//! plug-ins, the kick's workspace (scratch buffers, the drag predictor, the cache of exact
+//! damping factors) and the energy book. The element pass, the drift and the forcing call are
+//! free functions of the parts they read and write.
 
 use crate::boundary::{ClampedBase, FIRST_FREE_ELEMENT, FIRST_FREE_NODE};
 use crate::config::FullModelConfig;
@@ -73,11 +79,10 @@ const C4: f64 = 1.0 / 24.0;
 const C6: f64 = -1.0 / 720.0;
 const C8: f64 = 1.0 / 40320.0;
 
-/// The discretised rod with its forcing, implementing [`SplitSystem`].
-#[derive(Debug)]
-pub struct FullRod {
-    /// Instruction set of the kick (the best the CPU has; see [`FullRod::set_simd`]).
-    arch: pulp::Arch,
+/// The read-only coefficients of the discrete rod, computed once from the configuration:
+/// rigidities, drag factors, lumped masses, inertias and damping, arc lengths.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RodCoefficients {
     n: usize,
     dl0: f64,
     inv_dl0: f64,
@@ -99,72 +104,15 @@ pub struct FullRod {
     // Reference arc lengths of the nodes (N + 1) and element centres (N).
     s_node: Vec<f64>,
     s_elem: Vec<f64>,
-    forcings: Vec<Arc<dyn Forcing>>,
-    // Forcing accumulators (nodes N + 1, elements N) and their work per degree of freedom.
-    ext_fx: Vec<f64>,
-    ext_fy: Vec<f64>,
-    ext_tau: Vec<f64>,
-    work_ext_node: Vec<f64>,
-    work_ext_elem: Vec<f64>,
-    state: RodState,
-    activation: ActivationSampler,
-    // Scratch (allocated once).
-    nx: Vec<f64>,
-    ny: Vec<f64>,
-    fdx: Vec<f64>,
-    fdy: Vec<f64>,
-    moment: Vec<f64>,
-    tau_shear: Vec<f64>,
-    fx: Vec<f64>,
-    fy: Vec<f64>,
-    tau: Vec<f64>,
-    e1sq: Vec<f64>,
-    k2: Vec<f64>,
-    work_damp: Vec<f64>,
-    work_drag: Vec<f64>,
-    cache: Vec<KickFactors>,
-    cache_next: usize,
-    ledger: EnergyLedger,
-    // Damping bookkeeping: D = damp_accum + force_work - (T - kinetic0), since T changes only in
-    // kicks, where dT = F . int v - dD exactly.
-    force_work: f64,
-    damp_accum: f64,
-    kinetic0: f64,
-    rebase_kinetic: bool,
-    drifts: u64,
-    pending_drift: f64,
-    omega_max: f64,
-    dvx: Vec<f64>,
-    dvy: Vec<f64>,
-    last_kick: f64,
 }
 
-impl FullRod {
-    /// The rod of a validated configuration, in its initial state (curvature from
-    /// `config.initial`, activation from `config.activation`, damping lumped from
-    /// `config.damping`, forcings `config.forcings` then the `tip_force` shorthand).
-    ///
-    /// Errors: the configuration's ([`FullModelConfig::validate`]) and a custom damping
-    /// profile's negative or non-finite coefficient ([`FullError::Param`]).
-    pub fn new(config: &FullModelConfig) -> Result<Self, FullError> {
-        let init = config.initial.clone();
-        Self::with_curvature(config, move |s| init.eval(s))
-    }
-
-    /// As [`FullRod::new`] but with any initial curvature function kappa(s) [1/m] (the
-    /// configuration's `initial` is ignored).
-    pub fn with_curvature(
-        config: &FullModelConfig,
-        kappa: impl Fn(f64) -> f64,
-    ) -> Result<Self, FullError> {
-        config.validate()?;
+impl RodCoefficients {
+    /// The coefficients of a validated configuration (errors: a custom damping profile's
+    /// negative or non-finite coefficient).
+    fn new(config: &FullModelConfig) -> Result<Self, FullError> {
         let n = config.n_elements;
         let rod = config.rod;
         let dl0 = rod.length / n as f64;
-        let clamp = ClampedBase {
-            theta0: config.theta0,
-        };
-        let state = clamp.initial_state(n, dl0, &kappa)?;
         let s_elem = |e: usize| (e as f64 + 0.5) * dl0;
         let zeta1 = config.muscle.zeta1;
         let zeta2 = config.muscle.zeta2;
@@ -196,19 +144,14 @@ impl FullRod {
         node_damp[0] = 0.0;
         elem_inertia[0] = 0.0;
         elem_damp[0] = 0.0;
-        let activation = ActivationSampler::new(config.activation.clone(), n, dl0);
-        let mut forcings = config.forcings.clone();
-        if config.tip_force != [0.0, 0.0] {
-            forcings.push(Arc::new(TipLoad {
-                force: config.tip_force,
-            }));
-        }
         Ok(Self {
             n,
             dl0,
             inv_dl0: 1.0 / dl0,
             rod,
-            clamp,
+            clamp: ClampedBase {
+                theta0: config.theta0,
+            },
             ea,
             ga,
             zeta1_ea,
@@ -222,41 +165,314 @@ impl FullRod {
             zeta2_ei,
             s_node: (0..=n).map(|i| i as f64 * dl0).collect(),
             s_elem: (0..n).map(s_elem).collect(),
-            forcings,
-            ext_fx: vec![0.0; n + 1],
-            ext_fy: vec![0.0; n + 1],
-            ext_tau: vec![0.0; n],
-            work_ext_node: vec![0.0; n + 1],
-            work_ext_elem: vec![0.0; n],
-            state,
-            activation,
+        })
+    }
+
+    /// Number of elements N.
+    pub fn n_elements(&self) -> usize {
+        self.n
+    }
+
+    /// Reference element length dl0 = L0 / N [m].
+    pub fn dl0(&self) -> f64 {
+        self.dl0
+    }
+
+    /// The rod parameters.
+    pub fn params(&self) -> &RodParams {
+        &self.rod
+    }
+
+    /// The clamped base.
+    pub fn clamp(&self) -> &ClampedBase {
+        &self.clamp
+    }
+
+    /// Lumped node masses m_i [kg] (N + 1; node 0, clamped, reported as 0).
+    pub fn node_masses(&self) -> &[f64] {
+        &self.node_mass
+    }
+
+    /// Element rotational inertias J_e = rho I(s_e) dl0 [kg m^2] (N; element 0, clamped, as 0).
+    pub fn element_inertias(&self) -> &[f64] {
+        &self.elem_inertia
+    }
+
+    /// Lumped damping coefficients of the nodes [kg/s] (N + 1) and of the elements
+    /// [kg m^2/s] (N), clamped ones reported as 0.
+    pub fn damping(&self) -> (&[f64], &[f64]) {
+        (&self.node_damp, &self.elem_damp)
+    }
+
+    /// Arc lengths of the nodes s_i = i dl0, i = 0..=N [m].
+    pub fn node_arc_lengths(&self) -> &[f64] {
+        &self.s_node
+    }
+
+    /// Arc lengths of the element centres s_e = (e + 1/2) dl0, e = 0..N-1 [m].
+    pub fn element_arc_lengths(&self) -> &[f64] {
+        &self.s_elem
+    }
+
+    /// Largest damping rates (max_i c_i / m_i over nodes, max_e c_e / J_e over elements) [1/s].
+    pub fn max_damping_rates(&self) -> [f64; 2] {
+        let rate = |c: &[f64], m: &[f64]| {
+            c.iter()
+                .zip(m)
+                .filter(|(_, m)| **m > 0.0)
+                .map(|(c, m)| c / m)
+                .fold(0.0, f64::max)
+        };
+        [
+            rate(&self.node_damp, &self.node_mass),
+            rate(&self.elem_damp, &self.elem_inertia),
+        ]
+    }
+
+    /// Kinetic energy T = sum_i 1/2 m_i |v_i|^2 + sum_e 1/2 J_e omega_e^2 [J] of `st`.
+    pub fn kinetic(&self, st: &RodState) -> f64 {
+        let mut t = 0.0;
+        for i in FIRST_FREE_NODE..=self.n {
+            t += 0.5 * self.node_mass[i] * (st.vx[i] * st.vx[i] + st.vy[i] * st.vy[i]);
+        }
+        for e in FIRST_FREE_ELEMENT..self.n {
+            t += 0.5 * self.elem_inertia[e] * st.omega[e] * st.omega[e];
+        }
+        t
+    }
+
+    /// Energies of `st` with the activation `u_elem` at the element centres and `u_node` at
+    /// the nodes (V^r with that u) [J].
+    fn energies(&self, st: &RodState, u_elem: &[f64], u_node: &[f64]) -> Energies {
+        let kinetic = self.kinetic(st);
+        let dl0 = self.dl0;
+        let (mut elastic, mut muscle) = (0.0, 0.0);
+        for e in 0..self.n {
+            let [nu1, nu2] = st.element_strain(e, dl0);
+            let e1 = nu1 - 1.0;
+            elastic += 0.5 * (self.ea[e] * e1 * e1 + self.ga[e] * nu2 * nu2) * dl0;
+            muscle += 0.5 * self.zeta1_ea[e] * u_elem[e] * e1 * e1 * dl0;
+        }
+        for i in 1..self.n {
+            let k = st.curvature(i, dl0);
+            elastic += 0.5 * self.ei[i] * k * k * dl0;
+            muscle += 0.5 * self.zeta2_ei[i] * u_node[i] * k * k * dl0;
+        }
+        Energies {
+            kinetic,
+            elastic,
+            muscle,
+        }
+    }
+
+    /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes
+    /// of `st`.
+    fn strain_extremes(&self, st: &RodState) -> [f64; 3] {
+        let mut m = [0.0f64; 3];
+        for e in 0..self.n {
+            let [nu1, nu2] = st.element_strain(e, self.dl0);
+            m[0] = m[0].max((nu1 - 1.0).abs());
+            m[1] = m[1].max(nu2.abs());
+        }
+        for i in 1..self.n {
+            m[2] = m[2].max((st.theta[i] - st.theta[i - 1]).abs());
+        }
+        m
+    }
+}
+
+/// The drifts not yet applied (consecutive drifts commute and are fused) and what the drift
+/// needs to pick its frame update.
+#[derive(Debug, Clone, Copy)]
+struct PendingDrift {
+    /// Sum of the drift lengths since the last application [s].
+    h: f64,
+    /// Drifts applied so far (frames are re-synchronised every `RESYNC_EVERY`).
+    applied: u64,
+    /// max |omega_e| as of the last kick [rad/s] (+inf after an edit of the state).
+    omega_max: f64,
+}
+
+/// The kick's scratch buffers (allocated once), the drag predictor and the cache of exact
+/// damping factors.
+#[derive(Debug)]
+struct KickWorkspace {
+    // Element pass: internal forces n_e (lab frame, N + 1 with the tip slot), half drag
+    // forces (N + 1), bending moments at the nodes (N + 1), shear-stretch couples (N),
+    // (nu1 - 1)^2 (N), kappa^2 (N + 1).
+    nx: Vec<f64>,
+    ny: Vec<f64>,
+    fdx: Vec<f64>,
+    fdy: Vec<f64>,
+    moment: Vec<f64>,
+    tau_shear: Vec<f64>,
+    e1sq: Vec<f64>,
+    k2: Vec<f64>,
+    // Assembled forces and couples of `FullRod::generalized_forces`; `tau` doubles as the
+    // kick's couple work per element.
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    tau: Vec<f64>,
+    // Work per node of all forces (for the damping account) and of the drag.
+    work_damp: Vec<f64>,
+    work_drag: Vec<f64>,
+    // Forcing accumulators (nodes N + 1, elements N) and their work per degree of freedom.
+    ext_fx: Vec<f64>,
+    ext_fy: Vec<f64>,
+    ext_tau: Vec<f64>,
+    work_ext_node: Vec<f64>,
+    work_ext_elem: Vec<f64>,
+    // Drag predictor: the velocity change of the last kick and its length (0: none yet).
+    dvx: Vec<f64>,
+    dvy: Vec<f64>,
+    last_kick: f64,
+    // Exact damping factors of the last few distinct sub-step lengths.
+    cache: Vec<KickFactors>,
+    cache_next: usize,
+}
+
+impl KickWorkspace {
+    fn new(n: usize) -> Self {
+        Self {
             nx: vec![0.0; n + 1],
             ny: vec![0.0; n + 1],
             fdx: vec![0.0; n + 1],
             fdy: vec![0.0; n + 1],
             moment: vec![0.0; n + 1],
             tau_shear: vec![0.0; n],
+            e1sq: vec![0.0; n],
+            k2: vec![0.0; n + 1],
             fx: vec![0.0; n + 1],
             fy: vec![0.0; n + 1],
             tau: vec![0.0; n],
-            e1sq: vec![0.0; n],
-            k2: vec![0.0; n + 1],
             work_damp: vec![0.0; n + 1],
             work_drag: vec![0.0; n + 1],
-            cache: Vec::with_capacity(CACHE_SLOTS),
-            cache_next: 0,
-            arch: pulp::Arch::new(),
-            ledger: EnergyLedger::default(),
-            force_work: 0.0,
-            damp_accum: 0.0,
-            kinetic0: 0.0,
-            rebase_kinetic: false,
-            drifts: 0,
-            pending_drift: 0.0,
-            omega_max: 0.0,
+            ext_fx: vec![0.0; n + 1],
+            ext_fy: vec![0.0; n + 1],
+            ext_tau: vec![0.0; n],
+            work_ext_node: vec![0.0; n + 1],
+            work_ext_elem: vec![0.0; n],
             dvx: vec![0.0; n + 1],
             dvy: vec![0.0; n + 1],
             last_kick: 0.0,
+            cache: Vec::with_capacity(CACHE_SLOTS),
+            cache_next: 0,
+        }
+    }
+
+    /// Index in the cache of the exact damping factors of sub-step `h` (computed on a miss).
+    fn factors_index(&mut self, coef: &RodCoefficients, h: f64) -> usize {
+        if let Some(k) = self.cache.iter().position(|f| f.h.to_bits() == h.to_bits()) {
+            return k;
+        }
+        let f = KickFactors::new(
+            h,
+            &coef.node_mass,
+            &coef.node_damp,
+            &coef.elem_inertia,
+            &coef.elem_damp,
+        );
+        if self.cache.len() < CACHE_SLOTS {
+            self.cache.push(f);
+            self.cache.len() - 1
+        } else {
+            let k = self.cache_next;
+            self.cache[k] = f;
+            self.cache_next = (k + 1) % CACHE_SLOTS;
+            k
+        }
+    }
+}
+
+/// The energy book: the ledger, and the damping account D = damp_accum + force_work -
+/// (T - kinetic0), since T changes only in kicks, where dT = F . int v - dD exactly.
+#[derive(Debug, Clone, Copy, Default)]
+struct EnergyBook {
+    ledger: EnergyLedger,
+    force_work: f64,
+    damp_accum: f64,
+    kinetic0: f64,
+    rebase_kinetic: bool,
+}
+
+impl EnergyBook {
+    /// Opens the damping account at the kinetic energy of `st` if it was closed.
+    #[inline(always)]
+    fn rebase(&mut self, coef: &RodCoefficients, st: &RodState) {
+        if self.rebase_kinetic {
+            self.kinetic0 = coef.kinetic(st);
+            self.rebase_kinetic = false;
+        }
+    }
+
+    /// D_damp = (sum over kicks of F . int v) - (T - T_0) plus what was booked before the last
+    /// edit of the state.
+    fn dissipated_damping(&mut self, coef: &RodCoefficients, st: &RodState) -> f64 {
+        self.rebase(coef, st);
+        self.damp_accum + self.force_work - (coef.kinetic(st) - self.kinetic0)
+    }
+}
+
+/// The discretised rod with its forcing, implementing [`SplitSystem`].
+#[derive(Debug)]
+pub struct FullRod {
+    /// Instruction set of the kick (the best the CPU has; see [`FullRod::set_simd`]).
+    arch: pulp::Arch,
+    coef: RodCoefficients,
+    state: RodState,
+    drift: PendingDrift,
+    activation: ActivationSampler,
+    forcings: Vec<Arc<dyn Forcing>>,
+    work: KickWorkspace,
+    book: EnergyBook,
+}
+
+impl FullRod {
+    /// The rod of a validated configuration, in its initial state (curvature from
+    /// `config.initial`, activation from `config.activation`, damping lumped from
+    /// `config.damping`, forcings `config.forcings` then the `tip_force` shorthand).
+    ///
+    /// Errors: the configuration's ([`FullModelConfig::validate`]) and a custom damping
+    /// profile's negative or non-finite coefficient ([`FullError::Param`]).
+    pub fn new(config: &FullModelConfig) -> Result<Self, FullError> {
+        let init = config.initial.clone();
+        Self::with_curvature(config, move |s| init.eval(s))
+    }
+
+    /// As [`FullRod::new`] but with any initial curvature function kappa(s) [1/m] (the
+    /// configuration's `initial` is ignored).
+    pub fn with_curvature(
+        config: &FullModelConfig,
+        kappa: impl Fn(f64) -> f64,
+    ) -> Result<Self, FullError> {
+        config.validate()?;
+        let n = config.n_elements;
+        let dl0 = config.rod.length / n as f64;
+        let clamp = ClampedBase {
+            theta0: config.theta0,
+        };
+        let state = clamp.initial_state(n, dl0, &kappa)?;
+        let coef = RodCoefficients::new(config)?;
+        let activation = ActivationSampler::new(config.activation.clone(), n, dl0);
+        let mut forcings = config.forcings.clone();
+        if config.tip_force != [0.0, 0.0] {
+            forcings.push(Arc::new(TipLoad {
+                force: config.tip_force,
+            }));
+        }
+        Ok(Self {
+            arch: pulp::Arch::new(),
+            coef,
+            state,
+            drift: PendingDrift {
+                h: 0.0,
+                applied: 0,
+                omega_max: 0.0,
+            },
+            activation,
+            forcings,
+            work: KickWorkspace::new(n),
+            book: EnergyBook::default(),
         })
     }
 
@@ -276,7 +492,7 @@ impl FullRod {
     /// one exp per stage) or a custom [`drag_muscle::Activation`] (evaluated at the element
     /// centres and nodes at each stage). The muscle work booked so far is kept.
     pub fn set_activation(&mut self, law: impl Into<ActivationLaw>) {
-        self.activation = ActivationSampler::new(law.into(), self.n, self.dl0);
+        self.activation = ActivationSampler::new(law.into(), self.coef.n, self.coef.dl0);
     }
 
     /// The activation law.
@@ -305,23 +521,28 @@ impl FullRod {
         &self.forcings
     }
 
+    /// The read-only coefficients (masses, inertias, damping lumps, arc lengths).
+    pub fn coefficients(&self) -> &RodCoefficients {
+        &self.coef
+    }
+
     /// Number of elements N.
     pub fn n_elements(&self) -> usize {
-        self.n
+        self.coef.n
     }
 
     /// Reference element length dl0 = L0 / N [m].
     pub fn dl0(&self) -> f64 {
-        self.dl0
+        self.coef.dl0
     }
 
     /// The rod parameters.
     pub fn params(&self) -> &RodParams {
-        &self.rod
+        &self.coef.rod
     }
 
     /// The state (applies a pending drift first: consecutive drifts are fused and applied
-    /// lazily, at the next kick or read).
+    /// lazily, at the next kick or read, which is why this takes `&mut self`).
     pub fn state(&mut self) -> &RodState {
         self.flush_drift();
         &self.state
@@ -331,135 +552,82 @@ impl FullRod {
     /// angles ([`RodState::sync_frames`]); the clamp is re-imposed by [`FullRod::apply_clamp`].
     pub fn state_mut(&mut self) -> &mut RodState {
         self.flush_drift();
-        self.omega_max = f64::INFINITY;
+        self.drift.omega_max = f64::INFINITY;
         // Velocities may be edited: restart the drag predictor, close the damping account with
         // the kinetic energy before the edit and re-open it after.
-        self.last_kick = 0.0;
-        self.damp_accum = self.dissipated_damping_now();
-        self.force_work = 0.0;
-        self.rebase_kinetic = true;
+        self.work.last_kick = 0.0;
+        self.book.damp_accum = self.book.dissipated_damping(&self.coef, &self.state);
+        self.book.force_work = 0.0;
+        self.book.rebase_kinetic = true;
         &mut self.state
     }
 
     /// Re-imposes the clamped base on the state.
     pub fn apply_clamp(&mut self) {
-        self.clamp.apply(&mut self.state);
+        self.coef.clamp.apply(&mut self.state);
     }
 
-    /// Cumulative dissipation and muscle work.
+    /// Cumulative dissipation, muscle work and external work.
     pub fn ledger(&mut self) -> EnergyLedger {
         self.flush_drift();
-        let mut l = self.ledger;
-        l.dissipated_damping = self.dissipated_damping_now();
+        let mut l = self.book.ledger;
+        l.dissipated_damping = self.book.dissipated_damping(&self.coef, &self.state);
         l
     }
 
     /// Resets the ledger to zero.
     pub fn reset_ledger(&mut self) {
-        self.ledger = EnergyLedger::default();
-        self.force_work = 0.0;
-        self.damp_accum = 0.0;
-        self.rebase_kinetic = true;
-    }
-
-    /// Kinetic energy T = sum_i 1/2 m_i |v_i|^2 + sum_e 1/2 J_e omega_e^2 [J].
-    fn kinetic(&self) -> f64 {
-        let st = &self.state;
-        let mut t = 0.0;
-        for i in FIRST_FREE_NODE..=self.n {
-            t += 0.5 * self.node_mass[i] * (st.vx[i] * st.vx[i] + st.vy[i] * st.vy[i]);
-        }
-        for e in FIRST_FREE_ELEMENT..self.n {
-            t += 0.5 * self.elem_inertia[e] * st.omega[e] * st.omega[e];
-        }
-        t
-    }
-
-    fn rebase(&mut self) {
-        if self.rebase_kinetic {
-            self.kinetic0 = self.kinetic();
-            self.rebase_kinetic = false;
-        }
-    }
-
-    /// D_damp = (sum over kicks of F . int v) - (T - T_0) plus what was booked before the last
-    /// edit of the state.
-    fn dissipated_damping_now(&mut self) -> f64 {
-        self.rebase();
-        self.damp_accum + self.force_work - (self.kinetic() - self.kinetic0)
+        self.book = EnergyBook {
+            rebase_kinetic: true,
+            ..EnergyBook::default()
+        };
     }
 
     /// Arc lengths of the internal nodes s_i = i dl0, i = 1..N-1 [m] (where curvature lives).
     pub fn internal_arc_lengths(&self) -> Vec<f64> {
-        (1..self.n).map(|i| i as f64 * self.dl0).collect()
+        (1..self.coef.n).map(|i| i as f64 * self.coef.dl0).collect()
     }
 
     /// Voronoi lengths of the internal nodes [m] (all dl0 on the uniform grid): the quadrature
     /// weights of int kappa^2 ds that the potential uses, for the (mu, eps) projection.
     pub fn voronoi_weights(&self) -> Vec<f64> {
-        vec![self.dl0; self.n - 1]
+        vec![self.coef.dl0; self.coef.n - 1]
     }
 
     /// Arc lengths of the nodes s_i = i dl0, i = 0..=N [m].
     pub fn node_arc_lengths(&self) -> Vec<f64> {
-        self.s_node.clone()
+        self.coef.s_node.clone()
     }
 
     /// Arc lengths of the element centres s_e = (e + 1/2) dl0, e = 0..N-1 [m].
     pub fn element_arc_lengths(&self) -> &[f64] {
-        &self.s_elem
+        &self.coef.s_elem
     }
 
     /// Lumped node masses [kg] (node 0, clamped, reported as 0).
     pub fn node_masses(&self) -> &[f64] {
-        &self.node_mass
+        &self.coef.node_mass
     }
 
     /// Element rotational inertias J_e = rho I(s_e) dl0 [kg m^2] (element 0, clamped, as 0).
     pub fn element_inertias(&self) -> &[f64] {
-        &self.elem_inertia
+        &self.coef.elem_inertia
     }
 
     /// Largest damping rates (max_i c_i / m_i over nodes, max_e c_e / J_e over elements) [1/s].
     pub fn max_damping_rates(&self) -> [f64; 2] {
-        let rate = |c: &[f64], m: &[f64]| {
-            c.iter()
-                .zip(m)
-                .filter(|(_, m)| **m > 0.0)
-                .map(|(c, m)| c / m)
-                .fold(0.0, f64::max)
-        };
-        [
-            rate(&self.node_damp, &self.node_mass),
-            rate(&self.elem_damp, &self.elem_inertia),
-        ]
+        self.coef.max_damping_rates()
     }
 
     /// Energies at time `t` [s] (V^r with u(t)).
     pub fn energies(&mut self, t: f64) -> Energies {
         self.flush_drift();
         self.activation.update(t);
-        let kinetic = self.kinetic();
-        let st = &self.state;
-        let dl0 = self.dl0;
-        let (u_elem, u_node) = (self.activation.u_elements(), self.activation.u_nodes());
-        let (mut elastic, mut muscle) = (0.0, 0.0);
-        for e in 0..self.n {
-            let [nu1, nu2] = st.element_strain(e, dl0);
-            let e1 = nu1 - 1.0;
-            elastic += 0.5 * (self.ea[e] * e1 * e1 + self.ga[e] * nu2 * nu2) * dl0;
-            muscle += 0.5 * self.zeta1_ea[e] * u_elem[e] * e1 * e1 * dl0;
-        }
-        for i in 1..self.n {
-            let k = st.curvature(i, dl0);
-            elastic += 0.5 * self.ei[i] * k * k * dl0;
-            muscle += 0.5 * self.zeta2_ei[i] * u_node[i] * k * k * dl0;
-        }
-        Energies {
-            kinetic,
-            elastic,
-            muscle,
-        }
+        self.coef.energies(
+            &self.state,
+            self.activation.u_elements(),
+            self.activation.u_nodes(),
+        )
     }
 
     /// Total potential V = V^e + V^r at time `t` [J] (the function whose gradient the forces are).
@@ -475,238 +643,218 @@ impl FullRod {
     /// dV^r/dt at fixed q [W]. Same code as the kick.
     pub fn generalized_forces(&mut self, t: f64) -> (&[f64], &[f64], &[f64], f64) {
         self.flush_drift();
-        let pw = self.element_pass(t, 0.0);
+        let (coef, st, w) = (&self.coef, &self.state, &mut self.work);
+        let pw = element_pass(coef, st, &mut self.activation, w, t, 0.0);
         let ext = !self.forcings.is_empty();
         if ext {
-            self.apply_forcings(t, 0.0);
+            apply_forcings(&self.forcings, coef, st, w, t, 0.0);
         }
-        let n = self.n;
-        self.fx[0] = 0.0;
-        self.fy[0] = 0.0;
+        let n = coef.n;
+        w.fx[0] = 0.0;
+        w.fy[0] = 0.0;
         for i in FIRST_FREE_NODE..=n {
-            let [mut fx, mut fy, _, _] = node_force(&self.nx, &self.ny, &self.fdx, &self.fdy, i);
+            let [mut fx, mut fy, _, _] = node_force(&w.nx, &w.ny, &w.fdx, &w.fdy, i);
             if ext {
-                fx += self.ext_fx[i];
-                fy += self.ext_fy[i];
+                fx += w.ext_fx[i];
+                fy += w.ext_fy[i];
             }
-            self.fx[i] = fx;
-            self.fy[i] = fy;
+            w.fx[i] = fx;
+            w.fy[i] = fy;
         }
-        self.tau[0] = 0.0;
+        w.tau[0] = 0.0;
         for e in FIRST_FREE_ELEMENT..n {
-            let mut c = element_couple(&self.tau_shear, &self.moment, e);
+            let mut c = element_couple(&w.tau_shear, &w.moment, e);
             if ext {
-                c += self.ext_tau[e];
+                c += w.ext_tau[e];
             }
-            self.tau[e] = c;
+            w.tau[e] = c;
         }
-        (&self.fx, &self.fy, &self.tau, pw)
-    }
-
-    /// Zeroes the forcing accumulators and lets every plug-in add its loads at stage time `t`
-    /// (velocities predicted with `pred`, see [`RodView::mid_kick_velocity`]).
-    fn apply_forcings(&mut self, t: f64, pred: f64) {
-        self.ext_fx.fill(0.0);
-        self.ext_fy.fill(0.0);
-        self.ext_tau.fill(0.0);
-        let view = RodView {
-            state: &self.state,
-            params: &self.rod,
-            dl0: self.dl0,
-            node_mass: &self.node_mass,
-            element_inertia: &self.elem_inertia,
-            s_nodes: &self.s_node,
-            s_elements: &self.s_elem,
-            dvx: &self.dvx,
-            dvy: &self.dvy,
-            pred,
-        };
-        let mut loads = Loads {
-            fx: &mut self.ext_fx,
-            fy: &mut self.ext_fy,
-            tau: &mut self.ext_tau,
-        };
-        for f in &self.forcings {
-            f.apply(t, &view, &mut loads);
-        }
-    }
-
-    /// Element and internal-node pass at stage time `t`: element internal forces n_e (lab
-    /// frame), half drag forces per element, shear-stretch couples and bending moments (see the
-    /// module docs). The drag uses the node velocities v + pred dv, dv the velocity change of
-    /// the previous kick (pred = h / (2 h_last) predicts the mid-kick velocity to O(h^2), so
-    /// that the drag is second order; pred = 0 uses the current velocities). Returns dV^r/dt at fixed q [W]:
-    /// 1/2 dl0 (sum_e zeta1 EA_e (nu1 - 1)^2 du_e/dt + sum_i zeta2 EI_i kappa_i^2 du_i/dt).
-    #[inline(always)]
-    fn element_pass(&mut self, t: f64, pred: f64) -> f64 {
-        let n = self.n;
-        let dl0 = self.dl0;
-        let inv = self.inv_dl0;
-        self.activation.update(t);
-        let u_e = &self.activation.u_elements()[..n];
-        let u_n = &self.activation.u_nodes()[..=n];
-        let st = &self.state;
-        let (x, y) = (&st.x[..=n], &st.y[..=n]);
-        let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
-        let (dvx, dvy) = (&self.dvx[..=n], &self.dvy[..=n]);
-        let (fc, fs) = (&st.c[..n], &st.s[..n]);
-        let theta = &st.theta[..n];
-        let (ea, ga, z1) = (&self.ea[..n], &self.ga[..n], &self.zeta1_ea[..n]);
-        let (c1, c2) = (&self.drag_c1[..n], &self.drag_c2[..n]);
-        let (nx, ny) = (&mut self.nx[..=n], &mut self.ny[..=n]);
-        let (fdx, fdy) = (&mut self.fdx[..=n], &mut self.fdy[..=n]);
-        let tau_s = &mut self.tau_shear[..n];
-        let e1sq = &mut self.e1sq[..n];
-        for e in 0..n {
-            let dx = x[e + 1] - x[e];
-            let dy = y[e + 1] - y[e];
-            let (c, s) = (fc[e], fs[e]);
-            let nu1 = (c * dx + s * dy) * inv;
-            let nu2 = (c * dy - s * dx) * inv;
-            let e1 = nu1 - 1.0;
-            let n1 = (ea[e] + z1[e] * u_e[e]) * e1;
-            let n2 = ga[e] * nu2;
-            nx[e] = c * n1 - s * n2;
-            ny[e] = s * n1 + c * n2;
-            tau_s[e] = dl0 * (n2 * nu1 - n1 * nu2);
-            e1sq[e] = e1 * e1;
-            // Drag from the node-average velocity, in the element frame.
-            let wx = vx[e] + vx[e + 1] + pred * (dvx[e] + dvx[e + 1]);
-            let wy = vy[e] + vy[e + 1] + pred * (dvy[e] + dvy[e + 1]);
-            let w1 = c * wx + s * wy;
-            let w2 = c * wy - s * wx;
-            let f1 = -c1[e] * w1.abs() * w1;
-            let f2 = -c2[e] * w2.abs() * w2;
-            fdx[e] = c * f1 - s * f2;
-            fdy[e] = s * f1 + c * f2;
-        }
-        // The free tip: no boundary force n(L) beyond the last element (point loads are
-        // forcing plug-ins).
-        nx[n] = 0.0;
-        ny[n] = 0.0;
-        fdx[n] = 0.0;
-        fdy[n] = 0.0;
-        let (ei, z2) = (&self.ei[..=n], &self.zeta2_ei[..=n]);
-        let moment = &mut self.moment[..=n];
-        let k2 = &mut self.k2[..=n];
-        moment[0] = 0.0;
-        moment[n] = 0.0;
-        for i in 1..n {
-            let k = (theta[i] - theta[i - 1]) * inv;
-            moment[i] = (ei[i] + z2[i] * u_n[i]) * k;
-            k2[i] = k * k;
-        }
-        if self.activation.is_none() {
-            return 0.0;
-        }
-        let du_e = &self.activation.du_elements()[..n];
-        let du_n = &self.activation.du_nodes()[..=n];
-        0.5 * dl0 * (dot3(z1, &self.e1sq[..n], du_e) + dot3(&z2[1..n], &k2[1..n], &du_n[1..n]))
-    }
-
-    #[inline(always)]
-    fn flush_drift(&mut self) {
-        let h = self.pending_drift;
-        if h != 0.0 {
-            self.pending_drift = 0.0;
-            self.apply_drift(h);
-        }
-    }
-
-    /// r_i += h v_i (nodes 1..N), theta_e += h omega_e and the frame rotated by the angle
-    /// a = h omega_e (elements 1..N-1): cos a, sin a from their Taylor polynomials of degree 6
-    /// and 5 for max |a| <= 5e-3 (error below 2e-20), of degree 8 and 7 for max |a| <= 0.05
-    /// (below 6e-18), else from sin_cos; frames are recomputed from the angles every 1024
-    /// drifts to stop round-off drift.
-    #[inline(always)]
-    fn apply_drift(&mut self, h: f64) {
-        let n = self.n;
-        let st = &mut self.state;
-        {
-            let (x, y) = (&mut st.x[..=n], &mut st.y[..=n]);
-            let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
-            for i in FIRST_FREE_NODE..=n {
-                x[i] += h * vx[i];
-                y[i] += h * vy[i];
-            }
-        }
-        let omega = &st.omega[..n];
-        let theta = &mut st.theta[..n];
-        let (fc, fs) = (&mut st.c[..n], &mut st.s[..n]);
-        let amax = self.omega_max * h.abs();
-        if amax <= TAYLOR_SHORT_ANGLE {
-            // Degrees 6 and 5: errors below a^8/8! and a^7/7! (< 2e-20 for |a| <= 5e-3).
-            for e in FIRST_FREE_ELEMENT..n {
-                let a = omega[e] * h;
-                theta[e] += a;
-                let a2 = a * a;
-                let sn = a * (1.0 + a2 * (S3 + a2 * S5));
-                let cs = 1.0 + a2 * (C2 + a2 * (C4 + a2 * C6));
-                let (c0, s0) = (fc[e], fs[e]);
-                fc[e] = c0 * cs - s0 * sn;
-                fs[e] = s0 * cs + c0 * sn;
-            }
-        } else if amax <= TAYLOR_MAX_ANGLE {
-            for e in FIRST_FREE_ELEMENT..n {
-                let a = omega[e] * h;
-                theta[e] += a;
-                let a2 = a * a;
-                let sn = a * (1.0 + a2 * (S3 + a2 * (S5 + a2 * S7)));
-                let cs = 1.0 + a2 * (C2 + a2 * (C4 + a2 * (C6 + a2 * C8)));
-                let (c0, s0) = (fc[e], fs[e]);
-                fc[e] = c0 * cs - s0 * sn;
-                fs[e] = s0 * cs + c0 * sn;
-            }
-        } else {
-            for e in FIRST_FREE_ELEMENT..n {
-                theta[e] += omega[e] * h;
-                let (sn, cs) = theta[e].sin_cos();
-                fc[e] = cs;
-                fs[e] = sn;
-            }
-        }
-        self.drifts += 1;
-        if self.drifts % RESYNC_EVERY == 0 {
-            st.sync_frames();
-        }
-    }
-
-    fn factors_index(&mut self, h: f64) -> usize {
-        if let Some(k) = self.cache.iter().position(|f| f.h.to_bits() == h.to_bits()) {
-            return k;
-        }
-        let f = KickFactors::new(
-            h,
-            &self.node_mass,
-            &self.node_damp,
-            &self.elem_inertia,
-            &self.elem_damp,
-        );
-        if self.cache.len() < CACHE_SLOTS {
-            self.cache.push(f);
-            self.cache.len() - 1
-        } else {
-            let k = self.cache_next;
-            self.cache[k] = f;
-            self.cache_next = (k + 1) % CACHE_SLOTS;
-            k
-        }
+        (&w.fx, &w.fy, &w.tau, pw)
     }
 
     /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes.
     pub fn strain_extremes(&mut self) -> [f64; 3] {
         self.flush_drift();
-        let st = &self.state;
-        let mut m = [0.0f64; 3];
-        for e in 0..self.n {
-            let [nu1, nu2] = st.element_strain(e, self.dl0);
-            m[0] = m[0].max((nu1 - 1.0).abs());
-            m[1] = m[1].max(nu2.abs());
+        self.coef.strain_extremes(&self.state)
+    }
+
+    #[inline(always)]
+    fn flush_drift(&mut self) {
+        let h = self.drift.h;
+        if h != 0.0 {
+            self.drift.h = 0.0;
+            apply_drift(self.coef.n, &mut self.state, &mut self.drift, h);
         }
-        for i in 1..self.n {
-            m[2] = m[2].max((st.theta[i] - st.theta[i - 1]).abs());
+    }
+}
+
+/// Zeroes the forcing accumulators of `w` and lets every plug-in add its loads at stage time
+/// `t` (velocities predicted with `pred`, see [`RodView::mid_kick_velocity`]).
+fn apply_forcings(
+    forcings: &[Arc<dyn Forcing>],
+    coef: &RodCoefficients,
+    st: &RodState,
+    w: &mut KickWorkspace,
+    t: f64,
+    pred: f64,
+) {
+    w.ext_fx.fill(0.0);
+    w.ext_fy.fill(0.0);
+    w.ext_tau.fill(0.0);
+    let view = RodView {
+        state: st,
+        params: &coef.rod,
+        dl0: coef.dl0,
+        node_mass: &coef.node_mass,
+        element_inertia: &coef.elem_inertia,
+        s_nodes: &coef.s_node,
+        s_elements: &coef.s_elem,
+        dvx: &w.dvx,
+        dvy: &w.dvy,
+        pred,
+    };
+    let mut loads = Loads {
+        fx: &mut w.ext_fx,
+        fy: &mut w.ext_fy,
+        tau: &mut w.ext_tau,
+    };
+    for f in forcings {
+        f.apply(t, &view, &mut loads);
+    }
+}
+
+/// Element and internal-node pass at stage time `t`: element internal forces n_e (lab frame),
+/// half drag forces per element, shear-stretch couples and bending moments (see the module
+/// docs), into `w`. The drag uses the node velocities v + pred dv, dv the velocity change of
+/// the previous kick (pred = h / (2 h_last) predicts the mid-kick velocity to O(h^2), so that
+/// the drag is second order; pred = 0 uses the current velocities). Returns dV^r/dt at fixed
+/// q [W]: 1/2 dl0 (sum_e zeta1 EA_e (nu1 - 1)^2 du_e/dt + sum_i zeta2 EI_i kappa_i^2 du_i/dt).
+#[inline(always)]
+fn element_pass(
+    coef: &RodCoefficients,
+    st: &RodState,
+    activation: &mut ActivationSampler,
+    w: &mut KickWorkspace,
+    t: f64,
+    pred: f64,
+) -> f64 {
+    let n = coef.n;
+    let dl0 = coef.dl0;
+    let inv = coef.inv_dl0;
+    activation.update(t);
+    let u_e = &activation.u_elements()[..n];
+    let u_n = &activation.u_nodes()[..=n];
+    let (x, y) = (&st.x[..=n], &st.y[..=n]);
+    let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
+    let (dvx, dvy) = (&w.dvx[..=n], &w.dvy[..=n]);
+    let (fc, fs) = (&st.c[..n], &st.s[..n]);
+    let theta = &st.theta[..n];
+    let (ea, ga, z1) = (&coef.ea[..n], &coef.ga[..n], &coef.zeta1_ea[..n]);
+    let (c1, c2) = (&coef.drag_c1[..n], &coef.drag_c2[..n]);
+    let (nx, ny) = (&mut w.nx[..=n], &mut w.ny[..=n]);
+    let (fdx, fdy) = (&mut w.fdx[..=n], &mut w.fdy[..=n]);
+    let tau_s = &mut w.tau_shear[..n];
+    let e1sq = &mut w.e1sq[..n];
+    for e in 0..n {
+        let dx = x[e + 1] - x[e];
+        let dy = y[e + 1] - y[e];
+        let (c, s) = (fc[e], fs[e]);
+        let nu1 = (c * dx + s * dy) * inv;
+        let nu2 = (c * dy - s * dx) * inv;
+        let e1 = nu1 - 1.0;
+        let n1 = (ea[e] + z1[e] * u_e[e]) * e1;
+        let n2 = ga[e] * nu2;
+        nx[e] = c * n1 - s * n2;
+        ny[e] = s * n1 + c * n2;
+        tau_s[e] = dl0 * (n2 * nu1 - n1 * nu2);
+        e1sq[e] = e1 * e1;
+        // Drag from the node-average velocity, in the element frame.
+        let wx = vx[e] + vx[e + 1] + pred * (dvx[e] + dvx[e + 1]);
+        let wy = vy[e] + vy[e + 1] + pred * (dvy[e] + dvy[e + 1]);
+        let w1 = c * wx + s * wy;
+        let w2 = c * wy - s * wx;
+        let f1 = -c1[e] * w1.abs() * w1;
+        let f2 = -c2[e] * w2.abs() * w2;
+        fdx[e] = c * f1 - s * f2;
+        fdy[e] = s * f1 + c * f2;
+    }
+    // The free tip: no boundary force n(L) beyond the last element (point loads are
+    // forcing plug-ins).
+    nx[n] = 0.0;
+    ny[n] = 0.0;
+    fdx[n] = 0.0;
+    fdy[n] = 0.0;
+    let (ei, z2) = (&coef.ei[..=n], &coef.zeta2_ei[..=n]);
+    let moment = &mut w.moment[..=n];
+    let k2 = &mut w.k2[..=n];
+    moment[0] = 0.0;
+    moment[n] = 0.0;
+    for i in 1..n {
+        let k = (theta[i] - theta[i - 1]) * inv;
+        moment[i] = (ei[i] + z2[i] * u_n[i]) * k;
+        k2[i] = k * k;
+    }
+    if activation.is_none() {
+        return 0.0;
+    }
+    let du_e = &activation.du_elements()[..n];
+    let du_n = &activation.du_nodes()[..=n];
+    0.5 * dl0 * (dot3(z1, &w.e1sq[..n], du_e) + dot3(&z2[1..n], &k2[1..n], &du_n[1..n]))
+}
+
+/// r_i += h v_i (nodes 1..N), theta_e += h omega_e and the frame rotated by the angle
+/// a = h omega_e (elements 1..N-1): cos a, sin a from their Taylor polynomials of degree 6
+/// and 5 for max |a| <= 5e-3 (error below 2e-20), of degree 8 and 7 for max |a| <= 0.05
+/// (below 6e-18), else from sin_cos; frames are recomputed from the angles every 1024
+/// drifts to stop round-off drift.
+#[inline(always)]
+fn apply_drift(n: usize, st: &mut RodState, drift: &mut PendingDrift, h: f64) {
+    {
+        let (x, y) = (&mut st.x[..=n], &mut st.y[..=n]);
+        let (vx, vy) = (&st.vx[..=n], &st.vy[..=n]);
+        for i in FIRST_FREE_NODE..=n {
+            x[i] += h * vx[i];
+            y[i] += h * vy[i];
         }
-        m
+    }
+    let omega = &st.omega[..n];
+    let theta = &mut st.theta[..n];
+    let (fc, fs) = (&mut st.c[..n], &mut st.s[..n]);
+    let amax = drift.omega_max * h.abs();
+    if amax <= TAYLOR_SHORT_ANGLE {
+        // Degrees 6 and 5: errors below a^8/8! and a^7/7! (< 2e-20 for |a| <= 5e-3).
+        for e in FIRST_FREE_ELEMENT..n {
+            let a = omega[e] * h;
+            theta[e] += a;
+            let a2 = a * a;
+            let sn = a * (1.0 + a2 * (S3 + a2 * S5));
+            let cs = 1.0 + a2 * (C2 + a2 * (C4 + a2 * C6));
+            let (c0, s0) = (fc[e], fs[e]);
+            fc[e] = c0 * cs - s0 * sn;
+            fs[e] = s0 * cs + c0 * sn;
+        }
+    } else if amax <= TAYLOR_MAX_ANGLE {
+        for e in FIRST_FREE_ELEMENT..n {
+            let a = omega[e] * h;
+            theta[e] += a;
+            let a2 = a * a;
+            let sn = a * (1.0 + a2 * (S3 + a2 * (S5 + a2 * S7)));
+            let cs = 1.0 + a2 * (C2 + a2 * (C4 + a2 * (C6 + a2 * C8)));
+            let (c0, s0) = (fc[e], fs[e]);
+            fc[e] = c0 * cs - s0 * sn;
+            fs[e] = s0 * cs + c0 * sn;
+        }
+    } else {
+        for e in FIRST_FREE_ELEMENT..n {
+            theta[e] += omega[e] * h;
+            let (sn, cs) = theta[e].sin_cos();
+            fc[e] = cs;
+            fs[e] = sn;
+        }
+    }
+    drift.applied += 1;
+    if drift.applied % RESYNC_EVERY == 0 {
+        st.sync_frames();
     }
 }
 
@@ -715,7 +863,7 @@ impl SplitSystem for FullRod {
     /// them). Drifts commute, so consecutive drifts (the two half drifts of position Verlet
     /// across a step boundary) are fused and applied at the next kick or state read.
     fn drift(&mut self, h: f64) {
-        self.pending_drift += h;
+        self.drift.h += h;
     }
 
     /// Velocities from the forces at stage time `t`, with the linear damping integrated
@@ -768,37 +916,47 @@ impl FullRod {
     #[inline(always)]
     fn kick_body<const EXT: bool>(&mut self, t: f64, h: f64) {
         self.flush_drift();
-        self.rebase();
+        let Self {
+            coef,
+            state,
+            drift,
+            activation,
+            forcings,
+            work: w,
+            book,
+            ..
+        } = self;
+        book.rebase(coef, state);
         // Drag at the predicted mid-kick velocity v + (h/2) dv_last / h_last (second order).
-        let pred = if self.last_kick != 0.0 {
-            0.5 * h / self.last_kick
+        let pred = if w.last_kick != 0.0 {
+            0.5 * h / w.last_kick
         } else {
             0.0
         };
-        self.last_kick = h;
-        let pw = self.element_pass(t, pred);
-        self.ledger.muscle_work += h * pw;
+        w.last_kick = h;
+        let pw = element_pass(coef, state, activation, w, t, pred);
+        book.ledger.muscle_work += h * pw;
         if EXT {
-            self.apply_forcings(t, pred);
+            apply_forcings(forcings, coef, state, w, t, pred);
         }
-        let k = self.factors_index(h);
-        let n = self.n;
-        let f = &self.cache[k];
-        let st = &mut self.state;
+        let k = w.factors_index(coef, h);
+        let n = coef.n;
+        let f = &w.cache[k];
+        let st = state;
         // Free nodes 1..=N and free elements 1..N-1 as equal-length slices (j = i - 1), so
         // that the loops carry no bounds checks and vectorise.
         let nn = n;
         let (vx, vy) = (&mut st.vx[1..=n], &mut st.vy[1..=n]);
-        let (nx1, nx0) = (&self.nx[1..=n], &self.nx[..n]);
-        let (ny1, ny0) = (&self.ny[1..=n], &self.ny[..n]);
-        let (gx1, gx0) = (&self.fdx[1..=n], &self.fdx[..n]);
-        let (gy1, gy0) = (&self.fdy[1..=n], &self.fdy[..n]);
+        let (nx1, nx0) = (&w.nx[1..=n], &w.nx[..n]);
+        let (ny1, ny0) = (&w.ny[1..=n], &w.ny[..n]);
+        let (gx1, gx0) = (&w.fdx[1..=n], &w.fdx[..n]);
+        let (gy1, gy0) = (&w.fdy[1..=n], &w.fdy[..n]);
         let (ke, kp) = (&f.node_e[1..=n], &f.node_p[1..=n]);
         let (kq, kr) = (&f.node_q[1..=n], &f.node_r[1..=n]);
-        let (wd, wg) = (&mut self.work_damp[1..=n], &mut self.work_drag[1..=n]);
-        let (dvx, dvy) = (&mut self.dvx[1..=n], &mut self.dvy[1..=n]);
-        let (ex, ey) = (&self.ext_fx[1..=n], &self.ext_fy[1..=n]);
-        let we = &mut self.work_ext_node[1..=n];
+        let (wd, wg) = (&mut w.work_damp[1..=n], &mut w.work_drag[1..=n]);
+        let (dvx, dvy) = (&mut w.dvx[1..=n], &mut w.dvy[1..=n]);
+        let (ex, ey) = (&w.ext_fx[1..=n], &w.ext_fy[1..=n]);
+        let we = &mut w.work_ext_node[1..=n];
         for j in 0..nn {
             // F_i = n_i - n_{i-1} + F^d_{i-1} + F^d_i (see node_force) + F^ext_i.
             let gx = gx0[j] + gx1[j];
@@ -828,11 +986,11 @@ impl FullRod {
         let omega = &mut st.omega[1..n];
         let (ee, ep) = (&f.elem_e[1..n], &f.elem_p[1..n]);
         let (eq, er) = (&f.elem_q[1..n], &f.elem_r[1..n]);
-        let ts = &self.tau_shear[1..n];
-        let (m1, m0) = (&self.moment[2..=n], &self.moment[1..n]);
-        let wr = &mut self.tau[1..n];
-        let et = &self.ext_tau[1..n];
-        let wre = &mut self.work_ext_elem[1..n];
+        let ts = &w.tau_shear[1..n];
+        let (m1, m0) = (&w.moment[2..=n], &w.moment[1..n]);
+        let wr = &mut w.tau[1..n];
+        let et = &w.ext_tau[1..n];
+        let wre = &mut w.work_ext_elem[1..n];
         for j in 0..ne {
             let w0 = omega[j];
             // Couple dl0 (n2 nu1 - n1 nu2) + m_{e+1} - m_e (see element_couple) + tau^ext_e.
@@ -848,11 +1006,11 @@ impl FullRod {
             }
             omega[j] = nw;
         }
-        self.omega_max = max_abs(omega);
-        self.force_work += sum(wd) + sum(wr);
-        self.ledger.dissipated_drag += sum(wg);
+        drift.omega_max = max_abs(omega);
+        book.force_work += sum(wd) + sum(wr);
+        book.ledger.dissipated_drag += sum(wg);
         if EXT {
-            self.ledger.external_work += sum(we) + sum(wre);
+            book.ledger.external_work += sum(we) + sum(wre);
         }
     }
 }
