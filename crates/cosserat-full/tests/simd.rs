@@ -1,15 +1,27 @@
 //! The kick is compiled once per instruction set and picked at run time (`FullRod::set_simd`):
 //! the vector and the portable variants must give the same bits, for both steppers and every
-//! forcing on.
+//! forcing on, with and without forcing plug-ins.
 
-use cosserat_full::{FullModelConfig, FullRod, StepperId};
+use cosserat_full::{FullModelConfig, FullRod, Gravity, StepperId, TipLoad};
 use rod_core::integrate::SplitStepper;
 use rod_core::params::DampingParams;
 
-fn run(simd: bool, stepper: StepperId, damping: DampingParams, steps: usize) -> Vec<u64> {
-    let cfg = FullModelConfig::bend_propagation()
+fn run(
+    simd: bool,
+    stepper: StepperId,
+    damping: DampingParams,
+    plug_ins: bool,
+    steps: usize,
+) -> Vec<u64> {
+    let mut cfg = FullModelConfig::bend_propagation()
         .with_damping(damping)
         .with_stepper(stepper, 1e-5);
+    if plug_ins {
+        // The kick's variant with forcing plug-ins.
+        cfg = cfg
+            .with_forcing(Gravity::new([0.0, -9.81], 1022.0).unwrap())
+            .with_forcing(TipLoad::new([1e-4, -1e-4]).unwrap());
+    }
     let mut rod = FullRod::new(&cfg).unwrap();
     rod.set_simd(simd);
     let split = stepper.splitting();
@@ -28,6 +40,7 @@ fn run(simd: bool, stepper: StepperId, damping: DampingParams, steps: usize) -> 
             &ledger.dissipated_drag,
             &ledger.dissipated_damping,
             &ledger.muscle_work,
+            &ledger.external_work,
         ])
         .map(|v| v.to_bits())
         .collect()
@@ -35,16 +48,28 @@ fn run(simd: bool, stepper: StepperId, damping: DampingParams, steps: usize) -> 
 
 #[test]
 fn vector_and_portable_kicks_give_the_same_bits() {
-    for (stepper, damping) in [
-        (StepperId::PositionVerlet, DampingParams::table_i_literal()),
-        (StepperId::Pefrl, DampingParams::elastica_octopus()),
+    for (stepper, damping, plug_ins) in [
+        (
+            StepperId::PositionVerlet,
+            DampingParams::table_i_literal(),
+            false,
+        ),
+        (StepperId::Pefrl, DampingParams::elastica_octopus(), false),
+        (
+            StepperId::PositionVerlet,
+            DampingParams::table_i_literal(),
+            true,
+        ),
     ] {
         // 3000 steps = 30 ms: the wave, drag and damping all act, and the frames are
         // resynchronised twice (every 1024 drifts).
-        let a = run(true, stepper, damping, 3000);
-        let b = run(false, stepper, damping, 3000);
+        let a = run(true, stepper, damping, plug_ins, 3000);
+        let b = run(false, stepper, damping, plug_ins, 3000);
         assert_eq!(a.len(), b.len());
         let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
-        assert_eq!(differ, 0, "{stepper:?}: {differ} values differ");
+        assert_eq!(
+            differ, 0,
+            "{stepper:?}, plug-ins {plug_ins}: {differ} values differ"
+        );
     }
 }
