@@ -5,37 +5,27 @@
 //! difference by more than 3 (measured 4.4-4.7; a first-order discretisation gives 2).
 
 use cosserat_full::{simulate, FullModelConfig, FullRun};
-use fit::{project_lorentz_series, Gain, ProjectOptions, Samples};
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use rod_core::ansatz::Lorentzian;
+use rod_core::run::{CancelToken, Never};
+use scenario::project::project_full_run;
 
 const EVERY: usize = 25;
 
 fn mu_eps(n: usize) -> Vec<(f64, f64, f64)> {
     let cfg = FullModelConfig::bend_propagation().with_elements(n);
-    let r: FullRun = simulate(
-        &cfg,
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
-    )
-    .unwrap();
-    assert_eq!(r.stop.as_str(), "completed", "N = {n}: {}", r.stop.detail());
-    let frames: Vec<Samples> = r
-        .samples
-        .iter()
-        .step_by(EVERY)
-        .map(|s| Samples::with_weights(r.s_internal.clone(), s.kappa.clone(), r.weights.clone()))
-        .collect::<Result<_, _>>()
-        .unwrap();
-    let fits = project_lorentz_series(&frames, Gain::Fixed(1.2), &ProjectOptions::default());
+    let r: FullRun = simulate(&cfg, &mut Never, &CancelToken::new()).unwrap();
+    assert_eq!(r.stop.id(), "completed", "N = {n}: {}", r.stop.detail());
+    let p = project_full_run(&r, &Lorentzian::new(1.2).unwrap());
+    assert_eq!(
+        p.failures, 0,
+        "N = {n}: first failure at {:?}",
+        p.first_failure
+    );
     r.samples
         .iter()
+        .zip(&p.q)
         .step_by(EVERY)
-        .zip(fits)
-        .map(|(s, f)| {
-            let f = f.unwrap_or_else(|e| panic!("N = {n}, t = {}: {e}", s.t));
-            (s.t, f.mu, f.eps)
-        })
+        .map(|(s, q)| (s.t, q[0], q[1]))
         .collect()
 }
 

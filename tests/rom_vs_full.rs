@@ -9,57 +9,42 @@
 //! for its agreement is available (the two differ by ~10-20 %: the full rod is extensible and
 //! shearable, and its curvature is not exactly a Lorentzian).
 
-use bend_rom::{simulate_rom, RomConfig};
-use cosserat_full::config::FullModelConfig;
-use cosserat_full::simulate::simulate;
-use fit::{project_lorentz, Gain, ProjectOptions, Samples};
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
+use scenario::{compare, RunOptions, Scenario};
 
 #[test]
 fn rom_mu_tracks_projected_full_model() {
-    let stop = AtomicBool::new(false);
-    let full = simulate(
-        &FullModelConfig::bend_propagation(),
-        &mut |_| ControlFlow::Continue(()),
-        &stop,
-    )
-    .unwrap();
-    let rom = simulate_rom(&RomConfig::paper_bend_propagation(), &stop).unwrap();
-    assert_eq!(rom.stop.id(), "completed");
-    let times = [0.25, 0.5, 0.75, 1.0];
-    let idx = full.snapshot_indices(&times);
+    let sc = Scenario::builtin("bend-propagation").unwrap();
+    let c = compare(&sc, &RunOptions::default()).unwrap();
+    assert_eq!(c.rom.stop.id(), "completed");
     assert_eq!(
-        idx.len(),
-        times.len(),
+        c.full.stop.id(),
+        "completed",
         "full run stopped at {}",
-        full.t_reached
+        c.full.t_reached
     );
-    for (&t, &i) in times.iter().zip(&idx) {
-        let s = &full.samples[i];
-        let samples = Samples::with_weights(
-            full.s_internal.clone(),
-            s.kappa.clone(),
-            full.weights.clone(),
-        )
-        .unwrap();
-        let fitted =
-            project_lorentz(&samples, Gain::Fixed(1.2), &ProjectOptions::default(), None).unwrap();
-        let r = rom.sample_near(t).unwrap();
-        let (mu_r, eps_r) = (r.q[0], r.q[1]);
+    for t in [0.25, 0.5, 0.75, 1.0] {
+        let f = c.full.sample_near(t).unwrap();
+        let r = c.rom.sample_near(t).unwrap();
+        assert!((f.t - t).abs() < 1e-9 && (r.t - t).abs() < 1e-9);
         eprintln!(
             "t = {t}: mu full {:.4} rom {:.4} (d {:.2} mm), eps full {:.2} rom {:.2}",
-            fitted.mu,
-            mu_r,
-            (mu_r - fitted.mu) * 1e3,
-            fitted.eps,
-            eps_r
+            f.mu,
+            r.mu,
+            (r.mu - f.mu) * 1e3,
+            f.eps,
+            r.eps
         );
         assert!(
-            (mu_r - fitted.mu).abs() <= 5e-3,
-            "t = {t}: mu ROM {mu_r} vs projected full {}",
-            fitted.mu
+            (r.mu - f.mu).abs() <= 5e-3,
+            "t = {t}: mu ROM {} vs projected full {}",
+            r.mu,
+            f.mu
         );
-        assert!(fitted.converged && eps_r > 0.0);
+        assert!(f.eps.is_finite() && r.eps > 0.0);
     }
+    // Every sample of the full run was projected.
+    assert_eq!(
+        c.full.samples.iter().filter(|s| !s.mu.is_finite()).count(),
+        0
+    );
 }

@@ -363,12 +363,13 @@ pub struct WaveSnapshot {
 }
 
 impl WaveSnapshot {
-    /// (u, du/dt) from the switching value f = 1 / (1 + e), e = exp(a (s - alpha)) (e = +inf
-    /// gives f = 0; a NaN e gives f = 0 as well): u = beta f, du/dt = dbeta f + beta a alpha'
-    /// f (1 - f). The one formula both models' node loops use.
+    /// (u, du/dt) from e = exp(a (s - alpha)) >= 0 (+inf ahead of a far front gives f = 0):
+    /// f = 1 / (1 + e), u = beta f, du/dt = dbeta f + beta a alpha' f (1 - f). The one formula
+    /// both models' node loops use. e must not be NaN; [`WaveNodes::exp_at`] never is (see
+    /// [`NodeActivation`]), so the loops carry no guard.
     #[inline(always)]
     pub fn u_du_from_exp(&self, e: f64) -> (f64, f64) {
-        let f = if e.is_finite() { 1.0 / (1.0 + e) } else { 0.0 };
+        let f = 1.0 / (1.0 + e);
         (
             self.beta * f,
             self.dbeta * f + self.beta * self.a_dalpha * f * (1.0 - f),

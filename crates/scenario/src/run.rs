@@ -193,7 +193,7 @@ impl Scenario {
         Ok(FullModelConfig {
             rod: self.rod,
             drag: self.drag,
-            damping: self.damping_params()?,
+            damping: self.damping_params()?.into(),
             muscle: self.muscle,
             n_elements: n.n_elements,
             theta0: self.initial.theta0,
@@ -202,7 +202,7 @@ impl Scenario {
                 mu: self.initial.mu0,
                 eps: self.initial.eps0,
             },
-            activation: self.activation.clone(),
+            activation: self.activation.clone().into(),
             stepper: match n.full_stepper {
                 FullStepper::PositionVerlet => StepperId::PositionVerlet,
                 FullStepper::Pefrl => StepperId::Pefrl,
@@ -213,6 +213,7 @@ impl Scenario {
             snapshot_times: self.snapshot_times.clone(),
             bounds: DivergenceBounds::default(),
             tip_force: [0.0, 0.0],
+            forcings: Vec::new(),
         })
     }
 }
@@ -328,13 +329,12 @@ pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
 /// ([`crate::project::project_full_run`] with the scenario's gain k; `projection_seconds`
 /// apart).
 pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
-    let cfg = sc.full_config()?;
-    let r = cosserat_full::simulate(
-        &cfg,
-        &mut |_| std::ops::ControlFlow::Continue(()),
-        opts.cancel.flag(),
-    )
-    .map_err(|e| ScenarioError::run("full-model run", e))?;
+    let mut cfg = sc.full_config()?;
+    if let Some(law) = &opts.activation {
+        cfg.activation = law.clone();
+    }
+    let r = cosserat_full::simulate(&cfg, &mut rod_core::run::Never, &opts.cancel)
+        .map_err(|e| ScenarioError::run("full-model run", e))?;
     let ansatz = sc.ansatz()?;
     let proj = crate::project::project_full_run(&r, &ansatz);
     let samples: Vec<Sample> = r
@@ -351,8 +351,8 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             tip_y: s.tip[1],
             kinetic: s.kinetic,
             elastic: s.elastic,
-            muscle: s.rigidity,
-            dissipated: s.dissipated(),
+            muscle: s.muscle,
+            dissipated: s.dissipated,
             muscle_work: s.muscle_work,
         })
         .collect();
@@ -371,16 +371,6 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             }
         })
         .collect();
-    let stop = match r.stop {
-        cosserat_full::StopReason::Completed => StopReason::Completed,
-        cosserat_full::StopReason::Interrupted => StopReason::Interrupted,
-        other => StopReason::Diverged(rod_core::run::Divergence::NonFinite {
-            t: {
-                let _ = other;
-                r.t_reached
-            },
-        }),
-    };
     Ok(ModelRun {
         model: Model::Full,
         scenario: sc.name.clone(),
@@ -388,20 +378,14 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
         t_reached: r.t_reached,
         samples,
         snapshots,
-        stop,
-        stats: RunStats {
-            steps: r.steps as u64,
-            rejected: 0,
-            rhs_evals: 0,
-            kicks: r.kicks as u64,
-            wall_seconds: r.wall_seconds,
-        },
+        stop: r.stop.clone(),
+        stats: r.stats,
         projection_seconds: proj.seconds,
         extra: vec![
             ("stepper".into(), cfg.stepper.id().into()),
             ("dt".into(), crate::write::json_num(cfg.dt)),
             ("n_elements".into(), cfg.n_elements.into()),
-            ("kicks".into(), r.kicks.into()),
+            ("kicks".into(), r.stats.kicks.into()),
             ("projection_failures".into(), proj.failures.into()),
         ],
     })

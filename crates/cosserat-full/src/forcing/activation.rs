@@ -1,7 +1,7 @@
 //! The activation u(s, t) of any [`ActivationLaw`] sampled where the discrete potential needs
 //! it: at the element centres (stretch rigidity) and at the nodes (bending rigidity).
 
-use drag_muscle::{ActivationLaw, NodeActivation, WaveNodes, WaveSnapshot};
+use drag_muscle::{ActivationLaw, NodeActivation, WaveNodes};
 
 /// u and du/dt [1/s] at the element centres s_e = (e + 1/2) dl0 and at the nodes s_i = i dl0,
 /// sampled at each stage time through one drag-muscle [`NodeActivation`] over both sets.
@@ -98,7 +98,7 @@ impl ActivationSampler {
 }
 
 /// The wave at every point: u = beta f, du/dt = dbeta f + beta a alpha' f (1 - f) with
-/// f = 1 / (1 + exp(a (s_j - alpha))) (see `wave_u_du`). With one reference point the
+/// f = 1 / (1 + exp(a (s_j - alpha))) (drag-muscle's `WaveSnapshot::u_du_from_exp`). With one reference point the
 /// exponential is the cached factor times one scalar, a loop that vectorises.
 #[inline(always)]
 fn wave_profile(u: &mut [f64], du: &mut [f64], w: &WaveNodes<'_>) {
@@ -108,75 +108,15 @@ fn wave_profile(u: &mut [f64], du: &mut [f64], w: &WaveNodes<'_>) {
         let m = u.len().min(du.len()).min(w.e_node.len());
         let (u, du, e) = (&mut u[..m], &mut du[..m], &w.e_node[..m]);
         for j in 0..m {
-            let (a, b) = wave_u_du(&snap, e[j] * g);
+            let (a, b) = snap.u_du_from_exp(e[j] * g);
             u[j] = a;
             du[j] = b;
         }
     } else {
         for (j, (u, du)) in u.iter_mut().zip(du.iter_mut()).enumerate() {
-            let (a, b) = wave_u_du(&snap, w.exp_at(j));
+            let (a, b) = snap.u_du_from_exp(w.exp_at(j));
             *u = a;
             *du = b;
-        }
-    }
-}
-
-/// (u, du/dt) from e = exp(a (s - alpha)) in [0, +inf]: f = 1 / (1 + e), u = beta f,
-/// du/dt = dbeta f + beta a alpha' f (1 - f).
-///
-/// This is drag-muscle's [`WaveSnapshot::u_du_from_exp`] with the same operations in the same
-/// order (so the same bits, tested against it for e from 0 to +inf) but without its guard
-/// that maps a NaN e to f = 0: the guard's compare-and-select costs about 50 ns per kick (5 %
-/// of a step) and cannot fire here, since e = e_node g with e_node = exp(a (s_j - c_k)) finite
-/// and > 0 (|a (s_j - c_k)| <= 700) and g = exp(a (c_k - alpha)) in [0, +inf], so e is never
-/// NaN, and e = +inf gives f = 1 / inf = 0 as the guard does.
-#[inline(always)]
-pub(crate) fn wave_u_du(snap: &WaveSnapshot, e: f64) -> (f64, f64) {
-    let f = 1.0 / (1.0 + e);
-    (
-        snap.beta * f,
-        snap.dbeta * f + snap.beta * snap.a_dalpha * f * (1.0 - f),
-    )
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_unguarded_formula_gives_the_bits_of_drag_muscles() {
-        let snaps = [
-            WaveSnapshot {
-                alpha: 0.04,
-                beta: 0.5,
-                dbeta: 0.0,
-                a_dalpha: 32.000000000000004,
-            },
-            WaveSnapshot {
-                alpha: -0.3,
-                beta: 0.123456789,
-                dbeta: -2.5,
-                a_dalpha: -4.0e5 / 3.0,
-            },
-            WaveSnapshot {
-                alpha: 0.19,
-                beta: 1.0,
-                dbeta: 0.7,
-                a_dalpha: 1e-3,
-            },
-        ];
-        let mut es = vec![0.0, f64::MIN_POSITIVE, 1e-300, f64::MAX, f64::INFINITY];
-        es.extend((-1400..=1400).map(|k| (k as f64 * 0.5).exp()));
-        for snap in &snaps {
-            for &e in &es {
-                let (u, du) = wave_u_du(snap, e);
-                let (u0, du0) = snap.u_du_from_exp(e);
-                assert_eq!(
-                    (u.to_bits(), du.to_bits()),
-                    (u0.to_bits(), du0.to_bits()),
-                    "e = {e}"
-                );
-            }
         }
     }
 }
