@@ -398,6 +398,100 @@ fn observer_break_stops() {
     );
 }
 
+/// A system that raises a cancellation token from inside its right-hand side after
+/// `after` calls, and reports it through `OdeSystem::interrupted`.
+struct CancelAfter {
+    osc: HarmonicOscillator,
+    calls: usize,
+    after: usize,
+    token: rod_core::run::CancelToken,
+    polls: std::cell::Cell<usize>,
+}
+
+impl OdeSystem for CancelAfter {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.calls += 1;
+        if self.calls == self.after {
+            self.token.cancel();
+        }
+        self.osc.rhs(t, y, dy);
+    }
+    fn interrupted(&self) -> bool {
+        self.polls.set(self.polls.get() + 1);
+        self.token.is_cancelled()
+    }
+}
+
+/// The interrupt hook is polled at every step, not only at output samples: with only the
+/// first and last samples requested (dt_out = infinity), a token raised during the 40th
+/// right-hand side stops both steppers at the next step with `Interrupted`, at the last
+/// accepted state, which is delivered as the final sample; a token raised before the run
+/// stops it after the t0 sample without a step.
+#[test]
+fn interrupt_is_polled_at_every_step() {
+    for stepper in 0..2 {
+        let mut sys = CancelAfter {
+            osc: osc(),
+            calls: 0,
+            after: 40,
+            token: rod_core::run::CancelToken::new(),
+            polls: std::cell::Cell::new(0),
+        };
+        let mut rec = Record(Vec::new());
+        let rep = if stepper == 0 {
+            Rk4::new(1e-3).unwrap().integrate(
+                &mut sys,
+                0.0,
+                &[1.0, 0.0],
+                100.0,
+                f64::INFINITY,
+                &mut rec,
+            )
+        } else {
+            Dopri5::new(1e-10, 1e-12).unwrap().integrate(
+                &mut sys,
+                0.0,
+                &[1.0, 0.0],
+                100.0,
+                f64::INFINITY,
+                &mut rec,
+            )
+        };
+        assert_eq!(rep.stop, OdeStop::Interrupted, "stepper {stepper}");
+        assert!(
+            rep.t_reached > 0.0 && rep.t_reached < 1.0,
+            "{}",
+            rep.t_reached
+        );
+        // One poll per step attempt (accepted + rejected), plus the one that stopped the run.
+        assert_eq!(sys.polls.get(), rep.steps + rep.rejected + 1);
+        assert!(rep.steps >= 2 && rep.steps <= 40, "{}", rep.steps);
+        assert_eq!(rec.0.len(), 2);
+        assert_eq!(rec.0[1].0.to_bits(), rep.t_reached.to_bits());
+        assert_eq!(rec.0[1].1, rep.y);
+    }
+    // Cancelled before the run: the t0 sample, then the stop, no step.
+    let token = rod_core::run::CancelToken::new();
+    token.cancel();
+    let mut sys = CancelAfter {
+        osc: osc(),
+        calls: 0,
+        after: usize::MAX,
+        token,
+        polls: std::cell::Cell::new(0),
+    };
+    let mut rec = Record(Vec::new());
+    let rep = Dopri5::default().integrate(&mut sys, 0.0, &[1.0, 0.0], 10.0, 0.1, &mut rec);
+    assert_eq!(
+        (rep.stop, rep.steps, rep.t_reached),
+        (OdeStop::Interrupted, 0, 0.0)
+    );
+    assert_eq!(rec.0.len(), 1);
+}
+
 /// Counts rhs calls.
 struct Counted {
     osc: HarmonicOscillator,

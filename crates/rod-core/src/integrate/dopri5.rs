@@ -189,7 +189,8 @@ impl Dopri5Options {
 /// t_end, [`OdeStop::NonFinite`] when the initial derivative is not finite or when repeated
 /// non-finite trial steps (each rejected, h divided by 4) drive h below the floor,
 /// [`OdeStop::MaxSteps`] after `max_steps` accepted + rejected steps, [`OdeStop::Observer`]
-/// when the observer breaks. Invalid options give [`OdeStop::InvalidInput`] (use
+/// when the observer breaks, [`OdeStop::Interrupted`] when [`OdeSystem::interrupted`] returns
+/// true before a step. Invalid options give [`OdeStop::InvalidInput`] (use
 /// [`Dopri5::new`] or [`Dopri5::with_options`] to get the error up front).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Dopri5 {
@@ -342,6 +343,10 @@ impl OdeStepper for Dopri5 {
         let mut last_nonfinite = false;
 
         loop {
+            if sys.interrupted() {
+                out.finish(obs, t, &y);
+                return report(OdeStop::Interrupted, t, &y, steps, rejected, rhs_evals);
+            }
             if steps + rejected >= opts.max_steps {
                 out.finish(obs, t, &y);
                 return report(OdeStop::MaxSteps, t, &y, steps, rejected, rhs_evals);

@@ -214,6 +214,15 @@ pub trait OdeSystem {
     fn abs_tol_scale(&self, _i: usize) -> f64 {
         1.0
     }
+    /// Polled once per step, before the step is attempted, by every [`OdeStepper`] of this
+    /// module ([`Rk4`], [`Dopri5`]; default `false`): `true` stops the integration with
+    /// [`OdeStop::Interrupted`] at the last accepted state, which is delivered to the observer
+    /// as the final sample. This is how a cancellation token (`crate::run::CancelToken`)
+    /// reaches the stepper between output samples: a model returns `token.is_cancelled()`
+    /// (one relaxed atomic load per step). It must not allocate and should be cheap.
+    fn interrupted(&self) -> bool {
+        false
+    }
 }
 
 /// Receives output samples (t, y). Returning `ControlFlow::Break(())` stops the integration.
@@ -262,6 +271,9 @@ pub enum OdeStop {
     MaxSteps,
     /// The observer asked to stop.
     Observer,
+    /// [`OdeSystem::interrupted`] returned true before a step (e.g. a cancelled
+    /// `crate::run::CancelToken`); `t_reached` and `y` are the last accepted state.
+    Interrupted,
     /// The call was refused before any step: invalid stepper settings (e.g. `dt <= 0`,
     /// `rtol <= 0`), a non-finite or reversed time span (`t_end < t0`), `dt_out` not > 0, a
     /// non-finite `y0`, or `y0.len() != sys.dim()`. The report then holds (t0, y0) and no
@@ -299,6 +311,9 @@ pub struct OdeReport {
 /// - an event fires where some g_k changes from > 0 at the start of a step to <= 0 at its end;
 ///   its time is the root of g_k on the interpolant, found by Brent's method to about 1e-13
 ///   relative in t. A sign change that reverts within one step is not seen;
+/// - [`OdeSystem::interrupted`] is polled once before every step attempt (accepted or
+///   rejected); when it returns true the run stops with [`OdeStop::Interrupted`] at the last
+///   accepted state, delivered as the final sample;
 /// - `OdeReport::rhs_evals` counts every call of [`OdeSystem::rhs`], including the initial
 ///   step-size guess of `dopri5` and the final-point derivative of `rk4`; event-function
 ///   calls are not counted.

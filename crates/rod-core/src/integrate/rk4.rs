@@ -117,6 +117,10 @@ impl OdeStepper for Rk4 {
             return report(OdeStop::NonFinite, t, &y, steps, rhs_evals);
         }
         loop {
+            if sys.interrupted() {
+                out.finish(obs, t, &y);
+                return report(OdeStop::Interrupted, t, &y, steps, rhs_evals);
+            }
             let mut t_next = t0 + (steps + 1) as f64 * dt;
             if t_next >= t_end - 1e-10 * dt {
                 t_next = t_end;
