@@ -246,3 +246,68 @@ fn trapezoid_helpers() {
     assert!((short[1] - out[1]).abs() < 1e-15);
     cumulative_trapezoid(&[], &[], &mut short);
 }
+
+/// The one cumulative-integral kernel: its split (even orders) and dense forms are the same
+/// linear map to round-off, for scalar, planar-pair and 8-lane channel blocks, on smooth and
+/// rough values; an odd order has no split; `CompositeGauss::cumulative` is the kernel's
+/// panel-major cumulation.
+#[test]
+fn panel_cumulator_split_and_dense_forms_agree() {
+    for (panels, order) in [(16, 10), (5, 8), (3, 6), (4, 7), (2, 4), (16, 8)] {
+        let rule = CompositeGauss::new(0.0, 0.2, panels, order).unwrap();
+        let cum = rule.cumulator();
+        assert_eq!(cum.split().is_some(), order % 2 == 0, "order {order}");
+        assert_eq!((cum.order(), cum.panels()), (order, panels));
+        let vals: Vec<[[f64; 2]; 2]> = rule
+            .nodes()
+            .iter()
+            .enumerate()
+            .map(|(j, &s)| {
+                let r = if j % 3 == 0 { 1.0 } else { -0.7 };
+                [[(40.0 * s).sin(), r], [s * s - 0.01, (-(s * 30.0)).exp()]]
+            })
+            .collect();
+        let n = rule.len();
+        let mut dense = vec![[[0.0; 2]; 2]; n];
+        let mut fast = vec![[[0.0; 2]; 2]; n];
+        cum.cumulate_dense(&vals, &mut dense);
+        cum.cumulate(&vals, &mut fast);
+        let scale: f64 = vals
+            .iter()
+            .zip(rule.weights())
+            .map(|(c, w)| w * c.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())))
+            .sum();
+        for (a, b) in dense
+            .iter()
+            .flatten()
+            .flatten()
+            .zip(fast.iter().flatten().flatten())
+        {
+            assert!((a - b).abs() <= 1e-14 * scale, "order {order}: {a} vs {b}");
+        }
+        // Scalar channel: CompositeGauss::cumulative is the same kernel, and it integrates a
+        // smooth function to its antiderivative.
+        let f: Vec<f64> = vals.iter().map(|v| v[0][0]).collect();
+        let mut one = vec![0.0; n];
+        rule.cumulative(&f, &mut one);
+        for (x, v) in one.iter().zip(&fast) {
+            assert_eq!(x.to_bits(), v[0][0].to_bits(), "order {order}");
+        }
+        // Eight lanes (eight panels side by side, as the ROM's fused kernel stores them): lane
+        // l of the block result equals panel l's own in-panel integral, bit for bit.
+        let lanes: Vec<[f64; 8]> = (0..order)
+            .map(|k| std::array::from_fn(|l| f[(l % panels) * order + k]))
+            .collect();
+        let mut lane_out = vec![[0.0; 8]; order];
+        let lane_tot = cum.panel(|k| lanes[k], |j, x| lane_out[j] = x);
+        for l in 0..8 {
+            let p = l % panels;
+            let mut own = vec![0.0; order];
+            let tot = cum.panel(|k| f[p * order + k], |j, x| own[j] = x);
+            assert_eq!(tot.to_bits(), lane_tot[l].to_bits());
+            for j in 0..order {
+                assert_eq!(own[j].to_bits(), lane_out[j][l].to_bits());
+            }
+        }
+    }
+}
