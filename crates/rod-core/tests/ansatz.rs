@@ -430,3 +430,191 @@ fn total_turning_angle_matches_closed_form() {
     assert!((quad - closed).abs() < 1e-12, "{quad} vs {closed}");
     assert!((l.angle(L0, &q) - closed).abs() < 1e-14);
 }
+
+mod checker {
+    //! `check_ansatz` passes the built-in families and catches deliberately wrong
+    //! implementations: a sign error in a derivative, a batched override that assumes sorted
+    //! nodes, an angle without its s = 0 term.
+
+    use rod_core::ansatz::{
+        check_ansatz, AffineCurvature, AnsatzRanges, ConstantCurvature, CurvatureAnsatz, Jet,
+        Lorentzian, LorentzianGain, NodeJets,
+    };
+
+    fn lorentz_box() -> AnsatzRanges<2> {
+        AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap()
+    }
+
+    #[test]
+    fn built_in_families_pass() {
+        let r = check_ansatz(&Lorentzian::new(1.2).unwrap(), &lorentz_box());
+        assert!(r.passed(), "{r}");
+        assert!(r.closed_form_angle);
+        let g = AnsatzRanges::new([0.0, 5.0, 0.5], [0.2, 300.0, 2.0], 0.2).unwrap();
+        let r = check_ansatz(&LorentzianGain, &g);
+        assert!(r.passed(), "{r}");
+        let r = check_ansatz(
+            &AffineCurvature,
+            &AnsatzRanges::new([-30.0, -150.0], [30.0, 150.0], 0.2).unwrap(),
+        );
+        assert!(r.passed(), "{r}");
+        let r = check_ansatz(
+            &ConstantCurvature,
+            &AnsatzRanges::new([-40.0], [40.0], 0.2).unwrap(),
+        );
+        assert!(r.passed(), "{r}");
+        // Every comparison looked at values, and the report prints one line per check.
+        assert!(r.lines.iter().all(|l| l.compared > 0));
+        let text = r.to_string();
+        assert!(text.contains("overall: PASS"), "{text}");
+        assert_eq!(text.lines().count(), r.lines.len() + 3);
+    }
+
+    /// The Lorentzian written by a user with only the two required methods (quadrature angle,
+    /// default batched methods): passes too.
+    #[derive(Clone)]
+    struct Minimal;
+    impl CurvatureAnsatz<2> for Minimal {
+        fn names(&self) -> [&'static str; 2] {
+            ["mu", "eps"]
+        }
+        fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            Lorentzian { k: 1.2 }.curvature_jet(s, q)
+        }
+        fn check(&self, q: &[f64; 2]) -> Result<(), rod_core::RodError> {
+            Lorentzian { k: 1.2 }.check(q)
+        }
+    }
+
+    #[test]
+    fn minimal_user_ansatz_passes() {
+        let mut b = lorentz_box();
+        b.q_points = 6;
+        b.s_points = 7;
+        let r = check_ansatz(&Minimal, &b);
+        assert!(r.passed(), "{r}");
+        assert!(!r.closed_form_angle);
+    }
+
+    /// The paper's Lorentzian with the sign of dphi/dmu flipped in its curvature jet.
+    struct WrongSign;
+    impl CurvatureAnsatz<2> for WrongSign {
+        fn names(&self) -> [&'static str; 2] {
+            ["mu", "eps"]
+        }
+        fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            let mut j = Lorentzian { k: 1.2 }.curvature_jet(s, q);
+            j.grad[0] = -j.grad[0];
+            j
+        }
+        fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            Lorentzian { k: 1.2 }.angle_jet(s, q)
+        }
+        fn has_closed_form_angle(&self) -> bool {
+            true
+        }
+    }
+
+    #[test]
+    fn wrong_sign_in_a_derivative_is_caught() {
+        let r = check_ansatz(&WrongSign, &lorentz_box());
+        assert!(!r.passed());
+        let l = r
+            .line("curvature: gradient vs finite differences of phi")
+            .unwrap();
+        assert!(!l.passed && l.worst > 0.5, "{r}");
+        assert!(l.at.as_ref().unwrap().2.contains("mu"), "{r}");
+        // value_grad (the default, from the jet) is consistent with the jet; the Hessian
+        // fails too (against finite differences of the wrong gradient).
+        assert!(
+            r.line("curvature: value_grad() = curvature_jet() (value, gradient)")
+                .unwrap()
+                .passed
+        );
+        assert!(r.to_string().contains("FAIL"));
+    }
+
+    /// A structure-of-arrays override that assumes its nodes arrive sorted (it sorts them and
+    /// writes the k-th smallest node's values to entry k): right on a sorted grid, wrong on the
+    /// fused kernel's permuted, padded layout.
+    struct SortedSoa;
+    impl CurvatureAnsatz<2> for SortedSoa {
+        fn names(&self) -> [&'static str; 2] {
+            ["mu", "eps"]
+        }
+        fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            Lorentzian { k: 1.2 }.curvature_jet(s, q)
+        }
+        fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            Lorentzian { k: 1.2 }.angle_jet(s, q)
+        }
+        fn has_closed_form_angle(&self) -> bool {
+            true
+        }
+        fn eval_nodes_soa(&self, s: &[f64], q: &[f64; 2], out: &mut NodeJets<2>) {
+            let mut sorted = s.to_vec();
+            sorted.sort_by(f64::total_cmp);
+            Lorentzian { k: 1.2 }.eval_nodes_soa(&sorted, q, out);
+        }
+    }
+
+    #[test]
+    fn sorted_order_soa_override_is_caught() {
+        let r = check_ansatz(&SortedSoa, &lorentz_box());
+        let l = r
+            .line("batched: eval_nodes_soa vs single-point (shuffled, padded)")
+            .unwrap();
+        assert!(!l.passed && l.worst > 1e-2, "{r}");
+        // The array-of-structures method (the default) is fine.
+        assert!(
+            r.line("batched: eval_nodes vs single-point (shuffled, padded)")
+                .unwrap()
+                .passed
+        );
+        assert!(!r.passed());
+    }
+
+    /// An angle that forgets the s = 0 term of its antiderivative: Theta(0) != 0.
+    struct NoBaseAngle;
+    impl CurvatureAnsatz<2> for NoBaseAngle {
+        fn names(&self) -> [&'static str; 2] {
+            ["mu", "eps"]
+        }
+        fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            Lorentzian { k: 1.2 }.curvature_jet(s, q)
+        }
+        fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            let j = Lorentzian { k: 1.2 }.angle_jet(s, q);
+            let mut out = j;
+            out.value = 1.2 * (q[1] * (s - q[0])).atan();
+            out
+        }
+        fn has_closed_form_angle(&self) -> bool {
+            true
+        }
+    }
+
+    #[test]
+    fn angle_inconsistent_with_curvature_is_caught() {
+        let r = check_ansatz(&NoBaseAngle, &lorentz_box());
+        let l = r
+            .line("angle: Theta(s) vs adaptive quadrature of phi on [0, s]")
+            .unwrap();
+        assert!(!l.passed && l.worst > 1e-3, "{r}");
+    }
+
+    #[test]
+    fn bad_ranges_are_refused() {
+        assert!(AnsatzRanges::new([1.0, 0.0], [0.0, 1.0], 0.2).is_err());
+        assert!(AnsatzRanges::new([0.0], [f64::NAN], 0.2).is_err());
+        assert!(AnsatzRanges::new([0.0], [1.0], 0.0).is_err());
+        // A box entirely outside the domain: no panic, a failing report that says so.
+        let r = check_ansatz(
+            &Lorentzian::new(1.2).unwrap(),
+            &AnsatzRanges::new([0.0, -10.0], [0.2, -1.0], 0.2).unwrap(),
+        );
+        assert!(!r.passed());
+        assert_eq!(r.q_outside, r.q_points);
+        assert!(r.to_string().contains("no point of the box"));
+    }
+}
