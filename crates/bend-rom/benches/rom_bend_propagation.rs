@@ -7,14 +7,16 @@
 //! 20 x 21 map took 998 s on 2 processes.
 
 use bend_rom::sweep::{run_sweep, SweepGrid, SweepOptions};
-use bend_rom::{simulate_rom, IntegratorConfig, RomConfig};
+use bend_rom::{simulate, IntegratorConfig, RomConfig};
 use criterion::{criterion_group, criterion_main, Criterion};
+use rod_core::ansatz::Lorentzian;
+use rod_core::run::{CancelToken, Never};
 use std::hint::black_box;
-use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 fn bench(c: &mut Criterion) {
-    let stop = AtomicBool::new(false);
+    let stop = CancelToken::new();
+    let lz = Lorentzian::new(1.2).unwrap();
     for (label, integ) in [
         ("dopri5_1e-5", IntegratorConfig::dopri5(1e-5, 1e-5)),
         ("dopri5_default_1e-6", IntegratorConfig::default()),
@@ -24,7 +26,7 @@ fn bench(c: &mut Criterion) {
         let mut cfg = RomConfig::paper_bend_propagation();
         cfg.integrator = integ;
         c.bench_function(&format!("rom_bend_propagation/{label}"), |b| {
-            b.iter(|| black_box(simulate_rom(&cfg, &stop).unwrap().t_reached))
+            b.iter(|| black_box(simulate(lz, &cfg, &mut Never, &stop).unwrap().t_reached))
         });
     }
     let mut g = c.benchmark_group("rom_sweep");
@@ -39,7 +41,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("map_20x21_2threads", |b| {
         b.iter(|| {
             black_box(
-                run_sweep(&base, &grid, &opts, &stop, &|_, _| {})
+                run_sweep(&lz, &base, &grid, &opts, &stop, &|_, _| {})
                     .unwrap()
                     .len(),
             )

@@ -1,14 +1,35 @@
 //! The studies behind the ROM defaults and the damping table of docs/rom.md:
-//! `cargo run --release -p bend-rom --example rom_studies [quadrature|tolerance|damping|scenarios|all]`.
+//! `cargo run --release -p bend-rom --example rom_studies [quadrature|tolerance|damping|scenarios|cost|user-ansatz|fingerprint FILE|all]`.
 
 use bend_rom::sweep::{run_sweep, SweepGrid, SweepOptions};
-use bend_rom::{simulate_rom, IntegratorConfig, QuadratureConfig, RomConfig, RomRun};
+use bend_rom::{simulate, IntegratorConfig, QuadratureConfig, RomConfig, RomRun};
+use rod_core::ansatz::{CurvatureAnsatz, Jet, Lorentzian};
 use rod_core::params::DampingParams;
-use std::sync::atomic::AtomicBool;
+use rod_core::run::{CancelToken, Never};
 use std::time::Instant;
 
+/// The paper's ansatz, k = 1.2.
+fn paper_ansatz() -> Lorentzian {
+    Lorentzian::new(1.2).expect("k")
+}
+
 fn run(c: &RomConfig) -> RomRun {
-    simulate_rom(c, &AtomicBool::new(false)).expect("valid configuration")
+    simulate(paper_ansatz(), c, &mut Never, &CancelToken::new()).expect("valid configuration")
+}
+
+fn map(base: &RomConfig, threads: usize) -> Vec<bend_rom::sweep::SweepCell> {
+    run_sweep(
+        &paper_ansatz(),
+        base,
+        &SweepGrid::paper(),
+        &SweepOptions {
+            threads: Some(threads),
+            ..Default::default()
+        },
+        &CancelToken::new(),
+        &|_, _| {},
+    )
+    .expect("sweep")
 }
 
 fn at(r: &RomRun, t: f64) -> (f64, f64) {
@@ -56,7 +77,11 @@ fn quadrature() {
     // c4 = 0: the sharp-bend run (eps to several hundred 1/m before the det M stop).
     println!("\nc4 = 0 (sharpest bends), stop time and eps at the stop:");
     let mut c = RomConfig::paper_bend_propagation();
-    c.damping.rotational = 0.0;
+    c.damping = DampingParams {
+        rotational: 0.0,
+        ..DampingParams::table_i_literal()
+    }
+    .into();
     c.integrator = IntegratorConfig::dopri5(1e-12, 1e-14);
     for (p, o) in [
         (8, 10),
@@ -121,7 +146,7 @@ fn tolerance() {
             .fold(0.0, f64::max);
         println!(
             "| {integ:?} | {} | {} | {wall:.2} | {dm:.1e} | {de:.1e} | {drift:.1e} |",
-            r.steps, r.rhs_evals
+            r.stats.steps, r.stats.rhs_evals
         );
     }
 }
@@ -154,10 +179,10 @@ fn damping(with_map: bool) {
     println!("|---|---|---|---|---|---|---|---|");
     for (name, d) in damping_presets() {
         let mut u = RomConfig::paper_unfolding();
-        u.damping = d;
+        u.damping = d.into();
         let ru = run(&u);
         let mut b = RomConfig::paper_bend_propagation();
-        b.damping = d;
+        b.damping = d.into();
         let rb = run(&b);
         let l0 = b.rod.length;
         let dma: Vec<String> = [0.25, 0.5, 1.0]
@@ -173,17 +198,7 @@ fn damping(with_map: bool) {
             .collect();
         let (map, wall) = if with_map {
             let t0 = Instant::now();
-            let rows = run_sweep(
-                &b,
-                &SweepGrid::paper(),
-                &SweepOptions {
-                    threads: Some(2),
-                    ..Default::default()
-                },
-                &AtomicBool::new(false),
-                &|_, _| {},
-            )
-            .expect("sweep");
+            let rows = map(&b, 2);
             let wall = t0.elapsed().as_secs_f64();
             let mut reasons = std::collections::BTreeMap::new();
             for r in &rows {
@@ -256,9 +271,9 @@ fn scenarios() {
             c.t_end,
             r.stop.id(),
             r.t_reached,
-            r.steps,
-            r.rhs_evals,
-            r.wall_seconds * 1e3,
+            r.stats.steps,
+            r.stats.rhs_evals,
+            r.stats.wall_seconds * 1e3,
             r.max_peak_kappa()
         );
         for t in [0.25, 0.5, 1.0] {
@@ -284,7 +299,6 @@ fn cpu_seconds() -> f64 {
 
 fn cost() {
     use bend_rom::simulate::build_system;
-    use rod_core::ansatz::Lorentzian;
     use rod_core::integrate::OdeSystem;
     println!("## Cost (CPU time of the thread, and wall time; best of 5 batches)");
     for (panels, order, form, simd) in [
@@ -297,7 +311,7 @@ fn cost() {
         let mut cfg = RomConfig::paper_bend_propagation();
         cfg.quadrature = QuadratureConfig { panels, order };
         cfg.form = form;
-        let (mut sys, mut y) = build_system(Lorentzian::new(1.2).expect("k"), &cfg).expect("cfg");
+        let (mut sys, mut y) = build_system(paper_ansatz(), &cfg).expect("cfg");
         sys.model_mut().set_simd(simd);
         y[0] = 0.118;
         y[1] = 56.6;
@@ -340,8 +354,8 @@ fn cost() {
         let mut integ_wall = f64::INFINITY;
         for _ in 0..reps {
             let r = run(&cfg);
-            rhs = r.rhs_evals;
-            integ_wall = integ_wall.min(r.wall_seconds);
+            rhs = r.stats.rhs_evals;
+            integ_wall = integ_wall.min(r.stats.wall_seconds);
         }
         let (c, w) = (cpu_seconds() - c0, w0.elapsed().as_secs_f64());
         println!(
@@ -360,23 +374,163 @@ fn cost() {
     let mut best = f64::INFINITY;
     for _ in 0..3 {
         let t0 = Instant::now();
-        let rows = run_sweep(
-            &base,
-            &SweepGrid::paper(),
-            &opts,
-            &AtomicBool::new(false),
-            &|_, _| {},
-        )
-        .expect("sweep");
+        let rows = map(&base, opts.threads.unwrap_or(2));
         best = best.min(t0.elapsed().as_secs_f64());
         assert_eq!(rows.len(), 420);
     }
     println!("20 x 21 map, 2 threads: {best:.2} s wall (best of 3)");
 }
 
+/// The bits of the paper runs (every sample) and of the default 20 x 21 map (every cell), one
+/// line each, to compare two builds: `rom_studies fingerprint out.txt` on both, then `cmp`.
+fn fingerprint(path: &str) {
+    use std::io::Write;
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).expect("output file"));
+    for (name, c) in [
+        ("unfolding", RomConfig::paper_unfolding()),
+        ("bend", RomConfig::paper_bend_propagation()),
+    ] {
+        let r = run(&c);
+        writeln!(
+            f,
+            "run {name} {} {:016x} steps {} rej {} rhs {}",
+            r.stop.id(),
+            r.t_reached.to_bits(),
+            r.stats.steps,
+            r.stats.rejected,
+            r.stats.rhs_evals
+        )
+        .expect("write");
+        for s in &r.samples {
+            let v = [
+                s.t,
+                s.q[0],
+                s.q[1],
+                s.qdot[0],
+                s.qdot[1],
+                s.det_mass,
+                s.kinetic,
+                s.elastic,
+                s.muscle,
+                s.dissipated,
+                s.muscle_work,
+                s.peak_kappa,
+                s.s_peak,
+                s.tip[0],
+                s.tip[1],
+            ];
+            let hex: Vec<String> = v.iter().map(|x| format!("{:016x}", x.to_bits())).collect();
+            writeln!(f, "{}", hex.join(" ")).expect("write");
+        }
+    }
+    for r in map(&RomConfig::paper_bend_propagation(), 2) {
+        writeln!(
+            f,
+            "cell {} {:016x} {:016x} {:016x} {:016x} {} {}",
+            r.index,
+            r.v0_over_l0.to_bits(),
+            r.beta0.to_bits(),
+            r.min_eps.to_bits(),
+            r.t_reached.to_bits(),
+            r.stop_reason,
+            r.stop_detail
+        )
+        .expect("write");
+    }
+}
+
+/// The paper's Lorentzian written by a user with only the two required methods: the ROM
+/// integrates its curvature jets itself (the quadrature-Theta path).
+#[derive(Clone)]
+struct UserLorentzian;
+
+impl CurvatureAnsatz<2> for UserLorentzian {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        let (mu, eps, k) = (q[0], q[1], 1.2);
+        let x = s - mu;
+        let ex2 = eps * eps * x * x;
+        let d = 1.0 + ex2;
+        let (d2, d3) = (d * d, d * d * d);
+        let mueps = 2.0 * k * eps * eps * x * (3.0 - ex2) / d3;
+        Jet {
+            value: k * eps / d,
+            grad: [2.0 * k * eps * eps * eps * x / d2, k * (1.0 - ex2) / d2],
+            hess: [
+                [2.0 * k * eps * eps * eps * (3.0 * ex2 - 1.0) / d3, mueps],
+                [mueps, -2.0 * k * eps * x * x * (3.0 - ex2) / d3],
+            ],
+        }
+    }
+    fn check(&self, q: &[f64; 2]) -> Result<(), rod_core::RodError> {
+        paper_ansatz().check(q)
+    }
+}
+
+/// The quadrature-Theta path (a user ansatz with only `names` + `curvature_jet`) against the
+/// closed form on the paper's bend propagation: (mu, eps) differences and run times.
+fn user_ansatz() {
+    println!("## User ansatz (names + curvature_jet only) vs the built-in Lorentzian");
+    let c = RomConfig::paper_bend_propagation();
+    let reps = 20;
+    let time = |f: &dyn Fn() -> RomRun| {
+        let mut best = f64::INFINITY;
+        let mut last = None;
+        for _ in 0..reps {
+            let r = f();
+            best = best.min(r.stats.wall_seconds);
+            last = Some(r);
+        }
+        (best, last.expect("runs"))
+    };
+    let (t_ref, r_ref) = time(&|| run(&c));
+    let (t_user, r_user) =
+        time(&|| simulate(UserLorentzian, &c, &mut Never, &CancelToken::new()).expect("run"));
+    println!("| ansatz | stop | steps | rhs | integration loop, best of {reps} [ms] | ratio |");
+    println!("|---|---|---|---|---|---|");
+    for (name, r, t) in [
+        ("Lorentzian (closed form)", &r_ref, t_ref),
+        ("user (quadrature Theta)", &r_user, t_user),
+    ] {
+        println!(
+            "| {name} | {} | {} | {} | {:.3} | {:.2} |",
+            r.stop.id(),
+            r.stats.steps,
+            r.stats.rhs_evals,
+            t * 1e3,
+            t / t_ref
+        );
+    }
+    let (mut dm, mut de) = (0.0f64, 0.0f64);
+    for (a, b) in r_ref.samples.iter().zip(&r_user.samples) {
+        dm = dm.max((a.q[0] - b.q[0]).abs());
+        de = de.max(((a.q[1] - b.q[1]) / a.q[1]).abs());
+    }
+    println!("max over the samples: |d mu| = {dm:.2e} m, |d eps|/eps = {de:.2e}");
+    for t in [0.25, 0.5, 1.0] {
+        let (a, b) = (
+            r_ref.sample_near(t).expect("sample"),
+            r_user.sample_near(t).expect("sample"),
+        );
+        println!(
+            "t = {t}: mu {:.9} vs {:.9} (d {:.1e} m), eps {:.7} vs {:.7} (rel d {:.1e})",
+            a.q[0],
+            b.q[0],
+            b.q[0] - a.q[0],
+            a.q[1],
+            b.q[1],
+            (b.q[1] - a.q[1]) / a.q[1]
+        );
+    }
+}
+
 fn main() {
     let what = std::env::args().nth(1).unwrap_or_else(|| "all".into());
     match what.as_str() {
+        "fingerprint" => fingerprint(&std::env::args().nth(2).expect("output file")),
+        "user-ansatz" => user_ansatz(),
         "quadrature" => quadrature(),
         "tolerance" => tolerance(),
         "damping" => damping(true),

@@ -1,18 +1,24 @@
 //! Run configuration of the reduced-order model: plain serde data in SI units, validated once.
 //!
 //! [`RomConfig::paper_bend_propagation`] and [`RomConfig::paper_unfolding`] are the paper's two
-//! scenarios (Section IV, Table I with the damping read literally).
+//! scenarios (Section IV, Table I with the damping read literally). The configuration does not
+//! name the curvature ansatz: the ansatz is the first argument of [`crate::simulate`] (any
+//! `CurvatureAnsatz<N>`); [`AnsatzChoice`] names the built-in families for callers that pick
+//! one from a file.
 
 use crate::error::RomError;
-use drag_muscle::StiffeningWave;
-use rod_core::ansatz::{AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian};
+use drag_muscle::{ActivationLaw, DampingLaw, StiffeningWave};
+use rod_core::ansatz::{
+    AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian, LorentzianGain,
+};
 use rod_core::error::{finite, non_negative, positive};
 use rod_core::integrate::{Dopri5, Dopri5Options, Rk4};
 use rod_core::params::{DampingParams, DragParams, MuscleParams, RodParams};
 use rod_core::RodError;
 use serde::{Deserialize, Serialize};
 
-/// Which curvature family the model runs on.
+/// The built-in curvature families, for callers that choose one by name (a scenario file, the
+/// CLI). Any other `CurvatureAnsatz<N>` runs through [`crate::simulate`] directly.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum AnsatzChoice {
@@ -21,6 +27,8 @@ pub enum AnsatzChoice {
         /// Gain k [-] (paper: 1.2; 1.65 for the experiment).
         k: f64,
     },
+    /// The Lorentzian with its gain as a third coordinate, q = (mu [m], eps [1/m], k [-]).
+    LorentzianGain,
     /// kappa(s) = q0 + q1 s, q = (kappa0 [1/m], kappa1 [1/m^2]).
     Affine,
     /// kappa(s) = q0, q = (kappa0 [1/m]).
@@ -30,19 +38,25 @@ pub enum AnsatzChoice {
 impl AnsatzChoice {
     /// Number of generalised coordinates N.
     pub fn dim(&self) -> usize {
-        match self {
-            AnsatzChoice::Lorentzian { .. } | AnsatzChoice::Affine => 2,
-            AnsatzChoice::Constant => 1,
-        }
+        self.names().len()
     }
 
-    /// Parameter names, e.g. `["mu", "eps"]`.
+    /// Coordinate names, e.g. `["mu", "eps"]`.
     pub fn names(&self) -> Vec<&'static str> {
         match self {
             AnsatzChoice::Lorentzian { k } => Lorentzian { k: *k }.names().to_vec(),
+            AnsatzChoice::LorentzianGain => LorentzianGain.names().to_vec(),
             AnsatzChoice::Affine => AffineCurvature.names().to_vec(),
             AnsatzChoice::Constant => ConstantCurvature.names().to_vec(),
         }
+    }
+
+    /// Checks the family's own parameters (the Lorentzian's gain k > 0, finite).
+    pub fn validate(&self) -> Result<(), RomError> {
+        if let AnsatzChoice::Lorentzian { k } = self {
+            Lorentzian::new(*k)?;
+        }
+        Ok(())
     }
 }
 
@@ -188,34 +202,44 @@ pub enum EquationForm {
     Hamiltonian,
 }
 
-/// Everything a ROM run needs (SI units).
+/// Everything a ROM run needs besides the ansatz (SI units).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RomConfig {
-    /// Curvature family.
-    pub ansatz: AnsatzChoice,
     /// Rod geometry and material (Table I).
     pub rod: RodParams,
     /// Fluid drag (Table I).
     pub drag: DragParams,
-    /// Linear damping profiles (Table I read literally by default).
-    pub damping: DampingParams,
+    /// Linear damping: the power law c0 (r/r_base)^p of [`DampingParams`] (Table I read
+    /// literally by default; serde form: its table) or any `drag_muscle::DampingProfile`
+    /// (`DampingLaw::Custom`, not serialisable), c_t(s) [kg/(m s)] on forces and c_r(s)
+    /// [kg m/s] on couples.
+    #[serde(with = "drag_muscle::damping::serde_law")]
+    pub damping: DampingLaw,
     /// Muscle rigidity factors (only zeta2 acts on the inextensible ROM).
     pub muscle: MuscleParams,
     /// Base orientation theta0 [rad].
     pub theta0: f64,
-    /// Muscle activation; `None` (absent in TOML) is no activation.
-    #[serde(default)]
-    pub activation: Option<StiffeningWave>,
-    /// Initial coordinates q(0) (N entries, units of the ansatz).
+    /// Muscle activation u(s, t) in [0, 1]: none, the stiffening wave (the fast path; serde
+    /// form: an optional `StiffeningWave` table, absent for none) or any
+    /// `drag_muscle::Activation` (`ActivationLaw::Custom`, not serialisable).
+    #[serde(
+        default,
+        with = "drag_muscle::activation::serde_law",
+        skip_serializing_if = "ActivationLaw::is_none"
+    )]
+    pub activation: ActivationLaw,
+    /// Initial coordinates q(0): N entries, one per coordinate of the ansatz, in its units
+    /// (checked against the ansatz when a model or run is built).
     pub q0: Vec<f64>,
-    /// Initial rates qdot(0) (N entries; 0 if absent).
+    /// Initial rates qdot(0) (N entries, or empty for zeros) [units of q per s].
     #[serde(default)]
     pub qdot0: Vec<f64>,
     /// Quadrature on [0, L0].
     #[serde(default)]
     pub quadrature: QuadratureConfig,
-    /// Stop threshold on det M(q) (paper: 1e-16).
+    /// Stop threshold on det M(q) (paper: 1e-16 for (mu [m], eps [1/m]); in the units of the
+    /// ansatz's coordinates).
     #[serde(default = "default_det_threshold")]
     pub det_threshold: f64,
     /// Time integrator.
@@ -240,18 +264,18 @@ fn default_output_interval() -> f64 {
 }
 
 impl RomConfig {
-    /// The paper's passive unfolding (Section IV-A): k = 1.2, mu(0) = 0.2 L0, eps(0) = 20/L0,
-    /// theta0 = pi/6, no activation, Table I drag and damping (literal), t_end = 5 s.
+    /// The paper's passive unfolding (Section IV-A), for the Lorentzian with k = 1.2:
+    /// mu(0) = 0.2 L0, eps(0) = 20/L0, theta0 = pi/6, no activation, Table I drag and damping
+    /// (literal), t_end = 5 s.
     pub fn paper_unfolding() -> Self {
         let rod = RodParams::paper();
         Self {
-            ansatz: AnsatzChoice::Lorentzian { k: 1.2 },
             rod,
             drag: DragParams::paper(),
-            damping: DampingParams::table_i_literal(),
+            damping: DampingParams::table_i_literal().into(),
             muscle: MuscleParams::paper(),
             theta0: std::f64::consts::FRAC_PI_6,
-            activation: None,
+            activation: ActivationLaw::None,
             q0: vec![0.2 * rod.length, 20.0 / rod.length],
             qdot0: vec![0.0, 0.0],
             quadrature: QuadratureConfig::default(),
@@ -267,53 +291,34 @@ impl RomConfig {
     /// stiffening wave alpha = (0.2 + 0.8 t) L0, beta = 0.5, a = 200 1/m, t_end = 1.25 s.
     pub fn paper_bend_propagation() -> Self {
         let mut c = Self::paper_unfolding();
-        c.activation = Some(StiffeningWave::paper_bend_propagation(c.rod.length));
+        c.activation = StiffeningWave::paper_bend_propagation(c.rod.length).into();
         c.t_end = 1.25;
         c
     }
 
-    /// Number of generalised coordinates of the chosen ansatz.
-    pub fn dim(&self) -> usize {
-        self.ansatz.dim()
+    /// The power-law damping parameters, if the damping is one (the built-in presets).
+    pub fn damping_params(&self) -> Option<&DampingParams> {
+        self.damping.as_power_law()
     }
 
-    /// Validates every field: parameters, ansatz gain, vector lengths (an empty `qdot0` means
-    /// zeros), the initial state in the ansatz's domain, quadrature counts, threshold >= 0,
-    /// integrator settings, t_end >= 0, output interval > 0.
+    /// Validates every field that does not depend on the ansatz: parameters, the activation
+    /// (a wave's schedules and steepness) and the damping (a power law's parameters; a custom
+    /// profile is sampled and checked where a model is built), finite q0 and qdot0 entries,
+    /// quadrature counts, threshold >= 0, integrator settings, t_end >= 0, output interval > 0.
+    /// The lengths of q0 and qdot0 and the domain of q0 are checked against the ansatz by
+    /// [`RomConfig::validate_for`].
     pub fn validate(&self) -> Result<(), RomError> {
         self.rod.validate()?;
         self.drag.validate()?;
         self.damping.validate()?;
         self.muscle.validate()?;
         finite("theta0", self.theta0)?;
-        if let Some(w) = &self.activation {
-            w.validate()?;
-        }
-        let n = self.dim();
-        if self.q0.len() != n {
-            return Err(RomError::Dimension {
-                field: "q0",
-                expected: n,
-                got: self.q0.len(),
-            });
-        }
-        if !self.qdot0.is_empty() && self.qdot0.len() != n {
-            return Err(RomError::Dimension {
-                field: "qdot0",
-                expected: n,
-                got: self.qdot0.len(),
-            });
+        self.activation.validate()?;
+        for v in &self.q0 {
+            finite("q0", *v)?;
         }
         for v in &self.qdot0 {
             finite("qdot0", *v)?;
-        }
-        match self.ansatz {
-            AnsatzChoice::Lorentzian { k } => {
-                let a = Lorentzian::new(k)?;
-                a.check(&[self.q0[0], self.q0[1]])?;
-            }
-            AnsatzChoice::Affine => AffineCurvature.check(&[self.q0[0], self.q0[1]])?,
-            AnsatzChoice::Constant => ConstantCurvature.check(&[self.q0[0]])?,
         }
         if self.quadrature.panels == 0 {
             return Err(RodError::BadCount {
@@ -338,12 +343,35 @@ impl RomConfig {
         Ok(())
     }
 
-    /// qdot(0) as N entries (zeros when `qdot0` is empty).
-    pub fn qdot0_full(&self) -> Vec<f64> {
-        if self.qdot0.is_empty() {
-            vec![0.0; self.dim()]
+    /// [`RomConfig::validate`], then q0 (N entries) and qdot0 (N entries or empty) against
+    /// the ansatz's N coordinates — the error names the field, N and the coordinate names —
+    /// and q0 inside the ansatz's domain ([`CurvatureAnsatz::check`]). Returns (q0, qdot0).
+    pub fn validate_for<A: CurvatureAnsatz<N> + ?Sized, const N: usize>(
+        &self,
+        ansatz: &A,
+    ) -> Result<([f64; N], [f64; N]), RomError> {
+        self.validate()?;
+        let names = ansatz.names().join(", ");
+        let dim = |field: &'static str, got: usize| RomError::Dimension {
+            field,
+            expected: N,
+            got,
+            names: names.clone(),
+        };
+        let q0: [f64; N] = self
+            .q0
+            .as_slice()
+            .try_into()
+            .map_err(|_| dim("q0", self.q0.len()))?;
+        let qd0: [f64; N] = if self.qdot0.is_empty() {
+            [0.0; N]
         } else {
-            self.qdot0.clone()
-        }
+            self.qdot0
+                .as_slice()
+                .try_into()
+                .map_err(|_| dim("qdot0", self.qdot0.len()))?
+        };
+        ansatz.check(&q0)?;
+        Ok((q0, qd0))
     }
 }

@@ -16,13 +16,16 @@
 //!
 //! Event 0 is g = det M(q) - threshold (the paper's stop). A state outside the ansatz's domain
 //! ([`CurvatureAnsatz::check`], e.g. eps <= 0) or a non-finite state makes the right-hand side
-//! NaN and records a [`Fault`], which the run maps to a typed stop.
+//! NaN and records a [`Fault`], which the run maps to a typed stop. A [`CancelToken`] given by
+//! [`RomSystem::set_cancel`] is reported through [`OdeSystem::interrupted`], which the steppers
+//! poll at every step.
 
 use crate::config::EquationForm;
 use crate::linalg::{determinant, solve};
 use crate::model::{Configuration, RomModel, Sweep, Velocity};
 use rod_core::ansatz::CurvatureAnsatz;
 use rod_core::integrate::OdeSystem;
+use rod_core::run::{CancelToken, Divergence};
 
 /// Why a right-hand side could not be evaluated.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,6 +51,20 @@ pub enum Fault {
     },
 }
 
+impl Fault {
+    /// The run vocabulary's [`Divergence`] for this fault.
+    pub fn divergence(&self) -> Divergence {
+        match self {
+            Fault::Domain { t, reason } => Divergence::Domain {
+                reason: reason.clone(),
+                t: *t,
+            },
+            Fault::NonFinite { t } => Divergence::NonFinite { t: *t },
+            Fault::SingularSolve { t } => Divergence::SingularSolve { t: *t },
+        }
+    }
+}
+
 /// The ROM as an [`OdeSystem`] (see the module docs for the state layout).
 #[derive(Debug, Clone)]
 pub struct RomSystem<A: CurvatureAnsatz<N>, const N: usize> {
@@ -59,6 +76,8 @@ pub struct RomSystem<A: CurvatureAnsatz<N>, const N: usize> {
     rhs_evals: usize,
     /// Characteristic size of each state component (see [`RomSystem::set_tolerance_scales`]).
     tol_scale: Vec<f64>,
+    /// Polled by the steppers at every step ([`OdeSystem::interrupted`]).
+    cancel: Option<CancelToken>,
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
@@ -81,7 +100,13 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
             det_cache: None,
             rhs_evals: 0,
             tol_scale: vec![1.0; Self::DIM],
+            cancel: None,
         }
+    }
+
+    /// The token the integrators poll at every step (None: never interrupted).
+    pub fn set_cancel(&mut self, cancel: Option<CancelToken>) {
+        self.cancel = cancel;
     }
 
     /// Fixes the characteristic sizes that scale the integrator's absolute tolerance
@@ -308,6 +333,11 @@ impl<A: CurvatureAnsatz<N>, const N: usize> OdeSystem for RomSystem<A, N> {
 
     fn abs_tol_scale(&self, i: usize) -> f64 {
         self.tol_scale.get(i).copied().unwrap_or(1.0)
+    }
+
+    #[inline]
+    fn interrupted(&self) -> bool {
+        self.cancel.as_ref().is_some_and(CancelToken::is_cancelled)
     }
 
     fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {

@@ -18,9 +18,17 @@
 //! - blocks of 8 nodes read into local arrays, computed and stored back (locals cannot alias
 //!   the buffers, so each block is straight-line vector code);
 //! - nodes ordered panel-minor, node (panel p, in-panel index j) at slot j * pp + p with the
-//!   panel count padded to pp, a multiple of 8 (padding nodes have zero weights), so that the
-//!   cumulative integrals int_0^{s_j} f = (panels before) + sum_k C[j][k] f_k are vector
-//!   operations across the panels; even orders use the reflection-symmetric split of C;
+//!   panel count padded to pp, a multiple of 8 (padding nodes sit at s = 0 with zero weights),
+//!   so that the cumulative integrals int_0^{s_j} f = (panels before) + sum_k C[j][k] f_k are
+//!   vector operations across the panels: rod-core's [`PanelCumulator`] applied to blocks of 8
+//!   panels (the same kernel as the reference path; even orders by the reflection-symmetric
+//!   split of C);
+//! - the activation from drag-muscle's `NodeActivation` on the kernel's own (permuted) nodes:
+//!   for the stiffening wave the cached exp(a (s_j - c)) times one exp per time, then
+//!   `WaveSnapshot::u_du_from_exp` inline in the node loop (the fast path); any other law is
+//!   sampled into per-node u, du/dt buffers first (the slow path);
+//! - Theta and its q-derivatives from the ansatz's `eval_nodes_soa` when it has a closed form,
+//!   else by the same cumulative kernel applied to its curvature jets (see `crate::model`);
 //! - per-node integrands combined before summing: with P_t = P_q qdot,
 //!   (v1, v2) = Q^T P_t, f = (w c1 |v1| v1, w c2 |v2| v2), the lab vector
 //!   G = w rho A A + Q f + w c3 P_t (A = P_qq[qdot, qdot], the velocity-dependent channel) and
@@ -35,8 +43,10 @@
 //! round-off (tested in `tests/fused.rs`).
 
 use crate::fastmath::{sin_cos_reduced, FAST_LIMIT};
+use drag_muscle::{ActivationLaw, NodeActivation, WaveSnapshot};
 use nalgebra::SMatrix;
 use rod_core::ansatz::{CurvatureAnsatz, NodeJets};
+use rod_core::quadrature::PanelCumulator;
 
 /// What one Euler-Lagrange right-hand side needs, from
 /// [`crate::model::RomModel::lagrange_rhs`].
@@ -66,10 +76,6 @@ pub struct SampleTerms {
     pub tip: [f64; 2],
 }
 
-/// The activation's state at time t: (beta, dbeta/dt, exp(-a alpha), a dalpha/dt); all zero
-/// without a wave (then u = du/dt = 0 at every node).
-pub(crate) type WaveState = (f64, f64, f64, f64);
-
 /// Lanes of the blocked node loops: every per-node buffer is read and written in blocks of L
 /// nodes (local arrays that cannot alias the buffers, so each block is straight-line vector
 /// code), and every sum over the nodes runs in L lanes.
@@ -97,18 +103,9 @@ fn combine(acc: &B) -> f64 {
     ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
-/// Buffers and permuted per-node constants of the fused kernel.
-///
-/// Layout: the panels are padded to `pp` (a multiple of L) with empty panels whose nodes have
-/// zero weights (their terms are exactly zero, and being last they feed no cumulative sum), and
-/// node (panel p, in-panel index j) sits at slot j * pp + p.
+/// Per-node constants in the kernel's layout: s [m], w, w rho A, w rho I, w EI, w c1..w c4.
 #[derive(Debug, Clone)]
-pub(crate) struct Fused<const N: usize> {
-    arch: pulp::Arch,
-    order: usize,
-    /// Padded panel count (multiple of L).
-    pp: usize,
-    /// Per-node constants: s, w, w rho A, w rho I, w EI, w c1..w c4, exp(a s).
+struct Consts {
     s: Vec<f64>,
     w: Vec<f64>,
     wa: Vec<f64>,
@@ -118,28 +115,61 @@ pub(crate) struct Fused<const N: usize> {
     wc2: Vec<f64>,
     wc3: Vec<f64>,
     wc4: Vec<f64>,
-    exp_as: Vec<f64>,
-    /// In-panel integration matrix (order x order, row-major), scaled by the half panel width.
-    cmat: Vec<f64>,
-    /// Its reflection-symmetric split (A, B) when the rule has one (`crate::model`).
-    csym: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// Scratch buffers of one evaluation (all `slots` long per channel, in the kernel's layout).
+#[derive(Debug, Clone)]
+struct Work<const N: usize> {
     jets: NodeJets<N>,
+    /// sin theta, cos theta.
     sn: Vec<f64>,
     cs: Vec<f64>,
-    tt: Vec<f64>,
-    q2: Vec<f64>,
-    gfac: Vec<f64>,
-    mp: Vec<f64>,
+    /// Theta_t = Theta_q . qdot.
+    theta_t: Vec<f64>,
+    /// Theta_qq[qdot, qdot].
+    theta_qq_qd: Vec<f64>,
+    /// w EI phi (1 + zeta2 u).
+    stiff: Vec<f64>,
+    /// zeta2 du/dt 1/2 w EI phi^2 (muscle power per node).
+    power: Vec<f64>,
     /// 1/2 w EI phi^2 and zeta2 u times it (filled for output samples only).
     ve: Vec<f64>,
     vr: Vec<f64>,
-    /// 2N + 2 integrand channels (P_qi x, y for each i; A x, y), `slots` entries each, and
-    /// their cumulative integrals.
+    /// 2N + 2 integrand channels (P_qi x, y for each i; A x, y) and their cumulative
+    /// integrals; per channel the panel totals and the integral up to each panel (pp each).
     chan: Vec<f64>,
     cum: Vec<f64>,
-    /// Per channel: panel totals and the integral up to each panel's start (pp entries each).
     tot: Vec<f64>,
     base: Vec<f64>,
+    /// The quadrature-Theta path: 1 + N + N (N + 1)/2 channels (phi, phi_q, the upper half of
+    /// phi_qq) and the same cumulative buffers (empty for a closed-form ansatz).
+    achan: Vec<f64>,
+    acum: Vec<f64>,
+    atot: Vec<f64>,
+    abase: Vec<f64>,
+}
+
+/// Buffers and permuted per-node constants of the fused kernel.
+///
+/// Layout: the panels are padded to `pp` (a multiple of L) with empty panels whose nodes sit
+/// at s = 0 with zero weights (their terms are exactly zero, and being last they feed no
+/// cumulative sum), and node (panel p, in-panel index j) sits at slot j * pp + p.
+#[derive(Debug, Clone)]
+pub(crate) struct Fused<const N: usize> {
+    arch: pulp::Arch,
+    order: usize,
+    /// Padded panel count (multiple of L).
+    pp: usize,
+    /// The rule's in-panel cumulative kernel (shared with the reference path).
+    cum: PanelCumulator,
+    consts: Consts,
+    /// The activation at the kernel's nodes, and scratch for a wave cache with several
+    /// reference points (exp(a (s_j - alpha)) gathered per node).
+    act: NodeActivation,
+    e_buf: Vec<f64>,
+    /// Theta from `eval_nodes_soa` (true) or by quadrature of the curvature jets (false).
+    closed_form: bool,
+    work: Work<N>,
 }
 
 /// Per-node inputs of [`Fused::new`], in the rule's own (panel-major) order.
@@ -150,21 +180,133 @@ pub(crate) struct NodeConstants<'a> {
     pub wi: &'a [f64],
     pub wei: &'a [f64],
     pub wc: [&'a [f64]; 4],
-    pub exp_as: &'a [f64],
+}
+
+/// The activation at the kernel's nodes at one time.
+#[derive(Clone, Copy)]
+enum NodeU<'a> {
+    /// u = du/dt = 0.
+    Zero,
+    /// The stiffening wave: exp(a (s_j - alpha(t))) = e[j] * g, then (u, du/dt) by
+    /// drag-muscle's `WaveSnapshot::u_du_from_exp`.
+    Wave {
+        snap: WaveSnapshot,
+        e: &'a [f64],
+        g: f64,
+    },
+    /// Any other law, sampled per node.
+    Sampled { u: &'a [f64], du: &'a [f64] },
+}
+
+/// [`NodeU`] read as blocks of L nodes.
+#[derive(Clone, Copy)]
+enum NodeUBlocks<'a> {
+    Zero,
+    Wave {
+        snap: WaveSnapshot,
+        e: &'a [B],
+        g: f64,
+    },
+    Sampled {
+        u: &'a [B],
+        du: &'a [B],
+    },
+}
+
+impl<'a> NodeU<'a> {
+    #[inline(always)]
+    fn blocks(self) -> NodeUBlocks<'a> {
+        match self {
+            NodeU::Zero => NodeUBlocks::Zero,
+            NodeU::Wave { snap, e, g } => NodeUBlocks::Wave {
+                snap,
+                e: blocks(e),
+                g,
+            },
+            NodeU::Sampled { u, du } => NodeUBlocks::Sampled {
+                u: blocks(u),
+                du: blocks(du),
+            },
+        }
+    }
+}
+
+impl NodeUBlocks<'_> {
+    /// True if every block of `nb` is present.
+    #[inline(always)]
+    fn has(&self, nb: usize) -> bool {
+        match self {
+            NodeUBlocks::Zero => true,
+            NodeUBlocks::Wave { e, .. } => e.len() == nb,
+            NodeUBlocks::Sampled { u, du } => u.len() == nb && du.len() == nb,
+        }
+    }
+
+    /// (u, du/dt) of block `bi` (present by [`NodeUBlocks::has`]).
+    #[inline(always)]
+    fn block(&self, bi: usize) -> (B, B) {
+        match *self {
+            NodeUBlocks::Zero => ([0.0; L], [0.0; L]),
+            NodeUBlocks::Wave { snap, e, g } => {
+                let e = e[bi];
+                let (mut u, mut du) = ([0.0; L], [0.0; L]);
+                for l in 0..L {
+                    (u[l], du[l]) = snap.u_du_from_exp(e[l] * g);
+                }
+                (u, du)
+            }
+            NodeUBlocks::Sampled { u, du } => (u[bi], du[bi]),
+        }
+    }
+}
+
+/// The activation of `act` at time t [s] in the kernel's layout: the wave's cached factors
+/// (with one reference point, the cache itself; with several, gathered into `e_buf`), or the
+/// law sampled per node.
+fn node_activation<'a>(act: &'a mut NodeActivation, e_buf: &'a mut [f64], t: f64) -> NodeU<'a> {
+    if act.is_none() {
+        return NodeU::Zero;
+    }
+    if act.law().as_wave().is_some() {
+        let single = act.reference_points() == 1;
+        return match act.wave_nodes(t) {
+            Some(w) if single => NodeU::Wave {
+                snap: w.snap,
+                e: w.e_node,
+                g: w.g.first().copied().unwrap_or(0.0),
+            },
+            Some(w) => {
+                for (j, e) in e_buf.iter_mut().enumerate() {
+                    *e = w.exp_at(j);
+                }
+                NodeU::Wave {
+                    snap: w.snap,
+                    e: e_buf,
+                    g: 1.0,
+                }
+            }
+            None => NodeU::Zero,
+        };
+    }
+    let (u, du) = act.sample(t);
+    NodeU::Sampled { u, du }
 }
 
 impl<const N: usize> Fused<N> {
-    /// Number of cumulative channels.
+    /// Number of cumulative channels of the motion: P_q (N planar) and A (one planar).
     const K: usize = 2 * N + 2;
+    /// Number of cumulative channels of the quadrature-Theta path.
+    const KA: usize = 1 + N + N * (N + 1) / 2;
 
     /// The kernel for a composite rule of `panels` x `order` nodes (constants given
-    /// panel-major, node p * order + j) and its scaled in-panel matrix `cmat`.
+    /// panel-major, node p * order + j), its activation law and cumulative kernel.
     pub(crate) fn new(
         order: usize,
         panels: usize,
         c: &NodeConstants<'_>,
-        cmat: &[f64],
-        csym: Option<&(Vec<f64>, Vec<f64>)>,
+        law: &ActivationLaw,
+        cum: &PanelCumulator,
+        closed_form: bool,
     ) -> Self {
         let pp = panels.div_ceil(L) * L;
         let slots = order * pp;
@@ -177,10 +319,7 @@ impl<const N: usize> Fused<N> {
             }
             out
         };
-        Self {
-            arch: pulp::Arch::new(),
-            order,
-            pp,
+        let consts = Consts {
             s: perm(c.s),
             w: perm(c.w),
             wa: perm(c.wa),
@@ -190,22 +329,37 @@ impl<const N: usize> Fused<N> {
             wc2: perm(c.wc[1]),
             wc3: perm(c.wc[2]),
             wc4: perm(c.wc[3]),
-            exp_as: perm(c.exp_as),
-            cmat: cmat.to_vec(),
-            csym: csym.cloned(),
+        };
+        let ka = if closed_form { 0 } else { Self::KA };
+        let work = Work {
             jets: NodeJets::new(slots),
             sn: vec![0.0; slots],
             cs: vec![1.0; slots],
-            tt: vec![0.0; slots],
-            q2: vec![0.0; slots],
-            gfac: vec![0.0; slots],
-            mp: vec![0.0; slots],
+            theta_t: vec![0.0; slots],
+            theta_qq_qd: vec![0.0; slots],
+            stiff: vec![0.0; slots],
+            power: vec![0.0; slots],
             ve: vec![0.0; slots],
             vr: vec![0.0; slots],
             chan: vec![0.0; Self::K * slots],
             cum: vec![0.0; Self::K * slots],
             tot: vec![0.0; Self::K * pp],
             base: vec![0.0; Self::K * pp],
+            achan: vec![0.0; ka * slots],
+            acum: vec![0.0; ka * slots],
+            atot: vec![0.0; ka * pp],
+            abase: vec![0.0; ka * pp],
+        };
+        Self {
+            arch: pulp::Arch::new(),
+            order,
+            pp,
+            cum: cum.clone(),
+            act: NodeActivation::new(law.clone(), &consts.s),
+            e_buf: vec![0.0; slots],
+            consts,
+            closed_form,
+            work,
         }
     }
 
@@ -225,60 +379,159 @@ impl<const N: usize> Fused<N> {
         };
     }
 
-    /// The Euler-Lagrange terms at (q, qdot) with the wave state `ws` (see [`LagrangeRhs`]),
-    /// and with `E` the output-sample integrals too.
+    /// The Euler-Lagrange terms at (t, q, qdot) (see [`LagrangeRhs`]), and with `E` the
+    /// output-sample integrals too.
     pub(crate) fn eval<A: CurvatureAnsatz<N>, const E: bool>(
         &mut self,
         ansatz: &A,
-        ws: WaveState,
+        t: f64,
         theta0: f64,
         zeta2: f64,
         q: &[f64; N],
         qd: &[f64; N],
     ) -> (LagrangeRhs<N>, Option<SampleTerms>) {
-        let arch = self.arch;
+        let Self {
+            arch,
+            order,
+            pp,
+            cum,
+            consts,
+            act,
+            e_buf,
+            closed_form,
+            work,
+        } = self;
+        let arch = *arch;
+        // The activation's per-time factors (schedules, one exp) outside the dispatched body.
+        let u = node_activation(act, e_buf, t);
         arch.dispatch(Op::<A, N, E> {
-            k: self,
+            work,
+            consts,
+            cum,
+            order: *order,
+            pp: *pp,
+            closed_form: *closed_form,
+            u,
             ansatz,
-            ws,
             theta0,
             zeta2,
             q,
             qd,
         })
     }
+}
 
+impl<const N: usize> Work<N> {
     /// The kernel body (inlined into each instruction-set variant of [`Op`]).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn body<A: CurvatureAnsatz<N>, const E: bool>(
         &mut self,
+        consts: &Consts,
+        cum: &PanelCumulator,
+        (order, pp, closed_form): (usize, usize, bool),
+        u: NodeU<'_>,
         ansatz: &A,
-        ws: WaveState,
         theta0: f64,
         zeta2: f64,
         q: &[f64; N],
         qd: &[f64; N],
     ) -> (LagrangeRhs<N>, Option<SampleTerms>) {
-        ansatz.eval_nodes_soa(&self.s, q, &mut self.jets);
-        let bad = self.frames_and_channels::<E>(ws, theta0, zeta2, qd);
+        if closed_form {
+            ansatz.eval_nodes_soa(&consts.s, q, &mut self.jets);
+        } else {
+            self.angle_by_quadrature(ansatz, cum, order, pp, &consts.s, q);
+        }
+        let bad = self.frames_and_channels::<E>(consts, u, theta0, zeta2, qd);
         if bad {
             self.fix_large_angles(theta0);
         }
-        self.cumulate();
-        let (force, dissipated_power, m, muscle_power) = self.node_terms(qd);
+        cumulate_channels(
+            cum,
+            order,
+            pp,
+            Fused::<N>::K,
+            &self.chan,
+            &mut self.cum,
+            &mut self.tot,
+            &mut self.base,
+        );
+        let (force, dissipated_power, m, muscle_power) = self.node_terms(consts, qd);
         let rhs = LagrangeRhs {
             mass: SMatrix::<f64, N, N>::from_fn(|a, b| m[a][b]),
             force,
             dissipated_power,
             muscle_power,
         };
-        (rhs, E.then(|| self.sample_terms()))
+        (rhs, E.then(|| self.sample_terms(consts)))
+    }
+
+    /// Theta and its q-derivatives by cumulative quadrature of the curvature jets (an ansatz
+    /// without a closed-form angle): channels phi, phi_q, phi_qq (upper half) at every slot,
+    /// the same cumulative map as the motion channels, then the jets (both Hessian halves).
+    #[inline(always)]
+    fn angle_by_quadrature<A: CurvatureAnsatz<N>>(
+        &mut self,
+        ansatz: &A,
+        cum: &PanelCumulator,
+        order: usize,
+        pp: usize,
+        s: &[f64],
+        q: &[f64; N],
+    ) {
+        let slots = s.len();
+        let ka = Fused::<N>::KA;
+        let Self {
+            jets,
+            achan,
+            acum,
+            atot,
+            abase,
+            ..
+        } = self;
+        if achan.len() != ka * slots || jets.len() != slots {
+            debug_assert!(false, "quadrature-Theta buffers out of shape");
+            return;
+        }
+        for (j, &x) in s.iter().enumerate() {
+            let cj = ansatz.curvature_jet(x, q);
+            jets.phi[j] = cj.value;
+            achan[j] = cj.value;
+            let mut c = 1;
+            for i in 0..N {
+                jets.phi_q[i][j] = cj.grad[i];
+                achan[(1 + i) * slots + j] = cj.grad[i];
+                c += 1;
+            }
+            for a in 0..N {
+                for b in a..N {
+                    achan[c * slots + j] = cj.hess[a][b];
+                    c += 1;
+                }
+            }
+        }
+        cumulate_channels(cum, order, pp, ka, achan, acum, atot, abase);
+        jets.theta.copy_from_slice(&acum[..slots]);
+        for i in 0..N {
+            jets.theta_q[i].copy_from_slice(&acum[(1 + i) * slots..(2 + i) * slots]);
+        }
+        let mut c = 1 + N;
+        for a in 0..N {
+            for b in a..N {
+                let v = &acum[c * slots..(c + 1) * slots];
+                jets.theta_qq[a][b].copy_from_slice(v);
+                if b != a {
+                    jets.theta_qq[b][a].copy_from_slice(v);
+                }
+                c += 1;
+            }
+        }
     }
 
     /// The output-sample integrals from the buffers of the last `body::<true>`.
     #[inline(always)]
-    fn sample_terms(&self) -> SampleTerms {
-        let (ve, vr, w) = (blocks(&self.ve), blocks(&self.vr), blocks(&self.w));
+    fn sample_terms(&self, consts: &Consts) -> SampleTerms {
+        let (ve, vr, w) = (blocks(&self.ve), blocks(&self.vr), blocks(&consts.w));
         let (sn, cs) = (blocks(&self.sn), blocks(&self.cs));
         let mut acc = [[0.0; L]; 4];
         for (((e, r), w), (s, c)) in ve.iter().zip(vr).zip(w).zip(sn.iter().zip(cs)) {
@@ -298,26 +551,24 @@ impl<const N: usize> Fused<N> {
 
     /// First node loop: frames, Theta_t, Theta_qq[qdot, qdot], the 2N + 2 integrand channels,
     /// the activation and the potential factors. Returns true if some angle needs libm
-    /// ([`Fused::fix_large_angles`]).
+    /// ([`Work::fix_large_angles`]).
     #[inline(always)]
     fn frames_and_channels<const E: bool>(
         &mut self,
-        ws: WaveState,
+        consts: &Consts,
+        u: NodeU<'_>,
         theta0: f64,
         zeta2: f64,
         qd: &[f64; N],
     ) -> bool {
-        let (beta, dbeta, ema, adot) = ws;
         let Self {
             jets,
-            wei,
-            exp_as,
             sn,
             cs,
-            tt,
-            q2,
-            gfac,
-            mp,
+            theta_t,
+            theta_qq_qd,
+            stiff,
+            power,
             ve,
             vr,
             chan,
@@ -329,19 +580,20 @@ impl<const N: usize> Fused<N> {
         let thq: [&[B]; N] = std::array::from_fn(|i| blocks(&jets.theta_q[i]));
         let thqq: [[&[B]; N]; N] =
             std::array::from_fn(|a| std::array::from_fn(|c| blocks(&jets.theta_qq[a][c])));
-        let (wei, exp_as) = (blocks(wei), blocks(exp_as));
+        let wei = blocks(&consts.wei);
+        let ub = u.blocks();
         let (sn, cs, tt, q2) = (
             blocks_mut(sn),
             blocks_mut(cs),
-            blocks_mut(tt),
-            blocks_mut(q2),
+            blocks_mut(theta_t),
+            blocks_mut(theta_qq_qd),
         );
-        let (gfac, mp) = (blocks_mut(gfac), blocks_mut(mp));
+        let (gfac, mp) = (blocks_mut(stiff), blocks_mut(power));
         let (ve, vr) = (blocks_mut(ve), blocks_mut(vr));
         let chan = blocks_mut(chan);
         let ok = phi.len() == nb
             && wei.len() == nb
-            && exp_as.len() == nb
+            && ub.has(nb)
             && [
                 sn.len(),
                 cs.len(),
@@ -354,7 +606,7 @@ impl<const N: usize> Fused<N> {
             ]
             .iter()
             .all(|&l| l == nb)
-            && chan.len() == Self::K * nb
+            && chan.len() == Fused::<N>::K * nb
             && thq.iter().all(|v| v.len() == nb)
             && thqq.iter().flatten().all(|v| v.len() == nb);
         // The buffers are sized together in `Fused::new`; a mismatch is a bug, not an input.
@@ -364,7 +616,8 @@ impl<const N: usize> Fused<N> {
         }
         let mut bad = false;
         for bi in 0..nb {
-            let (th, phi, wei, exp_as) = (th[bi], phi[bi], wei[bi], exp_as[bi]);
+            let (th, phi, wei) = (th[bi], phi[bi], wei[bi]);
+            let (u_b, ut_b) = ub.block(bi);
             let mut thq_b = [[0.0; L]; N];
             let mut thqq_b = [[[0.0; L]; N]; N];
             for a in 0..N {
@@ -402,10 +655,7 @@ impl<const N: usize> Fused<N> {
                 }
                 ax[l] = -c * t * t - s * v;
                 ay[l] = -s * t * t + c * v;
-                let e = exp_as[l] * ema;
-                let f = if e.is_finite() { 1.0 / (1.0 + e) } else { 0.0 };
-                let u = beta * f;
-                let ut = dbeta * f + beta * adot * f * (1.0 - f);
+                let (u, ut) = (u_b[l], ut_b[l]);
                 g_b[l] = wei[l] * phi[l] * (1.0 + zeta2 * u);
                 let half = 0.5 * wei[l] * phi[l] * phi[l];
                 m_b[l] = zeta2 * ut * half;
@@ -453,77 +703,9 @@ impl<const N: usize> Fused<N> {
                 self.chan[2 * i * n + j] = -s * g;
                 self.chan[(2 * i + 1) * n + j] = c * g;
             }
-            let (t, v) = (self.tt[j], self.q2[j]);
+            let (t, v) = (self.theta_t[j], self.theta_qq_qd[j]);
             self.chan[2 * N * n + j] = -c * t * t - s * v;
             self.chan[(2 * N + 1) * n + j] = -s * t * t + c * v;
-        }
-    }
-
-    /// Cumulative integrals of the channels: slot (p, j) gets
-    /// sum_{p' < p} sum_k w(p', k) f(p', k) + sum_k C[j][k] f(p, k), the same linear map as the
-    /// reference path's in-panel integration, as vector operations across blocks of panels.
-    #[inline(always)]
-    fn cumulate(&mut self) {
-        let order = self.order;
-        let pp = self.pp;
-        let pb = pp / L;
-        let Self {
-            w,
-            cmat,
-            csym,
-            chan,
-            cum,
-            tot,
-            base,
-            ..
-        } = self;
-        let (w, chan, cum) = (blocks(w), blocks(chan), blocks_mut(cum));
-        let nb = order * pb;
-        debug_assert!(w.len() == nb && chan.len() == Self::K * nb && cum.len() == chan.len());
-        if w.len() != nb || chan.len() != Self::K * nb || cum.len() != chan.len() {
-            return;
-        }
-        if cmat.len() != order * order || tot.len() != Self::K * pp || base.len() != tot.len() {
-            return;
-        }
-        // 1. Per channel: the in-panel integrals (without the panels before) and the panel
-        //    totals.
-        for c in 0..Self::K {
-            let f = &chan[c * nb..(c + 1) * nb];
-            let o = &mut cum[c * nb..(c + 1) * nb];
-            let t = blocks_mut(&mut tot[c * pp..(c + 1) * pp]);
-            match (order, csym.as_ref()) {
-                (10, Some((a, b))) => in_panel_sym::<10, 5>(a, b, w, f, o, t),
-                (8, Some((a, b))) => in_panel_sym::<8, 4>(a, b, w, f, o, t),
-                (6, Some((a, b))) => in_panel_sym::<6, 3>(a, b, w, f, o, t),
-                _ => in_panel_dense(order, cmat, w, f, o, t),
-            }
-        }
-        // 2. The integral up to each panel's start: exclusive prefix sums of the totals, the
-        //    channels interleaved (independent chains).
-        for c in 0..Self::K {
-            base[c * pp] = 0.0;
-        }
-        for p in 1..pp {
-            for c in 0..Self::K {
-                base[c * pp + p] = base[c * pp + p - 1] + tot[c * pp + p - 1];
-            }
-        }
-        // 3. Every slot gets its panel's base: out = base + in-panel part.
-        for c in 0..Self::K {
-            let bs = blocks(&base[c * pp..(c + 1) * pp]);
-            let o = &mut cum[c * nb..(c + 1) * nb];
-            if bs.len() != pb {
-                return;
-            }
-            for j in 0..order {
-                for b in 0..pb {
-                    let (x, y) = (bs[b], &mut o[j * pb + b]);
-                    for l in 0..L {
-                        y[l] += x[l];
-                    }
-                }
-            }
         }
     }
 
@@ -532,7 +714,7 @@ impl<const N: usize> Fused<N> {
     /// Returns (force, dissipated power, M, muscle power).
     #[inline(always)]
     #[allow(clippy::type_complexity)]
-    fn node_terms(&self, qd: &[f64; N]) -> ([f64; N], f64, [[f64; N]; N], f64) {
+    fn node_terms(&self, consts: &Consts, qd: &[f64; N]) -> ([f64; N], f64, [[f64; N]; N], f64) {
         let jets = &self.jets;
         let cum = blocks(&self.cum);
         let nb = blocks(&self.sn).len();
@@ -540,23 +722,23 @@ impl<const N: usize> Fused<N> {
         let phq: [&[B]; N] = std::array::from_fn(|i| blocks(&jets.phi_q[i]));
         let (sn, cs) = (&blocks(&self.sn)[..nb], blocks(&self.cs));
         let (tt, q2, gfac, mp) = (
-            blocks(&self.tt),
-            blocks(&self.q2),
-            blocks(&self.gfac),
-            blocks(&self.mp),
+            blocks(&self.theta_t),
+            blocks(&self.theta_qq_qd),
+            blocks(&self.stiff),
+            blocks(&self.power),
         );
-        let (wa, wi) = (blocks(&self.wa), blocks(&self.wi));
+        let (wa, wi) = (blocks(&consts.wa), blocks(&consts.wi));
         let (wc1, wc2, wc3, wc4) = (
-            blocks(&self.wc1),
-            blocks(&self.wc2),
-            blocks(&self.wc3),
-            blocks(&self.wc4),
+            blocks(&consts.wc1),
+            blocks(&consts.wc2),
+            blocks(&consts.wc3),
+            blocks(&consts.wc4),
         );
         let mut acc_f = [[0.0; L]; N];
         let mut acc_d = [0.0; L];
         let mut acc_m = [[[0.0; L]; N]; N];
         let mut acc_p = [0.0; L];
-        let ok = cum.len() == Self::K * nb
+        let ok = cum.len() == Fused::<N>::K * nb
             && [cs, tt, q2, gfac, mp, wa, wi, wc1, wc2, wc3, wc4]
                 .iter()
                 .all(|v| v.len() == nb)
@@ -629,107 +811,84 @@ impl<const N: usize> Fused<N> {
     }
 }
 
-/// Step 1 of [`Fused::cumulate`] for any order: o(j, b) = sum_k C[j][k] f(k, b) and
-/// tot(b) = sum_k w(k, b) f(k, b), summed in k order (slots of in-panel index k and panel
-/// block b at k * pb + b, pb = tot.len()).
+/// Cumulative integrals of `k` channels stored channel-major in the kernel's layout (channel
+/// c at slots c * slots .. (c + 1) * slots, slot j * pp + p for node j of panel p): slot (p, j)
+/// gets sum_{p' < p} W(p') + sum_i C[j][i] f(p, i), the same linear map as the reference
+/// path's [`PanelCumulator::cumulate`], as vector operations across blocks of L panels:
+///
+/// 1. per channel and panel block, the in-panel integrals and panel totals
+///    ([`PanelCumulator::panel`] on `[f64; L]` blocks);
+/// 2. per channel, the integral up to each panel's start: exclusive prefix sums of the totals
+///    (the channels interleaved: independent chains);
+/// 3. every slot gets its panel's base: out = in-panel part + base.
 #[inline(always)]
-fn in_panel_dense(order: usize, cmat: &[f64], w: &[B], f: &[B], o: &mut [B], tot: &mut [B]) {
-    let pb = tot.len();
-    if cmat.len() != order * order
-        || f.len() != order * pb
-        || o.len() != f.len()
-        || w.len() != f.len()
-    {
-        return;
-    }
-    for b in 0..pb {
-        let mut t = [0.0; L];
-        for k in 0..order {
-            let (wk, fk) = (w[k * pb + b], f[k * pb + b]);
-            for l in 0..L {
-                t[l] += wk[l] * fk[l];
-            }
-        }
-        tot[b] = t;
-        for j in 0..order {
-            let mut acc = [0.0; L];
-            for k in 0..order {
-                let ck = cmat[j * order + k];
-                let fk = f[k * pb + b];
-                for l in 0..L {
-                    acc[l] += ck * fk[l];
-                }
-            }
-            o[j * pb + b] = acc;
-        }
-    }
-}
-
-/// Step 1 of [`Fused::cumulate`] for an even order O = 2H by the reflection-symmetric split of
-/// the in-panel matrix (`crate::model`'s `split_cmat`: (A, B), H x H each): with
-/// e_i = f_i + f_{O-1-i}, d_i = f_i - f_{O-1-i}, S_j = sum_i A[j][i] e_i, D_j = sum_i B[j][i] d_i
-/// and the panel total W = sum_{i < H} w_i e_i, the in-panel integral to node j is
-/// (S_j + D_j)/2 and to node O-1-j it is W - (S_j - D_j)/2: half the products of the dense map,
-/// and the same formulas (in the same order) as the reference path's symmetric kernel.
-#[inline(always)]
-fn in_panel_sym<const O: usize, const H: usize>(
-    a: &[f64],
-    bm: &[f64],
-    w: &[B],
-    f: &[B],
-    o: &mut [B],
-    tot: &mut [B],
+#[allow(clippy::too_many_arguments)]
+fn cumulate_channels(
+    cum: &PanelCumulator,
+    order: usize,
+    pp: usize,
+    k: usize,
+    chan: &[f64],
+    out: &mut [f64],
+    tot: &mut [f64],
+    base: &mut [f64],
 ) {
-    let pb = tot.len();
-    if a.len() != H * H
-        || bm.len() != H * H
-        || f.len() != O * pb
-        || o.len() != f.len()
-        || w.len() != f.len()
-    {
+    let pb = pp / L;
+    let nb = order * pb;
+    let (chan, out) = (blocks(chan), blocks_mut(out));
+    let ok = chan.len() == k * nb
+        && out.len() == chan.len()
+        && tot.len() == k * pp
+        && base.len() == tot.len()
+        && cum.order() == order;
+    debug_assert!(ok, "cumulative buffers out of shape");
+    if !ok {
         return;
     }
-    for b in 0..pb {
-        let mut e = [[0.0; L]; H];
-        let mut d = [[0.0; L]; H];
-        let mut t = [0.0; L];
-        for i in 0..H {
-            let (x, y, wi) = (f[i * pb + b], f[(O - 1 - i) * pb + b], w[i * pb + b]);
-            for l in 0..L {
-                e[i][l] = x[l] + y[l];
-                d[i][l] = x[l] - y[l];
-                t[l] += wi[l] * e[i][l];
-            }
+    for c in 0..k {
+        let f = &chan[c * nb..(c + 1) * nb];
+        let o = &mut out[c * nb..(c + 1) * nb];
+        let t = blocks_mut(&mut tot[c * pp..(c + 1) * pp]);
+        for (b, tb) in t.iter_mut().enumerate() {
+            *tb = cum.panel(|i| f[i * pb + b], |j, x| o[j * pb + b] = x);
         }
-        tot[b] = t;
-        for j in 0..H {
-            let mut sj = [0.0; L];
-            let mut dj = [0.0; L];
-            for i in 0..H {
-                let (ra, rb) = (a[j * H + i], bm[j * H + i]);
+    }
+    for c in 0..k {
+        base[c * pp] = 0.0;
+    }
+    for p in 1..pp {
+        for c in 0..k {
+            base[c * pp + p] = base[c * pp + p - 1] + tot[c * pp + p - 1];
+        }
+    }
+    for c in 0..k {
+        let bs = blocks(&base[c * pp..(c + 1) * pp]);
+        let o = &mut out[c * nb..(c + 1) * nb];
+        if bs.len() != pb {
+            return;
+        }
+        for j in 0..order {
+            for b in 0..pb {
+                let (x, y) = (bs[b], &mut o[j * pb + b]);
                 for l in 0..L {
-                    sj[l] += ra * e[i][l];
-                    dj[l] += rb * d[i][l];
+                    y[l] += x[l];
                 }
             }
-            let mut lo = [0.0; L];
-            let mut hi = [0.0; L];
-            for l in 0..L {
-                lo[l] = 0.5 * (sj[l] + dj[l]);
-                hi[l] = t[l] - 0.5 * (sj[l] - dj[l]);
-            }
-            o[j * pb + b] = lo;
-            o[(O - 1 - j) * pb + b] = hi;
         }
     }
 }
 
 /// The kernel as a [`pulp::WithSimd`] operation, so that [`pulp::Arch::dispatch`] compiles
-/// [`Fused::body`] once per instruction set.
+/// [`Work::body`] once per instruction set.
 struct Op<'a, A, const N: usize, const E: bool> {
-    k: &'a mut Fused<N>,
+    work: &'a mut Work<N>,
+    consts: &'a Consts,
+    cum: &'a PanelCumulator,
+    order: usize,
+    pp: usize,
+    closed_form: bool,
+    u: NodeU<'a>,
     ansatz: &'a A,
-    ws: WaveState,
     theta0: f64,
     zeta2: f64,
     q: &'a [f64; N],
@@ -741,9 +900,12 @@ impl<A: CurvatureAnsatz<N>, const N: usize, const E: bool> pulp::WithSimd for Op
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        self.k.body::<A, E>(
+        self.work.body::<A, E>(
+            self.consts,
+            self.cum,
+            (self.order, self.pp, self.closed_form),
+            self.u,
             self.ansatz,
-            self.ws,
             self.theta0,
             self.zeta2,
             self.q,

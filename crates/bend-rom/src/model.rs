@@ -8,9 +8,22 @@
 //! - P_t = P_q qdot, Theta_t = Theta_q qdot.
 //!
 //! Every integral over [0, L0] is a composite Gauss-Legendre sum over the nodes s_j with weights
-//! w_j; the cumulative integrals (P_q and the velocity-dependent ones) use the in-panel
-//! integration matrix of [`rod_core::quadrature::CompositeGauss`], so the discrete P_q is the
-//! exact q-derivative of the discrete P and every energy identity holds to round-off.
+//! w_j; the cumulative integrals (P_q and the velocity-dependent ones) go through rod-core's
+//! [`PanelCumulator`] (panel sums plus the in-panel integration matrix), so the discrete P_q is
+//! the exact q-derivative of the discrete P and every energy identity holds to round-off.
+//!
+//! **Where Theta comes from.** An ansatz with a closed-form angle
+//! ([`CurvatureAnsatz::has_closed_form_angle`], all built-ins) supplies Theta and its
+//! q-derivatives ([`CurvatureAnsatz::eval_nodes`]). Otherwise the model integrates the
+//! curvature jets itself, Theta_jet(s_j) = int_0^{s_j} (phi, phi_q, phi_qq) by the same
+//! cumulative kernel (one [`Jet`] per node), so a user ansatz that implements only
+//! `names` and `curvature_jet` never calls the adaptive default `angle_jet`; its discrete
+//! Theta is exactly the discrete integral of its discrete phi.
+//!
+//! **Activation and damping.** The activation is any `drag_muscle::ActivationLaw`, sampled at
+//! the nodes by a `drag_muscle::NodeActivation` (the wave's formula written once, in
+//! drag-muscle); the damping any `drag_muscle::DampingLaw`, whose coefficients are sampled
+//! once per model into the weighted per-node constants.
 //!
 //! One right-hand side is two sweeps over the nodes:
 //! [`RomModel::configuration_pass`] (ansatz jets, one sin/cos per node, activation, P_q by one
@@ -20,11 +33,11 @@
 
 use crate::config::RomConfig;
 use crate::error::RomError;
-use drag_muscle::{LinearDamping, QuadraticDrag, StiffeningWave};
+use drag_muscle::{ActivationLaw, DampingLaw, NodeActivation, QuadraticDrag};
 use nalgebra::SMatrix;
 use rod_core::ansatz::{CurvatureAnsatz, Jet};
 use rod_core::params::RodParams;
-use rod_core::quadrature::CompositeGauss;
+use rod_core::quadrature::{CompositeGauss, PanelCumulator};
 
 /// Per-node cache of the configuration sweep (P_q is cached separately, see `RomModel::pq`).
 #[derive(Debug, Clone, Copy)]
@@ -132,26 +145,26 @@ pub struct RomPhysics {
     pub rod: RodParams,
     /// Drag law.
     pub drag: QuadraticDrag,
-    /// Damping law.
-    pub damping: LinearDamping,
+    /// Damping law: coefficients c_t(s) [kg/(m s)], c_r(s) [kg m/s].
+    pub damping: DampingLaw,
     /// zeta2 [-].
     pub zeta2: f64,
     /// Base angle theta0 [rad].
     pub theta0: f64,
-    /// Activation (None: u = 0).
-    pub activation: Option<StiffeningWave>,
-    /// det M threshold.
+    /// Activation u(s, t) in [0, 1] (none, the stiffening wave, or any user law).
+    pub activation: ActivationLaw,
+    /// det M threshold [units of q].
     pub det_threshold: f64,
 }
 
 impl RomPhysics {
-    /// From a validated configuration.
+    /// From a configuration (validated here, see [`RomConfig::validate`]).
     pub fn from_config(c: &RomConfig) -> Result<Self, RomError> {
         c.validate()?;
         Ok(Self {
             rod: c.rod,
             drag: QuadraticDrag::new(&c.drag)?,
-            damping: LinearDamping::new(&c.damping)?,
+            damping: c.damping.clone(),
             zeta2: c.muscle.zeta2,
             theta0: c.theta0,
             activation: c.activation.clone(),
@@ -182,11 +195,16 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     wc2: Vec<f64>,
     wc3: Vec<f64>,
     wc4: Vec<f64>,
-    /// exp(a s_j), a the activation steepness.
-    exp_as: Vec<f64>,
+    /// The activation sampled at the nodes.
+    act: NodeActivation,
+    /// Theta from the ansatz's closed form (true) or by cumulative quadrature of the curvature
+    /// jets (false, see the module docs).
+    closed_form: bool,
     /// Batched ansatz output: angle jets and (phi, phi_q) at the nodes.
     jets: Vec<Jet<N>>,
     curv: Vec<(f64, [f64; N])>,
+    /// Curvature jets at the nodes (the quadrature-Theta path).
+    cjets: Vec<Jet<N>>,
     /// theta = theta0 + Theta, sin theta, cos theta at the nodes (batched frame evaluation).
     theta: Vec<f64>,
     sin_th: Vec<f64>,
@@ -201,10 +219,8 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     g: Vec<[f64; N]>,
     /// Per-node terms of the Euler-Lagrange sweep's second pass.
     lag: Vec<LagTerms<N>>,
-    /// In-panel integration matrix scaled by the half panel width (row-major, order x order).
-    cmat: Vec<f64>,
-    /// Its reflection-symmetric split (see [`split_cmat`]), when the rule has one.
-    csym: Option<(Vec<f64>, Vec<f64>)>,
+    /// The rule's cumulative-integral kernel.
+    cum: PanelCumulator,
     /// Integrand / cumulative buffers: N planar channels (P_q, d(P_t)/dq) and one (A).
     chan_n: Vec<[[f64; 2]; N]>,
     cum_n: Vec<[[f64; 2]; N]>,
@@ -215,9 +231,13 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
-    /// A model of `ansatz` with the physics and quadrature of `config` (its `ansatz`, `q0`,
-    /// integrator and times are not used here). Errors: invalid configuration.
+    /// A model of `ansatz` with the physics and quadrature of `config` (its integrator and
+    /// times are not used here). Errors: an invalid configuration, `q0`/`qdot0` whose length
+    /// is not the ansatz's N (the error names the field, N and the coordinate names), q0
+    /// outside the ansatz's domain, a custom damping profile with a negative or non-finite
+    /// coefficient.
     pub fn new(ansatz: A, config: &RomConfig) -> Result<Self, RomError> {
+        config.validate_for(&ansatz)?;
         let phys = RomPhysics::from_config(config)?;
         Self::with_physics(
             ansatz,
@@ -239,7 +259,6 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let n = quad.len();
         let s = quad.nodes().to_vec();
         let w = quad.weights().to_vec();
-        let steep = phys.activation.as_ref().map_or(0.0, |a| a.steepness);
         // Per-node constants, each already multiplied by its quadrature weight.
         let weighted = |f: &dyn Fn(f64) -> f64| -> Vec<f64> {
             s.iter().zip(&w).map(|(&x, &wj)| wj * f(x)).collect()
@@ -249,12 +268,16 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let wei = weighted(&|x| rod.ei(x));
         let wc1 = weighted(&|x| phys.drag.coefficients(rod.radius(x))[0]);
         let wc2 = weighted(&|x| phys.drag.coefficients(rod.radius(x))[1]);
-        let wc3 = weighted(&|x| phys.damping.coefficients(&rod, x)[0]);
-        let wc4 = weighted(&|x| phys.damping.coefficients(&rod, x)[1]);
-        let exp_as: Vec<f64> = s.iter().map(|&x| (steep * x).exp()).collect();
-        let h2 = 0.5 * rod.length / panels as f64;
-        let cmat: Vec<f64> = quad.cumulative_matrix().iter().map(|c| h2 * c).collect();
-        let csym = split_cmat(order, &cmat, &w);
+        // Damping: sampled (and checked) once per node.
+        let mut wc3 = Vec::with_capacity(n);
+        let mut wc4 = Vec::with_capacity(n);
+        for (&x, &wj) in s.iter().zip(&w) {
+            let [ct, cr] = phys.damping.sample(&rod, x)?;
+            wc3.push(wj * ct);
+            wc4.push(wj * cr);
+        }
+        let cum = quad.cumulator().clone();
+        let closed_form = ansatz.has_closed_form_angle();
         let fused = crate::kernel::Fused::new(
             order,
             panels,
@@ -265,10 +288,10 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 wi: &wi,
                 wei: &wei,
                 wc: [&wc1, &wc2, &wc3, &wc4],
-                exp_as: &exp_as,
             },
-            &cmat,
-            csym.as_ref(),
+            &phys.activation,
+            &cum,
+            closed_form,
         );
         Ok(Self {
             ansatz,
@@ -280,9 +303,11 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             wc2,
             wc3,
             wc4,
-            exp_as,
+            act: NodeActivation::new(phys.activation.clone(), &s),
+            closed_form,
             jets: vec![Jet::ZERO; n],
             curv: vec![(0.0, [0.0; N]); n],
+            cjets: vec![Jet::ZERO; n],
             theta: vec![0.0; n],
             sin_th: vec![0.0; n],
             cos_th: vec![1.0; n],
@@ -292,8 +317,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             qq: vec![0.0; n],
             g: vec![[0.0; N]; n],
             lag: vec![LagTerms::ZERO; n],
-            cmat,
-            csym,
+            cum,
             chan_n: vec![[[0.0; 2]; N]; n],
             cum_n: vec![[[0.0; 2]; N]; n],
             chan_1: vec![[[0.0; 2]; 1]; n],
@@ -330,65 +354,46 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         self.phys.det_threshold
     }
 
-    /// Activation u(s_j, t) and du/dt at every node is computed from
-    /// u = beta / (1 + exp(a s) exp(-a alpha)) with exp(a s_j) cached: returns
-    /// (beta, dbeta/dt, exp(-a alpha), a dalpha/dt).
-    #[inline]
-    fn wave_state(&self, t: f64) -> Option<(f64, f64, f64, f64)> {
-        let w = self.phys.activation.as_ref()?;
-        let alpha = w.alpha.eval(t);
-        let braw = w.beta.eval(t);
-        let beta = braw.clamp(0.0, 1.0);
-        let dbeta = if (0.0..=1.0).contains(&braw) {
-            w.beta.rate(t)
-        } else {
-            0.0
-        };
-        Some((
-            beta,
-            dbeta,
-            (-w.steepness * alpha).exp(),
-            w.steepness * w.alpha.rate(t),
-        ))
+    /// True when Theta comes from the ansatz's closed form, false when the model integrates
+    /// the curvature jets itself (see the module docs).
+    pub fn closed_form_angle(&self) -> bool {
+        self.closed_form
     }
 
-    /// Activation u(s, t) [-] as the model evaluates it at node `j`.
-    #[inline]
-    fn activation_at(ws: Option<(f64, f64, f64, f64)>, exp_as: f64) -> (f64, f64) {
-        match ws {
-            None => (0.0, 0.0),
-            Some((beta, dbeta, ema, adot)) => {
-                let e = exp_as * ema;
-                // f = 1/(1 + e); e = inf gives f = 0, e = 0 gives f = 1 (no NaN).
-                let f = if e.is_finite() { 1.0 / (1.0 + e) } else { 0.0 };
-                (beta * f, dbeta * f + beta * adot * f * (1.0 - f))
-            }
-        }
-    }
-
-    /// Activation u and du/dt at every quadrature node at time t (for tests and outputs).
-    pub fn activation_profile(&self, t: f64) -> Vec<(f64, f64, f64)> {
-        let ws = self.wave_state(t);
-        self.quad
-            .nodes()
+    /// Activation u(s_j, t) [-] and du/dt [1/s] at every quadrature node at time t [s], as the
+    /// model uses them: (s_j, u, du/dt). Equal to the law's pointwise values (for the wave,
+    /// drag-muscle's `NodeActivation`, exact for any steepness up to 1e6 1/m).
+    pub fn activation_profile(&mut self, t: f64) -> Vec<(f64, f64, f64)> {
+        let (u, du) = self.act.sample(t);
+        self.s
             .iter()
-            .zip(&self.exp_as)
-            .map(|(&s, &e)| {
-                let (u, ut) = Self::activation_at(ws, e);
-                (s, u, ut)
-            })
+            .zip(u.iter().zip(du))
+            .map(|(&s, (&u, &du))| (s, u, du))
             .collect()
+    }
+
+    /// Angle jets and (phi, phi_q) at the nodes into `jets`, `curv`: the ansatz's closed form,
+    /// or the cumulative integral of its curvature jets over the rule.
+    fn ansatz_at_nodes(&mut self, q: &[f64; N]) {
+        if self.closed_form {
+            self.ansatz
+                .eval_nodes(&self.s, q, &mut self.jets, &mut self.curv);
+            return;
+        }
+        for ((cj, c), &x) in self.cjets.iter_mut().zip(self.curv.iter_mut()).zip(&self.s) {
+            *cj = self.ansatz.curvature_jet(x, q);
+            *c = (cj.value, cj.grad);
+        }
+        self.cum.cumulate(&self.cjets, &mut self.jets);
     }
 
     /// Configuration sweep at (t, q): ansatz jets, frames, activation, P_q (cached per node) and
     /// the configuration-only integrals. Must precede [`RomModel::velocity_pass`].
     pub fn configuration_pass(&mut self, t: f64, q: &[f64; N]) -> Configuration<N> {
-        let ws = self.wave_state(t);
         let theta0 = self.phys.theta0;
         let zeta2 = self.phys.zeta2;
         // Ansatz at all nodes in one call (the Lorentzian shares its s = 0 terms).
-        self.ansatz
-            .eval_nodes(&self.s, q, &mut self.jets, &mut self.curv);
+        self.ansatz_at_nodes(q);
         // Frames: sin, cos of theta at all nodes in one batched kernel (crate::fastmath).
         for (x, th) in self.theta.iter_mut().zip(&self.jets) {
             *x = theta0 + th.value;
@@ -419,7 +424,11 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         let mut muscle_power = 0.0;
         let mut grad_elastic = [0.0; N];
         let mut grad_muscle = [0.0; N];
-        for ((&(phi, phi_q), &wei), &ea) in self.curv.iter().zip(&self.wei).zip(&self.exp_as) {
+        let active = !self.act.is_none();
+        let (u_n, du_n) = self.act.sample(t);
+        for ((&(phi, phi_q), &wei), (&u, &ut)) in
+            self.curv.iter().zip(&self.wei).zip(u_n.iter().zip(du_n))
+        {
             let e2 = 0.5 * wei * phi * phi;
             elastic += e2;
             let mut gv = [0.0; N];
@@ -427,8 +436,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 gv[i] = wei * phi * phi_q[i];
                 grad_elastic[i] += gv[i];
             }
-            if ws.is_some() {
-                let (u, ut) = Self::activation_at(ws, ea);
+            if active {
                 muscle += zeta2 * u * e2;
                 muscle_power += zeta2 * ut * e2;
                 for i in 0..N {
@@ -436,14 +444,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 }
             }
         }
-        cumulate_pairs(
-            self.quad.order(),
-            &self.cmat,
-            self.csym.as_ref(),
-            &self.w,
-            &self.chan_n,
-            &mut self.pq,
-        );
+        self.cum.cumulate(&self.chan_n, &mut self.pq);
         // Accumulate in a local array (register-resident), symmetric upper triangle.
         let mut m = [[0.0f64; N]; N];
         for ((node, p_q), (&wa, &wi)) in self
@@ -506,14 +507,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                         -node.s * tt * tt + node.c * q2,
                     ];
                 }
-                cumulate_pairs(
-                    self.quad.order(),
-                    &self.cmat,
-                    self.csym.as_ref(),
-                    &self.w,
-                    &self.chan_1,
-                    &mut self.cum_1,
-                );
+                self.cum.cumulate(&self.chan_1, &mut self.cum_1);
             }
             Sweep::Hamilton => {
                 for (((node, th_t), gk), ch) in self
@@ -538,14 +532,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                         ch[k] = [-node.c * x - node.s * g, -node.s * x + node.c * g];
                     }
                 }
-                cumulate_pairs(
-                    self.quad.order(),
-                    &self.cmat,
-                    self.csym.as_ref(),
-                    &self.w,
-                    &self.chan_n,
-                    &mut self.cum_n,
-                );
+                self.cum.cumulate(&self.chan_n, &mut self.cum_n);
             }
         }
         // Pass 2: the integrals (one specialised loop per sweep, no bounds checks).
@@ -659,9 +646,8 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         q: &[f64; N],
         qd: &[f64; N],
     ) -> crate::kernel::LagrangeRhs<N> {
-        let ws = self.wave_state(t).unwrap_or((0.0, 0.0, 0.0, 0.0));
         self.fused
-            .eval::<A, false>(&self.ansatz, ws, self.phys.theta0, self.phys.zeta2, q, qd)
+            .eval::<A, false>(&self.ansatz, t, self.phys.theta0, self.phys.zeta2, q, qd)
             .0
     }
 
@@ -673,10 +659,9 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         q: &[f64; N],
         qd: &[f64; N],
     ) -> (crate::kernel::LagrangeRhs<N>, crate::kernel::SampleTerms) {
-        let ws = self.wave_state(t).unwrap_or((0.0, 0.0, 0.0, 0.0));
         let (r, e) =
             self.fused
-                .eval::<A, true>(&self.ansatz, ws, self.phys.theta0, self.phys.zeta2, q, qd);
+                .eval::<A, true>(&self.ansatz, t, self.phys.theta0, self.phys.zeta2, q, qd);
         let e = e.unwrap_or(crate::kernel::SampleTerms {
             elastic: f64::NAN,
             muscle: f64::NAN,
@@ -731,36 +716,29 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     pub fn mass_matrix_derivative(&mut self, q: &[f64; N]) -> [SMatrix<f64, N, N>; N] {
         let _ = self.configuration_pass(0.0, q);
         let n = self.w.len();
-        let nch = 2 * N * N;
-        let mut chan = vec![0.0; n * nch];
-        for j in 0..n {
-            let node = &self.nodes[j];
-            for a in 0..N {
+        // pqq[a][j][b] = P_{q_a q_b}(s_j): for each a, N planar channels cumulated at once.
+        let mut pqq = vec![vec![[[0.0; 2]; N]; n]; N];
+        let mut chan = vec![[[0.0; 2]; N]; n];
+        for (a, out) in pqq.iter_mut().enumerate() {
+            for (ch, node) in chan.iter_mut().zip(&self.nodes) {
                 for b in 0..N {
                     let x = node.th_q[a] * node.th_q[b];
                     let y = node.th_qq[a][b];
-                    let k = 2 * (a * N + b);
-                    chan[j * nch + k] = -node.c * x - node.s * y;
-                    chan[j * nch + k + 1] = -node.s * x + node.c * y;
+                    ch[b] = [-node.c * x - node.s * y, -node.s * x + node.c * y];
                 }
             }
+            self.cum.cumulate(&chan, out);
         }
-        let mut cum = vec![0.0; n * nch];
-        cumulate_generic(&self.quad, &self.w, &chan, &mut cum, nch);
         let mut out = [SMatrix::<f64, N, N>::zeros(); N];
         for j in 0..n {
             let node = &self.nodes[j];
             let wa = self.wa[j];
             let wi = self.wi[j];
-            let pqq = |a: usize, b: usize| {
-                let k = j * nch + 2 * (a * N + b);
-                [cum[k], cum[k + 1]]
-            };
             for k in 0..N {
                 for a in 0..N {
                     for b in 0..N {
-                        let pak = pqq(a, k);
-                        let pbk = pqq(b, k);
+                        let pak = pqq[a][j][k];
+                        let pbk = pqq[b][j][k];
                         let pa = self.pq[j][a];
                         let pb = self.pq[j][b];
                         out[k][(a, b)] += wa
@@ -899,254 +877,5 @@ impl<const N: usize> Pass2<N> {
         // D_d density 1/3 (c1 |v1|^3 + c2 |v2|^3) = 1/3 (f1 v1 + f2 v2).
         self.drag3 += f1 * v1 + f2 * v2;
         self.damp2 += c3 * pt2 + c4 * th_t * th_t;
-    }
-}
-
-/// Cumulative integrals of K planar channels at the nodes of a composite rule:
-/// out[j] = int_0^{s_j} f = (sum of the full panels before) + sum_i cmat[j][i] f_i over the
-/// panel's nodes, with `cmat` the in-panel integration matrix already scaled by the half panel
-/// width (so the discrete P_q is the exact q-derivative of the discrete P).
-///
-/// With the reflection-symmetric split `csym` of an even-order rule (see [`split_cmat`]) the
-/// orders 10, 8 and 6 use a fixed-size kernel with half the multiplications ([`cumulate_sym`]);
-/// every other case uses the dense map ([`cumulate_any`]). Both are the same linear map up to
-/// round-off (tested).
-#[inline]
-fn cumulate_pairs<const K: usize>(
-    order: usize,
-    cmat: &[f64],
-    csym: Option<&(Vec<f64>, Vec<f64>)>,
-    w: &[f64],
-    chan: &[[[f64; 2]; K]],
-    out: &mut [[[f64; 2]; K]],
-) {
-    if let Some((a, b)) = csym {
-        match order {
-            10 => return cumulate_sym::<10, 5, K>(a, b, w, chan, out),
-            8 => return cumulate_sym::<8, 4, K>(a, b, w, chan, out),
-            6 => return cumulate_sym::<6, 3, K>(a, b, w, chan, out),
-            _ => {}
-        }
-    }
-    cumulate_any(order, cmat, w, chan, out);
-}
-
-/// Reflection-symmetric split of the in-panel integration matrix C of an even-order rule with
-/// nodes symmetric about the panel centre: with j' = n-1-j, i' = n-1-i, the rule satisfies
-/// C[j'][i'] = w_i - C[j][i] (int over the whole panel minus the reflected part). Writing
-/// e_i = f_i + f_i', o_i = f_i - f_i' (i < n/2), S_j = sum_i A[j][i] e_i and
-/// D_j = sum_i B[j][i] o_i with A = C[j][i] + C[j][i'], B = C[j][i] - C[j][i'] (j, i < n/2):
-/// int_{panel start}^{s_j} f = (S_j + D_j)/2 and int^{s_j'} f = W - (S_j - D_j)/2,
-/// W = sum_{i < n/2} w_i e_i, i.e. n^2/2 instead of n^2 products per panel and channel.
-/// Returns (A, B) row-major (n/2 x n/2), or None for an odd order or a rule whose matrix does
-/// not have the symmetry to 1e-13 (relative to the panel weight).
-fn split_cmat(order: usize, cmat: &[f64], w: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
-    if order % 2 != 0 || order == 0 || cmat.len() != order * order || w.len() < order {
-        return None;
-    }
-    let wmax = w[..order].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    for j in 0..order {
-        for i in 0..order {
-            let refl = cmat[(order - 1 - j) * order + (order - 1 - i)];
-            let ok_w = (w[i] - w[order - 1 - i]).abs() <= 1e-13 * wmax;
-            if !ok_w || (refl + cmat[j * order + i] - w[i]).abs() > 1e-13 * wmax {
-                return None;
-            }
-        }
-    }
-    let h = order / 2;
-    let mut a = vec![0.0; h * h];
-    let mut b = vec![0.0; h * h];
-    for j in 0..h {
-        for i in 0..h {
-            let c = cmat[j * order + i];
-            let cr = cmat[j * order + (order - 1 - i)];
-            a[j * h + i] = c + cr;
-            b[j * h + i] = c - cr;
-        }
-    }
-    Some((a, b))
-}
-
-/// [`cumulate_pairs`] by the reflection-symmetric split (order O = 2H, see [`split_cmat`]).
-#[inline]
-fn cumulate_sym<const O: usize, const H: usize, const K: usize>(
-    a: &[f64],
-    b: &[f64],
-    w: &[f64],
-    chan: &[[[f64; 2]; K]],
-    out: &mut [[[f64; 2]; K]],
-) {
-    let mut am = [[0.0f64; H]; H];
-    let mut bm = [[0.0f64; H]; H];
-    for ((ra, rb), (sa, sb)) in am
-        .iter_mut()
-        .zip(bm.iter_mut())
-        .zip(a.chunks_exact(H).zip(b.chunks_exact(H)))
-    {
-        ra.copy_from_slice(sa);
-        rb.copy_from_slice(sb);
-    }
-    let mut base = [[0.0f64; 2]; K];
-    for ((v, o), wp) in chan
-        .chunks_exact(O)
-        .zip(out.chunks_exact_mut(O))
-        .zip(w.chunks_exact(O))
-    {
-        let (Ok(v), Ok(o), Ok(wp)) = (
-            <&[[[f64; 2]; K]; O]>::try_from(v),
-            <&mut [[[f64; 2]; K]; O]>::try_from(o),
-            <&[f64; O]>::try_from(wp),
-        ) else {
-            continue;
-        };
-        let mut e = [[[0.0f64; 2]; K]; H];
-        let mut od = [[[0.0f64; 2]; K]; H];
-        let mut tot = [[0.0f64; 2]; K];
-        for i in 0..H {
-            for k in 0..K {
-                for c in 0..2 {
-                    e[i][k][c] = v[i][k][c] + v[O - 1 - i][k][c];
-                    od[i][k][c] = v[i][k][c] - v[O - 1 - i][k][c];
-                    tot[k][c] += wp[i] * e[i][k][c];
-                }
-            }
-        }
-        for j in 0..H {
-            let mut s = [[0.0f64; 2]; K];
-            let mut d = [[0.0f64; 2]; K];
-            for i in 0..H {
-                let (ra, rb) = (am[j][i], bm[j][i]);
-                for k in 0..K {
-                    for c in 0..2 {
-                        s[k][c] += ra * e[i][k][c];
-                        d[k][c] += rb * od[i][k][c];
-                    }
-                }
-            }
-            for k in 0..K {
-                for c in 0..2 {
-                    o[j][k][c] = base[k][c] + 0.5 * (s[k][c] + d[k][c]);
-                    o[O - 1 - j][k][c] = base[k][c] + (tot[k][c] - 0.5 * (s[k][c] - d[k][c]));
-                }
-            }
-        }
-        for k in 0..K {
-            for c in 0..2 {
-                base[k][c] += tot[k][c];
-            }
-        }
-    }
-}
-
-/// [`cumulate_pairs`] for any order.
-fn cumulate_any<const K: usize>(
-    order: usize,
-    cmat: &[f64],
-    w: &[f64],
-    chan: &[[[f64; 2]; K]],
-    out: &mut [[[f64; 2]; K]],
-) {
-    let mut base = [[0.0f64; 2]; K];
-    for ((v, o), wp) in chan
-        .chunks_exact(order)
-        .zip(out.chunks_exact_mut(order))
-        .zip(w.chunks_exact(order))
-    {
-        for (oj, row) in o.iter_mut().zip(cmat.chunks_exact(order)) {
-            let mut acc = base;
-            for (r, vi) in row.iter().zip(v) {
-                for k in 0..K {
-                    acc[k][0] += r * vi[k][0];
-                    acc[k][1] += r * vi[k][1];
-                }
-            }
-            *oj = acc;
-        }
-        for (wi, vi) in wp.iter().zip(v) {
-            for k in 0..K {
-                base[k][0] += wi * vi[k][0];
-                base[k][1] += wi * vi[k][1];
-            }
-        }
-    }
-}
-
-/// Cumulative integral of `nch` interleaved channels on `quad` (allocation-free helper for the
-/// non-hot paths).
-fn cumulate_generic(quad: &CompositeGauss, w: &[f64], chan: &[f64], cum: &mut [f64], nch: usize) {
-    let order = quad.order();
-    let panels = quad.panels();
-    let cmat = quad.cumulative_matrix();
-    let (a, b) = quad.interval();
-    let h2 = 0.5 * (b - a) / panels as f64;
-    let mut base = vec![0.0; nch];
-    for p in 0..panels {
-        let off = p * order;
-        for j in 0..order {
-            let row = &cmat[j * order..(j + 1) * order];
-            let o = &mut cum[(off + j) * nch..(off + j + 1) * nch];
-            o.copy_from_slice(&base);
-            for (i, r) in row.iter().enumerate() {
-                let v = &chan[(off + i) * nch..(off + i + 1) * nch];
-                for c in 0..nch {
-                    o[c] += h2 * r * v[c];
-                }
-            }
-        }
-        for i in 0..order {
-            let v = &chan[(off + i) * nch..(off + i + 1) * nch];
-            for c in 0..nch {
-                base[c] += w[off + i] * v[c];
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod cumulate_tests {
-    use super::*;
-
-    /// The symmetric-split kernels give the dense in-panel map to round-off, for every order
-    /// they serve (and the odd order falls back to the dense map), on a smooth and a rough
-    /// channel set.
-    #[test]
-    fn split_kernels_match_the_dense_map() {
-        for (panels, order) in [(16, 10), (5, 8), (3, 6), (4, 7)] {
-            let quad = CompositeGauss::new(0.0, 0.2, panels, order).unwrap();
-            let h2 = 0.5 * 0.2 / panels as f64;
-            let cmat: Vec<f64> = quad.cumulative_matrix().iter().map(|c| h2 * c).collect();
-            let w = quad.weights();
-            let split = split_cmat(order, &cmat, w);
-            assert_eq!(split.is_some(), order % 2 == 0, "order {order}");
-            let n = quad.len();
-            let chan: Vec<[[f64; 2]; 2]> = quad
-                .nodes()
-                .iter()
-                .enumerate()
-                .map(|(j, &s)| {
-                    let r = if j % 3 == 0 { 1.0 } else { -0.7 };
-                    [[(40.0 * s).sin(), r], [s * s - 0.01, (-(s * 30.0)).exp()]]
-                })
-                .collect();
-            let mut dense = vec![[[0.0; 2]; 2]; n];
-            cumulate_any(order, &cmat, w, &chan, &mut dense);
-            let mut fast = vec![[[0.0; 2]; 2]; n];
-            cumulate_pairs(order, &cmat, split.as_ref(), w, &chan, &mut fast);
-            // Scale: the integral of |f| over the whole rod.
-            let scale: f64 = chan
-                .iter()
-                .zip(w)
-                .map(|(c, wj)| wj * c.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())))
-                .sum();
-            for (a, b) in dense
-                .iter()
-                .flatten()
-                .flatten()
-                .zip(fast.iter().flatten().flatten())
-            {
-                assert!((a - b).abs() <= 1e-14 * scale, "order {order}: {a} vs {b}");
-            }
-        }
     }
 }

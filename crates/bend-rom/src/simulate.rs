@@ -1,94 +1,49 @@
-//! A whole ROM run: configuration -> model -> integrator -> per-sample outputs and a typed stop.
+//! A whole ROM run: ansatz + configuration -> model -> integrator -> output samples delivered
+//! to an observer as they are computed, and a typed stop in rod-core's run vocabulary.
+//!
+//! ```no_run
+//! use bend_rom::{simulate, RomConfig, RomSample};
+//! use rod_core::ansatz::LorentzianGain;
+//! use rod_core::run::CancelToken;
+//! use std::ops::ControlFlow;
+//!
+//! // The Lorentzian with its gain as a third coordinate, q = (mu, eps, k).
+//! let mut cfg = RomConfig::paper_bend_propagation();
+//! cfg.q0 = vec![0.04, 100.0, 1.2];
+//! cfg.qdot0 = vec![];
+//! // Stop as soon as the bend has flattened below eps = 40 1/m.
+//! let mut flat = |s: &RomSample| {
+//!     if s.q[1] < 40.0 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+//! };
+//! let run = simulate(LorentzianGain, &cfg, &mut flat, &CancelToken::new())?;
+//! println!("{} at t = {} s after {} steps", run.stop, run.t_reached, run.stats.steps);
+//! # Ok::<(), bend_rom::RomError>(())
+//! ```
 
 use crate::config::{AnsatzChoice, IntegratorConfig, RomConfig};
-use crate::dynamics::{Fault, RomSystem};
+use crate::dynamics::RomSystem;
 use crate::error::RomError;
 use crate::model::RomModel;
-use rod_core::ansatz::{AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian};
+use rod_core::ansatz::{
+    AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian, LorentzianGain,
+};
 use rod_core::integrate::{OdeReport, OdeStepper, OdeStop};
+use rod_core::run::{CancelToken, Divergence, Observe, RunStats, StopReason};
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Which kind of divergence stopped a run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-#[non_exhaustive]
-pub enum Divergence {
-    /// The coordinates left the ansatz's domain (the Lorentzian: eps <= 0).
-    Domain {
-        /// The domain check's message, e.g. "parameter `eps` must be > 0, got -0.1".
-        reason: String,
-    },
-    /// The state became NaN or infinite.
-    NonFinite,
-    /// M(q) could not be factorised.
-    SingularSolve,
-    /// The adaptive step fell below its floor.
-    StepSizeFloor {
-        /// The refused step [s].
-        h: f64,
-    },
-    /// The step budget was exhausted.
-    MaxSteps,
-}
-
-/// Why a run stopped (interface.md `stop_reason`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "reason", rename_all = "snake_case")]
-#[non_exhaustive]
-pub enum StopReason {
-    /// t_end reached.
-    Completed,
-    /// det M(q) fell to the threshold (the paper's natural end); located on the interpolant.
-    MassMatrixSingular,
-    /// The run diverged.
-    Diverged(Divergence),
-    /// The interrupt flag was raised.
-    Interrupted,
-}
-
-impl StopReason {
-    /// The interface.md id: `completed`, `mass_matrix_singular`, `diverged`, `interrupted`.
-    pub fn id(&self) -> &'static str {
-        match self {
-            StopReason::Completed => "completed",
-            StopReason::MassMatrixSingular => "mass_matrix_singular",
-            StopReason::Diverged(_) => "diverged",
-            StopReason::Interrupted => "interrupted",
-        }
-    }
-
-    /// Human-readable detail (empty for `completed`).
-    pub fn detail(&self) -> String {
-        match self {
-            StopReason::Completed => String::new(),
-            StopReason::MassMatrixSingular => "det M(q) <= threshold".into(),
-            StopReason::Interrupted => "interrupted by the user".into(),
-            StopReason::Diverged(d) => match d {
-                Divergence::Domain { reason } => format!("state left the ansatz domain: {reason}"),
-                Divergence::NonFinite => "non-finite state".into(),
-                Divergence::SingularSolve => "mass matrix not factorisable".into(),
-                Divergence::StepSizeFloor { h } => {
-                    format!("step size below its floor (h = {h:e} s)")
-                }
-                Divergence::MaxSteps => "step budget exhausted".into(),
-            },
-        }
-    }
-}
-
-/// One output sample of a ROM run (SI units; q in the ansatz's units).
+/// One output sample of a ROM run (SI units; q in the ansatz's units). The field names are
+/// shared with the full rod's sample.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RomSample {
     /// Time [s].
     pub t: f64,
     /// Coordinates q (for the Lorentzian (mu [m], eps [1/m])).
     pub q: Vec<f64>,
-    /// Rates qdot.
+    /// Rates qdot [units of q per s].
     pub qdot: Vec<f64>,
-    /// det M(q).
+    /// det M(q) [units of M^N].
     pub det_mass: f64,
     /// Kinetic energy T [J].
     pub kinetic: f64,
@@ -115,26 +70,22 @@ impl RomSample {
     }
 }
 
-/// Result of [`simulate_rom`].
+/// Result of [`simulate`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RomRun {
-    /// Parameter names of the ansatz.
+    /// Coordinate names of the ansatz.
     pub names: Vec<String>,
-    /// Output samples: t = 0, the grid every `output_interval`, and the final state.
+    /// Output samples: t = 0, the grid every `output_interval`, and the final state (the
+    /// samples the observer saw, in order).
     pub samples: Vec<RomSample>,
     /// Why the run stopped.
     pub stop: StopReason,
     /// Last time reached [s].
     pub t_reached: f64,
-    /// Accepted steps.
-    pub steps: usize,
-    /// Rejected steps (dopri5).
-    pub rejected: usize,
-    /// Right-hand-side evaluations.
-    pub rhs_evals: usize,
-    /// Wall time of the integration loop with in-memory sampling [s].
-    pub wall_seconds: f64,
-    /// Stepper id.
+    /// Steps, rejected steps, right-hand sides and the wall time of the integration loop
+    /// (with the output samples computed in memory) [s].
+    pub stats: RunStats,
+    /// Stepper id (`dopri5`, `rk4`).
     pub integrator: String,
 }
 
@@ -164,126 +115,98 @@ pub struct RawRun {
     pub t_reached: f64,
     /// Final state.
     pub y: Vec<f64>,
-    /// Accepted steps.
-    pub steps: usize,
-    /// Rejected steps.
-    pub rejected: usize,
-    /// Right-hand-side evaluations.
-    pub rhs_evals: usize,
-    /// Wall time of the integration [s].
-    pub wall_seconds: f64,
+    /// Steps, rejected steps, right-hand sides, wall time of the integration [s].
+    pub stats: RunStats,
 }
 
-/// Integrates `sys` from y0 over [0, t_end] with the configured stepper, calling `on_sample`
-/// on every output sample; samples outside the ansatz's domain or a raised `interrupt` stop
-/// the run. Maps the integrator's stop to a [`StopReason`].
+/// Integrates `sys` from y0 over [0, t_end] with the configured stepper, calling `on_state`
+/// with every output state (t, y) inside the ansatz's domain; `on_state` returning `Break`
+/// stops the run ([`StopReason::ObserverStop`]), a sample outside the domain stops it as
+/// diverged ([`Divergence::Domain`]), and `cancel` is polled at every step
+/// ([`StopReason::Interrupted`]). Maps the integrator's stop to a [`StopReason`].
 pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     sys: &mut RomSystem<A, N>,
     y0: &[f64],
     integrator: &IntegratorConfig,
     t_end: f64,
     dt_out: f64,
-    interrupt: &AtomicBool,
-    on_sample: &mut dyn FnMut(f64, &[f64]),
+    cancel: &CancelToken,
+    on_state: &mut dyn FnMut(f64, &[f64]) -> ControlFlow<()>,
 ) -> Result<RawRun, RomError> {
-    let ansatz = sys.model().ansatz().clone();
-    let mut domain: Option<String> = None;
-    let mut interrupted = false;
+    let mut domain: Option<(String, f64)> = None;
     sys.clear_fault();
-    let mut obs = |t: f64, y: &[f64]| -> ControlFlow<()> {
-        let mut q = [0.0; N];
-        q.copy_from_slice(&y[..N]);
-        if let Err(e) = ansatz.check(&q) {
-            domain = Some(e.to_string());
-            return ControlFlow::Break(());
-        }
-        on_sample(t, y);
-        if interrupt.load(Ordering::Relaxed) {
-            interrupted = true;
-            return ControlFlow::Break(());
-        }
-        ControlFlow::Continue(())
-    };
+    sys.set_cancel(Some(cancel.clone()));
     let start = Instant::now();
-    let rep: OdeReport = match *integrator {
-        IntegratorConfig::Dopri5 {
-            rtol,
-            atol,
-            h_min,
-            max_steps,
-        } => IntegratorConfig::dopri5_stepper(rtol, atol, h_min, max_steps, t_end)
-            .integrate(sys, 0.0, y0, t_end, dt_out, &mut obs),
-        IntegratorConfig::Rk4 { dt } => {
-            IntegratorConfig::rk4_stepper(dt).integrate(sys, 0.0, y0, t_end, dt_out, &mut obs)
+    let rep: OdeReport = {
+        let ansatz = sys.model().ansatz().clone();
+        let mut obs = |t: f64, y: &[f64]| -> ControlFlow<()> {
+            let mut q = [0.0; N];
+            q.copy_from_slice(&y[..N]);
+            if let Err(e) = ansatz.check(&q) {
+                domain = Some((e.to_string(), t));
+                return ControlFlow::Break(());
+            }
+            on_state(t, y)
+        };
+        match *integrator {
+            IntegratorConfig::Dopri5 {
+                rtol,
+                atol,
+                h_min,
+                max_steps,
+            } => IntegratorConfig::dopri5_stepper(rtol, atol, h_min, max_steps, t_end)
+                .integrate(sys, 0.0, y0, t_end, dt_out, &mut obs),
+            IntegratorConfig::Rk4 { dt } => {
+                IntegratorConfig::rk4_stepper(dt).integrate(sys, 0.0, y0, t_end, dt_out, &mut obs)
+            }
         }
     };
     let wall_seconds = start.elapsed().as_secs_f64();
-    let fault = sys.fault().cloned();
-    let from_fault = |f: Option<Fault>, default: Divergence| match f {
-        Some(Fault::Domain { reason, .. }) => Divergence::Domain { reason },
-        Some(Fault::NonFinite { .. }) => Divergence::NonFinite,
-        Some(Fault::SingularSolve { .. }) => Divergence::SingularSolve,
-        None => default,
-    };
+    sys.set_cancel(None);
+    let t = rep.t_reached;
+    let fault = sys.fault().map(|f| f.divergence());
+    let or_fault = |default: Divergence| StopReason::Diverged(fault.clone().unwrap_or(default));
     let stop = match rep.stop {
         OdeStop::Completed => StopReason::Completed,
         OdeStop::Event { .. } => StopReason::MassMatrixSingular,
-        OdeStop::StepSizeFloor { h } => {
-            StopReason::Diverged(from_fault(fault, Divergence::StepSizeFloor { h }))
-        }
-        OdeStop::NonFinite => StopReason::Diverged(from_fault(fault, Divergence::NonFinite)),
-        OdeStop::MaxSteps => StopReason::Diverged(Divergence::MaxSteps),
-        OdeStop::Observer => {
-            if interrupted {
-                StopReason::Interrupted
-            } else if let Some(reason) = domain {
-                StopReason::Diverged(Divergence::Domain { reason })
-            } else {
-                StopReason::Interrupted
-            }
-        }
+        OdeStop::StepSizeFloor { h } => or_fault(Divergence::StepSizeFloor { h, t }),
+        OdeStop::NonFinite => or_fault(Divergence::NonFinite { t }),
+        OdeStop::MaxSteps => StopReason::Diverged(Divergence::MaxSteps { t }),
+        OdeStop::Interrupted => StopReason::Interrupted,
+        OdeStop::Observer => match domain {
+            Some((reason, t)) => StopReason::Diverged(Divergence::Domain { reason, t }),
+            None => StopReason::ObserverStop,
+        },
         OdeStop::InvalidInput => {
             return Err(RomError::Unsupported(format!(
                 "the {} integrator refused the run settings (t_end = {t_end}, dt_out = {dt_out})",
                 integrator.id()
             )))
         }
-        _ => StopReason::Diverged(from_fault(fault, Divergence::NonFinite)),
+        _ => or_fault(Divergence::NonFinite { t }),
     };
     Ok(RawRun {
         stop,
         t_reached: rep.t_reached,
         y: rep.y,
-        steps: rep.steps,
-        rejected: rep.rejected,
-        rhs_evals: rep.rhs_evals,
-        wall_seconds,
+        stats: RunStats {
+            steps: rep.steps as u64,
+            rejected: rep.rejected as u64,
+            rhs_evals: rep.rhs_evals as u64,
+            kicks: 0,
+            wall_seconds,
+        },
     })
 }
 
 /// Builds the system of `config` over `ansatz` and its initial state (energy reference: the
-/// initial T + V^e + V^r, or 1e-12 J if that vanishes).
-pub fn build_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
+/// initial T + V^e + V^r, or 1e-12 J if that vanishes). Errors: see [`RomModel::new`], and
+/// [`RomError::SingularStart`] when det M(q0) is not above the threshold.
+pub fn build_system<A: CurvatureAnsatz<N>, const N: usize>(
     ansatz: A,
     config: &RomConfig,
 ) -> Result<(RomSystem<A, N>, Vec<f64>), RomError> {
-    config.validate()?;
-    // `config.validate` checks q0 against `config.ansatz`; the ansatz given here may differ.
-    let qd0v = config.qdot0_full();
-    for (field, v) in [("q0", &config.q0), ("qdot0", &qd0v)] {
-        if v.len() != N {
-            return Err(RomError::Dimension {
-                field,
-                expected: N,
-                got: v.len(),
-            });
-        }
-    }
-    let mut q0 = [0.0; N];
-    q0.copy_from_slice(&config.q0);
-    let mut qd0 = [0.0; N];
-    qd0.copy_from_slice(&qd0v);
-    ansatz.check(&q0)?;
+    let (q0, qd0) = config.validate_for(&ansatz)?;
     let mut model = RomModel::new(ansatz, config)?;
     let cfg = model.configuration_pass(0.0, &q0);
     let det = crate::linalg::determinant(&cfg.mass);
@@ -315,7 +238,8 @@ fn kinetic_energy<const N: usize>(m: &nalgebra::SMatrix<f64, N, N>, qd: &[f64; N
     kinetic
 }
 
-/// One output sample at state y.
+/// One output sample at state y (evaluated on `sys`'s model: use a clone of the integrated
+/// system, whose buffers the stepper does not touch).
 pub fn sample_state<A: CurvatureAnsatz<N>, const N: usize>(
     sys: &mut RomSystem<A, N>,
     t: f64,
@@ -383,58 +307,72 @@ pub fn sample_state<A: CurvatureAnsatz<N>, const N: usize>(
     }
 }
 
-/// Runs `config` over a given ansatz (generic entry point; [`simulate_rom`] picks the ansatz
-/// from the configuration).
-pub fn simulate_with<A: CurvatureAnsatz<N> + Clone, const N: usize>(
+/// Runs the reduced-order model of `config` over any curvature ansatz with N coordinates.
+///
+/// Every output sample (t = 0, the grid every `config.output_interval` from the integrator's
+/// interpolant, the final state) is computed as the run goes, handed to `observer` and kept in
+/// [`RomRun::samples`]. Stops ([`RomRun::stop`], rod-core's [`StopReason`]): `Completed` at
+/// `t_end`; `MassMatrixSingular` where det M(q) falls to the threshold (located on the
+/// interpolant); `Diverged` with a [`Divergence`] that says which (`Domain` for a state
+/// outside the ansatz's domain, `NonFinite`, `SingularSolve`, `StepSizeFloor`, `MaxSteps`);
+/// `Interrupted` when `cancel` is cancelled (polled at every integrator step); `ObserverStop`
+/// when the observer returns `ControlFlow::Break(())`. The samples computed so far are kept
+/// in every case.
+///
+/// Errors (before any step): an invalid configuration, `q0` / `qdot0` not of length N (the
+/// error names the field, N and the coordinates), q0 outside the ansatz's domain, det M(q0)
+/// not above the threshold.
+pub fn simulate<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     ansatz: A,
     config: &RomConfig,
-    interrupt: &AtomicBool,
+    observer: &mut impl Observe<RomSample>,
+    cancel: &CancelToken,
 ) -> Result<RomRun, RomError> {
+    let names = ansatz.names().iter().map(|s| s.to_string()).collect();
     let (mut sys, y0) = build_system(ansatz, config)?;
-    let names = sys
-        .model()
-        .ansatz()
-        .names()
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let mut raw: Vec<(f64, Vec<f64>)> =
-        Vec::with_capacity((config.t_end / config.output_interval) as usize + 4);
+    // Samples are evaluated on a copy of the system, so the stepper's buffers stay its own.
+    let mut sampler = sys.clone();
+    let mut samples: Vec<RomSample> =
+        Vec::with_capacity(((config.t_end / config.output_interval) as usize).min(1 << 20) + 4);
     let run = integrate_system(
         &mut sys,
         &y0,
         &config.integrator,
         config.t_end,
         config.output_interval,
-        interrupt,
-        &mut |t, y| raw.push((t, y.to_vec())),
+        cancel,
+        &mut |t, y| {
+            let sample = sample_state(&mut sampler, t, y);
+            let flow = observer.observe(&sample);
+            samples.push(sample);
+            flow
+        },
     )?;
-    // The final state is the last observer sample, unless the observer stopped the run on a
-    // sample outside the domain: then keep the last valid sample only.
-    let samples = raw
-        .iter()
-        .map(|(t, y)| sample_state(&mut sys, *t, y))
-        .collect();
     Ok(RomRun {
         names,
         samples,
         stop: run.stop,
         t_reached: run.t_reached,
-        steps: run.steps,
-        rejected: run.rejected,
-        rhs_evals: run.rhs_evals,
-        wall_seconds: run.wall_seconds,
+        stats: run.stats,
         integrator: config.integrator.id().to_string(),
     })
 }
 
-/// Runs a ROM configuration (the ansatz chosen by `config.ansatz`). `interrupt` is polled at
-/// every output sample; raising it stops the run with [`StopReason::Interrupted`] and keeps
-/// what was computed.
-pub fn simulate_rom(config: &RomConfig, interrupt: &AtomicBool) -> Result<RomRun, RomError> {
-    match config.ansatz {
-        AnsatzChoice::Lorentzian { k } => simulate_with(Lorentzian::new(k)?, config, interrupt),
-        AnsatzChoice::Affine => simulate_with(AffineCurvature, config, interrupt),
-        AnsatzChoice::Constant => simulate_with(ConstantCurvature, config, interrupt),
+impl AnsatzChoice {
+    /// [`simulate`] over the chosen built-in family.
+    pub fn simulate(
+        &self,
+        config: &RomConfig,
+        observer: &mut impl Observe<RomSample>,
+        cancel: &CancelToken,
+    ) -> Result<RomRun, RomError> {
+        match *self {
+            AnsatzChoice::Lorentzian { k } => {
+                simulate(Lorentzian::new(k)?, config, observer, cancel)
+            }
+            AnsatzChoice::LorentzianGain => simulate(LorentzianGain, config, observer, cancel),
+            AnsatzChoice::Affine => simulate(AffineCurvature, config, observer, cancel),
+            AnsatzChoice::Constant => simulate(ConstantCurvature, config, observer, cancel),
+        }
     }
 }

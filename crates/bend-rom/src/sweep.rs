@@ -12,17 +12,23 @@
 //! cells with index % N == K. Every cell is a deterministic function of its parameters, so
 //! results do not depend on the thread count or the sharding; a cell whose run fails keeps its
 //! row with its stop reason.
+//!
+//! The map runs over any ansatz with a coordinate named `eps` (the paper's Lorentzian, or the
+//! 3-coordinate [`rod_core::ansatz::LorentzianGain`]); the base's activation is replaced by
+//! the cell's wave (whatever law the base had).
 
 use crate::config::{AnsatzChoice, RomConfig};
 use crate::error::RomError;
-use crate::simulate::{build_system, integrate_system, StopReason};
+use crate::simulate::{build_system, integrate_system};
 use drag_muscle::activation::PAPER_STEEPNESS;
 use drag_muscle::{Schedule, StiffeningWave};
 use rayon::prelude::*;
-use rod_core::ansatz::Lorentzian;
+use rod_core::ansatz::{CurvatureAnsatz, Lorentzian, LorentzianGain};
+use rod_core::run::{CancelToken, StopReason};
 use rod_core::RodError;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The grid of a map: v0/L0 values [1/s] and beta0 values [-].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -160,16 +166,17 @@ pub fn cell_config(base: &RomConfig, v0_over_l0: f64, beta0: f64, t_end: Option<
     let v0 = v0_over_l0 * l0;
     let steepness = base
         .activation
-        .as_ref()
+        .as_wave()
         .map_or(PAPER_STEEPNESS, |w| w.steepness);
-    cfg.activation = Some(StiffeningWave {
+    cfg.activation = StiffeningWave {
         alpha: Schedule::Affine {
             intercept: 0.0,
             slope: v0,
         },
         beta: Schedule::Constant { value: beta0 },
         steepness,
-    });
+    }
+    .into();
     cfg.t_end = match t_end {
         Some(t) => t,
         None if v0 > 0.0 => l0 / v0,
@@ -178,15 +185,29 @@ pub fn cell_config(base: &RomConfig, v0_over_l0: f64, beta0: f64, t_end: Option<
     cfg
 }
 
-/// Runs one cell (Lorentzian ansatz: eps = q[1]); failures are reported in the row, never as a
-/// panic. Only min eps is kept per sample (no sample storage).
-pub fn run_cell(
+/// Index of the coordinate named `eps` of `ansatz` (the map's quantity). Errors: none.
+pub fn eps_index<A: CurvatureAnsatz<N> + ?Sized, const N: usize>(
+    ansatz: &A,
+) -> Result<usize, RomError> {
+    let names = ansatz.names();
+    names.iter().position(|n| *n == "eps").ok_or_else(|| {
+        RomError::Unsupported(format!(
+            "the control map records min eps, but the ansatz's coordinates are ({})",
+            names.join(", ")
+        ))
+    })
+}
+
+/// Runs one cell over `ansatz` (min of its coordinate `eps`); failures are reported in the
+/// row, never as a panic. Only min eps is kept per sample (no sample storage).
+pub fn run_cell<A: CurvatureAnsatz<N> + Clone, const N: usize>(
+    ansatz: &A,
     base: &RomConfig,
     index: usize,
     v0_over_l0: f64,
     beta0: f64,
     t_end: Option<f64>,
-    interrupt: &AtomicBool,
+    cancel: &CancelToken,
 ) -> SweepCell {
     let cfg = cell_config(base, v0_over_l0, beta0, t_end);
     let mut row = SweepCell {
@@ -198,17 +219,8 @@ pub fn run_cell(
         stop_reason: "error".into(),
         stop_detail: String::new(),
     };
-    let k = match cfg.ansatz {
-        AnsatzChoice::Lorentzian { k } => k,
-        _ => {
-            row.stop_detail = "the sweep needs the Lorentzian ansatz (eps)".into();
-            return row;
-        }
-    };
-    let setup = Lorentzian::new(k)
-        .map_err(RomError::from)
-        .and_then(|a| build_system(a, &cfg));
-    let (mut sys, y0) = match setup {
+    let setup = eps_index(ansatz).and_then(|ie| Ok((ie, build_system(ansatz.clone(), &cfg)?)));
+    let (ie, (mut sys, y0)) = match setup {
         Ok(x) => x,
         Err(e) => {
             row.stop_detail = e.to_string();
@@ -222,11 +234,12 @@ pub fn run_cell(
         &cfg.integrator,
         cfg.t_end,
         cfg.output_interval,
-        interrupt,
+        cancel,
         &mut |_, y| {
-            if y[1] < min_eps {
-                min_eps = y[1];
+            if y[ie] < min_eps {
+                min_eps = y[ie];
             }
+            ControlFlow::Continue(())
         },
     );
     match out {
@@ -238,27 +251,33 @@ pub fn run_cell(
             };
             row.t_reached = r.t_reached;
             row.stop_reason = r.stop.id().into();
-            row.stop_detail = r.stop.detail();
-            if r.stop == StopReason::Completed {
-                row.stop_detail.clear();
-            }
+            row.stop_detail = if r.stop == StopReason::Completed {
+                String::new()
+            } else {
+                r.stop.detail()
+            };
         }
         Err(e) => row.stop_detail = e.to_string(),
     }
     row
 }
 
-/// Runs the cells of `grid` (or of its shard) in parallel with rayon, calling
+/// Runs the cells of `grid` (or of its shard) over `ansatz` in parallel with rayon, calling
 /// `progress(done, total)` after each cell (from worker threads). Rows come back sorted by
-/// cell index. Errors: invalid base configuration, bad shard, thread-pool creation failure.
-pub fn run_sweep(
+/// cell index. `cancel` is polled at every integrator step of every cell: once it is set, the
+/// running cells stop as `interrupted` and the remaining ones return at once with that stop
+/// (every row is kept). Errors: invalid base configuration or initial state for the ansatz,
+/// an ansatz without an `eps` coordinate, bad shard, thread-pool creation failure.
+pub fn run_sweep<A: CurvatureAnsatz<N> + Clone, const N: usize>(
+    ansatz: &A,
     base: &RomConfig,
     grid: &SweepGrid,
     opts: &SweepOptions,
-    interrupt: &AtomicBool,
+    cancel: &CancelToken,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<SweepCell>, RomError> {
-    base.validate()?;
+    base.validate_for(ansatz)?;
+    eps_index(ansatz)?;
     if let Some(t) = opts.t_end {
         rod_core::error::non_negative("t_end", t)?;
     }
@@ -288,7 +307,7 @@ pub fn run_sweep(
             .with_max_len(1)
             .map(|&i| {
                 let (v, b) = grid.cell(i).unwrap_or((f64::NAN, f64::NAN));
-                let row = run_cell(base, i, v, b, opts.t_end, interrupt);
+                let row = run_cell(ansatz, base, i, v, b, opts.t_end, cancel);
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(d, total);
                 row
@@ -305,6 +324,32 @@ pub fn run_sweep(
                 .build()
                 .map_err(|e| RomError::Unsupported(format!("thread pool: {e}")))?;
             Ok(pool.install(work))
+        }
+    }
+}
+
+impl AnsatzChoice {
+    /// [`run_sweep`] over the chosen built-in family (the Lorentzian families; the others
+    /// have no `eps` and are refused).
+    pub fn run_sweep(
+        &self,
+        base: &RomConfig,
+        grid: &SweepGrid,
+        opts: &SweepOptions,
+        cancel: &CancelToken,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Vec<SweepCell>, RomError> {
+        match *self {
+            AnsatzChoice::Lorentzian { k } => {
+                run_sweep(&Lorentzian::new(k)?, base, grid, opts, cancel, progress)
+            }
+            AnsatzChoice::LorentzianGain => {
+                run_sweep(&LorentzianGain, base, grid, opts, cancel, progress)
+            }
+            _ => Err(RomError::Unsupported(format!(
+                "the control map records min eps, but the ansatz's coordinates are ({})",
+                self.names().join(", ")
+            ))),
         }
     }
 }

@@ -7,14 +7,36 @@
 mod common;
 
 use bend_rom::{QuadratureConfig, RomConfig, RomModel};
-use common::{affine_state, lorentz_state};
+use common::{affine_state, gain_state, lorentz_state, TwoFronts, UserLorentzian};
+use drag_muscle::{ActivationLaw, Schedule, StiffeningWave};
 use proptest::prelude::*;
-use rod_core::ansatz::{AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian};
+use rod_core::ansatz::{
+    AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian, LorentzianGain,
+};
 
 fn config(panels: usize, order: usize) -> RomConfig {
     let mut c = RomConfig::paper_bend_propagation();
     c.quadrature = QuadratureConfig { panels, order };
     c
+}
+
+/// The activations of the slow and fast paths: the paper's wave (one cache reference point),
+/// a wave of steepness 1e5 1/m (several reference points, gathered per node), a user law.
+fn activations(l0: f64) -> [ActivationLaw; 3] {
+    [
+        StiffeningWave::paper_bend_propagation(l0).into(),
+        StiffeningWave::new(
+            Schedule::Affine {
+                intercept: 0.2 * l0,
+                slope: 0.8 * l0,
+            },
+            Schedule::Constant { value: 0.7 },
+            1e5,
+        )
+        .unwrap()
+        .into(),
+        ActivationLaw::custom(TwoFronts { l0 }),
+    ]
 }
 
 /// Largest relative deviation of the fused kernel from the two-pass path at (t, q, qd), with
@@ -27,6 +49,11 @@ fn deviation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     q: [f64; N],
     qd: [f64; N],
 ) -> f64 {
+    // The model checks q0 against the ansatz: start it at the state itself.
+    let mut c = c.clone();
+    c.q0 = q.to_vec();
+    c.qdot0 = vec![];
+    let c = &c;
     let mut m = RomModel::new(a, c).unwrap();
     let cfg = m.configuration_pass(t, &q);
     let vel = m.velocity_pass(&qd);
@@ -108,13 +135,41 @@ proptest! {
         let d = deviation(ConstantCurvature, &config(16, 10), t, [k], [kd]);
         prop_assert!(d < 1e-12, "deviation {d:e}");
     }
+
+    /// The 3-coordinate Lorentzian (gain as a coordinate), its closed-form batched path.
+    #[test]
+    fn lorentzian_gain_fused_equals_two_pass((q, qd, t) in gain_state(), r in 0usize..5) {
+        let (p, o) = RULES[r];
+        let d = deviation(LorentzianGain, &config(p, o), t, q, qd);
+        prop_assert!(d < 1e-12, "rule {p} x {o}: deviation {d:e}");
+    }
+
+    /// A user ansatz without a closed-form angle: both paths integrate its curvature jets
+    /// with the same cumulative kernel (the quadrature-Theta path).
+    #[test]
+    fn quadrature_theta_fused_equals_two_pass((q, qd, t) in lorentz_state(), r in 0usize..5) {
+        let (p, o) = RULES[r];
+        let d = deviation(UserLorentzian, &config(p, o), t, q, qd);
+        prop_assert!(d < 1e-12, "rule {p} x {o}: deviation {d:e}");
+    }
+
+    /// Every activation path (the wave with one cache point, a steep wave with several, a user
+    /// law sampled per node) gives the same terms on both paths.
+    #[test]
+    fn every_activation_fused_equals_two_pass((q, qd, t) in lorentz_state(), a in 0usize..3, r in 0usize..5) {
+        let (p, o) = RULES[r];
+        let mut c = config(p, o);
+        c.activation = activations(c.rod.length)[a].clone();
+        let d = deviation(Lorentzian::new(1.2).unwrap(), &c, t, q, qd);
+        prop_assert!(d < 1e-12, "activation {a}, rule {p} x {o}: deviation {d:e}");
+    }
 }
 
 /// Without a wave (u = 0): the muscle power is exactly zero on both paths.
 #[test]
 fn no_activation_gives_zero_muscle_power() {
     let mut c = config(16, 10);
-    c.activation = None;
+    c.activation = ActivationLaw::None;
     let mut m = RomModel::new(Lorentzian::new(1.2).unwrap(), &c).unwrap();
     let f = m.lagrange_rhs(0.3, &[0.05, 60.0], &[0.1, -10.0]);
     assert!(f.muscle_power.abs() <= 0.0, "{}", f.muscle_power);
@@ -142,4 +197,16 @@ fn huge_angles_fall_back_to_libm() {
     );
     let d = deviation(AffineCurvature, &config(16, 10), 0.4, q, qd);
     assert!(d < 1e-12, "deviation {d:e}");
+}
+
+/// The model takes Theta from the ansatz exactly when the ansatz says it has a closed form.
+#[test]
+fn angle_source_follows_the_ansatz() {
+    let c = config(16, 8);
+    assert!(RomModel::new(Lorentzian::new(1.2).unwrap(), &c)
+        .unwrap()
+        .closed_form_angle());
+    assert!(!RomModel::new(UserLorentzian, &c)
+        .unwrap()
+        .closed_form_angle());
 }

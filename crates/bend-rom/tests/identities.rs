@@ -5,13 +5,28 @@
 mod common;
 
 use bend_rom::{EquationForm, RomConfig, RomModel, RomSystem};
-use common::{affine_state, d1, d1v, lorentz_state, with, Reference};
+use common::{affine_state, d1, d1v, gain_state, lorentz_state, with, Reference};
 use proptest::prelude::*;
-use rod_core::ansatz::{AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian};
+use rod_core::ansatz::{
+    AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian, LorentzianGain,
+};
 use rod_core::integrate::OdeSystem;
 
 fn config() -> RomConfig {
     RomConfig::paper_bend_propagation()
+}
+
+/// The paper's configuration with q0 = `q` (a model checks q0 against its ansatz's N).
+fn config_at<const N: usize>(q: &[f64; N]) -> RomConfig {
+    let mut c = config();
+    c.q0 = q.to_vec();
+    c.qdot0 = vec![];
+    c
+}
+
+/// FD steps of the gain family: the Lorentzian's in (mu, eps), 2e-3 of k in k.
+fn gain_steps(q: &[f64; 3]) -> [f64; 3] {
+    [2e-3 / q[1], 2e-3 * q[1], 2e-3 * q[2]]
 }
 
 fn rel(a: f64, b: f64, scale: f64) -> f64 {
@@ -33,7 +48,7 @@ fn check_mass<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     qd: [f64; N],
     steps: [f64; N],
 ) -> Result<(), TestCaseError> {
-    let c = config();
+    let c = config_at(&q);
     let mut model = RomModel::new(a.clone(), &c).unwrap();
     let r = Reference::new(&a, &c, steps);
     let m = model.mass_matrix(&q);
@@ -69,7 +84,7 @@ fn check_mass_derivative<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     q: [f64; N],
     steps: [f64; N],
 ) -> Result<(), TestCaseError> {
-    let c = config();
+    let c = config_at(&q);
     let mut model = RomModel::new(a.clone(), &c).unwrap();
     let dm = model.mass_matrix_derivative(&q);
     for k in 0..N {
@@ -104,7 +119,7 @@ fn check_potential<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     t: f64,
     steps: [f64; N],
 ) -> Result<(), TestCaseError> {
-    let c = config();
+    let c = config_at(&q);
     let mut model = RomModel::new(a.clone(), &c).unwrap();
     let r = Reference::new(&a, &c, steps);
     let cfg = model.configuration_pass(t, &q);
@@ -141,7 +156,7 @@ fn check_dissipation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     qd: [f64; N],
     steps: [f64; N],
 ) -> Result<(), TestCaseError> {
-    let c = config();
+    let c = config_at(&q);
     let mut model = RomModel::new(a.clone(), &c).unwrap();
     let r = Reference::new(&a, &c, steps);
     let _ = model.configuration_pass(0.0, &q);
@@ -205,7 +220,7 @@ fn check_coriolis<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     q: [f64; N],
     qd: [f64; N],
 ) -> Result<(), TestCaseError> {
-    let c = config();
+    let c = config_at(&q);
     let mut model = RomModel::new(a, &c).unwrap();
     let dm = model.mass_matrix_derivative(&q);
     let _ = model.configuration_pass(0.0, &q);
@@ -249,7 +264,7 @@ fn check_eom<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     t: f64,
     steps: [f64; N],
 ) -> Result<(), TestCaseError> {
-    let c = config();
+    let c = config_at(&q);
     let model = RomModel::new(a.clone(), &c).unwrap();
     let mut sys = RomSystem::new(model, EquationForm::EulerLagrange, 1.0);
     let mut y = vec![0.0; 2 * N + 2];
@@ -320,7 +335,7 @@ fn check_forms<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     qd: [f64; N],
     t: f64,
 ) -> Result<(), TestCaseError> {
-    let c = config();
+    let c = config_at(&q);
     let mut el = RomSystem::new(
         RomModel::new(a.clone(), &c).unwrap(),
         EquationForm::EulerLagrange,
@@ -441,6 +456,45 @@ proptest! {
         check_forms(AffineCurvature, q, qd, t)?;
     }
 
+    // The Lorentzian with its gain as a third coordinate, q = (mu, eps, k): every identity
+    // the 2-coordinate model has.
+
+    #[test]
+    fn gain_mass_matches_fd_centreline((q, qd, _t) in gain_state()) {
+        check_mass(LorentzianGain, q, qd, gain_steps(&q))?;
+    }
+
+    #[test]
+    fn gain_mass_derivative_matches_fd((q, _qd, _t) in gain_state()) {
+        check_mass_derivative(LorentzianGain, q, gain_steps(&q))?;
+    }
+
+    #[test]
+    fn gain_potential_gradients_match_fd((q, _qd, t) in gain_state()) {
+        check_potential(LorentzianGain, q, t, gain_steps(&q))?;
+    }
+
+    /// Includes the Rayleigh identities dD/dqdot . qdot = n D (n = 3 drag, 2 damping).
+    #[test]
+    fn gain_dissipation_matches_fd((q, qd, _t) in gain_state()) {
+        check_dissipation(LorentzianGain, q, qd, gain_steps(&q))?;
+    }
+
+    #[test]
+    fn gain_coriolis_matches_appendix_form((q, qd, _t) in gain_state()) {
+        check_coriolis(LorentzianGain, q, qd)?;
+    }
+
+    #[test]
+    fn gain_eom_matches_fd_lagrangian((q, qd, t) in gain_state()) {
+        check_eom(LorentzianGain, q, qd, t, gain_steps(&q))?;
+    }
+
+    #[test]
+    fn gain_hamiltonian_rhs_matches_lagrange((q, qd, t) in gain_state()) {
+        check_forms(LorentzianGain, q, qd, t)?;
+    }
+
     /// M is symmetric positive definite (its Cholesky factor exists) wherever det M exceeds
     /// the paper's threshold, over a wide range of bends including sharp ones near the base.
     #[test]
@@ -471,21 +525,50 @@ fn constant_curvature_identities() {
     }
 }
 
-/// The model's cached activation equals drag-muscle's law u(s, t) and du/dt.
+/// The model's activation equals drag-muscle's pointwise law u(s, t) and du/dt at every node,
+/// for steepness from the paper's 200 1/m up to 1e5 1/m (a front 10 um wide, where a single
+/// cached exp(a s) would overflow), fronts anywhere on and off the rod and a time-varying
+/// magnitude: u to 1e-14, du/dt to 1e-10 of its scale beta a alpha'.
 #[test]
 fn activation_matches_law() {
-    use drag_muscle::Activation;
-    let c = config();
-    let model = RomModel::new(Lorentzian::new(1.2).unwrap(), &c).unwrap();
-    let wave = c.activation.clone().unwrap();
-    for t in [0.0, 0.3, 0.77, 1.2, 3.0] {
-        for (s, u, ut) in model.activation_profile(t) {
-            assert!((u - wave.u(s, t)).abs() < 1e-14, "u at s={s} t={t}");
-            assert!(
-                (ut - wave.du_dt(s, t)).abs() < 1e-12 * (1.0 + wave.du_dt(s, t).abs()),
-                "du/dt at s={s} t={t}: {ut} vs {}",
-                wave.du_dt(s, t)
-            );
+    use drag_muscle::{Activation, Schedule, StiffeningWave};
+    let mut c = config();
+    let l0 = c.rod.length;
+    for a in [200.0, 3e3, 1e4, 1e5] {
+        for (intercept, slope) in [(0.2 * l0, 0.8 * l0), (-0.05, 0.3), (0.0, 1.5)] {
+            let wave = StiffeningWave::new(
+                Schedule::Affine { intercept, slope },
+                Schedule::Affine {
+                    intercept: 0.2,
+                    slope: 0.5,
+                },
+                a,
+            )
+            .unwrap();
+            c.activation = wave.clone().into();
+            let mut model = RomModel::new(Lorentzian::new(1.2).unwrap(), &c).unwrap();
+            for t in [0.0, 0.1, 0.3, 0.77, 1.2, 3.0] {
+                let scale = wave.magnitude(t) * a * slope.abs() + 1.0;
+                for (s, u, ut) in model.activation_profile(t) {
+                    let (ul, utl) = (wave.u(s, t), wave.du_dt(s, t));
+                    assert!(
+                        (u - ul).abs() < 1e-14,
+                        "u at a={a} s={s} t={t}: {u} vs {ul}"
+                    );
+                    assert!(
+                        (ut - utl).abs() < 1e-10 * scale,
+                        "du/dt at a={a} s={s} t={t}: {ut} vs {utl}"
+                    );
+                }
+            }
+            // Far behind the front u = beta: the steep wave does not drop to 0 there.
+            let (_, u_base, _) = model.activation_profile(3.0)[0];
+            if intercept + slope * 3.0 > 0.05 {
+                assert!(
+                    (u_base - wave.magnitude(3.0)).abs() < 1e-14,
+                    "a={a}: {u_base}"
+                );
+            }
         }
     }
 }

@@ -1,8 +1,14 @@
 //! The sweep: horizon, min eps, independence of thread count and sharding, failing cells.
 
 use bend_rom::sweep::{linspace, run_sweep, shard_indices, SweepGrid, SweepOptions};
-use bend_rom::RomConfig;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use bend_rom::{AnsatzChoice, RomConfig};
+use rod_core::ansatz::{AffineCurvature, Lorentzian};
+use rod_core::run::{CancelToken, Never};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+fn lz() -> Lorentzian {
+    Lorentzian::new(1.2).unwrap()
+}
 
 fn grid() -> SweepGrid {
     SweepGrid::new(
@@ -25,7 +31,7 @@ fn key(r: &bend_rom::sweep::SweepCell) -> (usize, u64, u64, String) {
 fn cells_do_not_depend_on_threads_or_shards() {
     let base = RomConfig::paper_bend_propagation();
     let g = grid();
-    let stop = AtomicBool::new(false);
+    let stop = CancelToken::new();
     let calls = AtomicUsize::new(0);
     let progress = |_d: usize, _t: usize| {
         calls.fetch_add(1, Ordering::Relaxed);
@@ -38,8 +44,8 @@ fn cells_do_not_depend_on_threads_or_shards() {
         threads: Some(2),
         ..Default::default()
     };
-    let a = run_sweep(&base, &g, &one, &stop, &progress).unwrap();
-    let b = run_sweep(&base, &g, &two, &stop, &progress).unwrap();
+    let a = run_sweep(&lz(), &base, &g, &one, &stop, &progress).unwrap();
+    let b = run_sweep(&lz(), &base, &g, &two, &stop, &progress).unwrap();
     assert_eq!(calls.load(Ordering::Relaxed), 2 * g.len());
     assert_eq!(a.len(), g.len());
     let ka: Vec<_> = a.iter().map(key).collect();
@@ -52,7 +58,7 @@ fn cells_do_not_depend_on_threads_or_shards() {
             shard: Some((k, 2)),
             ..Default::default()
         };
-        let rows = run_sweep(&base, &g, &o, &stop, &|_, _| {}).unwrap();
+        let rows = run_sweep(&lz(), &base, &g, &o, &stop, &|_, _| {}).unwrap();
         assert!(rows.iter().all(|r| r.index % 2 == k));
         merged.extend(rows);
     }
@@ -76,7 +82,7 @@ fn cells_do_not_depend_on_threads_or_shards() {
     }
     // beta0 = 0 is passive unfolding: its min eps is the unfolding run's eps minimum over the
     // same horizon (eps decreases monotonically there, so it is eps at the horizon).
-    let unf = bend_rom::simulate_rom(&RomConfig::paper_unfolding(), &stop).unwrap();
+    let unf = bend_rom::simulate(lz(), &RomConfig::paper_unfolding(), &mut Never, &stop).unwrap();
     for iv in 0..3 {
         let r = &a[iv * 3];
         let horizon = 1.0 / r.v0_over_l0;
@@ -102,11 +108,17 @@ fn fixed_horizon_and_failing_cells_keep_rows() {
         threads: Some(2),
         shard: None,
     };
-    let rows = run_sweep(&base, &g, &o, &AtomicBool::new(false), &|_, _| {}).unwrap();
+    let stop = CancelToken::new();
+    let rows = run_sweep(&lz(), &base, &g, &o, &stop, &|_, _| {}).unwrap();
     assert!(rows.iter().all(|r| (r.t_reached - 0.1).abs() < 1e-12));
+    // The same map through the built-in family's convenience call: the same rows.
+    let again = AnsatzChoice::Lorentzian { k: 1.2 }
+        .run_sweep(&base, &g, &o, &stop, &|_, _| {})
+        .unwrap();
+    assert_eq!(rows, again);
     // Every cell fails to start (threshold above det M(q0)): each keeps its row.
     base.det_threshold = 1.0;
-    let rows = run_sweep(&base, &g, &o, &AtomicBool::new(false), &|_, _| {}).unwrap();
+    let rows = run_sweep(&lz(), &base, &g, &o, &stop, &|_, _| {}).unwrap();
     assert_eq!(rows.len(), g.len());
     assert!(rows
         .iter()
@@ -125,4 +137,36 @@ fn grid_and_shard_helpers() {
     assert!(shard_indices(10, 3, 3).is_err());
     assert!(SweepGrid::new(vec![], vec![0.5]).is_err());
     assert!(SweepGrid::new(vec![-1.0], vec![0.5]).is_err());
+}
+
+/// A cancelled token stops every cell as `interrupted` (rows kept); an ansatz without an `eps`
+/// coordinate is refused with a message naming its coordinates.
+#[test]
+fn cancel_and_ansatz_without_eps() {
+    let base = RomConfig::paper_bend_propagation();
+    let g = grid();
+    let o = SweepOptions {
+        threads: Some(2),
+        ..Default::default()
+    };
+    let stop = CancelToken::new();
+    stop.cancel();
+    let rows = run_sweep(&lz(), &base, &g, &o, &stop, &|_, _| {}).unwrap();
+    assert_eq!(rows.len(), g.len());
+    assert!(rows
+        .iter()
+        .all(|r| r.stop_reason == "interrupted" && r.t_reached == 0.0));
+    let mut af = base.clone();
+    af.q0 = vec![8.0, -20.0];
+    let e = run_sweep(
+        &AffineCurvature,
+        &af,
+        &g,
+        &o,
+        &CancelToken::new(),
+        &|_, _| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("kappa0, kappa1"), "{e}");
 }

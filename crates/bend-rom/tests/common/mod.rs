@@ -9,6 +9,7 @@ use bend_rom::RomConfig;
 use drag_muscle::{Activation, LinearDamping, QuadraticDrag};
 use proptest::prelude::*;
 use rod_core::ansatz::CurvatureAnsatz;
+use rod_core::ansatz::Jet;
 use rod_core::quadrature::CompositeGauss;
 
 /// Sixth-order central first derivative of f at x with step h.
@@ -163,7 +164,7 @@ impl<'a, A: CurvatureAnsatz<N>, const N: usize> Reference<'a, A, N> {
         let mut v = 0.0;
         for (&s, &w) in self.quad.nodes().iter().zip(self.quad.weights()) {
             let phi = self.ansatz.value(s, q);
-            let u = self.config.activation.as_ref().map_or(0.0, |a| a.u(s, t));
+            let u = self.config.activation.u(s, t);
             v += w * 0.5 * rod.ei(s) * (1.0 + z2 * u) * phi * phi;
         }
         v
@@ -176,7 +177,7 @@ impl<'a, A: CurvatureAnsatz<N>, const N: usize> Reference<'a, A, N> {
         let mut v = 0.0;
         for (&s, &w) in self.quad.nodes().iter().zip(self.quad.weights()) {
             let phi = self.ansatz.value(s, q);
-            let u = self.config.activation.as_ref().map_or(0.0, |a| a.u(s, t));
+            let u = self.config.activation.u(s, t);
             v += w * 0.5 * rod.ei(s) * z2 * u * phi * phi;
         }
         v
@@ -251,7 +252,6 @@ impl<'a, A: CurvatureAnsatz<N>, const N: usize> Reference<'a, A, N> {
     ) -> (f64, f64) {
         let rod = &self.config.rod;
         let drag = QuadraticDrag::new(&self.config.drag).unwrap();
-        let damp = LinearDamping::new(&self.config.damping).unwrap();
         let (mut dd, mut dl) = (0.0, 0.0);
         for (j, (&s, &w)) in self
             .quad
@@ -270,7 +270,7 @@ impl<'a, A: CurvatureAnsatz<N>, const N: usize> Reference<'a, A, N> {
             let theta = self.config.theta0 + self.ansatz.angle(s, q);
             let m = rod_core::kinematics::material_velocity(theta, pt);
             dd += w * QuadraticDrag::rayleigh(drag.coefficients(rod.radius(s)), m);
-            let [ct, cr] = damp.coefficients(rod, s);
+            let [ct, cr] = self.config.damping.coefficients(rod, s);
             dl += w * LinearDamping::rayleigh(ct, cr, pt, omega);
         }
         (dd, dl)
@@ -299,4 +299,81 @@ pub fn affine_state() -> impl Strategy<Value = ([f64; 2], [f64; 2], f64)> {
         0.0f64..1.25,
     )
         .prop_map(|(a, b, ad, bd, t)| ([a, b], [ad, bd], t))
+}
+
+/// Proptest states (q, qdot, t) of the Lorentzian with its gain as a coordinate:
+/// mu in [0, 0.2) m, eps in [5, 300) 1/m, k in [0.5, 2).
+pub fn gain_state() -> impl Strategy<Value = ([f64; 3], [f64; 3], f64)> {
+    (
+        (0.0f64..0.2, 5.0f64..300.0, 0.5f64..2.0),
+        (-1.0f64..1.0, -500.0f64..500.0, -5.0f64..5.0),
+        0.0f64..1.25,
+    )
+        .prop_map(|((mu, eps, k), (md, ed, kd), t)| ([mu, eps, k], [md, ed, kd], t))
+}
+
+/// The paper's Lorentzian (k = 1.2) as a user would write it with only the two required
+/// methods (`names`, `curvature_jet`) and its domain check: no closed-form angle, so the ROM
+/// takes its quadrature-Theta path.
+#[derive(Debug, Clone, Copy)]
+pub struct UserLorentzian;
+
+impl CurvatureAnsatz<2> for UserLorentzian {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        rod_core::ansatz::Lorentzian { k: 1.2 }.curvature_jet(s, q)
+    }
+    fn check(&self, q: &[f64; 2]) -> Result<(), rod_core::RodError> {
+        rod_core::ansatz::Lorentzian { k: 1.2 }.check(q)
+    }
+}
+
+/// The stiffening wave of the paper's bend propagation written pointwise by a user:
+/// u = beta / (1 + exp(a (s - alpha(t)))), alpha = (0.2 + 0.8 t) L0, beta = 0.5, a = 200 1/m.
+pub struct UserWave {
+    pub l0: f64,
+}
+
+impl Activation for UserWave {
+    fn u(&self, s: f64, t: f64) -> f64 {
+        let alpha = (0.2 + 0.8 * t) * self.l0;
+        0.5 / (1.0 + (200.0 * (s - alpha)).exp())
+    }
+    fn du_dt(&self, s: f64, t: f64) -> f64 {
+        let alpha = (0.2 + 0.8 * t) * self.l0;
+        let e = (200.0 * (s - alpha)).exp();
+        let f = 1.0 / (1.0 + e);
+        // du/dt = beta a alpha' f (1 - f).
+        0.5 * 200.0 * 0.8 * self.l0 * f * (1.0 - f)
+    }
+}
+
+/// Two fronts: a first wave from the base and a second one starting 0.3 s later, each of
+/// magnitude 0.4 and steepness 150 1/m, u = u1 + u2 in [0, 0.8].
+pub struct TwoFronts {
+    pub l0: f64,
+}
+
+impl TwoFronts {
+    fn front(&self, s: f64, t: f64, t0: f64) -> (f64, f64) {
+        let (a, v) = (150.0, 0.9 * self.l0);
+        let alpha = v * (t - t0);
+        let x = a * (s - alpha);
+        let f = drag_muscle::StiffeningWave::switch(x);
+        (
+            0.4 * f,
+            0.4 * a * v * drag_muscle::StiffeningWave::switch_slope(x),
+        )
+    }
+}
+
+impl Activation for TwoFronts {
+    fn u(&self, s: f64, t: f64) -> f64 {
+        self.front(s, t, 0.0).0 + self.front(s, t, 0.3).0
+    }
+    fn du_dt(&self, s: f64, t: f64) -> f64 {
+        self.front(s, t, 0.0).1 + self.front(s, t, 0.3).1
+    }
 }
