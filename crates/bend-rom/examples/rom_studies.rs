@@ -469,9 +469,64 @@ impl CurvatureAnsatz<2> for UserLorentzian {
     }
 }
 
+/// [`UserLorentzian`] claiming a closed-form angle without having one: the ROM then calls the
+/// trait's default (adaptive-quadrature) `angle_jet` at every node, which is what a user
+/// ansatz cost before the quadrature-Theta path.
+#[derive(Clone)]
+struct AdaptiveAngle;
+
+impl CurvatureAnsatz<2> for AdaptiveAngle {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        UserLorentzian.curvature_jet(s, q)
+    }
+    fn check(&self, q: &[f64; 2]) -> Result<(), rod_core::RodError> {
+        paper_ansatz().check(q)
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+}
+
+/// Best-of-5 thread CPU time of one right-hand side [us] at the paper state near t = 0.5 s.
+fn rhs_cost<A: CurvatureAnsatz<2> + Clone>(a: A, n: usize) -> f64 {
+    use bend_rom::simulate::build_system;
+    use rod_core::integrate::OdeSystem;
+    let cfg = RomConfig::paper_bend_propagation();
+    let (mut sys, mut y) = build_system(a, &cfg).expect("cfg");
+    y[0] = 0.118;
+    y[1] = 56.6;
+    y[2] = 0.05;
+    y[3] = -20.0;
+    let mut dy = vec![0.0; y.len()];
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let c0 = cpu_seconds();
+        for i in 0..n {
+            sys.rhs(0.5 + 1e-9 * i as f64, &y, &mut dy);
+        }
+        best = best.min(cpu_seconds() - c0);
+    }
+    best / n as f64 * 1e6
+}
+
 /// The quadrature-Theta path (a user ansatz with only `names` + `curvature_jet`) against the
 /// closed form on the paper's bend propagation: (mu, eps) differences and run times.
 fn user_ansatz() {
+    let (r_lz, r_user, r_adapt) = (
+        rhs_cost(paper_ansatz(), 20_000),
+        rhs_cost(UserLorentzian, 20_000),
+        rhs_cost(AdaptiveAngle, 200),
+    );
+    println!("## One rhs (16 x 8, CPU, best of 5)");
+    println!(
+        "closed-form Lorentzian {r_lz:.2} us; user ansatz, quadrature Theta {r_user:.2} us ({:.2}x); \
+         user ansatz through the default adaptive angle_jet {r_adapt:.1} us ({:.0}x)",
+        r_user / r_lz,
+        r_adapt / r_lz
+    );
     println!("## User ansatz (names + curvature_jet only) vs the built-in Lorentzian");
     let c = RomConfig::paper_bend_propagation();
     let reps = 20;
@@ -490,9 +545,13 @@ fn user_ansatz() {
         time(&|| simulate(UserLorentzian, &c, &mut Never, &CancelToken::new()).expect("run"));
     println!("| ansatz | stop | steps | rhs | integration loop, best of {reps} [ms] | ratio |");
     println!("|---|---|---|---|---|---|");
+    let c0 = Instant::now();
+    let r_adapt = simulate(AdaptiveAngle, &c, &mut Never, &CancelToken::new()).expect("run");
+    let t_adapt = c0.elapsed().as_secs_f64().min(r_adapt.stats.wall_seconds);
     for (name, r, t) in [
         ("Lorentzian (closed form)", &r_ref, t_ref),
         ("user (quadrature Theta)", &r_user, t_user),
+        ("user via the default adaptive angle_jet (one run)", &r_adapt, t_adapt),
     ] {
         println!(
             "| {name} | {} | {} | {} | {:.3} | {:.2} |",
