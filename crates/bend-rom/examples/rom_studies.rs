@@ -551,7 +551,11 @@ fn user_ansatz() {
     for (name, r, t) in [
         ("Lorentzian (closed form)", &r_ref, t_ref),
         ("user (quadrature Theta)", &r_user, t_user),
-        ("user via the default adaptive angle_jet (one run)", &r_adapt, t_adapt),
+        (
+            "user via the default adaptive angle_jet (one run)",
+            &r_adapt,
+            t_adapt,
+        ),
     ] {
         println!(
             "| {name} | {} | {} | {} | {:.3} | {:.2} |",

@@ -248,12 +248,21 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     }
 
     /// A model from physics and a quadrature of `panels` x `order` Gauss nodes on [0, L0].
+    /// Errors: invalid rod parameters, activation or damping law (a custom profile is
+    /// sampled at every node and must give finite coefficients >= 0), a non-finite theta0,
+    /// a negative zeta2 or threshold, zero panels or nodes.
     pub fn with_physics(
         ansatz: A,
         phys: RomPhysics,
         panels: usize,
         order: usize,
     ) -> Result<Self, RomError> {
+        phys.rod.validate()?;
+        phys.activation.validate()?;
+        phys.damping.validate()?;
+        rod_core::error::finite("theta0", phys.theta0)?;
+        rod_core::error::non_negative("zeta2", phys.zeta2)?;
+        rod_core::error::non_negative("det_threshold", phys.det_threshold)?;
         let rod = phys.rod;
         let quad = CompositeGauss::new(0.0, rod.length, panels, order)?;
         let n = quad.len();

@@ -185,7 +185,8 @@ pub fn cell_config(base: &RomConfig, v0_over_l0: f64, beta0: f64, t_end: Option<
     cfg
 }
 
-/// Index of the coordinate named `eps` of `ansatz` (the map's quantity). Errors: none.
+/// Index of the coordinate named `eps` of `ansatz` (the map's quantity). Errors: the ansatz
+/// has no such coordinate ([`RomError::Unsupported`], naming its coordinates).
 pub fn eps_index<A: CurvatureAnsatz<N> + ?Sized, const N: usize>(
     ansatz: &A,
 ) -> Result<usize, RomError> {
