@@ -512,6 +512,29 @@ fn rhs_cost<A: CurvatureAnsatz<2> + Clone>(a: A, n: usize) -> f64 {
     best / n as f64 * 1e6
 }
 
+/// Best-of-5 thread CPU time of one right-hand side [us] of the 3-coordinate Lorentzian at the
+/// paper state near t = 0.5 s (k = 1.2, kdot = 0).
+fn rhs_cost_gain(n: usize) -> f64 {
+    use bend_rom::simulate::build_system;
+    use rod_core::integrate::OdeSystem;
+    let mut cfg = RomConfig::paper_bend_propagation();
+    cfg.q0 = vec![0.04, 100.0, 1.2];
+    cfg.qdot0 = vec![];
+    cfg.det_threshold = 0.0;
+    let (mut sys, mut y) = build_system(rod_core::ansatz::LorentzianGain, &cfg).expect("cfg");
+    y[..6].copy_from_slice(&[0.118, 56.6, 1.2, 0.05, -20.0, 0.0]);
+    let mut dy = vec![0.0; y.len()];
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let c0 = cpu_seconds();
+        for i in 0..n {
+            sys.rhs(0.5 + 1e-9 * i as f64, &y, &mut dy);
+        }
+        best = best.min(cpu_seconds() - c0);
+    }
+    best / n as f64 * 1e6
+}
+
 /// The quadrature-Theta path (a user ansatz with only `names` + `curvature_jet`) against the
 /// closed form on the paper's bend propagation: (mu, eps) differences and run times.
 fn user_ansatz() {
@@ -526,6 +549,11 @@ fn user_ansatz() {
          user ansatz through the default adaptive angle_jet {r_adapt:.1} us ({:.0}x)",
         r_user / r_lz,
         r_adapt / r_lz
+    );
+    let r_gain = rhs_cost_gain(20_000);
+    println!(
+        "3-coordinate LorentzianGain (closed-form batched path) {r_gain:.2} us ({:.2}x)",
+        r_gain / r_lz
     );
     println!("## User ansatz (names + curvature_jet only) vs the built-in Lorentzian");
     let c = RomConfig::paper_bend_propagation();

@@ -4,7 +4,7 @@
 //! any [`rod_core::ansatz::CurvatureAnsatz`] with N coordinates (the paper's Lorentzian
 //! phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2); its 3-coordinate form with the gain k as a
 //! coordinate; any user family — nothing assumes N = 2), any `drag_muscle::ActivationLaw` and
-//! any `drag_muscle::DampingLaw`. The entry point is [`simulate`].
+//! any `drag_muscle::DampingLaw`. The entry point is [`simulate()`](fn@simulate).
 //!
 //! - [`model`]: kinematics at the quadrature nodes, M(q) and dM/dq, V^e, V^r and their
 //!   gradients, the drag and damping Rayleigh functions and their generalised forces;

@@ -579,3 +579,39 @@ fn user_ansatz_runs_through_the_quadrature_theta_path() {
         assert!((x.q[1] - y.q[1]).abs() < 1e-5 * x.q[1], "eps at {}", x.t);
     }
 }
+
+/// The user family of docs/rom.md §5, kappa = q0 exp(-q1 s), with only the two required
+/// methods: passes `check_ansatz` and runs the bend-propagation physics with the balance
+/// closing.
+#[test]
+fn documented_user_ansatz_runs() {
+    use rod_core::ansatz::{check_ansatz, AnsatzRanges, Jet};
+    #[derive(Clone)]
+    struct Decaying;
+    impl CurvatureAnsatz<2> for Decaying {
+        fn names(&self) -> [&'static str; 2] {
+            ["kappa0", "decay"]
+        }
+        fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            let e = (-q[1] * s).exp();
+            Jet {
+                value: q[0] * e,
+                grad: [e, -s * q[0] * e],
+                hess: [[0.0, -s * e], [-s * e, s * s * q[0] * e]],
+            }
+        }
+    }
+    let report = check_ansatz(
+        &Decaying,
+        &AnsatzRanges::new([1.0, 0.0], [50.0, 20.0], 0.2).unwrap(),
+    );
+    assert!(report.passed(), "{report}");
+    let mut cfg = RomConfig::paper_bend_propagation();
+    cfg.q0 = vec![20.0, 5.0];
+    cfg.det_threshold = 0.0;
+    cfg.integrator = tight();
+    let r = run_with(Decaying, &cfg);
+    assert!(r.stop.is_normal_end(), "{}", r.stop);
+    assert_eq!(r.names, vec!["kappa0", "decay"]);
+    assert!(max_drift(&r) < 1e-7, "drift {:e}", max_drift(&r));
+}
