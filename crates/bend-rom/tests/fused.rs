@@ -83,7 +83,11 @@ fn deviation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
         + 2.0 * vel.damping_rayleigh.abs())
     .max(f64::MIN_POSITIVE);
     worst = worst.max((f.dissipated_power - vel.dissipated_power).abs() / pscale);
-    let mp = cfg.muscle_power.abs().max(f64::MIN_POSITIVE);
+    // Muscle power: relative, with an absolute floor of 1e-14 V^e per second. With a front
+    // steeper than the node spacing (1e5 1/m), nodes at |a (s - alpha)| of a few hundred have
+    // f(1 - f) ~ 1e-165, which drag-muscle's cache gives as 0 or as its value depending on the
+    // node layout's reference points: both paths are right to far below any physical power.
+    let mp = cfg.muscle_power.abs().max(1e-14 * cfg.elastic.abs());
     worst = worst.max((f.muscle_power - cfg.muscle_power).abs() / mp.max(1e-300));
     // The output-sample integrals of the same sweep.
     let (fs, e) = m.lagrange_sample(t, &q, &qd);

@@ -87,8 +87,12 @@ fn check_mass_derivative<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     let c = config_at(&q);
     let mut model = RomModel::new(a.clone(), &c).unwrap();
     let dm = model.mass_matrix_derivative(&q);
+    let m_max = mat_max(&model.mass_matrix(&q));
     for k in 0..N {
-        let scale = mat_max(&dm[k]).max(1e-300);
+        // The FD's own round-off, ~2e-16 (sum of |stencil weights| / 60) |M| / h, bounds what
+        // it can resolve: a derivative far below |M| / h (near a stationary point of M in q_k)
+        // is compared on that absolute floor (1e-8 x scale >= 5e-15 |M| / h).
+        let scale = mat_max(&dm[k]).max(5e-7 * m_max / steps[k]).max(1e-300);
         for i in 0..N {
             for j in 0..N {
                 let fd = d1(
@@ -194,9 +198,13 @@ fn check_dissipation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
             .abs()
             .max(3.0 * v.drag_rayleigh / vi * 1e-6)
             .max(drag_abs[i]);
+        // Damping: the large step makes the FD exact but for its round-off, ~2e-16 D / H
+        // (H = 1e3 h): a component far below D / H is compared on that floor (1e-8 x scale
+        // >= 5e-15 D / H).
         let sl = v.damping_force[i]
             .abs()
-            .max(2.0 * v.damping_rayleigh / vi * 1e-6);
+            .max(2.0 * v.damping_rayleigh / vi * 1e-6)
+            .max(5e-7 * v.damping_rayleigh / (1e3 * h));
         prop_assert!(
             rel(v.drag_force[i], fd[0], sd) < 1e-7,
             "dD_d/dqd{i} {} vs FD {}",
