@@ -13,8 +13,6 @@ use cosserat_full::simulate::simulate as simulate_full;
 use fit::{project_series, ProjectOptions, Samples};
 use rod_core::ansatz::{Lorentzian, LorentzianGain};
 use rod_core::run::{CancelToken, Never};
-use std::ops::ControlFlow;
-use std::sync::atomic::AtomicBool;
 
 /// RMS over the common samples of (mu_rom - mu_full) [m] and (eps_rom - eps_full) [1/m].
 fn rms(rom: &RomRun, full: &[Option<(f64, [f64; 3])>], t_max: f64) -> (f64, f64, usize) {
@@ -36,8 +34,8 @@ fn rms(rom: &RomRun, full: &[Option<(f64, [f64; 3])>], t_max: f64) -> (f64, f64,
 fn main() {
     let full = simulate_full(
         &FullModelConfig::bend_propagation(),
-        &mut |_| ControlFlow::Continue(()),
-        &AtomicBool::new(false),
+        &mut rod_core::run::Never,
+        &rod_core::run::CancelToken::new(),
     )
     .expect("full run");
     let frames: Vec<Samples> = full

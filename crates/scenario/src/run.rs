@@ -161,13 +161,12 @@ impl Scenario {
         self.validate()?;
         let n = &self.numerics;
         Ok(RomConfig {
-            ansatz: bend_rom::AnsatzChoice::Lorentzian { k: self.initial.k },
             rod: self.rod,
             drag: self.drag,
-            damping: self.damping_params()?,
+            damping: self.damping_params()?.into(),
             muscle: self.muscle,
             theta0: self.initial.theta0,
-            activation: self.activation.clone(),
+            activation: self.activation.clone().into(),
             q0: vec![self.initial.mu0, self.initial.eps0],
             qdot0: vec![0.0, 0.0],
             quadrature: QuadratureConfig {
@@ -252,11 +251,14 @@ pub fn snapshot_indices(times: &[f64], sample_t: &[f64], interval: f64) -> Vec<(
     out
 }
 
-/// One ROM run of the scenario.
+/// One ROM run of the scenario (the paper's Lorentzian with the scenario's gain).
 pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
-    let cfg = sc.rom_config()?;
-    let _ = &opts.activation;
-    let r = bend_rom::simulate_rom(&cfg, opts.cancel.flag())
+    let mut cfg = sc.rom_config()?;
+    if let Some(law) = &opts.activation {
+        cfg.activation = law.clone();
+    }
+    let ansatz = sc.ansatz()?;
+    let r = bend_rom::simulate(ansatz, &cfg, &mut rod_core::run::Never, &opts.cancel)
         .map_err(|e| ScenarioError::run("ROM run", e))?;
     let samples: Vec<Sample> = r
         .samples
@@ -276,7 +278,6 @@ pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             muscle_work: s.muscle_work,
         })
         .collect();
-    let ansatz = sc.ansatz()?;
     let ts: Vec<f64> = samples.iter().map(|s| s.t).collect();
     let snapshots = snapshot_indices(&sc.snapshot_times, &ts, sc.output_interval)
         .into_iter()
@@ -292,15 +293,6 @@ pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             )
         })
         .collect();
-    let stop = match &r.stop {
-        bend_rom::StopReason::Completed => StopReason::Completed,
-        bend_rom::StopReason::MassMatrixSingular => StopReason::MassMatrixSingular,
-        bend_rom::StopReason::Interrupted => StopReason::Interrupted,
-        other => StopReason::Diverged(rod_core::run::Divergence::Domain {
-            reason: other.detail(),
-            t: r.t_reached,
-        }),
-    };
     Ok(ModelRun {
         model: Model::Rom,
         scenario: sc.name.clone(),
@@ -308,19 +300,13 @@ pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
         t_reached: r.t_reached,
         samples,
         snapshots,
-        stop,
-        stats: RunStats {
-            steps: r.steps as u64,
-            rejected: r.rejected as u64,
-            rhs_evals: r.rhs_evals as u64,
-            kicks: 0,
-            wall_seconds: r.wall_seconds,
-        },
+        stop: r.stop.clone(),
+        stats: r.stats,
         projection_seconds: 0.0,
         extra: vec![
             ("integrator".into(), r.integrator.clone().into()),
-            ("rejected_steps".into(), r.rejected.into()),
-            ("rhs_evals".into(), r.rhs_evals.into()),
+            ("rejected_steps".into(), r.stats.rejected.into()),
+            ("rhs_evals".into(), r.stats.rhs_evals.into()),
         ],
     })
 }

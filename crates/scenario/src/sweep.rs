@@ -177,7 +177,7 @@ pub fn sweep(
         shard: Some((k, n)),
     };
     let t0 = Instant::now();
-    let rows = bend_rom::sweep::run_sweep(&base, &grid, &opts, cancel.flag(), progress)
+    let rows = bend_rom::sweep::run_sweep(&sc.ansatz()?, &base, &grid, &opts, cancel, progress)
         .map_err(|e| ScenarioError::run("sweep", e))?;
     let cells = rows
         .into_iter()

@@ -24,7 +24,7 @@
 use crate::error::{Result, ScenarioError};
 use crate::write::write_atomic;
 use bend_rom::simulate::build_system;
-use bend_rom::{AnsatzChoice, RomConfig, RomSystem};
+use bend_rom::{RomConfig, RomSystem};
 use cosserat_full::{FullModelConfig, FullRod};
 use rod_core::ansatz::Lorentzian;
 use rod_core::integrate::test_models::{HarmonicOscillator, Pendulum};
@@ -77,10 +77,7 @@ impl RomProblem {
     /// The paper's bend-propagation case over 1.25 s, samples every 0.05 s.
     pub fn paper() -> Result<Self> {
         let config = RomConfig::paper_bend_propagation();
-        let k = match config.ansatz {
-            AnsatzChoice::Lorentzian { k } => k,
-            _ => return Err(ScenarioError::Failed("ROM case is not Lorentzian".into())),
-        };
+        let k = crate::builtin::PAPER_GAIN;
         let samples = 25;
         Ok(Self {
             interval: config.t_end / samples as f64,
