@@ -30,9 +30,9 @@
 //! r1 = y, r2 = y_new - y, r3 = h k1 - r2, r4 = r2 - h k7 - r3, r5 = h sum_i d_i k_i
 //! ```
 
-use super::output::{all_finite, check_call, invalid, Outcome, Output};
-use super::{Observer, OdeReport, OdeStepper, OdeStop, OdeSystem};
-use crate::error::{non_negative, positive, RodError};
+use super::adaptive::{adaptive_method, AdaptiveOptions, Controller};
+use super::tableau::{fsal_pair, FsalWork, Tableau};
+use crate::error::RodError;
 
 /// Nodes c_i of the Dormand-Prince 5(4) tableau (c_1 = 0).
 pub const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
@@ -102,85 +102,32 @@ pub const D: [f64; 7] = [
     69997945.0 / 29380423.0,
 ];
 
-const SAFETY: f64 = 0.9;
-const FAC_MIN: f64 = 0.2;
-const FAC_MAX: f64 = 10.0;
-const BETA: f64 = 0.04;
+/// The Dormand-Prince 5(4) pair as a [`Tableau`] (the public [`A`] padded to 7 columns).
+pub const TABLEAU: Tableau<7> = Tableau {
+    c: C,
+    a: {
+        let mut a = [[0.0; 7]; 7];
+        let mut i = 0;
+        while i < 7 {
+            let mut j = 0;
+            while j < 6 {
+                a[i][j] = A[i][j];
+                j += 1;
+            }
+            i += 1;
+        }
+        a
+    },
+    b: B,
+    e: E,
+    order: 5,
+    embedded_order: 4,
+    fsal: true,
+};
 
-/// Tolerances and step controls of [`Dopri5`].
-///
-/// Defaults ([`Dopri5Options::default`]): rtol = 1e-6, atol = 1e-9, h_init = None (automatic,
-/// Hairer's algorithm), h_min = 1e-12 s, h_max = infinity, max_steps = 1,000,000.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Dopri5Options {
-    /// Relative tolerance.
-    pub rtol: f64,
-    /// Absolute tolerance.
-    pub atol: f64,
-    /// Initial step [s] (None: automatic).
-    pub h_init: Option<f64>,
-    /// Step-size floor [s]: a smaller step stops with `StepSizeFloor`.
-    pub h_min: f64,
-    /// Largest step [s].
-    pub h_max: f64,
-    /// Maximum number of accepted + rejected steps.
-    pub max_steps: usize,
-}
-
-impl Default for Dopri5Options {
-    fn default() -> Self {
-        Self {
-            rtol: 1e-6,
-            atol: 1e-9,
-            h_init: None,
-            h_min: 1e-12,
-            h_max: f64::INFINITY,
-            max_steps: 1_000_000,
-        }
-    }
-}
-
-impl Dopri5Options {
-    /// Checks the options: rtol finite and > 0 (and >= 1e-15, below which round-off
-    /// dominates), atol finite and >= 0, h_init (if given) finite and > 0, h_min finite and
-    /// >= 0, h_max > 0 (may be infinite) and >= h_min, max_steps >= 1.
-    pub fn validate(&self) -> Result<(), RodError> {
-        positive("rtol", self.rtol)?;
-        if self.rtol < 1e-15 {
-            return Err(RodError::OutOfRange {
-                field: "rtol",
-                value: self.rtol,
-                range: "[1e-15, inf)",
-            });
-        }
-        non_negative("atol", self.atol)?;
-        if let Some(h) = self.h_init {
-            positive("h_init", h)?;
-        }
-        non_negative("h_min", self.h_min)?;
-        if self.h_max.is_nan() || self.h_max <= 0.0 {
-            return Err(RodError::NotPositive {
-                field: "h_max",
-                value: self.h_max,
-            });
-        }
-        if self.h_max < self.h_min {
-            return Err(RodError::OutOfRange {
-                field: "h_max",
-                value: self.h_max,
-                range: "[h_min, inf]",
-            });
-        }
-        if self.max_steps == 0 {
-            return Err(RodError::BadCount {
-                field: "max_steps",
-                value: 0,
-                reason: "at least one step is needed",
-            });
-        }
-        Ok(())
-    }
-}
+/// Tolerances and step controls of [`Dopri5`] (the options of every adaptive method,
+/// [`AdaptiveOptions`]).
+pub type Dopri5Options = AdaptiveOptions;
 
 /// Adaptive Dormand-Prince 5(4) (`Default`: [`Dopri5Options::default`]).
 ///
@@ -214,234 +161,51 @@ impl Dopri5 {
     }
 }
 
-/// Stage buffers of one integration.
-struct Work {
-    k: [Vec<f64>; 7],
-    y_new: Vec<f64>,
-    tmp: Vec<f64>,
-    r: [Vec<f64>; 5],
+/// Dense coefficients r1..r5 of the last accepted step (Hairer's `CONTD5`, see the module
+/// docs): r1 = y, r2 = y_new - y, r3 = h k1 - r2, r4 = r2 - h k7 - r3, r5 = h sum_i d_i k_i.
+fn prepare_dense(w: &mut FsalWork<7, 5>, h_step: f64, y: &[f64], y_new: &[f64]) {
+    for i in 0..y.len() {
+        let ydiff = y_new[i] - y[i];
+        let bspl = h_step * w.k[0][i] - ydiff;
+        w.r[0][i] = y[i];
+        w.r[1][i] = ydiff;
+        w.r[2][i] = bspl;
+        w.r[3][i] = ydiff - h_step * w.k[6][i] - bspl;
+        let mut d = 0.0;
+        for j in 0..7 {
+            d += D[j] * w.k[j][i];
+        }
+        w.r[4][i] = h_step * d;
+    }
 }
 
-impl Work {
-    fn new(n: usize) -> Self {
-        Self {
-            k: std::array::from_fn(|_| vec![0.0; n]),
-            y_new: vec![0.0; n],
-            tmp: vec![0.0; n],
-            r: std::array::from_fn(|_| vec![0.0; n]),
-        }
+/// y(s) = r1 + theta (r2 + (1 - theta) (r3 + theta (r4 + (1 - theta) r5))), theta = (s - t)/h.
+#[inline]
+fn dense(
+    w: &FsalWork<7, 5>,
+    t: f64,
+    h_step: f64,
+    _y: &[f64],
+    _y_new: &[f64],
+    s: f64,
+    o: &mut [f64],
+) {
+    let r = &w.r;
+    let th = (s - t) / h_step;
+    let th1 = 1.0 - th;
+    for i in 0..o.len() {
+        o[i] = r[0][i] + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
     }
 }
 
-/// Hairer's initial step guess (one rhs evaluation, at t0 + h0 y0 + h0 f0).
-fn initial_step<S: OdeSystem + ?Sized>(
-    sys: &mut S,
-    t0: f64,
-    y0: &[f64],
-    f0: &[f64],
-    opts: &Dopri5Options,
-    atol: &[f64],
-    y1: &mut [f64],
-    f1: &mut [f64],
-) -> f64 {
-    let n = y0.len();
-    let (mut dnf, mut dny) = (0.0, 0.0);
-    for i in 0..n {
-        let sk = atol[i] + opts.rtol * y0[i].abs();
-        dnf += (f0[i] / sk).powi(2);
-        dny += (y0[i] / sk).powi(2);
-    }
-    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
-        1e-6
-    } else {
-        (dny / dnf).sqrt() * 0.01
-    };
-    h = h.min(opts.h_max);
-    for i in 0..n {
-        y1[i] = y0[i] + h * f0[i];
-    }
-    sys.rhs(t0 + h, y1, f1);
-    let mut der2 = 0.0;
-    for i in 0..n {
-        let sk = atol[i] + opts.rtol * y0[i].abs();
-        der2 += ((f1[i] - f0[i]) / sk).powi(2);
-    }
-    let der2 = der2.sqrt() / h;
-    if !der2.is_finite() {
-        return h;
-    }
-    let der12 = der2.max(dnf.sqrt());
-    let h1 = if der12 <= 1e-15 {
-        (h * 1e-3).max(1e-6)
-    } else {
-        (0.01 / der12).powf(0.2)
-    };
-    (100.0 * h).min(h1).min(opts.h_max)
-}
-
-impl OdeStepper for Dopri5 {
-    fn id(&self) -> &'static str {
-        "dopri5"
-    }
-
-    fn integrate<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-        &self,
-        sys: &mut S,
-        t0: f64,
-        y0: &[f64],
-        t_end: f64,
-        dt_out: f64,
-        obs: &mut O,
-    ) -> OdeReport {
-        let n = sys.dim();
-        let opts = self.opts;
-        if opts.validate().is_err() || !check_call(n, t0, y0, t_end, dt_out) {
-            return invalid(t0, y0);
-        }
-        let mut w = Work::new(n);
-        let atol: Vec<f64> = (0..n)
-            .map(|i| {
-                let s = sys.abs_tol_scale(i);
-                opts.atol * if s.is_finite() && s > 0.0 { s } else { 1.0 }
-            })
-            .collect();
-        let mut y = y0.to_vec();
-        let mut out = Output::new(n, sys.n_events(), t0, t_end, dt_out);
-        let (mut steps, mut rejected, mut rhs_evals) = (0usize, 0usize, 0usize);
-        let report = |stop: OdeStop, t: f64, y: &[f64], s: usize, r: usize, e: usize| OdeReport {
-            stop,
-            t_reached: t,
-            y: y.to_vec(),
-            steps: s,
-            rejected: r,
-            rhs_evals: e,
-        };
-
-        if let Outcome::Stop { stop, t } = out.start(sys, obs, &y) {
-            return report(stop, t, &out.y_stop, 0, 0, 0);
-        }
-        if t_end <= t0 {
-            return report(OdeStop::Completed, t0, &y, 0, 0, 0);
-        }
-        let mut t = t0;
-        sys.rhs(t, &y, &mut w.k[0]);
-        rhs_evals += 1;
-        if !all_finite(&w.k[0]) {
-            return report(OdeStop::NonFinite, t, &y, 0, 0, rhs_evals);
-        }
-        let mut h = match opts.h_init {
-            Some(h) => h.min(opts.h_max),
-            None => {
-                let [k0, k1, ..] = &mut w.k;
-                rhs_evals += 1;
-                initial_step(sys, t, &y, k0, &opts, &atol, &mut w.tmp, k1)
-            }
-        };
-        let mut err_old: f64 = 1e-4;
-        let mut last_rejected = false;
-        let mut last_nonfinite = false;
-
-        loop {
-            if steps + rejected >= opts.max_steps {
-                out.finish(obs, t, &y);
-                return report(OdeStop::MaxSteps, t, &y, steps, rejected, rhs_evals);
-            }
-            let remaining = t_end - t;
-            let is_last = t + 1.01 * h >= t_end;
-            if !is_last && (h < opts.h_min || t + h <= t) {
-                let stop = if last_nonfinite {
-                    OdeStop::NonFinite
-                } else {
-                    OdeStop::StepSizeFloor { h }
-                };
-                out.finish(obs, t, &y);
-                return report(stop, t, &y, steps, rejected, rhs_evals);
-            }
-            let h_step = if is_last { remaining } else { h };
-            let t_new = if is_last { t_end } else { t + h_step };
-
-            // Stages 2..7.
-            for s in 1..7 {
-                for i in 0..n {
-                    let mut acc = 0.0;
-                    for j in 0..s {
-                        acc += A[s][j] * w.k[j][i];
-                    }
-                    w.tmp[i] = y[i] + h_step * acc;
-                }
-                let ts = if s >= 5 { t_new } else { t + C[s] * h_step };
-                sys.rhs(ts, &w.tmp, &mut w.k[s]);
-            }
-            rhs_evals += 6;
-            // The 5th-order solution is the argument of the last stage (b = a_7j).
-            w.y_new.copy_from_slice(&w.tmp);
-
-            let mut err_sum = 0.0;
-            for i in 0..n {
-                let mut e = 0.0;
-                for j in 0..7 {
-                    e += E[j] * w.k[j][i];
-                }
-                let sk = atol[i] + opts.rtol * y[i].abs().max(w.y_new[i].abs());
-                err_sum += (h_step * e / sk).powi(2);
-            }
-            let err = (err_sum / n.max(1) as f64).sqrt();
-
-            if !err.is_finite() || !all_finite(&w.y_new) || !all_finite(&w.k[6]) {
-                rejected += 1;
-                last_rejected = true;
-                last_nonfinite = true;
-                h = 0.25 * h_step;
-                continue;
-            }
-            last_nonfinite = false;
-            let fac11 = err.powf(0.2 - 0.75 * BETA);
-            if err <= 1.0 {
-                // Accepted: dense output, events and samples, then FSAL.
-                steps += 1;
-                for i in 0..n {
-                    let ydiff = w.y_new[i] - y[i];
-                    let bspl = h_step * w.k[0][i] - ydiff;
-                    w.r[0][i] = y[i];
-                    w.r[1][i] = ydiff;
-                    w.r[2][i] = bspl;
-                    w.r[3][i] = ydiff - h_step * w.k[6][i] - bspl;
-                    let mut d = 0.0;
-                    for j in 0..7 {
-                        d += D[j] * w.k[j][i];
-                    }
-                    w.r[4][i] = h_step * d;
-                }
-                let r = &w.r;
-                let interp = |s: f64, o: &mut [f64]| {
-                    let th = (s - t) / h_step;
-                    let th1 = 1.0 - th;
-                    for i in 0..o.len() {
-                        o[i] = r[0][i]
-                            + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
-                    }
-                };
-                if let Outcome::Stop { stop, t } =
-                    out.after_step(sys, obs, t, t_new, &w.y_new, interp)
-                {
-                    return report(stop, t, &out.y_stop, steps, rejected, rhs_evals);
-                }
-                std::mem::swap(&mut y, &mut w.y_new);
-                w.k.swap(0, 6);
-                t = t_new;
-                let fac = (fac11 / err_old.powf(BETA) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                let mut h_new = h_step / fac;
-                if last_rejected {
-                    h_new = h_new.min(h_step);
-                }
-                err_old = err.max(1e-4);
-                last_rejected = false;
-                h = h_new.min(opts.h_max);
-            } else {
-                rejected += 1;
-                last_rejected = true;
-                h = h_step / (1.0 / FAC_MIN).min(fac11 / SAFETY);
-            }
-        }
-    }
-}
+fsal_pair!(
+    Dopri5,
+    7,
+    5,
+    TABLEAU,
+    5,
+    Controller::DOPRI5,
+    prepare_dense,
+    dense
+);
+adaptive_method!(Dopri5, FsalWork<7, 5>, "dopri5", 5);

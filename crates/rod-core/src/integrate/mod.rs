@@ -9,19 +9,44 @@
 //!   integrate what is stiff and linear exactly inside its kick, v <- exp(-lambda h) v +
 //!   phi1(lambda h) h a_other (see [`phi1`]), and book the dissipated energy of that sub-step;
 //! - an [`OdeSystem`] (the ROM, test models) implements `rhs(t, y, dy)` and optional event
-//!   functions; [`OdeStepper`]s (`rk4`, `dopri5`) integrate it, sampling an [`Observer`] on a
-//!   fixed output grid.
+//!   functions; its integrators come in two shapes over one implementation:
+//!   - the **stepping solver** [`Solver`] (module [`solver`]): `step()` takes one accepted step
+//!     and says what happened ([`StepOutcome`]: stepped, breakpoint, stop time, event,
+//!     failure), `interpolate(t, y)` evaluates the dense output inside the last step,
+//!     `set_stop_time(t)` and `add_tstops(&[t])` make steps land exactly on given times, and
+//!     events with a direction and an action ([`EventDirection`], [`EventAction`]) are located
+//!     by Brent's method on the interpolant;
+//!   - the **one-call** [`OdeStepper::integrate`], a thin driver over the solver that samples
+//!     an [`Observer`] on a fixed output grid (module [`output`], also usable by a stepper of
+//!     one's own).
 //!
-//! Stepper ids (interface.md): `position-verlet`, `pefrl`, `rk4`, `dopri5`.
+//! Methods ([`SolverMethod`]s): [`Rk4`] (fixed step), and the adaptive embedded pairs
+//! [`Dopri5`], [`Dop853`], [`Tsit5`], [`Bs3`] with their dense outputs, all with PI step
+//! control ([`AdaptiveOptions`]).
+//!
+//! Stepper ids (interface.md): `position-verlet`, `pefrl`, `rk4`, `dopri5`, `dop853`, `tsit5`,
+//! `bs3`.
 
+mod adaptive;
+pub mod bs3;
+pub mod dop853;
 pub mod dopri5;
-mod output;
+pub mod output;
 pub mod rk4;
+pub mod solver;
+pub mod tableau;
 pub mod test_models;
+pub mod tsit5;
 pub mod work_precision;
 
+pub use adaptive::{AdaptiveOptions, AdaptiveState, Controller};
+pub use bs3::Bs3;
+pub use dop853::Dop853;
 pub use dopri5::{Dopri5, Dopri5Options};
 pub use rk4::Rk4;
+pub use solver::{Event, Solver, SolverMethod, SolverStats, StepOutcome};
+pub use tableau::Tableau;
+pub use tsit5::Tsit5;
 
 use crate::error::RodError;
 
@@ -193,8 +218,35 @@ pub fn phi1(z: f64) -> f64 {
     }
 }
 
-/// A first-order system y' = f(t, y), with optional event functions g_k(t, y) whose sign change
-/// (from positive to non-positive) stops an integration.
+/// Which sign change of an event function g_k fires its event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EventDirection {
+    /// From g_k > 0 at the start of a step to g_k <= 0 at its end (the default, e.g. a
+    /// height reaching the ground or det M falling to its threshold).
+    #[default]
+    Falling,
+    /// From g_k < 0 to g_k >= 0.
+    Rising,
+    /// Either of the two.
+    Either,
+}
+
+/// What an event does to the integration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EventAction {
+    /// The integration stops at the located root (the default): [`OdeStop::Event`] for the
+    /// one-call path; the [`Solver`] rewinds to the root and may be stepped on from there.
+    #[default]
+    Terminal,
+    /// The event is reported with its located time and state ([`Observer::event`],
+    /// [`StepOutcome::Event`]) and the integration goes on past it; the same root never fires
+    /// twice.
+    NonTerminal,
+}
+
+/// A first-order system y' = f(t, y), with optional event functions g_k(t, y) whose sign
+/// changes (direction [`OdeSystem::event_direction`], action [`OdeSystem::event_action`]) are
+/// located on the integrator's interpolant.
 pub trait OdeSystem {
     /// Dimension of y.
     fn dim(&self) -> usize;
@@ -204,8 +256,19 @@ pub trait OdeSystem {
     fn n_events(&self) -> usize {
         0
     }
-    /// Event functions g_k(t, y); an event fires where g_k changes from > 0 to <= 0.
+    /// Event functions g_k(t, y), k < [`OdeSystem::n_events`]. By default an event fires where
+    /// g_k changes from > 0 to <= 0 and stops the integration.
     fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    /// Which sign change of g_k fires (default [`EventDirection::Falling`]). Read once, when a
+    /// solver is made.
+    fn event_direction(&self, _k: usize) -> EventDirection {
+        EventDirection::Falling
+    }
+    /// Whether event k stops the integration (default [`EventAction::Terminal`]). Read once,
+    /// when a solver is made.
+    fn event_action(&self, _k: usize) -> EventAction {
+        EventAction::Terminal
+    }
     /// Characteristic size s_i of component i (in its units; default 1): the adaptive
     /// integrators use atol * s_i as that component's absolute tolerance, so that a scalar
     /// atol means the same thing for components of very different magnitudes (a length in m
@@ -214,12 +277,24 @@ pub trait OdeSystem {
     fn abs_tol_scale(&self, _i: usize) -> f64 {
         1.0
     }
+    /// Polled once per step by every stepper; `true` stops the run with
+    /// [`OdeStop::Interrupted`] (at the last accepted state). Default `false`.
+    fn interrupted(&self) -> bool {
+        false
+    }
 }
 
 /// Receives output samples (t, y). Returning `ControlFlow::Break(())` stops the integration.
 pub trait Observer {
     /// One output sample.
     fn observe(&mut self, t: f64, y: &[f64]) -> ControlFlow<()>;
+    /// An event located at time `t` [s] with the interpolated state `y` (event function
+    /// `index`). Called for non-terminal events (a `Break` stops the run with
+    /// [`OdeStop::Observer`] at the event) and, just before the final sample, for the terminal
+    /// one (its return value is then ignored). Default: ignore.
+    fn event(&mut self, _index: usize, _t: f64, _y: &[f64]) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
 }
 
 impl<F: FnMut(f64, &[f64]) -> ControlFlow<()>> Observer for F {
@@ -262,6 +337,8 @@ pub enum OdeStop {
     MaxSteps,
     /// The observer asked to stop.
     Observer,
+    /// [`OdeSystem::interrupted`] returned true (polled once per step).
+    Interrupted,
     /// The call was refused before any step: invalid stepper settings (e.g. `dt <= 0`,
     /// `rtol <= 0`), a non-finite or reversed time span (`t_end < t0`), `dt_out` not > 0, a
     /// non-finite `y0`, or `y0.len() != sys.dim()`. The report then holds (t0, y0) and no
@@ -289,19 +366,24 @@ pub struct OdeReport {
 /// A first-order integrator that samples an observer on the output grid
 /// t0, t0 + dt_out, t0 + 2 dt_out, ... (t_end and the stop time included).
 ///
-/// Contract shared by [`Rk4`] and [`Dopri5`]:
+/// Every [`SolverMethod`] of this module implements it by the one driver
+/// [`solver::integrate`] over its [`Solver`], so the one-call path and the stepping API are
+/// the same code. Contract:
 /// - integration runs forward only (`t_end >= t0`); `dt_out > 0` (`f64::INFINITY` gives only
 ///   the first and last samples);
 /// - the sample at t0 is always delivered first; grid samples strictly before the stop time
 ///   come from the stepper's interpolant (they never shorten or force a step); the final state
 ///   (t_end, the event time, or the last finite/accepted state for the other stops) is always
 ///   delivered last, once;
-/// - an event fires where some g_k changes from > 0 at the start of a step to <= 0 at its end;
-///   its time is the root of g_k on the interpolant, found by Brent's method to about 1e-13
-///   relative in t. A sign change that reverts within one step is not seen;
+/// - an event fires where g_k changes sign in its [`OdeSystem::event_direction`] between the
+///   start and the end of a step (by default from > 0 to <= 0); its time is the root of g_k on
+///   the interpolant, found by Brent's method to about 1e-13 relative in t. A sign change that
+///   reverts within one step is not seen. A terminal event ends the run
+///   ([`OdeStop::Event`]); a non-terminal one goes to [`Observer::event`] and the run goes on;
+/// - [`OdeSystem::interrupted`] is polled once per step ([`OdeStop::Interrupted`]);
 /// - `OdeReport::rhs_evals` counts every call of [`OdeSystem::rhs`], including the initial
-///   step-size guess of `dopri5` and the final-point derivative of `rk4`; event-function
-///   calls are not counted.
+///   step-size guess of the adaptive methods, the final-point derivative of `rk4` and the
+///   extra stages of `dop853`'s dense output; event-function calls are not counted.
 pub trait OdeStepper {
     /// Stepper id, e.g. `dopri5`.
     fn id(&self) -> &'static str;

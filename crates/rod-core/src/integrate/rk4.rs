@@ -14,8 +14,8 @@
 //! run of N steps costs 4 N + 1 right-hand-side evaluations. The interpolant is third order
 //! (local error O(h^4)), consistent with the global O(h^4) of the method.
 
-use super::output::{all_finite, check_call, invalid, Outcome, Output};
-use super::{Observer, OdeReport, OdeStepper, OdeStop, OdeSystem};
+use super::output::all_finite;
+use super::{Observer, OdeReport, OdeStepper, OdeStop, OdeSystem, SolverMethod, SolverStats};
 use crate::error::{positive, RodError};
 
 /// Fixed-step RK4 with step `dt` [s].
@@ -62,6 +62,182 @@ pub(crate) fn hermite(
     }
 }
 
+/// Per-run state of [`Rk4`]: stage buffers, the grid origin and index, the last step.
+#[derive(Debug, Clone)]
+pub struct Rk4State {
+    /// Grid origin t0 [s]: steps k start at t0 + k dt.
+    t0: f64,
+    /// Index of the last grid time reached.
+    k: u64,
+    /// Grid index before the last step (to rewind to after a terminal event).
+    k_before: u64,
+    /// f at the start of the last step, and at its end.
+    f: Vec<f64>,
+    f_new: Vec<f64>,
+    /// f_new holds f at the start of the next step (the swap is pending).
+    pending: bool,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    tmp: Vec<f64>,
+    /// Start and size of the last step.
+    t_old: f64,
+    h: f64,
+}
+
+impl Rk4State {
+    #[inline]
+    fn begin(&mut self) {
+        if self.pending {
+            std::mem::swap(&mut self.f, &mut self.f_new);
+            self.pending = false;
+        }
+    }
+}
+
+impl SolverMethod for Rk4 {
+    type State = Rk4State;
+
+    fn id(&self) -> &'static str {
+        "rk4"
+    }
+
+    fn order(&self) -> u32 {
+        4
+    }
+
+    fn validate(&self) -> Result<(), RodError> {
+        positive("dt", self.dt).map(|_| ())
+    }
+
+    fn new_state<S: OdeSystem + ?Sized>(&self, sys: &S, t0: f64) -> Rk4State {
+        let n = sys.dim();
+        Rk4State {
+            t0,
+            k: 0,
+            k_before: 0,
+            f: vec![0.0; n],
+            f_new: vec![0.0; n],
+            pending: false,
+            k2: vec![0.0; n],
+            k3: vec![0.0; n],
+            k4: vec![0.0; n],
+            tmp: vec![0.0; n],
+            t_old: t0,
+            h: 0.0,
+        }
+    }
+
+    fn start<S: OdeSystem + ?Sized>(
+        &self,
+        st: &mut Rk4State,
+        sys: &mut S,
+        t: f64,
+        y: &[f64],
+        stats: &mut SolverStats,
+    ) -> Result<(), OdeStop> {
+        sys.rhs(t, y, &mut st.f);
+        stats.rhs_evals += 1;
+        st.pending = false;
+        if all_finite(&st.f) {
+            Ok(())
+        } else {
+            Err(OdeStop::NonFinite)
+        }
+    }
+
+    fn restart<S: OdeSystem + ?Sized>(
+        &self,
+        st: &mut Rk4State,
+        sys: &mut S,
+        t: f64,
+        y: &[f64],
+        stats: &mut SolverStats,
+    ) -> Result<(), OdeStop> {
+        // Back to the grid index before the cut step, then past every grid time <= t.
+        st.k = st.k_before;
+        while st.t0 + (st.k + 1) as f64 * self.dt <= t + 1e-10 * self.dt {
+            st.k += 1;
+        }
+        self.start(st, sys, t, y, stats)
+    }
+
+    fn step<S: OdeSystem + ?Sized>(
+        &self,
+        st: &mut Rk4State,
+        sys: &mut S,
+        t: f64,
+        y: &[f64],
+        y_new: &mut [f64],
+        landing: f64,
+        stats: &mut SolverStats,
+    ) -> Result<f64, OdeStop> {
+        let n = y.len();
+        let dt = self.dt;
+        st.begin();
+        let grid = st.t0 + (st.k + 1) as f64 * dt;
+        let mut t_next = grid;
+        if t_next >= landing - 1e-10 * dt {
+            t_next = landing;
+        }
+        let h = t_next - t;
+        let h2 = 0.5 * h;
+        for i in 0..n {
+            st.tmp[i] = y[i] + h2 * st.f[i];
+        }
+        sys.rhs(t + h2, &st.tmp, &mut st.k2);
+        for i in 0..n {
+            st.tmp[i] = y[i] + h2 * st.k2[i];
+        }
+        sys.rhs(t + h2, &st.tmp, &mut st.k3);
+        for i in 0..n {
+            st.tmp[i] = y[i] + h * st.k3[i];
+        }
+        sys.rhs(t_next, &st.tmp, &mut st.k4);
+        let h6 = h / 6.0;
+        for i in 0..n {
+            y_new[i] = y[i] + h6 * (st.f[i] + 2.0 * (st.k2[i] + st.k3[i]) + st.k4[i]);
+        }
+        stats.rhs_evals += 3;
+        if !all_finite(y_new) {
+            return Err(OdeStop::NonFinite);
+        }
+        sys.rhs(t_next, y_new, &mut st.f_new);
+        stats.rhs_evals += 1;
+        if !all_finite(&st.f_new) {
+            return Err(OdeStop::NonFinite);
+        }
+        st.pending = true;
+        st.t_old = t;
+        st.h = h;
+        st.k_before = st.k;
+        // The grid time is consumed when reached (or merged into the landing time).
+        if grid <= t_next + 1e-10 * dt {
+            st.k += 1;
+        }
+        Ok(t_next)
+    }
+
+    fn prepare_dense<S: OdeSystem + ?Sized>(
+        &self,
+        _st: &mut Rk4State,
+        _sys: &mut S,
+        _y_old: &[f64],
+        _y_new: &[f64],
+        _stats: &mut SolverStats,
+    ) {
+    }
+
+    #[inline]
+    fn dense(&self, st: &Rk4State, y_old: &[f64], y_new: &[f64], s: f64, out: &mut [f64]) {
+        hermite(st.t_old, st.h, y_old, &st.f, y_new, &st.f_new, s, out);
+    }
+
+    fn step_size(&self, _st: &Rk4State) -> f64 {
+        self.dt
+    }
+}
+
 impl OdeStepper for Rk4 {
     fn id(&self) -> &'static str {
         "rk4"
@@ -76,89 +252,6 @@ impl OdeStepper for Rk4 {
         dt_out: f64,
         obs: &mut O,
     ) -> OdeReport {
-        let n = sys.dim();
-        let dt = self.dt;
-        if !(dt.is_finite() && dt > 0.0 && check_call(n, t0, y0, t_end, dt_out)) {
-            return invalid(t0, y0);
-        }
-        // All buffers of the run, allocated once.
-        let mut y = y0.to_vec();
-        let mut f = vec![0.0; n];
-        let mut y_new = vec![0.0; n];
-        let mut f_new = vec![0.0; n];
-        let mut k2 = vec![0.0; n];
-        let mut k3 = vec![0.0; n];
-        let mut k4 = vec![0.0; n];
-        let mut tmp = vec![0.0; n];
-        let mut out = Output::new(n, sys.n_events(), t0, t_end, dt_out);
-
-        let mut steps = 0usize;
-        let mut rhs_evals = 0usize;
-        let mut t = t0;
-        let report = |stop: OdeStop, t: f64, y: &[f64], steps: usize, rhs_evals: usize| OdeReport {
-            stop,
-            t_reached: t,
-            y: y.to_vec(),
-            steps,
-            rejected: 0,
-            rhs_evals,
-        };
-
-        if let Outcome::Stop { stop, t } = out.start(sys, obs, &y) {
-            return report(stop, t, &out.y_stop, 0, 0);
-        }
-        if t_end <= t0 {
-            out.finish(obs, t0, &y);
-            return report(OdeStop::Completed, t0, &y, 0, 0);
-        }
-        sys.rhs(t, &y, &mut f);
-        rhs_evals += 1;
-        if !all_finite(&f) {
-            return report(OdeStop::NonFinite, t, &y, steps, rhs_evals);
-        }
-        loop {
-            let mut t_next = t0 + (steps + 1) as f64 * dt;
-            if t_next >= t_end - 1e-10 * dt {
-                t_next = t_end;
-            }
-            let h = t_next - t;
-            let h2 = 0.5 * h;
-            for i in 0..n {
-                tmp[i] = y[i] + h2 * f[i];
-            }
-            sys.rhs(t + h2, &tmp, &mut k2);
-            for i in 0..n {
-                tmp[i] = y[i] + h2 * k2[i];
-            }
-            sys.rhs(t + h2, &tmp, &mut k3);
-            for i in 0..n {
-                tmp[i] = y[i] + h * k3[i];
-            }
-            sys.rhs(t_next, &tmp, &mut k4);
-            let h6 = h / 6.0;
-            for i in 0..n {
-                y_new[i] = y[i] + h6 * (f[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-            }
-            rhs_evals += 3;
-            if !all_finite(&y_new) {
-                out.finish(obs, t, &y);
-                return report(OdeStop::NonFinite, t, &y, steps, rhs_evals);
-            }
-            sys.rhs(t_next, &y_new, &mut f_new);
-            rhs_evals += 1;
-            if !all_finite(&f_new) {
-                out.finish(obs, t, &y);
-                return report(OdeStop::NonFinite, t, &y, steps, rhs_evals);
-            }
-            steps += 1;
-            let (yr, fr, ynr, fnr) = (&y, &f, &y_new, &f_new);
-            let interp = |s: f64, o: &mut [f64]| hermite(t, h, yr, fr, ynr, fnr, s, o);
-            if let Outcome::Stop { stop, t } = out.after_step(sys, obs, t, t_next, &y_new, interp) {
-                return report(stop, t, &out.y_stop, steps, rhs_evals);
-            }
-            std::mem::swap(&mut y, &mut y_new);
-            std::mem::swap(&mut f, &mut f_new);
-            t = t_next;
-        }
+        super::solver::integrate(self, sys, t0, y0, t_end, dt_out, obs)
     }
 }
