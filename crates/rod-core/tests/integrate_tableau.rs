@@ -152,7 +152,10 @@ mod trees {
             let mut found = Vec::new();
             let mut cur = Vec::new();
             children(&list, n - 1, known - 1, &mut cur, &mut found);
-            list.extend(found.into_iter().map(|c| Tree { order: n, children: c }));
+            list.extend(found.into_iter().map(|c| Tree {
+                order: n,
+                children: c,
+            }));
         }
         list
     }
@@ -226,8 +229,15 @@ fn rows<const S: usize>(a: &[[f64; S]; S]) -> Vec<Vec<f64>> {
 fn check_rows_sum_to_nodes(a: &[Vec<f64>], c: &[f64], tol: f64, name: &str) {
     for (i, r) in a.iter().enumerate() {
         let s: f64 = r.iter().sum();
-        assert!((s - c[i]).abs() < tol, "{name} row {i}: {s} vs c = {}", c[i]);
-        assert!(r[i..].iter().all(|v| *v == 0.0), "{name} row {i} not explicit");
+        assert!(
+            (s - c[i]).abs() < tol,
+            "{name} row {i}: {s} vs c = {}",
+            c[i]
+        );
+        assert!(
+            r[i..].iter().all(|v| *v == 0.0),
+            "{name} row {i} not explicit"
+        );
     }
 }
 
@@ -271,7 +281,10 @@ fn tsit5_orders_by_trees() {
     let bhat: Vec<f64> = (0..7).map(|i| TABLEAU.b[i] - TABLEAU.e[i]).collect();
     let d = trees::defect(&sv, &bhat, 4, 1.0);
     assert!(d < 5e-14, "tsit5 b_hat: order-4 defect {d:e}");
-    assert!(trees::worst_at(&sv, &bhat, 5) > 1e-6, "b_hat is not fifth order");
+    assert!(
+        trees::worst_at(&sv, &bhat, 5) > 1e-6,
+        "b_hat is not fifth order"
+    );
     // The continuous extension: order 4 at every theta, b(0) = 0, b(1) = b.
     for theta in [0.1, 0.3, 0.5, 0.77, 0.95] {
         let d = trees::defect(&sv, &dense_weights(theta), 4, theta);
@@ -308,8 +321,17 @@ fn bs3_orders_by_trees() {
         let h01 = theta * theta * (3.0 - 2.0 * theta);
         let w: Vec<f64> = (0..4)
             .map(|i| {
-                h01 * TABLEAU.b[i] + if i == 0 { theta * (1.0 - theta).powi(2) } else { 0.0 }
-                    - if i == 3 { theta * theta * (1.0 - theta) } else { 0.0 }
+                h01 * TABLEAU.b[i]
+                    + if i == 0 {
+                        theta * (1.0 - theta).powi(2)
+                    } else {
+                        0.0
+                    }
+                    - if i == 3 {
+                        theta * theta * (1.0 - theta)
+                    } else {
+                        0.0
+                    }
             })
             .collect();
         assert!(trees::defect(&sv, &w, 3, theta) < 1e-15, "theta {theta}");
@@ -359,6 +381,9 @@ fn dop853_orders_by_trees() {
             })
             .collect();
         let d = trees::defect(&sv, &w, 7, theta);
-        assert!(d < 1e-12, "dop853 dense theta {theta}: order-7 defect {d:e}");
+        assert!(
+            d < 1e-12,
+            "dop853 dense theta {theta}: order-7 defect {d:e}"
+        );
     }
 }

@@ -13,10 +13,11 @@
 //! - [`Pendulum`]: theta'' = -omega0^2 sin theta, energy and exact period (so the exact state
 //!   is known at every multiple of the period).
 //!
-//! Two further [`OdeSystem`]s serve the stop tests: [`FallingBody`] (event g = height, exact
-//! impact time) and [`BlowUp`] (y' = y^2, finite-time blow-up).
+//! Further [`OdeSystem`]s serve the stop and event tests: [`FallingBody`] (event g = height,
+//! exact impact time), [`BlowUp`] (y' = y^2, finite-time blow-up) and [`VanDerPol`] (a limit
+//! cycle of known period, with a non-terminal rising event at each upward zero crossing).
 
-use super::{phi1, OdeSystem, SplitSystem};
+use super::{phi1, EventAction, EventDirection, OdeSystem, SplitSystem};
 use crate::error::{finite, positive, RodError};
 use std::f64::consts::PI;
 
@@ -445,6 +446,52 @@ impl OdeSystem for BlowUp {
     }
     fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
         dy[0] = y[0] * y[0];
+    }
+}
+
+/// Period of the Van der Pol limit cycle for mu = 1 [s] (the reference value of the
+/// literature, 6.6632868593231301896996820305...).
+pub const VAN_DER_POL_PERIOD_MU_1: f64 = 6.663_286_859_323_130_189_699_682;
+
+/// The Van der Pol oscillator x'' = mu (1 - x^2) x' - x, y = [x, x'], with one event function
+/// g_0 = x, [`EventDirection::Rising`] and [`EventAction::NonTerminal`]: each upward zero
+/// crossing is reported and the integration goes on, so the period of the limit cycle is the
+/// difference of successive event times ([`VAN_DER_POL_PERIOD_MU_1`] for mu = 1). Stiff for
+/// large mu.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VanDerPol {
+    /// Damping parameter mu >= 0 [-].
+    pub mu: f64,
+}
+
+impl VanDerPol {
+    /// Van der Pol oscillator with `mu` >= 0 (finite).
+    pub fn new(mu: f64) -> Result<Self, RodError> {
+        Ok(Self {
+            mu: crate::error::non_negative("mu", mu)?,
+        })
+    }
+}
+
+impl OdeSystem for VanDerPol {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = y[1];
+        dy[1] = self.mu * (1.0 - y[0] * y[0]) * y[1] - y[0];
+    }
+    fn n_events(&self) -> usize {
+        1
+    }
+    fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        g[0] = y[0];
+    }
+    fn event_direction(&self, _k: usize) -> EventDirection {
+        EventDirection::Rising
+    }
+    fn event_action(&self, _k: usize) -> EventAction {
+        EventAction::NonTerminal
     }
 }
 
