@@ -252,16 +252,15 @@ fn local_dense_error<M: SolverMethod>(m: M, model: &mut dyn TestModel, h: f64) -
     e
 }
 
-/// Which method, at which fixed step.
-fn method_at(id: &str, h: f64) -> Box<dyn Fn(&mut dyn TestModel) -> f64> {
-    let id = id.to_string();
-    Box::new(move |m: &mut dyn TestModel| match id.as_str() {
+/// [`local_dense_error`] of method `id` at the fixed step h.
+fn local_at(id: &str, h: f64, m: &mut dyn TestModel) -> f64 {
+    match id {
         "dopri5" => local_dense_error(Dopri5::with_options(fixed(h)).unwrap(), m, h),
         "dop853" => local_dense_error(Dop853::with_options(fixed(h)).unwrap(), m, h),
         "tsit5" => local_dense_error(Tsit5::with_options(fixed(h)).unwrap(), m, h),
         "bs3" => local_dense_error(Bs3::with_options(fixed(h)).unwrap(), m, h),
         _ => local_dense_error(Rk4::new(h).unwrap(), m, h),
-    })
+    }
 }
 
 fn models() -> Vec<Box<dyn TestModel>> {
@@ -290,7 +289,7 @@ fn interpolate_has_the_dense_outputs_order() {
                 .iter()
                 .map(|n| {
                     let h = period / n;
-                    (h, method_at(id, h)(m.as_mut()))
+                    (h, local_at(id, h, m.as_mut()))
                 })
                 .collect();
             let p = fitted_order(&pts).unwrap();

@@ -4,6 +4,9 @@
 //! that b_hat is not fifth order), FSAL, and the order-4 conditions of the continuous
 //! extension b_i(theta) at several theta.
 
+// Exact comparisons of coefficients copied from one table to another are intended.
+#![allow(clippy::float_cmp)]
+
 use rod_core::integrate::dopri5::{A, B, C, D, E};
 
 const TOL: f64 = 1e-14;
@@ -270,7 +273,7 @@ fn tsit5_orders_by_trees() {
     use rod_core::integrate::tsit5::{dense_weights, TABLEAU};
     let a = rows(&TABLEAU.a);
     check_rows_sum_to_nodes(&a, &TABLEAU.c, 1e-14, "tsit5");
-    assert!(TABLEAU.fsal);
+    const { assert!(TABLEAU.fsal) };
     for j in 0..6 {
         assert_eq!(TABLEAU.a[6][j], TABLEAU.b[j], "FSAL");
     }

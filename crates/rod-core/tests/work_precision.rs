@@ -1,7 +1,8 @@
 //! Work-precision harness: the measured order of every fixed-step scheme from the suite's own
 //! data (slope of log error vs log dt) is within 0.2 of its theoretical order on the test
-//! models; DOPRI5's error decreases as the tolerance decreases; the reference check passes;
-//! exact cost accounting; failures become rows with error +inf; bad input is refused.
+//! models; every adaptive method's error decreases as the tolerance decreases; the reference
+//! check passes; exact cost accounting; failures become rows with error +inf; bad input is
+//! refused.
 
 // Exact comparisons are intended: CSV round trips bit for bit, medians are picked values.
 #![allow(clippy::float_cmp, clippy::single_range_in_vec_init)]
@@ -11,8 +12,8 @@ use rod_core::integrate::test_models::{BlowUp, HarmonicOscillator, Pendulum};
 use rod_core::integrate::work_precision::{
     fitted_order, max_abs_error, normalised_max_error, run_suite, test_model_suite, Method, Ode,
     OdeProblem, Options, Problem, Reference, Split, Suite, TestProblem, WorkPrecisionError,
-    CSV_HEADER, DOPRI5_RTOLS, PEFRL_STEPS_PER_PERIOD, RK4_STEPS_PER_PERIOD,
-    VERLET_STEPS_PER_PERIOD,
+    BS3_RTOLS, CSV_HEADER, DOP853_RTOLS, DOPRI5_RTOLS, PEFRL_STEPS_PER_PERIOD,
+    RK4_STEPS_PER_PERIOD, TSIT5_RTOLS, VERLET_STEPS_PER_PERIOD,
 };
 use rod_core::integrate::{OdeSystem, PEFRL, POSITION_VERLET};
 
@@ -53,13 +54,24 @@ fn check_orders(suite: &Suite) {
 }
 
 fn check_adaptive(suite: &Suite) {
-    let pts = suite.points("dopri5");
-    assert_eq!(pts.len(), DOPRI5_RTOLS.len());
+    for (id, n) in [
+        ("dopri5", DOPRI5_RTOLS.len()),
+        ("dop853", DOP853_RTOLS.len()),
+        ("tsit5", TSIT5_RTOLS.len()),
+        ("bs3", BS3_RTOLS.len()),
+    ] {
+        check_adaptive_one(suite, id, n);
+    }
+}
+
+fn check_adaptive_one(suite: &Suite, id: &str, n: usize) {
+    let pts = suite.points(id);
+    assert_eq!(pts.len(), n);
     for w in pts.windows(2) {
         assert!(w[1].0 < w[0].0, "tolerances listed from loose to tight");
         assert!(
             w[1].1 < w[0].1,
-            "{}: dopri5 error {:e} at rtol {:e} not below {:e} at rtol {:e}",
+            "{}: {id} error {:e} at rtol {:e} not below {:e} at rtol {:e}",
             suite.model,
             w[1].1,
             w[1].0,
@@ -67,8 +79,8 @@ fn check_adaptive(suite: &Suite) {
             w[0].0
         );
     }
-    // Tolerance proportionality, loosely: ten orders of tolerance give many orders of error.
-    assert!(pts[0].1 / pts[pts.len() - 1].1 > 1e5);
+    // Tolerance proportionality, loosely: many orders of tolerance give many orders of error.
+    assert!(pts[0].1 / pts[pts.len() - 1].1 > 1e4, "{id}: {pts:?}");
 }
 
 fn check_reference(suite: &Suite) {
@@ -94,6 +106,9 @@ fn check_costs(suite: &Suite) {
             + PEFRL_STEPS_PER_PERIOD.len()
             + RK4_STEPS_PER_PERIOD.len()
             + DOPRI5_RTOLS.len()
+            + DOP853_RTOLS.len()
+            + TSIT5_RTOLS.len()
+            + BS3_RTOLS.len()
     );
     for m in &suite.rows {
         assert!(m.failure.is_none(), "{m:?}");
@@ -117,7 +132,10 @@ fn check_costs(suite: &Suite) {
                 assert_eq!(m.rhs_evals, 4 * m.steps + 1);
             }
             // At least 6 per accepted step, plus the first and the initial-step guess.
-            "dopri5" => assert!(m.rhs_evals >= 6 * m.steps + 2),
+            "dopri5" | "tsit5" => assert!(m.rhs_evals >= 6 * m.steps + 2),
+            // 12 per accepted step, 3 more for each step with a sample in it.
+            "dop853" => assert!(m.rhs_evals >= 12 * m.steps + 2),
+            "bs3" => assert!(m.rhs_evals >= 3 * m.steps + 2),
             other => panic!("unexpected stepper {other}"),
         }
     }

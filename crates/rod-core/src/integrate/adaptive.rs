@@ -1,7 +1,7 @@
 //! The adaptive driver shared by the embedded Runge-Kutta pairs (`dopri5`, `dop853`, `tsit5`,
 //! `bs3`): options, error-norm tolerances, Hairer's initial step, the PI step controller and
 //! the accept/reject loop of one step. Each pair supplies only its stages, its error estimate
-//! and its dense output ([`EmbeddedPair`]).
+//! and its dense output.
 //!
 //! Sources: E. Hairer, S. P. Norsett and G. Wanner, *Solving Ordinary Differential Equations
 //! I*, 2nd ed., Springer 1993: Section II.4 (error norm, eq. 4.11; the initial step, algorithm

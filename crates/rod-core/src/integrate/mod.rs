@@ -27,7 +27,7 @@
 //! Stepper ids (interface.md): `position-verlet`, `pefrl`, `rk4`, `dopri5`, `dop853`, `tsit5`,
 //! `bs3`.
 
-mod adaptive;
+pub mod adaptive;
 pub mod bs3;
 pub mod dop853;
 pub mod dopri5;

@@ -25,7 +25,7 @@
 //! use std::ops::ControlFlow;
 //!
 //! let mut body = FallingBody::new(9.81)?; // event g = height, falling, terminal
-//! let (t0, t_end, dt, dt_out) = (0.0, 10.0, 0.01, 0.1);
+//! let (t0, t_end, dt, dt_out): (f64, f64, f64, f64) = (0.0, 10.0, 0.01, 0.1);
 //! let mut y = vec![2.0, 3.0];
 //! let mut samples = Vec::new();
 //! let mut obs = |t: f64, y: &[f64]| {
@@ -33,7 +33,7 @@
 //!     ControlFlow::Continue(())
 //! };
 //! let mut out = StepOutput::new(&body, t0, t_end, dt_out)?;
-//! assert!(out.start(&mut body, &mut obs, &y).is_continue());
+//! assert_eq!(out.start(&mut body, &mut obs, &y), Outcome::Continue);
 //! let (mut f0, mut f1, mut y1) = (vec![0.0; 2], vec![0.0; 2], vec![0.0; 2]);
 //! let mut t = t0;
 //! let stop = loop {

@@ -13,8 +13,9 @@
 //!   its y0 and reads the observables off (t, y). A model may be both (the test models);
 //! - a **method** ([`Method`]) is one (stepper, setting) pair able to run a problem. The
 //!   adapters [`Split`] (any [`SplitStepper`] with a fixed dt) and [`Ode`] (any
-//!   [`OdeStepper`], labelled with its setting) make every stepper of the traits a method, so
-//!   a user's own stepper drops in without touching anything else (example below).
+//!   [`OdeStepper`], labelled with its setting: [`Ode::rk4`], [`Ode::dopri5`],
+//!   [`Ode::dop853`], [`Ode::tsit5`], [`Ode::bs3`]) make every stepper of the traits a method,
+//!   so a user's own stepper drops in without touching anything else (example below).
 //!
 //! [`run_suite`] runs every method `repeats` times, keeps the observables of the first run
 //! (the steppers are deterministic), and measures
@@ -81,8 +82,8 @@
 
 use super::test_models::TestModel;
 use super::{
-    advance_split, Dopri5, Observer, OdeReport, OdeStepper, OdeStop, OdeSystem, Rk4, SplitRun,
-    SplitStepper, SplitSystem,
+    advance_split, AdaptiveOptions, Bs3, Dop853, Dopri5, Observer, OdeReport, OdeStepper, OdeStop,
+    OdeSystem, Rk4, SplitRun, SplitStepper, SplitSystem, Tsit5,
 };
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -314,19 +315,64 @@ impl Ode<Rk4> {
     }
 }
 
+/// Validated adaptive options at (rtol, atol), the other options default.
+fn tolerances(rtol: f64, atol: f64) -> Result<AdaptiveOptions, WorkPrecisionError> {
+    AdaptiveOptions::with_tolerances(rtol, atol).map_err(|_| WorkPrecisionError::BadSetting {
+        field: "rtol/atol",
+        value: if rtol.is_finite() && rtol >= 1e-15 {
+            atol
+        } else {
+            rtol
+        },
+    })
+}
+
 impl Ode<Dopri5> {
     /// DOPRI5 at relative tolerance `rtol` (>= 1e-15) and absolute tolerance `atol` (> 0),
     /// other options default (setting = rtol).
     pub fn dopri5(rtol: f64, atol: f64) -> Result<Self, WorkPrecisionError> {
-        let st = Dopri5::new(rtol, atol).map_err(|_| WorkPrecisionError::BadSetting {
-            field: "rtol/atol",
-            value: if rtol.is_finite() && rtol >= 1e-15 {
-                atol
-            } else {
-                rtol
+        Self::new(
+            Dopri5 {
+                opts: tolerances(rtol, atol)?,
             },
-        })?;
-        Self::new(st, rtol)
+            rtol,
+        )
+    }
+}
+
+impl Ode<Dop853> {
+    /// DOP853 at (rtol, atol), other options default (setting = rtol).
+    pub fn dop853(rtol: f64, atol: f64) -> Result<Self, WorkPrecisionError> {
+        Self::new(
+            Dop853 {
+                opts: tolerances(rtol, atol)?,
+            },
+            rtol,
+        )
+    }
+}
+
+impl Ode<Tsit5> {
+    /// Tsit5 at (rtol, atol), other options default (setting = rtol).
+    pub fn tsit5(rtol: f64, atol: f64) -> Result<Self, WorkPrecisionError> {
+        Self::new(
+            Tsit5 {
+                opts: tolerances(rtol, atol)?,
+            },
+            rtol,
+        )
+    }
+}
+
+impl Ode<Bs3> {
+    /// Bogacki-Shampine 3(2) at (rtol, atol), other options default (setting = rtol).
+    pub fn bs3(rtol: f64, atol: f64) -> Result<Self, WorkPrecisionError> {
+        Self::new(
+            Bs3 {
+                opts: tolerances(rtol, atol)?,
+            },
+            rtol,
+        )
     }
 }
 
@@ -860,6 +906,13 @@ pub const RK4_STEPS_PER_PERIOD: [f64; 4] = [160.0, 320.0, 640.0, 1280.0];
 /// Relative tolerances of DOPRI5 (absolute tolerance 1e-3 rtol) in [`test_model_suite`] and
 /// the bendprop ROM suite.
 pub const DOPRI5_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
+/// Relative tolerances of DOP853 (absolute tolerance 1e-3 rtol) in [`test_model_suite`].
+pub const DOP853_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
+/// Relative tolerances of Tsit5 (absolute tolerance 1e-3 rtol) in [`test_model_suite`].
+pub const TSIT5_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
+/// Relative tolerances of BS3 (absolute tolerance 1e-3 rtol) in [`test_model_suite`]: a
+/// third-order method, used at loose tolerances.
+pub const BS3_RTOLS: [f64; 6] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8];
 /// Relative tolerances (fine, finer) of the DOPRI5 reference of first-order problems
 /// (absolute tolerance 1e-3 rtol).
 pub const DOPRI5_REFERENCE_RTOLS: [f64; 2] = [1e-13, 1e-14];
@@ -870,6 +923,36 @@ pub fn dopri5_sweep<'a, P: OdeProblem + ?Sized + 'a>(
     let mut m: Vec<Box<dyn Method<P> + 'a>> = Vec::new();
     for rtol in DOPRI5_RTOLS {
         m.push(Box::new(Ode::dopri5(rtol, 1e-3 * rtol)?));
+    }
+    Ok(m)
+}
+
+/// The methods DOP853 at every tolerance of [`DOP853_RTOLS`] (atol = 1e-3 rtol).
+pub fn dop853_sweep<'a, P: OdeProblem + ?Sized + 'a>(
+) -> Result<Vec<Box<dyn Method<P> + 'a>>, WorkPrecisionError> {
+    let mut m: Vec<Box<dyn Method<P> + 'a>> = Vec::new();
+    for rtol in DOP853_RTOLS {
+        m.push(Box::new(Ode::dop853(rtol, 1e-3 * rtol)?));
+    }
+    Ok(m)
+}
+
+/// The methods Tsit5 at every tolerance of [`TSIT5_RTOLS`] (atol = 1e-3 rtol).
+pub fn tsit5_sweep<'a, P: OdeProblem + ?Sized + 'a>(
+) -> Result<Vec<Box<dyn Method<P> + 'a>>, WorkPrecisionError> {
+    let mut m: Vec<Box<dyn Method<P> + 'a>> = Vec::new();
+    for rtol in TSIT5_RTOLS {
+        m.push(Box::new(Ode::tsit5(rtol, 1e-3 * rtol)?));
+    }
+    Ok(m)
+}
+
+/// The methods BS3 at every tolerance of [`BS3_RTOLS`] (atol = 1e-3 rtol).
+pub fn bs3_sweep<'a, P: OdeProblem + ?Sized + 'a>(
+) -> Result<Vec<Box<dyn Method<P> + 'a>>, WorkPrecisionError> {
+    let mut m: Vec<Box<dyn Method<P> + 'a>> = Vec::new();
+    for rtol in BS3_RTOLS {
+        m.push(Box::new(Ode::bs3(rtol, 1e-3 * rtol)?));
     }
     Ok(m)
 }
@@ -885,10 +968,11 @@ pub fn dopri5_reference<'a, P: OdeProblem + ?Sized + 'a>(
 }
 
 /// Every stepper on a closed-form test model sampled at the first `periods` multiples of its
-/// period T (the `oscillator` and `pendulum` suites of `bendprop work-precision`):
-/// position Verlet at dt = T/n for n in [`VERLET_STEPS_PER_PERIOD`], PEFRL for
-/// [`PEFRL_STEPS_PER_PERIOD`], RK4 for [`RK4_STEPS_PER_PERIOD`], DOPRI5 at [`DOPRI5_RTOLS`];
-/// errors against the closed form, reference check with [`dopri5_reference`].
+/// period T (the `oscillator` and `pendulum` suites of `bendprop work-precision`), in this
+/// order: position Verlet at dt = T/n for n in [`VERLET_STEPS_PER_PERIOD`], PEFRL for
+/// [`PEFRL_STEPS_PER_PERIOD`], RK4 for [`RK4_STEPS_PER_PERIOD`], DOPRI5 at [`DOPRI5_RTOLS`],
+/// DOP853 at [`DOP853_RTOLS`], Tsit5 at [`TSIT5_RTOLS`], BS3 at [`BS3_RTOLS`]; errors
+/// against the closed form, reference check with [`dopri5_reference`].
 pub fn test_model_suite<M: TestModel + Clone + 'static>(
     model: M,
     periods: usize,
@@ -907,5 +991,8 @@ pub fn test_model_suite<M: TestModel + Clone + 'static>(
         m.push(Box::new(Ode::rk4(period / n)?));
     }
     m.extend(dopri5_sweep()?);
+    m.extend(dop853_sweep()?);
+    m.extend(tsit5_sweep()?);
+    m.extend(bs3_sweep()?);
     run_suite(&problem, &m, &dopri5_reference()?, options)
 }
