@@ -320,12 +320,15 @@ pub struct Dop853Work {
 /// tmp = y + h sum_{j<s} a_sj k_j.
 #[inline]
 fn stage_arg(w: &mut Dop853Work, s: usize, y: &[f64], h: f64) {
-    for i in 0..y.len() {
+    let n = y.len();
+    let k: [&[f64]; STAGES] = std::array::from_fn(|j| &w.k[j][..n]);
+    let tmp = &mut w.tmp[..n];
+    for i in 0..n {
         let mut acc = 0.0;
         for j in 0..s {
-            acc += A[s][j] * w.k[j][i];
+            acc += A[s][j] * k[j][i];
         }
-        w.tmp[i] = y[i] + h * acc;
+        tmp[i] = y[i] + h * acc;
     }
 }
 
@@ -368,26 +371,30 @@ impl EmbeddedPair for Dop853 {
         atol: &[f64],
         rtol: f64,
     ) -> (f64, usize) {
-        let n = y.len();
+        // The system's own dimension (a constant for most systems: loops unroll).
+        let n = sys.dim();
+        let y = &y[..n];
         for s in 1..12 {
             stage_arg(w, s, y, h);
             let ts = if s == 11 { t_new } else { t + C[s] * h };
             sys.rhs(ts, &w.tmp, &mut w.k[s]);
         }
         let (mut err5, mut err3) = (0.0, 0.0);
+        let k: [&[f64]; STAGES] = std::array::from_fn(|j| &w.k[j][..n]);
+        let (y, y_new, atol, bsum) = (&y[..n], &mut y_new[..n], &atol[..n], &mut w.bsum[..n]);
         for i in 0..n {
             let mut bs = 0.0;
             for j in 0..12 {
-                bs += B[j] * w.k[j][i];
+                bs += B[j] * k[j][i];
             }
-            w.bsum[i] = bs;
+            bsum[i] = bs;
             y_new[i] = y[i] + h * bs;
             let sk = atol[i] + rtol * y[i].abs().max(y_new[i].abs());
-            let e3 = bs - BHH[0] * w.k[0][i] - BHH[8] * w.k[8][i] - BHH[11] * w.k[11][i];
+            let e3 = bs - BHH[0] * k[0][i] - BHH[8] * k[8][i] - BHH[11] * k[11][i];
             err3 += (e3 / sk).powi(2);
             let mut e5 = 0.0;
             for j in 0..12 {
-                e5 += ER[j] * w.k[j][i];
+                e5 += ER[j] * k[j][i];
             }
             err5 += (e5 / sk).powi(2);
         }
@@ -456,10 +463,11 @@ impl EmbeddedPair for Dop853 {
         s: f64,
         o: &mut [f64],
     ) {
-        let r = &w.r;
+        let n = o.len();
+        let r: [&[f64]; 8] = std::array::from_fn(|m| &w.r[m][..n]);
         let th = (s - t) / h;
         let th1 = 1.0 - th;
-        for i in 0..o.len() {
+        for i in 0..n {
             o[i] = r[0][i]
                 + th * (r[1][i]
                     + th1

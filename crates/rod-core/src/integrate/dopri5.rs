@@ -164,18 +164,29 @@ impl Dopri5 {
 /// Dense coefficients r1..r5 of the last accepted step (Hairer's `CONTD5`, see the module
 /// docs): r1 = y, r2 = y_new - y, r3 = h k1 - r2, r4 = r2 - h k7 - r3, r5 = h sum_i d_i k_i.
 fn prepare_dense(w: &mut FsalWork<7, 5>, h_step: f64, y: &[f64], y_new: &[f64]) {
-    for i in 0..y.len() {
+    let n = y.len();
+    let (y, y_new) = (&y[..n], &y_new[..n]);
+    let k: [&[f64]; 7] = std::array::from_fn(|j| &w.k[j][..n]);
+    let [r0, r1, r2, r3, r4] = &mut w.r;
+    let (r0, r1, r2, r3, r4) = (
+        &mut r0[..n],
+        &mut r1[..n],
+        &mut r2[..n],
+        &mut r3[..n],
+        &mut r4[..n],
+    );
+    for i in 0..n {
         let ydiff = y_new[i] - y[i];
-        let bspl = h_step * w.k[0][i] - ydiff;
-        w.r[0][i] = y[i];
-        w.r[1][i] = ydiff;
-        w.r[2][i] = bspl;
-        w.r[3][i] = ydiff - h_step * w.k[6][i] - bspl;
+        let bspl = h_step * k[0][i] - ydiff;
+        r0[i] = y[i];
+        r1[i] = ydiff;
+        r2[i] = bspl;
+        r3[i] = ydiff - h_step * k[6][i] - bspl;
         let mut d = 0.0;
         for j in 0..7 {
-            d += D[j] * w.k[j][i];
+            d += D[j] * k[j][i];
         }
-        w.r[4][i] = h_step * d;
+        r4[i] = h_step * d;
     }
 }
 
@@ -190,11 +201,13 @@ fn dense(
     s: f64,
     o: &mut [f64],
 ) {
-    let r = &w.r;
+    let n = o.len();
+    let [r0, r1, r2, r3, r4] = &w.r;
+    let (r0, r1, r2, r3, r4) = (&r0[..n], &r1[..n], &r2[..n], &r3[..n], &r4[..n]);
     let th = (s - t) / h_step;
     let th1 = 1.0 - th;
-    for i in 0..o.len() {
-        o[i] = r[0][i] + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
+    for i in 0..n {
+        o[i] = r0[i] + th * (r1[i] + th1 * (r2[i] + th * (r3[i] + th1 * r4[i])));
     }
 }
 

@@ -311,12 +311,13 @@ impl EventDetector {
     /// the functions that changed sign in their direction. Returns true when some did: then
     /// call [`EventDetector::locate`] (with the step's interpolant); otherwise the end values
     /// become the start values of the next step.
+    #[inline]
     pub fn check<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t_new: f64, y_new: &[f64]) -> bool {
-        self.crossed.clear();
-        self.hits.clear();
         if self.is_empty() {
             return false;
         }
+        self.crossed.clear();
+        self.hits.clear();
         sys.events(t_new, y_new, &mut self.g_new);
         for k in 0..self.g_new.len() {
             let (a, b) = (self.g_old[k], self.g_new[k]);

@@ -57,7 +57,9 @@ pub(crate) fn hermite(
     let h10 = th * om * om * h;
     let h01 = th * th * (3.0 - 2.0 * th);
     let h11 = -th * th * om * h;
-    for i in 0..out.len() {
+    let n = out.len();
+    let (y0, f0, y1, f1) = (&y0[..n], &f0[..n], &y1[..n], &f1[..n]);
+    for i in 0..n {
         out[i] = h00 * y0[i] + h10 * f0[i] + h01 * y1[i] + h11 * f1[i];
     }
 }
@@ -172,7 +174,8 @@ impl SolverMethod for Rk4 {
         landing: f64,
         stats: &mut SolverStats,
     ) -> Result<f64, OdeStop> {
-        let n = y.len();
+        // The system's own dimension (a constant for most systems: loops unroll).
+        let n = sys.dim();
         let dt = self.dt;
         st.begin();
         let grid = st.t0 + (st.k + 1) as f64 * dt;
@@ -182,21 +185,30 @@ impl SolverMethod for Rk4 {
         }
         let h = t_next - t;
         let h2 = 0.5 * h;
+        // Slices of the known length n: no bounds checks, pointers in registers.
+        let (y, y_new) = (&y[..n], &mut y_new[..n]);
+        let (f, k2, k3, k4, tmp) = (
+            &st.f[..n],
+            &mut st.k2[..n],
+            &mut st.k3[..n],
+            &mut st.k4[..n],
+            &mut st.tmp[..n],
+        );
         for i in 0..n {
-            st.tmp[i] = y[i] + h2 * st.f[i];
+            tmp[i] = y[i] + h2 * f[i];
         }
-        sys.rhs(t + h2, &st.tmp, &mut st.k2);
+        sys.rhs(t + h2, tmp, k2);
         for i in 0..n {
-            st.tmp[i] = y[i] + h2 * st.k2[i];
+            tmp[i] = y[i] + h2 * k2[i];
         }
-        sys.rhs(t + h2, &st.tmp, &mut st.k3);
+        sys.rhs(t + h2, tmp, k3);
         for i in 0..n {
-            st.tmp[i] = y[i] + h * st.k3[i];
+            tmp[i] = y[i] + h * k3[i];
         }
-        sys.rhs(t_next, &st.tmp, &mut st.k4);
+        sys.rhs(t_next, tmp, k4);
         let h6 = h / 6.0;
         for i in 0..n {
-            y_new[i] = y[i] + h6 * (st.f[i] + 2.0 * (st.k2[i] + st.k3[i]) + st.k4[i]);
+            y_new[i] = y[i] + h6 * (f[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
         stats.rhs_evals += 3;
         if !all_finite(y_new) {

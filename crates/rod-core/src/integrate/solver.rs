@@ -226,10 +226,13 @@ pub struct Solver<'a, S: OdeSystem + ?Sized, M: SolverMethod> {
     y_next: Vec<f64>,
     dense_ready: bool,
     stop_time: Option<f64>,
+    /// The next landing time, min(stop time, next breakpoint) (infinite for none).
+    landing: f64,
     /// Breakpoints, ascending; `next_tstop` indexes the first not yet reached.
     tstops: Vec<f64>,
     next_tstop: usize,
     events: EventDetector,
+    has_events: bool,
     /// Events of the last step still to report (`pending[pending_pos..]`), then `end`.
     pending: Vec<EventHit>,
     pending_pos: usize,
@@ -239,6 +242,9 @@ pub struct Solver<'a, S: OdeSystem + ?Sized, M: SolverMethod> {
     /// State at the last reported event.
     y_event: Vec<f64>,
     failed: Option<OdeStop>,
+    /// Something other than a plain step is due (pending events, a failure, the start, a
+    /// restart): the fast path of [`Solver::step`] skips those checks otherwise.
+    irregular: bool,
 }
 
 impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
@@ -281,8 +287,10 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
             y_next: vec![0.0; n],
             dense_ready: false,
             stop_time: None,
+            landing: f64::INFINITY,
             tstops: Vec::new(),
             next_tstop: 0,
+            has_events: !events.is_empty(),
             events,
             pending: Vec::new(),
             pending_pos: 0,
@@ -290,6 +298,7 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
             rewound: None,
             y_event: vec![0.0; n],
             failed: None,
+            irregular: true,
         }
     }
 
@@ -364,12 +373,14 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
             });
         }
         self.stop_time = Some(t);
+        self.update_landing();
         Ok(())
     }
 
     /// Clears the stop time.
     pub fn clear_stop_time(&mut self) {
         self.stop_time = None;
+        self.update_landing();
     }
 
     /// Adds breakpoints [s] (each finite): every step ends exactly on each breakpoint after
@@ -386,6 +397,7 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
             .extend(times.iter().copied().filter(|&t| t > now));
         self.tstops.sort_by(f64::total_cmp);
         self.tstops.dedup_by(|a, b| a.to_bits() == b.to_bits());
+        self.update_landing();
         Ok(())
     }
 
@@ -440,75 +452,100 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
         }
     }
 
-    /// The next landing time: the nearer of the stop time and the next breakpoint.
-    fn landing(&self) -> f64 {
+    /// Recomputes the next landing time: the nearer of the stop time and the next breakpoint.
+    fn update_landing(&mut self) {
         let tstop = self
             .tstops
             .get(self.next_tstop)
             .copied()
             .unwrap_or(f64::INFINITY);
-        self.stop_time.map_or(tstop, |s| s.min(tstop))
+        self.landing = self.stop_time.map_or(tstop, |s| s.min(tstop));
+    }
+
+    /// A step reached the landing time `t_new`: which one it was, and the next landing time.
+    fn reach_landing(&mut self, t_new: f64) -> StepEnd {
+        let end = if self.stop_time == Some(t_new) {
+            self.stop_time = None;
+            StepEnd::StopTime
+        } else {
+            StepEnd::Breakpoint
+        };
+        while self
+            .tstops
+            .get(self.next_tstop)
+            .is_some_and(|&b| b <= t_new)
+        {
+            self.next_tstop += 1;
+        }
+        self.update_landing();
+        end
     }
 
     /// Takes one accepted step, or reports the next pending event of the last one (see the
     /// module docs and [`StepOutcome`]).
     #[allow(clippy::float_cmp)]
     pub fn step(&mut self) -> StepOutcome {
-        // Events of the last step, then the step itself.
-        if self.pending_pos < self.pending.len() {
-            let hit = self.pending[self.pending_pos];
-            self.pending_pos += 1;
-            let mut y_event = std::mem::take(&mut self.y_event);
-            self.value(hit.t, &mut y_event);
-            self.y_event = y_event;
-            return self.report_event(hit);
-        }
-        if let Some(end) = self.end.take() {
-            return self.end_outcome(end);
-        }
-        if let Some(stop) = self.failed {
-            return StepOutcome::Failed(stop);
+        if self.irregular {
+            // Events of the last step, then the step itself; a sticky failure.
+            if self.pending_pos < self.pending.len() {
+                let hit = self.pending[self.pending_pos];
+                self.pending_pos += 1;
+                let mut y_event = std::mem::take(&mut self.y_event);
+                self.value(hit.t, &mut y_event);
+                self.y_event = y_event;
+                return self.report_event(hit);
+            }
+            if let Some(end) = self.end.take() {
+                return self.end_outcome(end);
+            }
+            if let Some(stop) = self.failed {
+                return StepOutcome::Failed(stop);
+            }
         }
         if self.sys.interrupted() {
             return StepOutcome::Failed(OdeStop::Interrupted);
         }
-        if !self.started {
-            self.started = true;
-            if let Err(stop) =
-                self.method
-                    .start(&mut self.st, self.sys, self.t, &self.y, &mut self.stats)
-            {
-                return self.fail(stop);
+        if self.irregular {
+            if !self.started {
+                self.started = true;
+                if let Err(stop) =
+                    self.method
+                        .start(&mut self.st, self.sys, self.t, &self.y, &mut self.stats)
+                {
+                    return self.fail(stop);
+                }
             }
+            if let Some(hit) = self.rewound.take() {
+                self.y.copy_from_slice(&self.y_event);
+                self.t = hit.t;
+                self.t_old = hit.t;
+                self.y_old.copy_from_slice(&self.y);
+                self.dense_ready = false;
+                self.events.restart(self.sys, self.t, &self.y, &hit);
+                while self
+                    .tstops
+                    .get(self.next_tstop)
+                    .is_some_and(|&b| b <= hit.t)
+                {
+                    self.next_tstop += 1;
+                }
+                self.update_landing();
+                if let Err(stop) =
+                    self.method
+                        .restart(&mut self.st, self.sys, self.t, &self.y, &mut self.stats)
+                {
+                    return self.fail(stop);
+                }
+            }
+            self.irregular = false;
         }
-        if let Some(hit) = self.rewound.take() {
-            self.y.copy_from_slice(&self.y_event);
-            self.t = hit.t;
-            self.t_old = hit.t;
-            self.y_old.copy_from_slice(&self.y);
-            self.dense_ready = false;
-            self.events.restart(self.sys, self.t, &self.y, &hit);
-            while self
-                .tstops
-                .get(self.next_tstop)
-                .is_some_and(|&b| b <= hit.t)
-            {
-                self.next_tstop += 1;
-            }
-            if let Err(stop) =
-                self.method
-                    .restart(&mut self.st, self.sys, self.t, &self.y, &mut self.stats)
-            {
-                return self.fail(stop);
-            }
+        let landing = self.landing;
+        if landing == self.t && self.stop_time == Some(landing) {
+            // A stop time set at the current time.
+            self.stop_time = None;
+            self.update_landing();
+            return StepOutcome::StopTime { t: landing };
         }
-        if let Some(ts) = self.stop_time {
-            if ts == self.t {
-                self.stop_time = None;
-                return StepOutcome::StopTime { t: ts };
-            }
-        }
-        let landing = self.landing();
         let t_new = match self.method.step(
             &mut self.st,
             self.sys,
@@ -528,23 +565,13 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
         std::mem::swap(&mut self.y_old, &mut self.y);
         std::mem::swap(&mut self.y, &mut self.y_next);
 
-        let end = if self.stop_time == Some(t_new) {
-            self.stop_time = None;
-            StepEnd::StopTime
-        } else if self.tstops.get(self.next_tstop) == Some(&t_new) {
-            StepEnd::Breakpoint
+        let end = if t_new >= landing {
+            self.reach_landing(t_new)
         } else {
             StepEnd::Stepped
         };
-        while self
-            .tstops
-            .get(self.next_tstop)
-            .is_some_and(|&b| b <= t_new)
-        {
-            self.next_tstop += 1;
-        }
 
-        if self.events.check(self.sys, t_new, &self.y) {
+        if self.has_events && self.events.check(self.sys, t_new, &self.y) {
             self.ensure_dense();
             let (method, st, y_old, y) = (&self.method, &self.st, &self.y_old, &self.y);
             let interp = |s: f64, out: &mut [f64]| method.dense(st, y_old, y, s, out);
@@ -552,6 +579,7 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
             self.pending.clear();
             self.pending.extend_from_slice(hits);
             self.pending_pos = 0;
+            self.irregular = true;
             let terminal = self.pending.last().is_some_and(|h| h.terminal);
             if terminal {
                 // The step is cut at the terminal event: a stop time or breakpoint it reached
@@ -560,6 +588,7 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
                     self.stop_time = Some(t_new);
                 }
                 self.restore_tstops(t_new);
+                self.update_landing();
                 self.end = None;
             } else {
                 self.end = Some(end);
@@ -600,6 +629,7 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
     fn fail(&mut self, stop: OdeStop) -> StepOutcome {
         if stop != OdeStop::Interrupted {
             self.failed = Some(stop);
+            self.irregular = true;
         }
         StepOutcome::Failed(stop)
     }
@@ -642,6 +672,7 @@ where
         return report(OdeStop::Completed, t0, y0, solver.stats);
     }
     solver.stop_time = Some(t_end);
+    solver.update_landing();
     loop {
         let outcome = solver.step();
         let until = match outcome {

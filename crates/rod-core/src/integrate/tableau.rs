@@ -86,14 +86,21 @@ pub(crate) fn fsal_attempt<const S: usize, const R: usize, Sys: OdeSystem + ?Siz
     atol: &[f64],
     rtol: f64,
 ) -> (f64, usize) {
-    let n = y.len();
+    // The system's own dimension (a constant for most systems: loops unroll).
+    let n = sys.dim();
+    let (y, y_new) = (&y[..n], &mut y_new[..n]);
     for s in 1..S {
-        for i in 0..n {
-            let mut acc = 0.0;
-            for j in 0..s {
-                acc += tab.a[s][j] * w.k[j][i];
+        {
+            // Slices of the known length n: no bounds checks in the stage sums.
+            let k: [&[f64]; S] = std::array::from_fn(|j| &w.k[j][..n]);
+            let tmp = &mut w.tmp[..n];
+            for i in 0..n {
+                let mut acc = 0.0;
+                for j in 0..s {
+                    acc += tab.a[s][j] * k[j][i];
+                }
+                tmp[i] = y[i] + h * acc;
             }
-            w.tmp[i] = y[i] + h * acc;
         }
         #[allow(clippy::float_cmp)]
         let ts = if tab.c[s] == 1.0 {
@@ -104,12 +111,14 @@ pub(crate) fn fsal_attempt<const S: usize, const R: usize, Sys: OdeSystem + ?Siz
         sys.rhs(ts, &w.tmp, &mut w.k[s]);
     }
     // The propagated solution is the argument of the last stage (b = a_s).
-    y_new.copy_from_slice(&w.tmp);
+    y_new.copy_from_slice(&w.tmp[..n]);
+    let k: [&[f64]; S] = std::array::from_fn(|j| &w.k[j][..n]);
+    let atol = &atol[..n];
     let mut err_sum = 0.0;
     for i in 0..n {
         let mut e = 0.0;
         for j in 0..S {
-            e += tab.e[j] * w.k[j][i];
+            e += tab.e[j] * k[j][i];
         }
         let sk = atol[i] + rtol * y[i].abs().max(y_new[i].abs());
         err_sum += (h * e / sk).powi(2);

@@ -174,10 +174,13 @@ fn prepare_dense(_w: &mut FsalWork<7, 0>, _h: f64, _y: &[f64], _y_new: &[f64]) {
 #[inline]
 fn dense(w: &FsalWork<7, 0>, t: f64, h: f64, y: &[f64], _y_new: &[f64], s: f64, o: &mut [f64]) {
     let bt = dense_weights((s - t) / h);
-    for i in 0..o.len() {
+    let n = o.len();
+    let y = &y[..n];
+    let k: [&[f64]; 7] = std::array::from_fn(|j| &w.k[j][..n]);
+    for i in 0..n {
         let mut acc = 0.0;
         for j in 0..7 {
-            acc += bt[j] * w.k[j][i];
+            acc += bt[j] * k[j][i];
         }
         o[i] = y[i] + h * acc;
     }
