@@ -3,12 +3,13 @@
 //! third-order solution, and a seventh-order continuous extension from three extra stages.
 //!
 //! Sources: J. R. Dormand and P. J. Prince, "High order embedded Runge-Kutta formulae",
-//! *J. Comput. Appl. Math.* 7 (1981) 67-75 (the 8(7) family the method comes from); E. Hairer,
-//! S. P. Norsett and G. Wanner, *Solving Ordinary Differential Equations I*, 2nd ed., Springer
-//! 1993, Section II.10 and the code DOP853 described there (the coefficients [`C`], [`A`],
-//! [`B`], [`BHH`], [`ER`] of the 8(5,3) method and [`D`] of its dense output `CONTD8`). The
-//! values are those of the published code, to 30 digits; they satisfy the order conditions to
-//! round-off (tested with every rooted tree up to order 8).
+//! *J. Comput. Appl. Math.* 7 (1981) 67-75 (the eighth-order family the method comes from);
+//! E. Hairer, S. P. Norsett and G. Wanner, *Solving Ordinary Differential Equations I*, 2nd
+//! ed., Springer 1993, Sections II.5, II.6 and II.10, and the authors' published code DOP853
+//! (the coefficients [`C`], [`A`], [`B`], [`BHH`], [`ER`] of the 8(5,3) method, its error
+//! estimate, and [`D`] of its dense output `CONTD8`). The values are those of the published
+//! code, to 30 digits; they satisfy the order conditions to round-off (tested with all 200
+//! rooted trees up to order 8, and order 7 for the dense output at every theta).
 //!
 //! Stages 1..12 make the step; stage 13 is f(t + h, y_new) (the next step's first stage);
 //! stages 14..16 are evaluated only when the dense output of the step is asked for. With

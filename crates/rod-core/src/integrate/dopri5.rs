@@ -16,12 +16,16 @@
 //! err = sqrt( (1/n) sum_i (err_i / (atol_i + rtol max(|y_i|, |y_new_i|)))^2 )
 //! ```
 //!
-//! with atol_i = atol s_i, s_i = [`OdeSystem::abs_tol_scale`] (1 unless the system says
-//! otherwise).
+//! with atol_i = atol s_i, s_i = [`super::OdeSystem::abs_tol_scale`] (1 unless the system
+//! says otherwise).
 //!
 //! The step is accepted when err <= 1. Next step: h_new = h / fac with
 //! fac = clamp(err^(0.2 - 0.75 beta) / err_old^beta / 0.9, 1/10, 5), beta = 0.04, and after a
-//! rejection h_new = h / min(5, err^0.17 / 0.9) and no growth on the next accepted step.
+//! rejection h_new = h / min(5, err^0.17 / 0.9) and no growth on the next accepted step (the
+//! shared driver of [`super::adaptive`] with [`Controller::DOPRI5`]). The stages run on the
+//! generic engine of [`super::tableau`] over [`TABLEAU`], with exactly the operation order of
+//! the former hand-written loop (the results are pinned bit for bit by
+//! `tests/integrate_bitpin.rs`).
 //!
 //! Dense output on theta = (s - t)/h in [0, 1] (4th order, Hairer's `CONTD5`):
 //!
@@ -129,15 +133,19 @@ pub const TABLEAU: Tableau<7> = Tableau {
 /// [`AdaptiveOptions`]).
 pub type Dopri5Options = AdaptiveOptions;
 
-/// Adaptive Dormand-Prince 5(4) (`Default`: [`Dopri5Options::default`]).
+/// Adaptive Dormand-Prince 5(4) (`Default`: [`Dopri5Options::default`]), id `dopri5`: a
+/// [`super::SolverMethod`] (stepping API: `Dopri5::default().solver(&mut sys, t0, &y0)`) and an
+/// [`super::OdeStepper`] (one call).
 ///
-/// Stops: [`OdeStop::Completed`] at t_end, [`OdeStop::Event`] at a located event,
-/// [`OdeStop::StepSizeFloor`] when the controller asks for h < h_min (or t + h == t) before
-/// t_end, [`OdeStop::NonFinite`] when the initial derivative is not finite or when repeated
-/// non-finite trial steps (each rejected, h divided by 4) drive h below the floor,
-/// [`OdeStop::MaxSteps`] after `max_steps` accepted + rejected steps, [`OdeStop::Observer`]
-/// when the observer breaks. Invalid options give [`OdeStop::InvalidInput`] (use
-/// [`Dopri5::new`] or [`Dopri5::with_options`] to get the error up front).
+/// Stops: [`super::OdeStop::Completed`] at t_end, [`super::OdeStop::Event`] at a located
+/// terminal event, [`super::OdeStop::StepSizeFloor`] when the controller asks for h < h_min
+/// (or t + h == t) before the landing time, [`super::OdeStop::NonFinite`] when the initial
+/// derivative is not finite or when repeated non-finite trial steps (each rejected, h divided
+/// by 4) drive h below the floor, [`super::OdeStop::MaxSteps`] after `max_steps` accepted +
+/// rejected steps, [`super::OdeStop::Observer`] when the observer breaks,
+/// [`super::OdeStop::Interrupted`] when the system asks. Invalid options give
+/// [`super::OdeStop::InvalidInput`] (use [`Dopri5::new`] or [`Dopri5::with_options`] to get
+/// the error up front).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Dopri5 {
     /// Options.

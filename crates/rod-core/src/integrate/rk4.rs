@@ -18,10 +18,11 @@ use super::output::all_finite;
 use super::{Observer, OdeReport, OdeStepper, OdeStop, OdeSystem, SolverMethod, SolverStats};
 use crate::error::{positive, RodError};
 
-/// Fixed-step RK4 with step `dt` [s].
+/// Fixed-step RK4 with step `dt` [s], id `rk4`: a [`SolverMethod`] and an [`OdeStepper`].
 ///
-/// Steps k start at t0 + k dt (no accumulated round-off); the last step is shortened to land
-/// on t_end exactly (a remainder below 1e-10 dt is merged into the previous step). A `dt` that
+/// Steps k start at t0 + k dt (no accumulated round-off); a step is shortened to land on the
+/// stop time or a breakpoint exactly (a remainder below 1e-10 dt is merged into the previous
+/// step), and after a breakpoint between grid times the steps go on to the grid. A `dt` that
 /// is not finite and > 0 makes [`OdeStepper::integrate`] return [`OdeStop::InvalidInput`];
 /// [`Rk4::new`] checks it up front.
 #[derive(Debug, Clone, Copy, PartialEq)]

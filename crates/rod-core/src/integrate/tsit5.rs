@@ -3,9 +3,10 @@
 //!
 //! Source: Ch. Tsitouras, "Runge-Kutta pairs of order 5(4) satisfying only the first column
 //! simplifying assumption", *Computers & Mathematics with Applications* 62 (2011) 770-775:
-//! Table 1 (the coefficients [`C`], [`A`], [`B`], [`E`]) and the continuous extension of its
-//! Section 3 ([`dense_weights`]). The coefficients are the paper's 16-digit values; they
-//! satisfy the order conditions to about 1e-15 (tested with every rooted tree up to order 5).
+//! its table of coefficients ([`C`], [`A`], [`B`], [`E`]) and its fourth-order continuous
+//! extension, the polynomials b_i(theta) given in the paper ([`dense_weights`]). The
+//! coefficients are the paper's 16-digit decimals; they satisfy the order conditions to about
+//! 5e-14 (tested with every rooted tree up to order 5, and order 4 for b_hat and b(theta)).
 //!
 //! One step (the engine of [`super::tableau`]): k_1 = f(t, y) (the previous k_7), stages
 //! k_i = f(t + c_i h, y + h sum_j a_ij k_j), i = 2..7, y_new = y + h sum_i b_i k_i (b = a_7j,
