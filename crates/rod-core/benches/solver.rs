@@ -8,9 +8,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rod_core::integrate::test_models::{Pendulum, TestModel};
-use rod_core::integrate::{
-    Bs3, Dop853, Dopri5, NoObserver, OdeStepper, Rk4, SolverMethod, StepOutcome, Tsit5,
-};
+use rod_core::integrate::{Bs3, Dop853, Dopri5, NoObserver, Rk4, SolverMethod, StepOutcome, Tsit5};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -45,7 +43,7 @@ fn stepping<M: SolverMethod>(m: M, model: &mut Pendulum, t_end: f64, dt_out: f64
     }
 }
 
-fn bench_method<M: SolverMethod + OdeStepper + Copy>(c: &mut Criterion, label: &str, m: M) {
+fn bench_method<M: SolverMethod + Copy>(c: &mut Criterion, label: &str, m: M) {
     let mut model = pendulum();
     let t_end = 10.0 * model.period();
     let dt_out = model.period() / 50.0;

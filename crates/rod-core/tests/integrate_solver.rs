@@ -751,7 +751,7 @@ fn several_events_in_one_step_come_out_in_time_order() {
 /// one-call `integrate` of the same method.
 #[test]
 fn stepping_and_one_call_are_the_same_computation() {
-    fn check<M: SolverMethod + OdeStepper>(m: M) {
+    fn check<M: SolverMethod>(m: M) {
         let mut p = Pendulum::new(2.0, 1.2, 0.5).unwrap();
         let y0 = p.initial_state();
         let t_end = 5.0 * p.period();
@@ -769,7 +769,7 @@ fn stepping_and_one_call_are_the_same_computation() {
             (st.steps, st.rejected, st.rhs_evals),
             (rep.steps, rep.rejected, rep.rhs_evals),
             "{}",
-            SolverMethod::id(&m)
+            m.id()
         );
         assert_eq!(s.t().to_bits(), rep.t_reached.to_bits());
         assert_eq!(s.state(), &rep.y[..]);
@@ -799,8 +799,8 @@ impl OdeSystem for NanAfter {
 
 #[test]
 fn stops_of_every_adaptive_method() {
-    fn check<M: SolverMethod + OdeStepper>(m: M, budget: M) {
-        let id = OdeStepper::id(&m);
+    fn check<M: SolverMethod>(m: M, budget: M) {
+        let id = m.id();
         let r = m.integrate(&mut BlowUp, 0.0, &[1.0], 2.0, 0.25, &mut NoObserver);
         assert!(
             matches!(r.stop, OdeStop::StepSizeFloor { .. }),
@@ -883,8 +883,8 @@ impl OdeSystem for Cancelled {
 /// reports `Failed(Interrupted)` and goes on once the flag is down.
 #[test]
 fn interrupted_stops_every_method() {
-    fn check<M: SolverMethod + OdeStepper>(m: M) {
-        let id = OdeStepper::id(&m);
+    fn check<M: SolverMethod>(m: M) {
+        let id = m.id();
         let mut sys = Cancelled {
             osc: HarmonicOscillator::new(1.3, 1.0, 0.0).unwrap(),
             calls: Cell::new(0),

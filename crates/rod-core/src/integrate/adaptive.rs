@@ -434,10 +434,6 @@ macro_rules! adaptive_method {
         impl $crate::integrate::SolverMethod for $ty {
             type State = $crate::integrate::AdaptiveState<$work>;
 
-            fn id(&self) -> &'static str {
-                $id
-            }
-
             fn order(&self) -> u32 {
                 $order
             }

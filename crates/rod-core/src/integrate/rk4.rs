@@ -101,10 +101,6 @@ impl Rk4State {
 impl SolverMethod for Rk4 {
     type State = Rk4State;
 
-    fn id(&self) -> &'static str {
-        "rk4"
-    }
-
     fn order(&self) -> u32 {
         4
     }

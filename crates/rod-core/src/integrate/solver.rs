@@ -51,7 +51,7 @@
 //! it returns the state itself at the step end, and an error outside.
 
 use super::output::{check_call, invalid, EventDetector, EventHit, OutputGrid, Until};
-use super::{EventDirection, Observer, OdeReport, OdeStop, OdeSystem};
+use super::{EventDirection, Observer, OdeReport, OdeStepper, OdeStop, OdeSystem};
 use crate::error::RodError;
 use std::ops::ControlFlow;
 
@@ -69,17 +69,16 @@ pub struct SolverStats {
 /// A one-step method the [`Solver`] can drive: one accepted step at a time, and the dense
 /// output of the last one. Implemented by [`super::Rk4`], [`super::Dopri5`],
 /// [`super::Dop853`], [`super::Tsit5`] and [`super::Bs3`]; a method of one's own implements
-/// it to get events, breakpoints, the stop time and the one-call path ([`integrate`]) for free.
+/// it to get events, breakpoints and the stop time for free. It is an [`OdeStepper`] (which
+/// gives its id), whose `integrate` is [`integrate`] for every method of this module.
 ///
 /// The solver calls [`SolverMethod::start`] once before the first step,
 /// [`SolverMethod::step`] for each step, [`SolverMethod::restart`] after a terminal event
 /// (the state was rewound to the root), and [`SolverMethod::prepare_dense`] once per step
 /// before the first [`SolverMethod::dense`] of that step.
-pub trait SolverMethod: Clone {
+pub trait SolverMethod: OdeStepper + Clone {
     /// Per-run state: stage buffers, step size, controller memory.
     type State;
-    /// Method id, e.g. `dopri5`.
-    fn id(&self) -> &'static str;
     /// Classical order of the propagated solution.
     fn order(&self) -> u32;
     /// Checks the method's settings (the error names the field and carries the value).
