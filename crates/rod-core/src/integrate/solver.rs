@@ -273,6 +273,7 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
         let st = method.new_state(&*sys, t0);
         let mut events = EventDetector::new(&*sys);
         events.start(sys, t0, y0);
+        let n_events = sys.n_events();
         Self {
             sys,
             method,
@@ -291,7 +292,7 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
             next_tstop: 0,
             has_events: !events.is_empty(),
             events,
-            pending: Vec::new(),
+            pending: Vec::with_capacity(n_events),
             pending_pos: 0,
             end: None,
             rewound: None,
@@ -350,7 +351,9 @@ impl<'a, S: OdeSystem + ?Sized, M: SolverMethod> Solver<'a, S, M> {
         self.sys
     }
 
-    /// The system, mutably (e.g. to change a parameter between steps).
+    /// The system, mutably (e.g. to change a parameter between steps). The change takes
+    /// effect from the next stage evaluation: the FSAL methods reuse the derivative at the end
+    /// of the last step as the first stage of the next one.
     pub fn system_mut(&mut self) -> &mut S {
         self.sys
     }
