@@ -35,7 +35,18 @@ fn check_model(model: &str) {
         assert!(setting > 0.0 && error.is_finite() && error > 0.0, "{r:?}");
         assert!(rhs >= steps && steps > 0 && wall >= 0.0, "{r:?}");
     }
-    assert_eq!(ids, ["position-verlet", "pefrl", "rk4", "dopri5"]);
+    assert_eq!(
+        ids,
+        [
+            "position-verlet",
+            "pefrl",
+            "rk4",
+            "dopri5",
+            "dop853",
+            "tsit5",
+            "bs3"
+        ]
+    );
     // Within each stepper, the finest setting gives the smallest error.
     for id in ids {
         let mut pts: Vec<(f64, f64)> = rows

@@ -15,8 +15,10 @@
 //!   the paper's Lorentzian phi(s; mu, eps) = k eps / (1 + (eps (s - mu))^2);
 //! - [`fastmath`]: a branch-free atan for vectorised node loops;
 //! - [`quadrature`]: composite Gauss-Legendre rules and cumulative integrals on [0, L0];
-//! - [`integrate`]: the traits that separate models from integrators, and the steppers
-//!   (position Verlet, PEFRL, RK4, adaptive Dormand-Prince 5(4));
+//! - [`integrate`]: the traits that separate models from integrators, the steppers (position
+//!   Verlet, PEFRL, RK4, the adaptive pairs Dormand-Prince 5(4) and 8(5,3), Tsitouras 5(4),
+//!   Bogacki-Shampine 3(2)), the stepping [`integrate::Solver`] with events and breakpoints,
+//!   the split-system driver and the work-precision harness;
 //! - [`run`]: the run vocabulary both models share: stop reasons, run statistics, the
 //!   cancellation token and the observer shape.
 

@@ -936,7 +936,13 @@ fn stepper_color(id: &str) -> RGBColor {
         "pefrl" => RGBColor(44, 160, 44),
         "rk4" => RGBColor(255, 127, 14),
         "dopri5" => RGBColor(214, 39, 40),
-        _ => RGBColor(148, 103, 189),
+        "dop853" => RGBColor(148, 103, 189),
+        "tsit5" => RGBColor(140, 86, 75),
+        "bs3" => RGBColor(227, 119, 194),
+        "radau5" | "tr-bdf2" => RGBColor(23, 190, 207),
+        id if id.starts_with("diffsol-") => RGBColor(188, 189, 34),
+        id if id.starts_with("ode_solvers-") => RGBColor(127, 127, 127),
+        _ => RGBColor(0, 0, 0),
     }
 }
 
