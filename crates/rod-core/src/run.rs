@@ -202,12 +202,6 @@ impl CancelToken {
         self.0.load(Ordering::Relaxed)
     }
 
-    /// The shared flag (transitional: for run loops that still take an `&AtomicBool`).
-    #[doc(hidden)]
-    pub fn flag(&self) -> &AtomicBool {
-        &self.0
-    }
-
     /// Clears the flag (for reusing one token across runs).
     pub fn reset(&self) {
         self.0.store(false, Ordering::SeqCst);
