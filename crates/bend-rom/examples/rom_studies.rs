@@ -74,6 +74,25 @@ fn quadrature() {
             ((e - er) / er).abs()
         );
     }
+    // The 420-cell map (the default ROM tolerance) with the default rule against 32 x 10.
+    let base = RomConfig::paper_bend_propagation();
+    let fine = RomConfig {
+        quadrature: QuadratureConfig {
+            panels: 32,
+            order: 10,
+        },
+        ..base.clone()
+    };
+    let (a, b) = (map(&base, 2), map(&fine, 2));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| ((x.min_eps - y.min_eps) / y.min_eps).abs())
+        .fold(0.0f64, f64::max);
+    let same_stops = a.iter().zip(&b).all(|(x, y)| x.stop_reason == y.stop_reason);
+    println!(
+        "\n420-cell map, 16 x 8 vs 32 x 10: min eps within {worst:.1e} relative; same stop in every cell: {same_stops}"
+    );
     // c4 = 0: the sharp-bend run (eps to several hundred 1/m before the det M stop).
     println!("\nc4 = 0 (sharpest bends), stop time and eps at the stop:");
     let mut c = RomConfig::paper_bend_propagation();
