@@ -12,6 +12,8 @@ pub const EXIT_RUN: i32 = 1;
 pub const EXIT_USAGE: i32 = 2;
 /// Exit code of a run stopped by Ctrl-C (SIGINT).
 pub const EXIT_INTERRUPTED: i32 = 130;
+/// Exit code of a run stopped by SIGTERM (a batch scheduler's time limit).
+pub const EXIT_TERMINATED: i32 = 143;
 
 /// An error of the command line: the library's error, or bad usage of a flag.
 #[derive(Debug)]

@@ -4,6 +4,7 @@
 use crate::error::{CliError, CliResult};
 use clap::{Args, ValueEnum};
 use scenario::fit_io::{self, DEFAULT_K};
+use scenario::write::Staging;
 use std::path::PathBuf;
 
 /// Gain options shared by both fits.
@@ -130,6 +131,7 @@ pub fn points(a: &PointsArgs) -> CliResult<i32> {
     }
     scenario::figures::check_png(a.png)?;
     let frames = fit_io::read_frames(&a.file)?;
+    let staging = Staging::begin(&a.out)?;
     let method = match a.method {
         MethodArg::Model => fit::Method::Model,
         MethodArg::Spline => fit::Method::Spline,
@@ -144,7 +146,7 @@ pub fn points(a: &PointsArgs) -> CliResult<i32> {
         ..fit::PointsOptions::default()
     };
     let results = fit_io::fit_frames(&frames, &opts);
-    let sum = fit_io::write_points_dir(&a.out, &frames, &results, &a.file)?;
+    let sum = fit_io::write_points_dir(staging.path(), &frames, &results, &a.file)?;
     for w in &sum.warnings {
         eprintln!("bendprop: warning: {w}");
     }
@@ -154,7 +156,8 @@ pub fn points(a: &PointsArgs) -> CliResult<i32> {
         frames.len(),
         a.out.display()
     );
-    let fig = scenario::figures::reconstruction_figure(&frames, method, &a.out)?;
-    scenario::figures::write_figure(&a.out.join("reconstruction.svg"), &fig, a.png)?;
+    let fig = scenario::figures::reconstruction_figure(&frames, method, staging.path())?;
+    scenario::figures::write_figure(&staging.path().join("reconstruction.svg"), &fig, a.png)?;
+    staging.commit()?;
     Ok(0)
 }

@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN};
 use crate::{signals, FigArgs, ScenarioArgs};
-use scenario::write::{json_bytes, json_num, write_atomic, write_run_dir, WriteOptions};
+use scenario::write::{json_bytes, json_num, write_atomic, write_run_dir, Staging, WriteOptions};
 use scenario::{Comparison, Model, ModelRun, RunOptions, Scenario};
 use std::path::{Path, PathBuf};
 
@@ -54,7 +54,7 @@ pub fn write_options(fig: &FigArgs) -> CliResult<WriteOptions> {
 pub fn exit_code(run: &ModelRun) -> i32 {
     match run.stop.id() {
         "completed" | "mass_matrix_singular" => EXIT_OK,
-        "interrupted" => EXIT_INTERRUPTED,
+        "interrupted" => signals::interrupt_exit_code(),
         _ => EXIT_RUN,
     }
 }
@@ -62,8 +62,11 @@ pub fn exit_code(run: &ModelRun) -> i32 {
 /// The worst exit code of several runs (interrupted over diverged over success).
 pub fn combined_exit(runs: &[&ModelRun]) -> i32 {
     let codes: Vec<i32> = runs.iter().map(|r| exit_code(r)).collect();
-    if codes.contains(&EXIT_INTERRUPTED) {
-        EXIT_INTERRUPTED
+    if let Some(&c) = codes
+        .iter()
+        .find(|&&c| c == EXIT_INTERRUPTED || c == crate::error::EXIT_TERMINATED)
+    {
+        c
     } else if codes.contains(&EXIT_RUN) {
         EXIT_RUN
     } else {
@@ -103,25 +106,60 @@ pub fn simulate(
 ) -> CliResult<i32> {
     let wo = write_options(fig)?;
     let sc = load_scenario(src, t_end)?;
-    let dir = out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", model.id(), sc.name)));
+    let dir = out.unwrap_or_else(|| default_out(model.id(), &sc.name));
+    let staging = Staging::begin(&dir)?;
     signals::install();
     let run = scenario::run(
         &sc,
         model,
         &RunOptions::with_cancel(signals::token().clone()),
     )?;
-    write_run_dir(&dir, &sc, &run, wo)?;
+    write_run_dir(staging.path(), &sc, &run, wo)?;
+    staging.commit()?;
     report(&run, &dir);
     Ok(exit_code(&run))
 }
 
-/// Runs both models and writes `DIR/rom/`, `DIR/full/`, `comparison.json` and the figures.
+/// `out/<prefix>-<name>` with the scenario name made one safe path component (letters,
+/// digits, `-`, `_`, `.`; anything else, and leading dots, become `_`), so that a name like
+/// `../../x` cannot put the default folder outside `out/`.
+pub fn default_out(prefix: &str, name: &str) -> PathBuf {
+    let mut safe: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    while safe.starts_with('.') {
+        safe.replace_range(0..1, "_");
+    }
+    if safe.is_empty() {
+        safe.push_str("unnamed");
+    }
+    PathBuf::from("out").join(format!("{prefix}-{safe}"))
+}
+
+/// Runs both models and writes `DIR/rom/`, `DIR/full/`, `comparison.json` and the figures
+/// (staged: the folder appears complete or not at all).
 pub fn compare_into(sc: &Scenario, dir: &Path, wo: WriteOptions) -> CliResult<Comparison> {
+    let staging = Staging::begin(dir)?;
+    let c = compare_staged(sc, staging.path(), wo)?;
+    staging.commit()?;
+    for (run, sub) in [(&c.rom, "rom"), (&c.full, "full")] {
+        report(run, &dir.join(sub));
+    }
+    Ok(c)
+}
+
+fn compare_staged(sc: &Scenario, dir: &Path, wo: WriteOptions) -> CliResult<Comparison> {
     signals::install();
     let c = scenario::compare(sc, &RunOptions::with_cancel(signals::token().clone()))?;
     for (run, sub) in [(&c.rom, "rom"), (&c.full, "full")] {
         write_run_dir(&dir.join(sub), sc, run, wo)?;
-        report(run, &dir.join(sub));
     }
     let d = &c.diff;
     let stop = |r: &ModelRun| {
@@ -158,7 +196,7 @@ pub fn compare(
 ) -> CliResult<i32> {
     let wo = write_options(fig)?;
     let sc = load_scenario(src, t_end)?;
-    let dir = out.unwrap_or_else(|| PathBuf::from(format!("out/compare-{}", sc.name)));
+    let dir = out.unwrap_or_else(|| default_out("compare", &sc.name));
     let c = compare_into(&sc, &dir, wo)?;
     let d = &c.diff;
     eprintln!(

@@ -1,10 +1,11 @@
 //! `bendprop sweep` and `bendprop sweep-merge`: the ROM's control-parameter map (paper Fig.
 //! control-param), sharded for batch arrays (`scenario::sweep` does the work).
 
-use crate::error::{CliError, CliResult, EXIT_INTERRUPTED};
+use crate::error::{CliError, CliResult};
 use crate::signals;
 use clap::Args;
 use scenario::sweep::{Grid, SweepSpec};
+use scenario::write::Staging;
 use scenario::Scenario;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -106,6 +107,7 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
         Some(p) => Scenario::load(p)?,
         None => Scenario::builtin("bend-propagation")?,
     };
+    let staging = Staging::begin(&a.out)?;
     signals::install();
     let show = std::io::stderr().is_terminal();
     let t0 = Instant::now();
@@ -140,7 +142,8 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
             f.stop_detail
         );
     }
-    map.write(&a.out, a.eps_bend, true, a.png)?;
+    map.write(staging.path(), a.eps_bend, true, a.png)?;
+    staging.commit()?;
     eprintln!(
         "bendprop: sweep {} cells in {:.2} s ({:.1} cells/s) -> {}",
         map.cells.len(),
@@ -148,15 +151,40 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
         map.cells.len() as f64 / map.wall_seconds.max(1e-12),
         a.out.display()
     );
-    Ok(if map.interrupted { EXIT_INTERRUPTED } else { 0 })
+    Ok(if map.interrupted {
+        signals::interrupt_exit_code()
+    } else {
+        0
+    })
+}
+
+/// True when `a` and `b` name the same folder (compared canonically when both exist).
+fn same_folder(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
 }
 
 /// `bendprop sweep-merge DIR... --out DIR`.
 pub fn merge(dirs: &[PathBuf], out: &Path, eps_bend: f64, png: bool) -> CliResult<i32> {
     scenario::figures::check_png(png)?;
     check_eps_bend(eps_bend)?;
+    for d in dirs {
+        if same_folder(d, out) {
+            return Err(CliError::usage(
+                "--out",
+                format!(
+                    "`{}` is one of the shards to merge; write the merged map elsewhere",
+                    out.display()
+                ),
+            ));
+        }
+    }
+    let staging = Staging::begin(out)?;
     let m = scenario::sweep::merge(dirs, eps_bend)?;
-    m.write(out, eps_bend, true, png)?;
+    m.write(staging.path(), eps_bend, true, png)?;
+    staging.commit()?;
     eprintln!(
         "bendprop: merged {} shards, {} cells -> {}",
         dirs.len(),

@@ -52,8 +52,10 @@ pub fn run(model: &str, out: Option<&Path>) -> CliResult<i32> {
     let dir = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from(format!("out/work-precision-{model}")));
+    let staging = scenario::write::Staging::begin(&dir)?;
     let suite = suite(model)?;
-    write_outputs(&dir, &suite, true)?;
+    write_outputs(staging.path(), &suite, true)?;
+    staging.commit()?;
     print_table(&suite);
     if model == "full" {
         let [tr, rot] = full_damping_rates()?;

@@ -89,7 +89,10 @@ fn quadrature() {
         .zip(&b)
         .map(|(x, y)| ((x.min_eps - y.min_eps) / y.min_eps).abs())
         .fold(0.0f64, f64::max);
-    let same_stops = a.iter().zip(&b).all(|(x, y)| x.stop_reason == y.stop_reason);
+    let same_stops = a
+        .iter()
+        .zip(&b)
+        .all(|(x, y)| x.stop_reason == y.stop_reason);
     println!(
         "\n420-cell map, 16 x 8 vs 32 x 10: min eps within {worst:.1e} relative; same stop in every cell: {same_stops}"
     );

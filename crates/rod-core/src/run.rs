@@ -202,6 +202,13 @@ impl CancelToken {
         self.0.load(Ordering::Relaxed)
     }
 
+    /// The shared flag itself, for code that sets it from a signal handler (e.g.
+    /// `signal_hook::flag::register(SIGTERM, token.shared_flag())`): storing `true` in it is
+    /// [`CancelToken::cancel`].
+    pub fn shared_flag(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.0)
+    }
+
     /// Clears the flag (for reusing one token across runs).
     pub fn reset(&self) {
         self.0.store(false, Ordering::SeqCst);

@@ -219,3 +219,248 @@ fn write_run_figures(_dir: &Path, _sc: &Scenario, _run: &ModelRun, _png: bool) -
         "figures need the `figures` feature of the scenario crate".into(),
     ))
 }
+
+/// Names bendprop writes into an output folder; a folder holding only these (and hidden
+/// temporary files) is an earlier output that [`Staging`] may replace as a whole.
+pub const KNOWN_OUTPUTS: &[&str] = &[
+    "states.csv",
+    "curvature.csv",
+    "shape.csv",
+    "summary.json",
+    "scenario.toml",
+    "comparison.json",
+    "phase.csv",
+    "fit.csv",
+    "work_precision.csv",
+    "controls.csv",
+    "iterations.csv",
+    "arm.gif",
+    "rom",
+    "full",
+];
+
+fn is_known_output(name: &str) -> bool {
+    name.starts_with('.')
+        || KNOWN_OUTPUTS.contains(&name)
+        || name.ends_with(".svg")
+        || name.ends_with(".png")
+}
+
+/// True when process `pid` runs (Linux `/proc`; elsewhere every process counts as running).
+fn alive(pid: u32) -> bool {
+    let proc = Path::new("/proc");
+    !proc.is_dir() || proc.join(pid.to_string()).exists()
+}
+
+/// A whole output folder written into a hidden sibling and renamed into place at
+/// [`Staging::commit`], so that a folder is always one run's complete output: never a new
+/// `states.csv` beside an old `summary.json`, never a half-written file, and a kill at any
+/// moment leaves either the earlier folder or the new one.
+///
+/// Policy for an existing `dir`: an empty folder or an earlier bendprop output (only names of
+/// [`KNOWN_OUTPUTS`], figures and hidden temporaries) is replaced as a whole — files of the
+/// earlier run that this one does not write are removed; a folder holding anything else, or
+/// a file, is refused (before any computation, by [`Staging::begin`]). Stale temporaries of
+/// killed runs into the same folder are removed.
+#[derive(Debug)]
+pub struct Staging {
+    target: PathBuf,
+    tmp: PathBuf,
+    done: bool,
+}
+
+impl Staging {
+    /// Checks that `dir` can be written (its parent created and writable, `dir` absent, empty
+    /// or an earlier output) and creates the hidden staging folder beside it. Errors name the
+    /// path: an existing file, a folder with foreign files, an unwritable parent.
+    pub fn begin(dir: &Path) -> Result<Staging> {
+        let name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .filter(|n| n != "." && n != "..")
+            .ok_or_else(|| {
+                ScenarioError::field(
+                    "--out",
+                    format!(
+                        "`{}` names no folder of its own; give e.g. out/run1",
+                        dir.display()
+                    ),
+                )
+            })?;
+        let parent = match dir.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if dir.exists() {
+            if !dir.is_dir() {
+                return Err(ScenarioError::field(
+                    "--out",
+                    format!("`{}` exists and is not a folder", dir.display()),
+                ));
+            }
+            let rd = std::fs::read_dir(dir).map_err(|e| ScenarioError::io(dir, e))?;
+            for entry in rd.flatten() {
+                let n = entry.file_name().to_string_lossy().to_string();
+                if !is_known_output(&n) {
+                    return Err(ScenarioError::field(
+                        "--out",
+                        format!(
+                            "`{}` holds `{n}`, which bendprop did not write; choose a new or empty folder (an earlier bendprop output there would be replaced as a whole)",
+                            dir.display()
+                        ),
+                    ));
+                }
+            }
+        }
+        std::fs::create_dir_all(&parent).map_err(|e| {
+            ScenarioError::field(
+                "--out",
+                format!("cannot create `{}`: {e}", parent.display()),
+            )
+        })?;
+        // Stale staging folders of killed runs into the same folder.
+        if let Ok(rd) = std::fs::read_dir(&parent) {
+            let prefix = format!(".{name}.tmp-");
+            let old = format!(".{name}.old-");
+            for e in rd.flatten() {
+                let n = e.file_name().to_string_lossy().to_string();
+                let pid = n
+                    .strip_prefix(&prefix)
+                    .or_else(|| n.strip_prefix(&old))
+                    .and_then(|p| p.parse::<u32>().ok());
+                if let Some(pid) = pid {
+                    if pid != std::process::id() && !alive(pid) {
+                        let _ = std::fs::remove_dir_all(e.path());
+                    }
+                }
+            }
+        }
+        let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        std::fs::create_dir(&tmp).map_err(|e| {
+            ScenarioError::field(
+                "--out",
+                format!("cannot write in `{}`: {e}", parent.display()),
+            )
+        })?;
+        Ok(Staging {
+            target: dir.to_path_buf(),
+            tmp,
+            done: false,
+        })
+    }
+
+    /// Where to write the folder's contents.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// The final folder.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Moves the staged folder into place (replacing an earlier output as a whole).
+    pub fn commit(mut self) -> Result<()> {
+        let t = &self.target;
+        if t.exists() {
+            let old = self.tmp.with_file_name(format!(
+                ".{}.old-{}",
+                t.file_name()
+                    .map(|n| n.to_string_lossy())
+                    .unwrap_or_default(),
+                std::process::id()
+            ));
+            let _ = std::fs::remove_dir_all(&old);
+            std::fs::rename(t, &old).map_err(|e| ScenarioError::io(t, e))?;
+            if let Err(e) = std::fs::rename(&self.tmp, t) {
+                let _ = std::fs::rename(&old, t);
+                return Err(ScenarioError::io(t, e));
+            }
+            let _ = std::fs::remove_dir_all(&old);
+        } else {
+            std::fs::rename(&self.tmp, t).map_err(|e| ScenarioError::io(t, e))?;
+        }
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod staging_tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let p =
+            std::env::temp_dir().join(format!("bendprop-staging-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        p
+    }
+
+    #[test]
+    fn a_folder_is_replaced_as_a_whole_and_foreign_folders_are_refused() {
+        let root = scratch("replace");
+        let out = root.join("run");
+        // First run.
+        let st = Staging::begin(&out).unwrap();
+        std::fs::write(st.path().join("states.csv"), "a").unwrap();
+        std::fs::write(st.path().join("phase.csv"), "old").unwrap();
+        st.commit().unwrap();
+        // Second run replaces it: its states.csv, and no phase.csv of the first.
+        let st = Staging::begin(&out).unwrap();
+        std::fs::write(st.path().join("states.csv"), "b").unwrap();
+        st.commit().unwrap();
+        assert_eq!(
+            std::fs::read_to_string(out.join("states.csv")).unwrap(),
+            "b"
+        );
+        assert!(!out.join("phase.csv").exists());
+        // Nothing staged is left beside it.
+        let names: Vec<String> = std::fs::read_dir(&root)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .collect();
+        assert_eq!(names, vec!["run".to_string()]);
+        // A folder with a foreign file, a file, and "." are refused.
+        std::fs::write(out.join("notes.txt"), "mine").unwrap();
+        let e = Staging::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("notes.txt"), "{e}");
+        let f = root.join("file");
+        std::fs::write(&f, "x").unwrap();
+        assert!(Staging::begin(&f)
+            .unwrap_err()
+            .to_string()
+            .contains("not a folder"));
+        assert!(Staging::begin(Path::new(".")).is_err());
+        // An abandoned staging (dropped without commit) leaves nothing.
+        let st = Staging::begin(&root.join("other")).unwrap();
+        let tmp = st.path().to_path_buf();
+        drop(st);
+        assert!(!tmp.exists() && !root.join("other").exists());
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn stale_staging_folders_of_dead_processes_are_removed() {
+        let root = scratch("stale");
+        // PID 0 never names a user process (and /proc/0 does not exist).
+        let stale = root.join(".run.tmp-4000000000");
+        std::fs::create_dir_all(&stale).unwrap();
+        std::fs::write(stale.join("states.csv"), "partial").unwrap();
+        let st = Staging::begin(&root.join("run")).unwrap();
+        if Path::new("/proc").is_dir() {
+            assert!(!stale.exists());
+        }
+        st.commit().unwrap();
+        let _ = std::fs::remove_dir_all(&root);
+    }
+}
