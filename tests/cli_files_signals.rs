@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 /// A 5 s full-rod run (about 2 s of wall time), stopped by `signal` after 0.6 s.
 #[cfg(unix)]
 fn stopped_run(s: &Scratch, signal: &str) -> (Option<i32>, String) {
-    let mut child = bin()
+    let child = bin()
         .args([
             "simulate",
             "--model",
