@@ -199,6 +199,66 @@ pub fn sweep(
     })
 }
 
+/// FNV-1a (64 bit) of the scenario's TOML form, as 16 hex digits: equal for equal
+/// scenarios (the form is exact), recorded in every shard's summary.json.
+pub fn scenario_hash(sc: &Scenario) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in sc.to_toml().bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// Stop reasons a phase.csv row may carry: the run vocabulary's ids and `error` (a cell whose
+/// configuration could not be set up).
+pub const CELL_STOP_REASONS: [&str; 5] = [
+    "completed",
+    "mass_matrix_singular",
+    "diverged",
+    "interrupted",
+    "error",
+];
+
+/// The dotted keys whose values differ between two scenarios, with both values
+/// (`numerics.rtol: 1e-8 vs 1e-6`).
+pub fn scenario_differences(a: &Scenario, b: &Scenario) -> Vec<String> {
+    fn flat(prefix: &str, v: &toml::Value, out: &mut Vec<(String, String)>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, x) in t {
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    flat(&key, x, out);
+                }
+            }
+            other => out.push((prefix.to_string(), crate::toml_io::fmt_value(other))),
+        }
+    }
+    let (mut fa, mut fb) = (Vec::new(), Vec::new());
+    if let (Ok(va), Ok(vb)) = (toml::Value::try_from(a), toml::Value::try_from(b)) {
+        flat("", &va, &mut fa);
+        flat("", &vb, &mut fb);
+    }
+    let mut keys: Vec<&String> = fa.iter().chain(&fb).map(|(k, _)| k).collect();
+    keys.sort();
+    keys.dedup();
+    let get = |f: &[(String, String)], k: &str| {
+        f.iter()
+            .find(|(x, _)| x == k)
+            .map_or("(absent)".to_string(), |(_, v)| v.clone())
+    };
+    keys.into_iter()
+        .filter_map(|k| {
+            let (x, y) = (get(&fa, k), get(&fb, k));
+            (x != y).then(|| format!("{k}: {x} vs {y}"))
+        })
+        .collect()
+}
+
 /// phase.csv text of `cells`.
 pub fn phase_csv(cells: &[Cell]) -> String {
     let mut o = String::from(PHASE_HEADER);
@@ -236,6 +296,7 @@ impl SweepMap {
         serde_json::json!({
             "kind": "sweep",
             "scenario": self.scenario.name,
+            "scenario_hash": scenario_hash(&self.scenario),
             "damping": self.scenario.damping.preset.id(),
             "v0_over_L0": self.spec.v0.to_json(),
             "beta0": self.spec.beta0.to_json(),
@@ -253,10 +314,14 @@ impl SweepMap {
         })
     }
 
-    /// Writes `phase.csv`, the heat map `phase.svg` (with `figures`) and `summary.json` (last)
-    /// into `dir`.
+    /// Writes `phase.csv`, the heat map `phase.svg` (with `figures`), the base
+    /// `scenario.toml` and `summary.json` (last) into `dir`.
     pub fn write(&self, dir: &Path, eps_bend: f64, figures: bool, png: bool) -> Result<()> {
         crate::write::ensure_dir(dir)?;
+        write_atomic(
+            &dir.join("scenario.toml"),
+            self.scenario.to_toml().as_bytes(),
+        )?;
         let (k, n) = self.spec.shard;
         let title = format!(
             "min eps over the horizon (ROM, {}, damping {}){}",
@@ -423,6 +488,8 @@ pub struct Merged {
     pub cells: Vec<Cell>,
     /// The first shard's summary, updated for the merged map.
     pub summary: serde_json::Value,
+    /// The base scenario of the shards (from their scenario.toml, when they have one).
+    pub scenario: Option<Scenario>,
 }
 
 /// Joins shard folders into one map; refuses shards of different grids, horizons or
@@ -447,18 +514,49 @@ pub fn merge(dirs: &[PathBuf], eps_bend: f64) -> Result<Merged> {
             s["t_end"]
         ])
     };
-    let k0 = key(&first.summary);
+    let _ = key;
+    let base_of = |s: &Shard| -> Result<Option<Scenario>> {
+        let p = s.dir.join("scenario.toml");
+        if !p.exists() {
+            return Ok(None);
+        }
+        Scenario::load(&p).map(Some)
+    };
+    let sc0 = base_of(first)?;
     for s in &shards[1..] {
-        if key(&s.summary) != k0 {
+        let sp = s.dir.join("summary.json");
+        let mut diffs = Vec::new();
+        for field in ["v0_over_L0", "beta0", "t_end", "horizon"] {
+            if s.summary[field] != first.summary[field] {
+                diffs.push(format!(
+                    "{field}: {} vs {}",
+                    first.summary[field], s.summary[field]
+                ));
+            }
+        }
+        match (&sc0, base_of(s)?) {
+            (Some(a), Some(b)) => diffs.extend(scenario_differences(a, &b)),
+            _ => {
+                // Shards without scenario.toml: compare what their summaries record.
+                for field in ["scenario", "scenario_hash", "damping"] {
+                    if s.summary[field] != first.summary[field] {
+                        diffs.push(format!(
+                            "{field}: {} vs {}",
+                            first.summary[field], s.summary[field]
+                        ));
+                    }
+                }
+            }
+        }
+        if !diffs.is_empty() {
             return Err(ScenarioError::input(
-                Some(&s.dir.join("summary.json")),
+                Some(&sp),
                 None,
                 None,
                 format!(
-                    "shard grid/horizon/scenario {} differs from {} in {}",
-                    key(&s.summary),
-                    k0,
-                    first.dir.display()
+                    "this shard is not of the same map as {}: {}",
+                    first.dir.display(),
+                    diffs.join("; ")
                 ),
             ));
         }
@@ -474,9 +572,48 @@ pub fn merge(dirs: &[PathBuf], eps_bend: f64) -> Result<Merged> {
     let beta0 = gb.values();
     let nb = beta0.len();
     let mut slots: Vec<Option<(Cell, PathBuf, usize)>> = vec![None; v0.len() * nb];
+    let fixed_t_end = first.summary["t_end"].as_f64();
+    let base_t_end = sc0.as_ref().map(|sc| sc.t_end);
     for s in &shards {
         let pp = s.dir.join("phase.csv");
         for (c, line) in &s.cells {
+            let bad = |field: &str, msg: String| {
+                ScenarioError::input(Some(&pp), Some(*line), Some(field), msg)
+            };
+            if !CELL_STOP_REASONS.contains(&c.stop_reason.as_str()) {
+                return Err(bad(
+                    "stop_reason",
+                    format!(
+                        "unknown stop reason `{}` (one of {})",
+                        c.stop_reason,
+                        CELL_STOP_REASONS.join(", ")
+                    ),
+                ));
+            }
+            if !(c.min_eps.is_nan() || (c.min_eps.is_finite() && c.min_eps > 0.0)) {
+                return Err(bad(
+                    "min_eps",
+                    format!(
+                        "must be > 0 (eps is), or NaN for a cell without samples, got {}",
+                        c.min_eps
+                    ),
+                ));
+            }
+            // The horizon: the fixed t_end, else the front at the tip, t = 1 / (v0/L0).
+            let horizon = fixed_t_end.unwrap_or(if c.v0_over_l0 > 0.0 {
+                1.0 / c.v0_over_l0
+            } else {
+                base_t_end.unwrap_or(f64::INFINITY)
+            });
+            if !(c.t_reached >= 0.0 && c.t_reached <= horizon * (1.0 + 1e-9)) {
+                return Err(bad(
+                    "t_reached",
+                    format!(
+                        "must lie in [0, horizon = {horizon}] s, got {}",
+                        c.t_reached
+                    ),
+                ));
+            }
             let iv = v0.iter().position(|&x| x == c.v0_over_l0);
             let ib = beta0.iter().position(|&x| x == c.beta0);
             let (Some(iv), Some(ib)) = (iv, ib) else {
@@ -553,6 +690,7 @@ pub fn merge(dirs: &[PathBuf], eps_bend: f64) -> Result<Merged> {
         beta0: gb,
         cells,
         summary,
+        scenario: sc0,
     })
 }
 
@@ -560,6 +698,9 @@ impl Merged {
     /// Writes the merged map into `dir` (phase.csv, phase.svg with `figures`, summary.json).
     pub fn write(&self, dir: &Path, eps_bend: f64, figures: bool, png: bool) -> Result<()> {
         crate::write::ensure_dir(dir)?;
+        if let Some(sc) = &self.scenario {
+            write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
+        }
         let scen = format!(
             "{}, damping {}",
             self.summary["scenario"].as_str().unwrap_or("?"),

@@ -255,7 +255,7 @@ fn fmt_string(s: &str) -> String {
 }
 
 /// A value on one line: scalars, arrays inline, tables as inline tables (in field order).
-fn fmt_value(v: &Value) -> String {
+pub(crate) fn fmt_value(v: &Value) -> String {
     match v {
         Value::String(s) => fmt_string(s),
         Value::Integer(i) => i.to_string(),
