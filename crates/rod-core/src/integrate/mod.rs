@@ -20,20 +20,32 @@
 //!     an [`Observer`] on a fixed output grid (module [`output`], also usable by a stepper of
 //!     one's own).
 //!
-//! Methods ([`SolverMethod`]s): [`Rk4`] (fixed step), and the adaptive embedded pairs
+//! Methods ([`SolverMethod`]s): [`Rk4`] (fixed step), the adaptive embedded pairs
 //! [`Dopri5`], [`Dop853`], [`Tsit5`], [`Bs3`] with their dense outputs, all with PI step
-//! control ([`AdaptiveOptions`]).
+//! control ([`AdaptiveOptions`]), and the implicit [`Radau5`] (Radau IIA of order 5, for stiff
+//! systems) with its collocation dense output.
+//!
+//! **Jacobians.** The implicit method needs df/dy. A system says how the Jacobian is stored
+//! ([`OdeSystem::jacobian_structure`]: dense, or banded with lower/upper bandwidths for large
+//! systems whose unknowns couple only to their neighbours) and may supply it exactly
+//! ([`OdeSystem::jacobian`], into a [`JacobianMatrix`]); a system that does not gets a
+//! finite-difference Jacobian (column by column, or by groups of `lower + upper + 1` columns
+//! for a banded one). Both are provided methods, so every `OdeSystem` runs on every method.
 //!
 //! Stepper ids (interface.md): `position-verlet`, `pefrl`, `rk4`, `dopri5`, `dop853`, `tsit5`,
-//! `bs3`.
+//! `bs3`, `radau5`.
 
 pub mod adaptive;
 pub mod bs3;
 pub mod dop853;
 pub mod dopri5;
+pub mod jacobian;
+pub mod linear;
 pub mod output;
+pub mod radau5;
 pub mod rk4;
 pub mod solver;
+pub mod stiff_models;
 pub mod tableau;
 pub mod test_models;
 pub mod tsit5;
@@ -43,6 +55,8 @@ pub use adaptive::{AdaptiveOptions, AdaptiveState, Controller};
 pub use bs3::Bs3;
 pub use dop853::Dop853;
 pub use dopri5::{Dopri5, Dopri5Options};
+pub use jacobian::{JacobianMatrix, JacobianStructure};
+pub use radau5::{NewtonOptions, Radau5, Radau5State};
 pub use rk4::Rk4;
 pub use solver::{Event, Solver, SolverMethod, SolverStats, StepOutcome};
 pub use tableau::Tableau;
@@ -280,6 +294,22 @@ pub trait OdeSystem {
     /// Polled once per step by every stepper; `true` stops the run with
     /// [`OdeStop::Interrupted`] (at the last accepted state). Default `false`.
     fn interrupted(&self) -> bool {
+        false
+    }
+    /// How df/dy is stored for the implicit methods (default [`JacobianStructure::Dense`]).
+    /// A banded structure (`lower`, `upper` bandwidths: df_i/dy_j = 0 unless
+    /// i - lower <= j <= i + upper) makes the Jacobian, its finite differences and the LU
+    /// factorisations of the Newton matrices cost O(n (lower + upper)^2) instead of O(n^3).
+    /// Read once, when a solver is made.
+    fn jacobian_structure(&self) -> JacobianStructure {
+        JacobianStructure::Dense
+    }
+    /// Writes the Jacobian df/dy at (t, y) into `jac` (created with
+    /// [`OdeSystem::jacobian_structure`] and zeroed before the call; set only the nonzero
+    /// entries) and returns `true`. The default writes nothing and returns `false`: the
+    /// implicit methods then form the Jacobian by forward differences of
+    /// [`OdeSystem::rhs`] (counted as right-hand-side evaluations). Must not allocate.
+    fn jacobian(&mut self, _t: f64, _y: &[f64], _jac: &mut JacobianMatrix) -> bool {
         false
     }
 }
