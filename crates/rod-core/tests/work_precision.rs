@@ -12,7 +12,7 @@ use rod_core::integrate::test_models::{BlowUp, HarmonicOscillator, Pendulum};
 use rod_core::integrate::work_precision::{
     fitted_order, max_abs_error, normalised_max_error, run_suite, test_model_suite, Method, Ode,
     OdeProblem, Options, Problem, Reference, Split, Suite, TestProblem, WorkPrecisionError,
-    BS3_RTOLS, CSV_HEADER, DOP853_RTOLS, DOPRI5_RTOLS, PEFRL_STEPS_PER_PERIOD,
+    BS3_RTOLS, CSV_HEADER, DOP853_RTOLS, DOPRI5_RTOLS, PEFRL_STEPS_PER_PERIOD, RADAU5_RTOLS,
     RK4_STEPS_PER_PERIOD, TSIT5_RTOLS, VERLET_STEPS_PER_PERIOD,
 };
 use rod_core::integrate::{OdeSystem, PEFRL, POSITION_VERLET};
@@ -59,6 +59,7 @@ fn check_adaptive(suite: &Suite) {
         ("dop853", DOP853_RTOLS.len()),
         ("tsit5", TSIT5_RTOLS.len()),
         ("bs3", BS3_RTOLS.len()),
+        ("radau5", RADAU5_RTOLS.len()),
     ] {
         check_adaptive_one(suite, id, n);
     }
@@ -109,6 +110,7 @@ fn check_costs(suite: &Suite) {
             + DOP853_RTOLS.len()
             + TSIT5_RTOLS.len()
             + BS3_RTOLS.len()
+            + RADAU5_RTOLS.len()
     );
     for m in &suite.rows {
         assert!(m.failure.is_none(), "{m:?}");
@@ -136,6 +138,9 @@ fn check_costs(suite: &Suite) {
             // 12 per accepted step, 3 more for each step with a sample in it.
             "dop853" => assert!(m.rhs_evals >= 12 * m.steps + 2),
             "bs3" => assert!(m.rhs_evals >= 3 * m.steps + 2),
+            // At least one Newton iteration (3 stages) and the step-end derivative per step,
+            // plus the first derivative, the initial-step guess and a differenced Jacobian.
+            "radau5" => assert!(m.rhs_evals >= 4 * m.steps + 4),
             other => panic!("unexpected stepper {other}"),
         }
     }

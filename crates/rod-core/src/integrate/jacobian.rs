@@ -120,7 +120,11 @@ impl JacobianMatrix {
     /// Entry (i, j) = df_i/dy_j (0 outside the band). Panics if i or j >= n.
     #[inline]
     pub fn get(&self, i: usize, j: usize) -> f64 {
-        assert!(i < self.n && j < self.n, "({i}, {j}) outside {0} x {0}", self.n);
+        assert!(
+            i < self.n && j < self.n,
+            "({i}, {j}) outside {0} x {0}",
+            self.n
+        );
         if self.in_band(i, j) {
             self.data[self.index(i, j)]
         } else {
@@ -209,9 +213,9 @@ impl FdWork {
 
 /// Forward-difference Jacobian of `sys` at (t, y) with f0 = f(t, y) into `jac` (zeroed here):
 /// column j from the step delta_j = sqrt(u max(1e-5, |y_j|)) (u the unit round-off, RADAU5's
-/// choice), columns j, j + w, j + 2w, ... together for a banded matrix with w = lower + upper
-/// + 1 (they touch disjoint rows). Returns the number of right-hand sides evaluated
-/// (n for dense storage, min(n, w) for banded).
+/// choice), columns j, j + w, j + 2w, ... together for a banded matrix with
+/// w = lower + upper + 1 (they touch disjoint rows). Returns the number of right-hand sides
+/// evaluated: n for dense storage, min(n, w) for banded.
 pub(crate) fn finite_difference<S: OdeSystem + ?Sized>(
     sys: &mut S,
     t: f64,
@@ -256,6 +260,8 @@ pub(crate) fn finite_difference<S: OdeSystem + ?Sized>(
 
 #[cfg(test)]
 mod tests {
+    // Exact entries are set and read back: exact comparisons are the point.
+    #![allow(clippy::float_cmp)]
     use super::*;
 
     /// A tridiagonal linear system dy_i = sum_j a_ij y_j + y_i^2 / 2 (nonlinear diagonal).
@@ -304,11 +310,21 @@ mod tests {
         let mut w = FdWork::new(n);
         let mut dense = JacobianMatrix::dense(n);
         let mut band = JacobianMatrix::banded(n, 1, 1);
-        assert_eq!(finite_difference(&mut sys, 0.0, &y, &f0, &mut dense, &mut w), n);
-        assert_eq!(finite_difference(&mut sys, 0.0, &y, &f0, &mut band, &mut w), 3);
+        assert_eq!(
+            finite_difference(&mut sys, 0.0, &y, &f0, &mut dense, &mut w),
+            n
+        );
+        assert_eq!(
+            finite_difference(&mut sys, 0.0, &y, &f0, &mut band, &mut w),
+            3
+        );
         for i in 0..n {
             for j in 0..n {
-                assert_eq!(dense.get(i, j).to_bits(), band.get(i, j).to_bits(), "({i}, {j})");
+                assert_eq!(
+                    dense.get(i, j).to_bits(),
+                    band.get(i, j).to_bits(),
+                    "({i}, {j})"
+                );
                 let exact = if i == j {
                     -3.0 + y[i]
                 } else if j + 1 == i {

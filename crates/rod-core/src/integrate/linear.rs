@@ -84,7 +84,12 @@ impl Neg for C64 {
 
 /// The scalars the factorisation runs on: f64 and [`C64`].
 pub trait Field:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
 {
     /// 0.
     const ZERO: Self;
@@ -329,7 +334,12 @@ mod tests {
         let xmax = xd.iter().map(|v| v.mag()).fold(0.0, f64::max);
         for i in 0..n {
             let (re, im) = to(x[i] - xd[i]);
-            assert!(re.abs() + im.abs() <= 1e-12 * xmax, "{structure:?} x[{i}]: {:?} vs {:?}", x[i], xd[i]);
+            assert!(
+                re.abs() + im.abs() <= 1e-12 * xmax,
+                "{structure:?} x[{i}]: {:?} vs {:?}",
+                x[i],
+                xd[i]
+            );
             let mut r = c * x[i] - b[i];
             let mut scale = c.mag() * x[i].mag();
             for k in j.row_range(i) {
@@ -339,7 +349,10 @@ mod tests {
             let (re, im) = to(r);
             // With a small shift the pivot growth is large (a check of band vs dense only).
             if c.mag() >= 1.0 {
-                assert!(re.abs() + im.abs() <= 1e-13 * scale, "{structure:?} row {i}: {r:?}");
+                assert!(
+                    re.abs() + im.abs() <= 1e-13 * scale,
+                    "{structure:?} row {i}: {r:?}"
+                );
             }
         }
     }

@@ -73,8 +73,7 @@ use super::linear::{Lu, C64};
 use super::output::all_finite;
 use super::solver::integrate;
 use super::{
-    AdaptiveOptions, Observer, OdeReport, OdeStepper, OdeStop, OdeSystem, SolverMethod,
-    SolverStats,
+    AdaptiveOptions, Observer, OdeReport, OdeStepper, OdeStop, OdeSystem, SolverMethod, SolverStats,
 };
 use crate::error::RodError;
 
@@ -240,7 +239,10 @@ pub struct Radau5 {
 impl Radau5 {
     /// Radau5 at (rtol, atol), the other settings default.
     pub fn new(rtol: f64, atol: f64) -> Result<Self, RodError> {
-        Self::with_options(AdaptiveOptions::with_tolerances(rtol, atol)?, NewtonOptions::default())
+        Self::with_options(
+            AdaptiveOptions::with_tolerances(rtol, atol)?,
+            NewtonOptions::default(),
+        )
     }
 
     /// Radau5 with validated options.
@@ -381,7 +383,8 @@ impl Radau5 {
     fn factor(&self, st: &mut Radau5State, h: f64) -> bool {
         let (g, a, b) = eigenvalues();
         st.factorisations += 1;
-        let ok = st.e1.factor(g / h, &st.jac).is_ok() && st.e2.factor(C64::new(a / h, b / h), &st.jac).is_ok();
+        let ok = st.e1.factor(g / h, &st.jac).is_ok()
+            && st.e2.factor(C64::new(a / h, b / h), &st.jac).is_ok();
         st.lu_h = if ok { h } else { f64::NAN };
         ok
     }
@@ -492,7 +495,11 @@ impl Radau5 {
             }
             if newt > 1 && newt < nit {
                 let thq = dyno / dynold;
-                st.theta = if newt == 2 { thq } else { (thq * thqold).sqrt() };
+                st.theta = if newt == 2 {
+                    thq
+                } else {
+                    (thq * thqold).sqrt()
+                };
                 thqold = thq;
                 if st.theta < 0.99 {
                     st.faccon = st.theta / (1.0 - st.theta);
@@ -903,8 +910,17 @@ mod tests {
         for i in 0..3 {
             for j in 0..3 {
                 let id = if i == j { 1.0 } else { 0.0 };
-                assert!((ti_t[i][j] - id).abs() < 1e-14, "T^-1 T ({i},{j}) = {}", ti_t[i][j]);
-                assert!((lam[i][j] - want[i][j]).abs() < 1e-12, "({i},{j}): {} vs {}", lam[i][j], want[i][j]);
+                assert!(
+                    (ti_t[i][j] - id).abs() < 1e-14,
+                    "T^-1 T ({i},{j}) = {}",
+                    ti_t[i][j]
+                );
+                assert!(
+                    (lam[i][j] - want[i][j]).abs() < 1e-12,
+                    "({i},{j}): {} vs {}",
+                    lam[i][j],
+                    want[i][j]
+                );
             }
         }
         // Collocation: row sums of A are the nodes; b = last row (stiffly accurate).

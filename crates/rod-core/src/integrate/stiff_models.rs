@@ -176,7 +176,10 @@ impl DampedChain {
     /// Spring force k d + k3 d^3 and its derivative k + 3 k3 d^2.
     #[inline]
     fn spring(&self, d: f64) -> (f64, f64) {
-        (self.k * d + self.k3 * d * d * d, self.k + 3.0 * self.k3 * d * d)
+        (
+            self.k * d + self.k3 * d * d * d,
+            self.k + 3.0 * self.k3 * d * d,
+        )
     }
 }
 
@@ -189,7 +192,11 @@ impl OdeSystem for DampedChain {
         let n = self.n;
         for i in 0..n {
             let (x, v) = (y[2 * i], y[2 * i + 1]);
-            let (xl, vl) = if i > 0 { (y[2 * i - 2], y[2 * i - 1]) } else { (0.0, 0.0) };
+            let (xl, vl) = if i > 0 {
+                (y[2 * i - 2], y[2 * i - 1])
+            } else {
+                (0.0, 0.0)
+            };
             // Link to the left (extension x - xl) pulls back; link to the right pushes on.
             let (fl, _) = self.spring(x - xl);
             let mut a = -fl - self.c * (v - vl);
@@ -280,7 +287,9 @@ mod tests {
         check_jacobian(&mut StiffLinear::new(1e6).unwrap(), 0.3, &[0.7, 1.4]);
         check_jacobian(&mut Robertson::default(), 1.0, &[0.9, 3e-5, 0.1]);
         let mut chain = DampedChain::stiff(6).unwrap();
-        let y: Vec<f64> = (0..12).map(|i| 0.01 * ((i * 37 % 11) as f64 - 5.0)).collect();
+        let y: Vec<f64> = (0..12)
+            .map(|i| 0.01 * ((i * 37 % 11) as f64 - 5.0))
+            .collect();
         check_jacobian(&mut chain, 0.1, &y);
         chain.banded = false;
         check_jacobian(&mut chain, 0.1, &y);
@@ -297,7 +306,11 @@ mod tests {
         s.rhs(t, &y, &mut dy);
         for i in 0..2 {
             let d = (yp[i] - ym[i]) / (2.0 * h);
-            assert!((d - dy[i]).abs() < 1e-5 * dy[i].abs().max(1.0), "{i}: {d} vs {}", dy[i]);
+            assert!(
+                (d - dy[i]).abs() < 1e-5 * dy[i].abs().max(1.0),
+                "{i}: {d} vs {}",
+                dy[i]
+            );
         }
     }
 }

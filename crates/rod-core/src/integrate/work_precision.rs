@@ -14,7 +14,7 @@
 //! - a **method** ([`Method`]) is one (stepper, setting) pair able to run a problem. The
 //!   adapters [`Split`] (any [`SplitStepper`] with a fixed dt) and [`Ode`] (any
 //!   [`OdeStepper`], labelled with its setting: [`Ode::rk4`], [`Ode::dopri5`],
-//!   [`Ode::dop853`], [`Ode::tsit5`], [`Ode::bs3`]) make every stepper of the traits a method,
+//!   [`Ode::dop853`], [`Ode::tsit5`], [`Ode::bs3`], [`Ode::radau5`]) make every stepper of the traits a method,
 //!   so a user's own stepper drops in without touching anything else (example below).
 //!
 //! [`run_suite`] runs every method `repeats` times, keeps the observables of the first run
@@ -82,8 +82,8 @@
 
 use super::test_models::TestModel;
 use super::{
-    advance_split, AdaptiveOptions, Bs3, Dop853, Dopri5, Observer, OdeReport, OdeStepper, OdeStop,
-    OdeSystem, Rk4, SplitRun, SplitStepper, SplitSystem, Tsit5,
+    advance_split, AdaptiveOptions, Bs3, Dop853, Dopri5, NewtonOptions, Observer, OdeReport,
+    OdeStepper, OdeStop, OdeSystem, Radau5, Rk4, SplitRun, SplitStepper, SplitSystem, Tsit5,
 };
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -370,6 +370,21 @@ impl Ode<Bs3> {
         Self::new(
             Bs3 {
                 opts: tolerances(rtol, atol)?,
+            },
+            rtol,
+        )
+    }
+}
+
+impl Ode<Radau5> {
+    /// Radau IIA order 5 at (rtol, atol), default Newton settings (setting = rtol). Its
+    /// `rhs_evals` count the finite-difference Jacobians of a system without its own, not the
+    /// evaluations of an exact one ([`super::OdeSystem::jacobian`]).
+    pub fn radau5(rtol: f64, atol: f64) -> Result<Self, WorkPrecisionError> {
+        Self::new(
+            Radau5 {
+                opts: tolerances(rtol, atol)?,
+                newton: NewtonOptions::default(),
             },
             rtol,
         )
@@ -913,6 +928,9 @@ pub const TSIT5_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-
 /// Relative tolerances of BS3 (absolute tolerance 1e-3 rtol) in [`test_model_suite`]: a
 /// third-order method, used at loose tolerances.
 pub const BS3_RTOLS: [f64; 6] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8];
+/// Relative tolerances of Radau IIA order 5 (absolute tolerance 1e-3 rtol) in
+/// [`test_model_suite`] and the bendprop ROM suite.
+pub const RADAU5_RTOLS: [f64; 7] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
 /// Relative tolerances (fine, finer) of the DOPRI5 reference of first-order problems
 /// (absolute tolerance 1e-3 rtol).
 pub const DOPRI5_REFERENCE_RTOLS: [f64; 2] = [1e-13, 1e-14];
@@ -957,6 +975,16 @@ pub fn bs3_sweep<'a, P: OdeProblem + ?Sized + 'a>(
     Ok(m)
 }
 
+/// The methods Radau5 at every tolerance of [`RADAU5_RTOLS`] (atol = 1e-3 rtol).
+pub fn radau5_sweep<'a, P: OdeProblem + ?Sized + 'a>(
+) -> Result<Vec<Box<dyn Method<P> + 'a>>, WorkPrecisionError> {
+    let mut m: Vec<Box<dyn Method<P> + 'a>> = Vec::new();
+    for rtol in RADAU5_RTOLS {
+        m.push(Box::new(Ode::radau5(rtol, 1e-3 * rtol)?));
+    }
+    Ok(m)
+}
+
 /// The DOPRI5 reference at [`DOPRI5_REFERENCE_RTOLS`] (atol = 1e-3 rtol).
 pub fn dopri5_reference<'a, P: OdeProblem + ?Sized + 'a>(
 ) -> Result<Reference<'a, P>, WorkPrecisionError> {
@@ -971,7 +999,8 @@ pub fn dopri5_reference<'a, P: OdeProblem + ?Sized + 'a>(
 /// period T (the `oscillator` and `pendulum` suites of `bendprop work-precision`), in this
 /// order: position Verlet at dt = T/n for n in [`VERLET_STEPS_PER_PERIOD`], PEFRL for
 /// [`PEFRL_STEPS_PER_PERIOD`], RK4 for [`RK4_STEPS_PER_PERIOD`], DOPRI5 at [`DOPRI5_RTOLS`],
-/// DOP853 at [`DOP853_RTOLS`], Tsit5 at [`TSIT5_RTOLS`], BS3 at [`BS3_RTOLS`]; errors
+/// DOP853 at [`DOP853_RTOLS`], Tsit5 at [`TSIT5_RTOLS`], BS3 at [`BS3_RTOLS`], Radau5 at
+/// [`RADAU5_RTOLS`] (finite-difference Jacobians: the test models supply none); errors
 /// against the closed form, reference check with [`dopri5_reference`].
 pub fn test_model_suite<M: TestModel + Clone + 'static>(
     model: M,
@@ -994,5 +1023,6 @@ pub fn test_model_suite<M: TestModel + Clone + 'static>(
     m.extend(dop853_sweep()?);
     m.extend(tsit5_sweep()?);
     m.extend(bs3_sweep()?);
+    m.extend(radau5_sweep()?);
     run_suite(&problem, &m, &dopri5_reference()?, options)
 }
