@@ -10,6 +10,9 @@
 //!   gradients, the drag and damping Rayleigh functions and their generalised forces;
 //! - [`kernel`]: the same Euler-Lagrange terms in one fused node sweep laid out for the
 //!   vector units (the hot path of a run);
+//! - [`jacobian`]: the exact Jacobian df/dy of the Euler-Lagrange system and df/dw for the
+//!   stiffening wave's inputs w = (alpha, alpha', beta, beta'), by dual numbers through the
+//!   reference passes; [`RomWithJacobian`] hands it to the implicit integrators;
 //! - [`dynamics`]: the equations of motion in Euler-Lagrange and Hamiltonian (eq. rom) form as
 //!   a [`rod_core::integrate::OdeSystem`], with the det M event and typed faults;
 //! - [`config`]: the serde run configuration and the paper's scenarios;
@@ -35,6 +38,7 @@ pub mod config;
 pub mod dynamics;
 pub mod error;
 pub mod fastmath;
+pub mod jacobian;
 pub mod kernel;
 pub mod linalg;
 pub mod model;
@@ -44,6 +48,7 @@ pub mod sweep;
 pub use config::{AnsatzChoice, EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
 pub use dynamics::{Fault, RomSystem};
 pub use error::RomError;
+pub use jacobian::{JacobianError, RomJacobian, RomWithJacobian, ThirdOrderAnsatz};
 pub use kernel::LagrangeRhs;
 pub use model::{Configuration, RomModel, RomPhysics, Velocity};
 pub use rod_core::run::{CancelToken, Divergence, RunStats, StopReason};

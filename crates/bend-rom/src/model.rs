@@ -39,51 +39,185 @@ use rod_core::ansatz::{CurvatureAnsatz, Jet};
 use rod_core::params::RodParams;
 use rod_core::quadrature::{CompositeGauss, PanelCumulator};
 
-/// Per-node cache of the configuration sweep (P_q is cached separately, see `RomModel::pq`).
-#[derive(Debug, Clone, Copy)]
-struct Node<const N: usize> {
-    /// Theta_q.
-    th_q: [f64; N],
-    /// Theta_qq.
-    th_qq: [[f64; N]; N],
-    /// cos theta, sin theta.
-    c: f64,
-    s: f64,
+/// The scalar the readable reference passes run on: `f64` (the reference path itself) or a
+/// forward-mode dual number of `num-dual` (the exact Jacobian, [`crate::jacobian`]). Every
+/// operation of the passes is written once, generically; instantiated at `f64` it performs the
+/// same floating-point operations in the same order as the plain f64 code it replaced (the
+/// fused kernel is checked against it in `tests/fused.rs`, the runs bit for bit downstream).
+pub(crate) trait RomScalar: num_dual::DualNum<Primitive = f64> + Copy {
+    /// sin theta_j, cos theta_j at every node.
+    fn sin_cos_batch(theta: &[Self], sin: &mut [Self], cos: &mut [Self]);
+    /// The rule's cumulative integrals of M planar channels per node. The cumulative integral
+    /// is linear, so a dual number's is the f64 kernel applied to its value and to each of its
+    /// derivative components (`scratch`: two f64 buffers, resized as needed).
+    fn cumulate<const M: usize>(
+        cum: &PanelCumulator,
+        values: &[[[Self; 2]; M]],
+        out: &mut [[[Self; 2]; M]],
+        scratch: &mut [Vec<[[f64; 2]; M]>; 2],
+    );
 }
 
-impl<const N: usize> Node<N> {
-    const ZERO: Self = Self {
-        th_q: [0.0; N],
-        th_qq: [[0.0; N]; N],
-        c: 1.0,
-        s: 0.0,
-    };
+impl RomScalar for f64 {
+    #[inline(always)]
+    fn sin_cos_batch(theta: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+        crate::fastmath::sin_cos_batch(theta, sin, cos);
+    }
+    #[inline(always)]
+    fn cumulate<const M: usize>(
+        cum: &PanelCumulator,
+        values: &[[[f64; 2]; M]],
+        out: &mut [[[f64; 2]; M]],
+        _scratch: &mut [Vec<[[f64; 2]; M]>; 2],
+    ) {
+        cum.cumulate(values, out);
+    }
+}
+
+/// Per-node cache of the configuration sweep (P_q is cached separately, see `Sweeps::pq`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Node<T, const N: usize> {
+    /// Theta_q.
+    pub(crate) th_q: [T; N],
+    /// Theta_qq.
+    pub(crate) th_qq: [[T; N]; N],
+    /// cos theta, sin theta.
+    pub(crate) c: T,
+    pub(crate) s: T,
+}
+
+impl<T: RomScalar, const N: usize> Node<T, N> {
+    fn zero() -> Self {
+        Self {
+            th_q: [T::zero(); N],
+            th_qq: [[T::zero(); N]; N],
+            c: T::one(),
+            s: T::zero(),
+        }
+    }
 }
 
 /// Per-node contributions of the Euler-Lagrange velocity sweep (computed for all nodes by one
 /// branch-free elementwise loop, then summed).
 #[derive(Debug, Clone, Copy)]
-struct LagTerms<const N: usize> {
+struct LagTerms<T, const N: usize> {
     /// w (rho A |P_t|^2 + rho I Theta_t^2).
-    kin2: f64,
+    kin2: T,
     /// w (c1 |v1|^3 + c2 |v2|^3).
-    drag3: f64,
+    drag3: T,
     /// w (c3 |P_t|^2 + c4 Theta_t^2).
-    damp2: f64,
-    coriolis: [f64; N],
-    drag: [f64; N],
-    damp: [f64; N],
+    damp2: T,
+    coriolis: [T; N],
+    drag: [T; N],
+    damp: [T; N],
 }
 
-impl<const N: usize> LagTerms<N> {
-    const ZERO: Self = Self {
-        kin2: 0.0,
-        drag3: 0.0,
-        damp2: 0.0,
-        coriolis: [0.0; N],
-        drag: [0.0; N],
-        damp: [0.0; N],
-    };
+impl<T: RomScalar, const N: usize> LagTerms<T, N> {
+    fn zero() -> Self {
+        Self {
+            kin2: T::zero(),
+            drag3: T::zero(),
+            damp2: T::zero(),
+            coriolis: [T::zero(); N],
+            drag: [T::zero(); N],
+            damp: [T::zero(); N],
+        }
+    }
+}
+
+/// Per-node constants of a model, each multiplied by its quadrature weight: nodes s_j [m],
+/// weights w_j, w rho A, w rho I, w EI, w c1..w c4 (drag and damping coefficients).
+#[derive(Debug, Clone)]
+pub(crate) struct Weights {
+    pub(crate) s: Vec<f64>,
+    pub(crate) w: Vec<f64>,
+    pub(crate) wa: Vec<f64>,
+    pub(crate) wi: Vec<f64>,
+    pub(crate) wei: Vec<f64>,
+    pub(crate) wc1: Vec<f64>,
+    pub(crate) wc2: Vec<f64>,
+    pub(crate) wc3: Vec<f64>,
+    pub(crate) wc4: Vec<f64>,
+}
+
+/// The buffers of one evaluation of the reference passes over the scalar T.
+#[derive(Debug, Clone)]
+pub(crate) struct Sweeps<T, const N: usize> {
+    /// theta = theta0 + Theta, sin theta, cos theta at the nodes (batched frame evaluation).
+    pub(crate) theta: Vec<T>,
+    sin_th: Vec<T>,
+    cos_th: Vec<T>,
+    pub(crate) nodes: Vec<Node<T, N>>,
+    /// (phi, phi_q) at the nodes.
+    pub(crate) curv: Vec<(T, [T; N])>,
+    /// P_q at the nodes (lab components), from the last configuration sweep.
+    pub(crate) pq: Vec<[[T; 2]; N]>,
+    /// Velocity sweep caches: Theta_t, Theta_qq[qdot, qdot] (Lagrange), Theta_qq qdot
+    /// (Hamilton).
+    th_t: Vec<T>,
+    qq: Vec<T>,
+    g: Vec<[T; N]>,
+    /// Per-node terms of the Euler-Lagrange sweep's second pass.
+    lag: Vec<LagTerms<T, N>>,
+    /// Integrand / cumulative buffers: N planar channels (P_q, d(P_t)/dq) and one (A).
+    chan_n: Vec<[[T; 2]; N]>,
+    cum_n: Vec<[[T; 2]; N]>,
+    chan_1: Vec<[[T; 2]; 1]>,
+    cum_1: Vec<[[T; 2]; 1]>,
+    /// f64 scratch of the dual cumulative integrals (N channels, one channel).
+    scr_n: [Vec<[[f64; 2]; N]>; 2],
+    scr_1: [Vec<[[f64; 2]; 1]>; 2],
+}
+
+impl<T: RomScalar, const N: usize> Sweeps<T, N> {
+    /// Buffers for `n` nodes.
+    pub(crate) fn new(n: usize) -> Self {
+        let z = T::zero();
+        Self {
+            theta: vec![z; n],
+            sin_th: vec![z; n],
+            cos_th: vec![T::one(); n],
+            nodes: vec![Node::zero(); n],
+            curv: vec![(z, [z; N]); n],
+            pq: vec![[[z; 2]; N]; n],
+            th_t: vec![z; n],
+            qq: vec![z; n],
+            g: vec![[z; N]; n],
+            lag: vec![LagTerms::zero(); n],
+            chan_n: vec![[[z; 2]; N]; n],
+            cum_n: vec![[[z; 2]; N]; n],
+            chan_1: vec![[[z; 2]; 1]; n],
+            cum_1: vec![[[z; 2]; 1]; n],
+            scr_n: [Vec::new(), Vec::new()],
+            scr_1: [Vec::new(), Vec::new()],
+        }
+    }
+}
+
+/// The configuration-sweep integrals over the scalar T (see [`Configuration`]; `mass` as
+/// the full symmetric array).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ConfigTerms<T, const N: usize> {
+    pub(crate) mass: [[T; N]; N],
+    pub(crate) elastic: T,
+    pub(crate) muscle: T,
+    pub(crate) grad_elastic: [T; N],
+    pub(crate) grad_muscle: [T; N],
+    pub(crate) muscle_power: T,
+    pub(crate) tip: [T; 2],
+}
+
+/// The velocity-sweep integrals over the scalar T (see [`Velocity`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct VelocityTerms<T, const N: usize> {
+    pub(crate) kinetic: T,
+    pub(crate) coriolis: [T; N],
+    pub(crate) dt_dq: [T; N],
+    pub(crate) drag_force: [T; N],
+    pub(crate) damping_force: [T; N],
+    pub(crate) drag_rayleigh: T,
+    pub(crate) damping_rayleigh: T,
+    pub(crate) dissipated_power: T,
 }
 
 /// Result of the configuration sweep at (t, q).
@@ -183,18 +317,8 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     ansatz: A,
     phys: RomPhysics,
     quad: CompositeGauss,
-    /// Nodes s_j [m] and weights w_j.
-    s: Vec<f64>,
-    w: Vec<f64>,
-    /// w_j rho A(s_j), w_j rho I(s_j), w_j EI(s_j).
-    wa: Vec<f64>,
-    wi: Vec<f64>,
-    wei: Vec<f64>,
-    /// w_j c1(s_j) .. w_j c4(s_j) (drag and damping coefficients).
-    wc1: Vec<f64>,
-    wc2: Vec<f64>,
-    wc3: Vec<f64>,
-    wc4: Vec<f64>,
+    /// Nodes, weights and the weighted coefficient profiles.
+    k: Weights,
     /// The activation sampled at the nodes.
     act: NodeActivation,
     /// Theta from the ansatz's closed form (true) or by cumulative quadrature of the curvature
@@ -205,27 +329,10 @@ pub struct RomModel<A: CurvatureAnsatz<N>, const N: usize> {
     curv: Vec<(f64, [f64; N])>,
     /// Curvature jets at the nodes (the quadrature-Theta path).
     cjets: Vec<Jet<N>>,
-    /// theta = theta0 + Theta, sin theta, cos theta at the nodes (batched frame evaluation).
-    theta: Vec<f64>,
-    sin_th: Vec<f64>,
-    cos_th: Vec<f64>,
-    nodes: Vec<Node<N>>,
-    /// P_q at the nodes (lab components), from the last configuration sweep.
-    pq: Vec<[[f64; 2]; N]>,
-    /// Velocity sweep caches: Theta_t, Theta_qq[qdot, qdot] (Lagrange), Theta_qq qdot
-    /// (Hamilton).
-    th_t: Vec<f64>,
-    qq: Vec<f64>,
-    g: Vec<[f64; N]>,
-    /// Per-node terms of the Euler-Lagrange sweep's second pass.
-    lag: Vec<LagTerms<N>>,
+    /// The reference passes' buffers (f64).
+    sw: Sweeps<f64, N>,
     /// The rule's cumulative-integral kernel.
     cum: PanelCumulator,
-    /// Integrand / cumulative buffers: N planar channels (P_q, d(P_t)/dq) and one (A).
-    chan_n: Vec<[[f64; 2]; N]>,
-    cum_n: Vec<[[f64; 2]; N]>,
-    chan_1: Vec<[[f64; 2]; 1]>,
-    cum_1: Vec<[[f64; 2]; 1]>,
     /// The fused, vectorised Euler-Lagrange kernel ([`crate::kernel`]).
     fused: crate::kernel::Fused<N>,
 }
@@ -287,6 +394,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         }
         let cum = quad.cumulator().clone();
         let closed_form = ansatz.has_closed_form_angle();
+        let s_nodes = s.clone();
         let fused = crate::kernel::Fused::new(
             order,
             panels,
@@ -305,36 +413,26 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         Ok(Self {
             ansatz,
             quad,
-            wa,
-            wi,
-            wei,
-            wc1,
-            wc2,
-            wc3,
-            wc4,
-            act: NodeActivation::new(phys.activation.clone(), &s),
+            k: Weights {
+                s,
+                w,
+                wa,
+                wi,
+                wei,
+                wc1,
+                wc2,
+                wc3,
+                wc4,
+            },
+            act: NodeActivation::new(phys.activation.clone(), &s_nodes),
             closed_form,
             jets: vec![Jet::ZERO; n],
             curv: vec![(0.0, [0.0; N]); n],
             cjets: vec![Jet::ZERO; n],
-            theta: vec![0.0; n],
-            sin_th: vec![0.0; n],
-            cos_th: vec![1.0; n],
-            nodes: vec![Node::ZERO; n],
-            pq: vec![[[0.0; 2]; N]; n],
-            th_t: vec![0.0; n],
-            qq: vec![0.0; n],
-            g: vec![[0.0; N]; n],
-            lag: vec![LagTerms::ZERO; n],
+            sw: Sweeps::new(n),
             cum,
-            chan_n: vec![[[0.0; 2]; N]; n],
-            cum_n: vec![[[0.0; 2]; N]; n],
-            chan_1: vec![[[0.0; 2]; 1]; n],
-            cum_1: vec![[[0.0; 2]; 1]; n],
             fused,
             phys,
-            s,
-            w,
         })
     }
 
@@ -355,7 +453,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
 
     /// Number of quadrature nodes.
     pub fn n_nodes(&self) -> usize {
-        self.w.len()
+        self.k.w.len()
     }
 
     /// The det M stop threshold.
@@ -374,7 +472,8 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     /// drag-muscle's `NodeActivation`, exact for any steepness up to 1e6 1/m).
     pub fn activation_profile(&mut self, t: f64) -> Vec<(f64, f64, f64)> {
         let (u, du) = self.act.sample(t);
-        self.s
+        self.k
+            .s
             .iter()
             .zip(u.iter().zip(du))
             .map(|(&s, (&u, &du))| (s, u, du))
@@ -383,13 +482,13 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
 
     /// Angle jets and (phi, phi_q) at the nodes into `jets`, `curv`: the ansatz's closed form,
     /// or the cumulative integral of its curvature jets over the rule.
-    fn ansatz_at_nodes(&mut self, q: &[f64; N]) {
+    pub(crate) fn ansatz_at_nodes(&mut self, q: &[f64; N]) {
         if self.closed_form {
             self.ansatz
-                .eval_nodes(&self.s, q, &mut self.jets, &mut self.curv);
+                .eval_nodes(&self.k.s, q, &mut self.jets, &mut self.curv);
             return;
         }
-        for ((cj, c), &x) in self.cjets.iter_mut().zip(self.curv.iter_mut()).zip(&self.s) {
+        for ((cj, c), &x) in self.cjets.iter_mut().zip(self.curv.iter_mut()).zip(&self.k.s) {
             *cj = self.ansatz.curvature_jet(x, q);
             *c = (cj.value, cj.grad);
         }
@@ -400,248 +499,82 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     /// the configuration-only integrals. Must precede [`RomModel::velocity_pass`].
     pub fn configuration_pass(&mut self, t: f64, q: &[f64; N]) -> Configuration<N> {
         let theta0 = self.phys.theta0;
-        let zeta2 = self.phys.zeta2;
         // Ansatz at all nodes in one call (the Lorentzian shares its s = 0 terms).
         self.ansatz_at_nodes(q);
-        // Frames: sin, cos of theta at all nodes in one batched kernel (crate::fastmath).
-        for (x, th) in self.theta.iter_mut().zip(&self.jets) {
-            *x = theta0 + th.value;
-        }
-        crate::fastmath::sin_cos_batch(&self.theta, &mut self.sin_th, &mut self.cos_th);
-        let mut tip = [0.0; 2];
-        for ((((node, th), ch), &w), (&sn, &cs)) in self
-            .nodes
+        for ((x, node), th) in self
+            .sw
+            .theta
             .iter_mut()
+            .zip(self.sw.nodes.iter_mut())
             .zip(&self.jets)
-            .zip(self.chan_n.iter_mut())
-            .zip(&self.w)
-            .zip(self.sin_th.iter().zip(&self.cos_th))
         {
+            *x = theta0 + th.value;
             node.th_q = th.grad;
             node.th_qq = th.hess;
-            node.c = cs;
-            node.s = sn;
-            for i in 0..N {
-                ch[i] = [-sn * th.grad[i], cs * th.grad[i]];
-            }
-            tip[0] += w * cs;
-            tip[1] += w * sn;
         }
-        // Potentials and their gradients.
-        let mut elastic = 0.0;
-        let mut muscle = 0.0;
-        let mut muscle_power = 0.0;
-        let mut grad_elastic = [0.0; N];
-        let mut grad_muscle = [0.0; N];
+        self.sw.curv.copy_from_slice(&self.curv);
         let active = !self.act.is_none();
         let (u_n, du_n) = self.act.sample(t);
-        for ((&(phi, phi_q), &wei), (&u, &ut)) in
-            self.curv.iter().zip(&self.wei).zip(u_n.iter().zip(du_n))
-        {
-            let e2 = 0.5 * wei * phi * phi;
-            elastic += e2;
-            let mut gv = [0.0; N];
-            for i in 0..N {
-                gv[i] = wei * phi * phi_q[i];
-                grad_elastic[i] += gv[i];
-            }
-            if active {
-                muscle += zeta2 * u * e2;
-                muscle_power += zeta2 * ut * e2;
-                for i in 0..N {
-                    grad_muscle[i] += zeta2 * u * gv[i];
-                }
-            }
-        }
-        self.cum.cumulate(&self.chan_n, &mut self.pq);
-        // Accumulate in a local array (register-resident), symmetric upper triangle.
-        let mut m = [[0.0f64; N]; N];
-        for ((node, p_q), (&wa, &wi)) in self
-            .nodes
-            .iter()
-            .zip(&self.pq)
-            .zip(self.wa.iter().zip(&self.wi))
-        {
-            for a in 0..N {
-                for b in a..N {
-                    m[a][b] += wa * (p_q[a][0] * p_q[b][0] + p_q[a][1] * p_q[b][1])
-                        + wi * node.th_q[a] * node.th_q[b];
-                }
-            }
-        }
-        let mass = SMatrix::<f64, N, N>::from_fn(|a, b| if a <= b { m[a][b] } else { m[b][a] });
+        let c = configuration_sweep(
+            &self.k,
+            &self.cum,
+            &mut self.sw,
+            u_n,
+            du_n,
+            active,
+            self.phys.zeta2,
+        );
         Configuration {
-            mass,
-            elastic,
-            muscle,
-            grad_elastic,
-            grad_muscle,
-            muscle_power,
-            tip,
+            mass: SMatrix::<f64, N, N>::from_fn(|a, b| c.mass[a][b]),
+            elastic: c.elastic,
+            muscle: c.muscle,
+            grad_elastic: c.grad_elastic,
+            grad_muscle: c.grad_muscle,
+            muscle_power: c.muscle_power,
+            tip: c.tip,
         }
     }
 
     /// Velocity sweep at qdot, using the node cache of the last
-    /// [`RomModel::configuration_pass`]. The Lagrange sweep fills `coriolis`
-    /// (h = int rho A P_q^T A + rho I Theta_q Theta_qq[qdot, qdot], with
-    /// A(s) = P_qq[qdot, qdot] = int_0^s Q (-Theta_t^2, Theta_qq[qdot, qdot]) by one 2-channel
-    /// cumulative sum); the Hamilton sweep fills `dt_dq` (2N channels
-    /// d(P_t)/dq_k = int_0^s Q (-Theta_qk Theta_t, (Theta_qq qdot)_k)).
+    /// [`RomModel::configuration_pass`] (see [`velocity_sweep`]).
     pub(crate) fn velocity_sweep(&mut self, qd: &[f64; N], sweep: Sweep) -> Velocity<N> {
-        // Pass 1: per-node Theta_t and the second-order terms, the integrands of the
-        // cumulative channel(s).
-        match sweep {
-            Sweep::Lagrange => {
-                for (((node, th_t), qq), ch) in self
-                    .nodes
-                    .iter()
-                    .zip(self.th_t.iter_mut())
-                    .zip(self.qq.iter_mut())
-                    .zip(self.chan_1.iter_mut())
-                {
-                    let mut tt = 0.0;
-                    let mut q2 = 0.0;
-                    for a in 0..N {
-                        tt += node.th_q[a] * qd[a];
-                        let mut r = 0.0;
-                        for b in 0..N {
-                            r += node.th_qq[a][b] * qd[b];
-                        }
-                        q2 += r * qd[a];
-                    }
-                    *th_t = tt;
-                    *qq = q2;
-                    ch[0] = [
-                        -node.c * tt * tt - node.s * q2,
-                        -node.s * tt * tt + node.c * q2,
-                    ];
-                }
-                self.cum.cumulate(&self.chan_1, &mut self.cum_1);
-            }
-            Sweep::Hamilton => {
-                for (((node, th_t), gk), ch) in self
-                    .nodes
-                    .iter()
-                    .zip(self.th_t.iter_mut())
-                    .zip(self.g.iter_mut())
-                    .zip(self.chan_n.iter_mut())
-                {
-                    let mut tt = 0.0;
-                    for a in 0..N {
-                        tt += node.th_q[a] * qd[a];
-                    }
-                    *th_t = tt;
-                    for k in 0..N {
-                        let mut g = 0.0;
-                        for b in 0..N {
-                            g += node.th_qq[k][b] * qd[b];
-                        }
-                        gk[k] = g;
-                        let x = node.th_q[k] * tt;
-                        ch[k] = [-node.c * x - node.s * g, -node.s * x + node.c * g];
-                    }
-                }
-                self.cum.cumulate(&self.chan_n, &mut self.cum_n);
-            }
-        }
-        // Pass 2: the integrals (one specialised loop per sweep, no bounds checks).
-        let mut acc = Pass2::<N>::ZERO;
-        let common = self
-            .nodes
-            .iter()
-            .zip(&self.pq)
-            .zip(&self.th_t)
-            .zip(self.wa.iter().zip(&self.wi))
-            .zip(
-                self.wc1
-                    .iter()
-                    .zip(&self.wc2)
-                    .zip(self.wc3.iter().zip(&self.wc4)),
-            );
-        match sweep {
-            Sweep::Lagrange => {
-                // Elementwise over the nodes (no loop-carried dependence, so it vectorises),
-                // then the sums in node order.
-                for (((((node, p_q), &th_t), (&wa, &wi)), cf), ((&qq, c), out)) in
-                    common.zip(self.qq.iter().zip(&self.cum_1).zip(self.lag.iter_mut()))
-                {
-                    let ((&wc1, &wc2), (&c3, &c4)) = cf;
-                    let c = c[0];
-                    let mut pt = [0.0; 2];
-                    for i in 0..N {
-                        pt[0] += p_q[i][0] * qd[i];
-                        pt[1] += p_q[i][1] * qd[i];
-                    }
-                    let pt2 = pt[0] * pt[0] + pt[1] * pt[1];
-                    out.kin2 = wa * pt2 + wi * th_t * th_t;
-                    let v1 = node.c * pt[0] + node.s * pt[1];
-                    let v2 = -node.s * pt[0] + node.c * pt[1];
-                    let f1 = wc1 * v1.abs() * v1;
-                    let f2 = wc2 * v2.abs() * v2;
-                    // Lab-frame drag force Q f: (Q^T P_qi) . f = P_qi . (Q f).
-                    let fx = node.c * f1 - node.s * f2;
-                    let fy = node.s * f1 + node.c * f2;
-                    for i in 0..N {
-                        out.coriolis[i] =
-                            wa * (p_q[i][0] * c[0] + p_q[i][1] * c[1]) + wi * node.th_q[i] * qq;
-                        out.drag[i] = p_q[i][0] * fx + p_q[i][1] * fy;
-                        out.damp[i] =
-                            c3 * (p_q[i][0] * pt[0] + p_q[i][1] * pt[1]) + c4 * node.th_q[i] * th_t;
-                    }
-                    out.drag3 = f1 * v1 + f2 * v2;
-                    out.damp2 = c3 * pt2 + c4 * th_t * th_t;
-                }
-                for t in &self.lag {
-                    acc.kin2 += t.kin2;
-                    acc.drag3 += t.drag3;
-                    acc.damp2 += t.damp2;
-                    for i in 0..N {
-                        acc.coriolis[i] += t.coriolis[i];
-                        acc.drag_force[i] += t.drag[i];
-                        acc.damping_force[i] += t.damp[i];
-                    }
-                }
-            }
-            Sweep::Hamilton => {
-                for (((((node, p_q), &th_t), (&wa, &wi)), cf), (gk, ck)) in
-                    common.zip(self.g.iter().zip(&self.cum_n))
-                {
-                    let mut pt = [0.0; 2];
-                    for i in 0..N {
-                        pt[0] += p_q[i][0] * qd[i];
-                        pt[1] += p_q[i][1] * qd[i];
-                    }
-                    for k in 0..N {
-                        let c = ck[k];
-                        acc.dt_dq[k] += wa * (pt[0] * c[0] + pt[1] * c[1]) + wi * th_t * gk[k];
-                    }
-                    acc.node(node, p_q, th_t, wa, wi, cf, qd);
-                }
-            }
-        }
-        let Pass2 {
-            kin2,
-            coriolis,
-            dt_dq,
-            drag_force,
-            damping_force,
-            drag3,
-            damp2,
-        } = acc;
-        let mut p = 0.0;
-        for i in 0..N {
-            p += (drag_force[i] + damping_force[i]) * qd[i];
-        }
+        let v = velocity_sweep(&self.k, &self.cum, &mut self.sw, qd, sweep);
         Velocity {
-            kinetic: 0.5 * kin2,
-            coriolis,
-            dt_dq,
-            drag_force,
-            damping_force,
-            drag_rayleigh: drag3 / 3.0,
-            damping_rayleigh: 0.5 * damp2,
-            dissipated_power: p,
+            kinetic: v.kinetic,
+            coriolis: v.coriolis,
+            dt_dq: v.dt_dq,
+            drag_force: v.drag_force,
+            damping_force: v.damping_force,
+            drag_rayleigh: v.drag_rayleigh,
+            damping_rayleigh: v.damping_rayleigh,
+            dissipated_power: v.dissipated_power,
         }
+    }
+
+    /// The pieces the dual passes of [`crate::jacobian`] share with the reference path.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn parts(
+        &mut self,
+    ) -> (
+        &A,
+        &RomPhysics,
+        &Weights,
+        &PanelCumulator,
+        &mut NodeActivation,
+        &[Jet<N>],
+        &[(f64, [f64; N])],
+        &Sweeps<f64, N>,
+    ) {
+        (
+            &self.ansatz,
+            &self.phys,
+            &self.k,
+            &self.cum,
+            &mut self.act,
+            &self.jets,
+            &self.curv,
+            &self.sw,
+        )
     }
 
     /// Everything one Euler-Lagrange right-hand side needs at (t, q, qdot) in one fused sweep
@@ -724,12 +657,12 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     /// [`Velocity`].
     pub fn mass_matrix_derivative(&mut self, q: &[f64; N]) -> [SMatrix<f64, N, N>; N] {
         let _ = self.configuration_pass(0.0, q);
-        let n = self.w.len();
+        let n = self.k.w.len();
         // pqq[a][j][b] = P_{q_a q_b}(s_j): for each a, N planar channels cumulated at once.
         let mut pqq = vec![vec![[[0.0; 2]; N]; n]; N];
         let mut chan = vec![[[0.0; 2]; N]; n];
         for (a, out) in pqq.iter_mut().enumerate() {
-            for (ch, node) in chan.iter_mut().zip(&self.nodes) {
+            for (ch, node) in chan.iter_mut().zip(&self.sw.nodes) {
                 for b in 0..N {
                     let x = node.th_q[a] * node.th_q[b];
                     let y = node.th_qq[a][b];
@@ -740,16 +673,16 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         }
         let mut out = [SMatrix::<f64, N, N>::zeros(); N];
         for j in 0..n {
-            let node = &self.nodes[j];
-            let wa = self.wa[j];
-            let wi = self.wi[j];
+            let node = &self.sw.nodes[j];
+            let wa = self.k.wa[j];
+            let wi = self.k.wi[j];
             for k in 0..N {
                 for a in 0..N {
                     for b in 0..N {
                         let pak = pqq[a][j][k];
                         let pbk = pqq[b][j][k];
-                        let pa = self.pq[j][a];
-                        let pb = self.pq[j][b];
+                        let pa = self.sw.pq[j][a];
+                        let pb = self.sw.pq[j][b];
                         out[k][(a, b)] += wa
                             * (pak[0] * pb[0] + pak[1] * pb[1] + pa[0] * pbk[0] + pa[1] * pbk[1])
                             + wi * (node.th_qq[a][k] * node.th_q[b]
@@ -822,31 +755,281 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     }
 }
 
-/// Accumulators of the velocity sweep's second pass.
-#[derive(Debug, Clone, Copy)]
-struct Pass2<const N: usize> {
-    /// 2 T.
-    kin2: f64,
-    coriolis: [f64; N],
-    dt_dq: [f64; N],
-    drag_force: [f64; N],
-    damping_force: [f64; N],
-    /// 3 D_d.
-    drag3: f64,
-    /// 2 D_l.
-    damp2: f64,
+/// The configuration sweep over the scalar T (the reference path at T = f64; the dual
+/// paths of [`crate::jacobian`]): frames, P_q by one cumulative sum, M, V^e, V^r, their
+/// gradients and dV^r/dt. Expects `sw.theta` (theta0 + Theta), `sw.nodes[j].th_q`,
+/// `.th_qq` and `sw.curv` (phi, phi_q) filled; `u`, `du` are the activation and its rate at
+/// the nodes (read only when `active`).
+pub(crate) fn configuration_sweep<T: RomScalar, const N: usize>(
+    k: &Weights,
+    cum: &PanelCumulator,
+    sw: &mut Sweeps<T, N>,
+    u: &[T],
+    du: &[T],
+    active: bool,
+    zeta2: f64,
+) -> ConfigTerms<T, N> {
+    // Frames: sin, cos of theta at all nodes in one batched kernel (crate::fastmath for f64).
+    T::sin_cos_batch(&sw.theta, &mut sw.sin_th, &mut sw.cos_th);
+    let z = T::zero();
+    let mut tip = [z; 2];
+    for (((node, ch), &w), (&sn, &cs)) in sw
+        .nodes
+        .iter_mut()
+        .zip(sw.chan_n.iter_mut())
+        .zip(&k.w)
+        .zip(sw.sin_th.iter().zip(&sw.cos_th))
+    {
+        node.c = cs;
+        node.s = sn;
+        for i in 0..N {
+            ch[i] = [-sn * node.th_q[i], cs * node.th_q[i]];
+        }
+        tip[0] += cs * w;
+        tip[1] += sn * w;
+    }
+    // Potentials and their gradients.
+    let mut elastic = z;
+    let mut muscle = z;
+    let mut muscle_power = z;
+    let mut grad_elastic = [z; N];
+    let mut grad_muscle = [z; N];
+    for ((&(phi, phi_q), &wei), (&u, &ut)) in sw.curv.iter().zip(&k.wei).zip(u.iter().zip(du)) {
+        let e2 = phi * (0.5 * wei) * phi;
+        elastic += e2;
+        let mut gv = [z; N];
+        for i in 0..N {
+            gv[i] = phi * wei * phi_q[i];
+            grad_elastic[i] += gv[i];
+        }
+        if active {
+            muscle += u * zeta2 * e2;
+            muscle_power += ut * zeta2 * e2;
+            for i in 0..N {
+                grad_muscle[i] += u * zeta2 * gv[i];
+            }
+        }
+    }
+    T::cumulate(cum, &sw.chan_n, &mut sw.pq, &mut sw.scr_n);
+    // Accumulate in a local array (register-resident), symmetric upper triangle.
+    let mut m = [[z; N]; N];
+    for ((node, p_q), (&wa, &wi)) in sw.nodes.iter().zip(&sw.pq).zip(k.wa.iter().zip(&k.wi)) {
+        for a in 0..N {
+            for b in a..N {
+                m[a][b] += (p_q[a][0] * p_q[b][0] + p_q[a][1] * p_q[b][1]) * wa
+                    + node.th_q[a] * wi * node.th_q[b];
+            }
+        }
+    }
+    let mass = std::array::from_fn(|a| std::array::from_fn(|b| if a <= b { m[a][b] } else { m[b][a] }));
+    ConfigTerms {
+        mass,
+        elastic,
+        muscle,
+        grad_elastic,
+        grad_muscle,
+        muscle_power,
+        tip,
+    }
 }
 
-impl<const N: usize> Pass2<N> {
-    const ZERO: Self = Self {
-        kin2: 0.0,
-        coriolis: [0.0; N],
-        dt_dq: [0.0; N],
-        drag_force: [0.0; N],
-        damping_force: [0.0; N],
-        drag3: 0.0,
-        damp2: 0.0,
-    };
+/// The velocity sweep over the scalar T at qdot, using the node cache of the last
+/// [`configuration_sweep`] on `sw`. The Lagrange sweep fills `coriolis`
+/// (h = int rho A P_q^T A + rho I Theta_q Theta_qq[qdot, qdot], with
+/// A(s) = P_qq[qdot, qdot] = int_0^s Q (-Theta_t^2, Theta_qq[qdot, qdot]) by one 2-channel
+/// cumulative sum); the Hamilton sweep fills `dt_dq` (2N channels
+/// d(P_t)/dq_k = int_0^s Q (-Theta_qk Theta_t, (Theta_qq qdot)_k)).
+///
+/// The drag |v| v is differentiable with derivative 2 |v| (0 at v = 0); a dual number's |v|
+/// takes the sign of its value (-1 at v = 0), which multiplies v = 0 there, so the dual
+/// result is that derivative exactly on both sides.
+pub(crate) fn velocity_sweep<T: RomScalar, const N: usize>(
+    k: &Weights,
+    cum: &PanelCumulator,
+    sw: &mut Sweeps<T, N>,
+    qd: &[T; N],
+    sweep: Sweep,
+) -> VelocityTerms<T, N> {
+    let z = T::zero();
+    // Pass 1: per-node Theta_t and the second-order terms, the integrands of the
+    // cumulative channel(s).
+    match sweep {
+        Sweep::Lagrange => {
+            for (((node, th_t), qq), ch) in sw
+                .nodes
+                .iter()
+                .zip(sw.th_t.iter_mut())
+                .zip(sw.qq.iter_mut())
+                .zip(sw.chan_1.iter_mut())
+            {
+                let mut tt = z;
+                let mut q2 = z;
+                for a in 0..N {
+                    tt += node.th_q[a] * qd[a];
+                    let mut r = z;
+                    for b in 0..N {
+                        r += node.th_qq[a][b] * qd[b];
+                    }
+                    q2 += r * qd[a];
+                }
+                *th_t = tt;
+                *qq = q2;
+                ch[0] = [
+                    -node.c * tt * tt - node.s * q2,
+                    -node.s * tt * tt + node.c * q2,
+                ];
+            }
+            T::cumulate(cum, &sw.chan_1, &mut sw.cum_1, &mut sw.scr_1);
+        }
+        Sweep::Hamilton => {
+            for (((node, th_t), gk), ch) in sw
+                .nodes
+                .iter()
+                .zip(sw.th_t.iter_mut())
+                .zip(sw.g.iter_mut())
+                .zip(sw.chan_n.iter_mut())
+            {
+                let mut tt = z;
+                for a in 0..N {
+                    tt += node.th_q[a] * qd[a];
+                }
+                *th_t = tt;
+                for kk in 0..N {
+                    let mut g = z;
+                    for b in 0..N {
+                        g += node.th_qq[kk][b] * qd[b];
+                    }
+                    gk[kk] = g;
+                    let x = node.th_q[kk] * tt;
+                    ch[kk] = [-node.c * x - node.s * g, -node.s * x + node.c * g];
+                }
+            }
+            T::cumulate(cum, &sw.chan_n, &mut sw.cum_n, &mut sw.scr_n);
+        }
+    }
+    // Pass 2: the integrals (one specialised loop per sweep, no bounds checks).
+    let mut acc = Pass2::<T, N>::zero();
+    let common = sw
+        .nodes
+        .iter()
+        .zip(&sw.pq)
+        .zip(&sw.th_t)
+        .zip(k.wa.iter().zip(&k.wi))
+        .zip(k.wc1.iter().zip(&k.wc2).zip(k.wc3.iter().zip(&k.wc4)));
+    match sweep {
+        Sweep::Lagrange => {
+            // Elementwise over the nodes (no loop-carried dependence, so it vectorises),
+            // then the sums in node order.
+            for (((((node, p_q), &th_t), (&wa, &wi)), cf), ((&qq, c), out)) in
+                common.zip(sw.qq.iter().zip(&sw.cum_1).zip(sw.lag.iter_mut()))
+            {
+                let ((&wc1, &wc2), (&c3, &c4)) = cf;
+                let c = c[0];
+                let mut pt = [z; 2];
+                for i in 0..N {
+                    pt[0] += p_q[i][0] * qd[i];
+                    pt[1] += p_q[i][1] * qd[i];
+                }
+                let pt2 = pt[0] * pt[0] + pt[1] * pt[1];
+                out.kin2 = pt2 * wa + th_t * wi * th_t;
+                let v1 = node.c * pt[0] + node.s * pt[1];
+                let v2 = -node.s * pt[0] + node.c * pt[1];
+                let f1 = v1.abs() * wc1 * v1;
+                let f2 = v2.abs() * wc2 * v2;
+                // Lab-frame drag force Q f: (Q^T P_qi) . f = P_qi . (Q f).
+                let fx = node.c * f1 - node.s * f2;
+                let fy = node.s * f1 + node.c * f2;
+                for i in 0..N {
+                    out.coriolis[i] =
+                        (p_q[i][0] * c[0] + p_q[i][1] * c[1]) * wa + node.th_q[i] * wi * qq;
+                    out.drag[i] = p_q[i][0] * fx + p_q[i][1] * fy;
+                    out.damp[i] =
+                        (p_q[i][0] * pt[0] + p_q[i][1] * pt[1]) * c3 + node.th_q[i] * c4 * th_t;
+                }
+                out.drag3 = f1 * v1 + f2 * v2;
+                out.damp2 = pt2 * c3 + th_t * c4 * th_t;
+            }
+            for t in &sw.lag {
+                acc.kin2 += t.kin2;
+                acc.drag3 += t.drag3;
+                acc.damp2 += t.damp2;
+                for i in 0..N {
+                    acc.coriolis[i] += t.coriolis[i];
+                    acc.drag_force[i] += t.drag[i];
+                    acc.damping_force[i] += t.damp[i];
+                }
+            }
+        }
+        Sweep::Hamilton => {
+            for (((((node, p_q), &th_t), (&wa, &wi)), cf), (gk, ck)) in
+                common.zip(sw.g.iter().zip(&sw.cum_n))
+            {
+                let mut pt = [z; 2];
+                for i in 0..N {
+                    pt[0] += p_q[i][0] * qd[i];
+                    pt[1] += p_q[i][1] * qd[i];
+                }
+                for kk in 0..N {
+                    let c = ck[kk];
+                    acc.dt_dq[kk] += (pt[0] * c[0] + pt[1] * c[1]) * wa + th_t * wi * gk[kk];
+                }
+                acc.node(node, p_q, th_t, wa, wi, cf, qd);
+            }
+        }
+    }
+    let Pass2 {
+        kin2,
+        coriolis,
+        dt_dq,
+        drag_force,
+        damping_force,
+        drag3,
+        damp2,
+    } = acc;
+    let mut p = z;
+    for i in 0..N {
+        p += (drag_force[i] + damping_force[i]) * qd[i];
+    }
+    VelocityTerms {
+        kinetic: kin2 * 0.5,
+        coriolis,
+        dt_dq,
+        drag_force,
+        damping_force,
+        drag_rayleigh: drag3 / 3.0,
+        damping_rayleigh: damp2 * 0.5,
+        dissipated_power: p,
+    }
+}
+
+/// Accumulators of the velocity sweep's second pass.
+#[derive(Debug, Clone, Copy)]
+struct Pass2<T, const N: usize> {
+    /// 2 T.
+    kin2: T,
+    coriolis: [T; N],
+    dt_dq: [T; N],
+    drag_force: [T; N],
+    damping_force: [T; N],
+    /// 3 D_d.
+    drag3: T,
+    /// 2 D_l.
+    damp2: T,
+}
+
+impl<T: RomScalar, const N: usize> Pass2<T, N> {
+    fn zero() -> Self {
+        let z = T::zero();
+        Self {
+            kin2: z,
+            coriolis: [z; N],
+            dt_dq: [z; N],
+            drag_force: [z; N],
+            damping_force: [z; N],
+            drag3: z,
+            damp2: z,
+        }
+    }
 
     /// Kinetic energy, drag and damping contributions of one node; `cf` = ((w c1, w c2),
     /// (w c3, w c4)).
@@ -854,37 +1037,38 @@ impl<const N: usize> Pass2<N> {
     #[allow(clippy::type_complexity)]
     fn node(
         &mut self,
-        node: &Node<N>,
-        p_q: &[[f64; 2]; N],
-        th_t: f64,
+        node: &Node<T, N>,
+        p_q: &[[T; 2]; N],
+        th_t: T,
         wa: f64,
         wi: f64,
         cf: ((&f64, &f64), (&f64, &f64)),
-        qd: &[f64; N],
+        qd: &[T; N],
     ) {
         let ((&wc1, &wc2), (&c3, &c4)) = cf;
-        let mut pt = [0.0; 2];
+        let z = T::zero();
+        let mut pt = [z; 2];
         for i in 0..N {
             pt[0] += p_q[i][0] * qd[i];
             pt[1] += p_q[i][1] * qd[i];
         }
         let pt2 = pt[0] * pt[0] + pt[1] * pt[1];
-        self.kin2 += wa * pt2 + wi * th_t * th_t;
+        self.kin2 += pt2 * wa + th_t * wi * th_t;
         // Material-frame velocity (v1, v2) = Q^T P_t; weighted drag densities
         // w c1 |v1| v1, w c2 |v2| v2.
         let v1 = node.c * pt[0] + node.s * pt[1];
         let v2 = -node.s * pt[0] + node.c * pt[1];
-        let f1 = wc1 * v1.abs() * v1;
-        let f2 = wc2 * v2.abs() * v2;
+        let f1 = v1.abs() * wc1 * v1;
+        let f2 = v2.abs() * wc2 * v2;
         for i in 0..N {
             let m1 = node.c * p_q[i][0] + node.s * p_q[i][1];
             let m2 = -node.s * p_q[i][0] + node.c * p_q[i][1];
             self.drag_force[i] += m1 * f1 + m2 * f2;
             self.damping_force[i] +=
-                c3 * (p_q[i][0] * pt[0] + p_q[i][1] * pt[1]) + c4 * node.th_q[i] * th_t;
+                (p_q[i][0] * pt[0] + p_q[i][1] * pt[1]) * c3 + node.th_q[i] * c4 * th_t;
         }
         // D_d density 1/3 (c1 |v1|^3 + c2 |v2|^3) = 1/3 (f1 v1 + f2 v2).
         self.drag3 += f1 * v1 + f2 * v2;
-        self.damp2 += c3 * pt2 + c4 * th_t * th_t;
+        self.damp2 += pt2 * c3 + th_t * c4 * th_t;
     }
 }

@@ -1,0 +1,306 @@
+//! The exact ROM Jacobian against central finite differences of `RomSystem::rhs` (the fused
+//! kernel a run integrates): df/dy on random states of every built-in family and of a user
+//! ansatz on the quadrature-Theta path, df/d(alpha, alpha', beta, beta') by perturbing the wave's
+//! schedules, the closed-form third derivatives against differences, and radau5 on the ROM.
+//!
+//! Errors are measured per row on the column-scaled Jacobian: entry (i, j) is compared as
+//! |J_ij - FD_ij| s_j <= tol max_k |J_ik| s_k, with s_j the size of component j (mu ~ 0.05 m,
+//! eps ~ 100 1/m and their rates differ by orders of magnitude), which is stricter than a
+//! bound relative to the whole matrix's norm (also printed).
+
+mod common;
+
+use bend_rom::jacobian::{wave_input, Third};
+use bend_rom::simulate::build_system;
+use bend_rom::{RomConfig, RomJacobian, RomSystem, RomWithJacobian, ThirdOrderAnsatz};
+use common::{gain_state, lorentz_state, UserLorentzian};
+use drag_muscle::{Schedule, StiffeningWave};
+use proptest::prelude::*;
+use rod_core::ansatz::{AffineCurvature, CurvatureAnsatz, Lorentzian, LorentzianGain};
+use rod_core::integrate::{
+    Dopri5, JacobianMatrix, NoObserver, OdeStepper, OdeStop, OdeSystem, Radau5,
+};
+
+impl ThirdOrderAnsatz<2> for UserLorentzian {}
+
+/// The bend-propagation configuration started at (q, qd).
+fn config(q: &[f64], qd: &[f64]) -> RomConfig {
+    let mut c = RomConfig::paper_bend_propagation();
+    c.q0 = q.to_vec();
+    c.qdot0 = qd.to_vec();
+    c
+}
+
+fn rhs_at<A: CurvatureAnsatz<N>, const N: usize>(
+    sys: &mut RomSystem<A, N>,
+    t: f64,
+    y: &[f64],
+) -> Vec<f64> {
+    let mut dy = vec![0.0; y.len()];
+    sys.rhs(t, y, &mut dy);
+    dy
+}
+
+/// Worst row-relative error of the column-scaled Jacobian and the error relative to the
+/// matrix's max norm.
+fn compare(exact: &[Vec<f64>], fd: &[Vec<f64>], s: &[f64]) -> (f64, f64) {
+    let mut worst_row = 0.0f64;
+    let norm = exact
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut worst_norm = 0.0f64;
+    for (er, fr) in exact.iter().zip(fd) {
+        let row = er.iter().zip(s).fold(0.0f64, |m, (v, sj)| m.max((v * sj).abs()));
+        for ((e, f), sj) in er.iter().zip(fr).zip(s) {
+            let d = (e - f).abs();
+            if row > 0.0 {
+                worst_row = worst_row.max(d * sj / row);
+            } else {
+                worst_row = worst_row.max(d * sj);
+            }
+            worst_norm = worst_norm.max(d / norm);
+        }
+    }
+    (worst_row, worst_norm)
+}
+
+/// df/dy exactly and by central differences (step 1e-5 s_j in component j) at (q, qd, t).
+fn state_check<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
+    ansatz: A,
+    q: [f64; N],
+    qd: [f64; N],
+    t: f64,
+    size: [f64; N],
+) -> Result<(f64, f64), TestCaseError> {
+    let Ok((mut sys, _)) = build_system(ansatz, &config(&q, &qd)) else {
+        return Ok((0.0, 0.0)); // det M below the threshold there: not a state of a run
+    };
+    let dim = 2 * N + 2;
+    let mut y = vec![0.0; dim];
+    y[..N].copy_from_slice(&q);
+    y[N..2 * N].copy_from_slice(&qd);
+    y[2 * N] = 0.3;
+    y[2 * N + 1] = 0.1;
+    let mut jac = JacobianMatrix::dense(dim);
+    let mut rj = RomJacobian::new(sys.model());
+    rj.state(&mut sys, t, &y, &mut jac).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let mut s = vec![1.0; dim];
+    for i in 0..N {
+        s[i] = q[i].abs().max(size[i]);
+        // Rates: the coordinate's size per 0.1 s.
+        s[N + i] = qd[i].abs().max(10.0 * size[i]);
+    }
+    let exact: Vec<Vec<f64>> = (0..dim).map(|i| (0..dim).map(|j| jac.get(i, j)).collect()).collect();
+    let mut fd = vec![vec![0.0; dim]; dim];
+    for j in 0..dim {
+        // The drag |v| v has a kink at v = 0, where central differences err by O(h): small
+        // steps (rounding stays below 1e-9 relative).
+        let h = if j < N { 1e-6 } else { 1e-7 } * s[j];
+        let (mut yp, mut ym) = (y.clone(), y.clone());
+        yp[j] += h;
+        ym[j] -= h;
+        let (fp, fm) = (rhs_at(&mut sys, t, &yp), rhs_at(&mut sys, t, &ym));
+        for i in 0..dim {
+            fd[i][j] = (fp[i] - fm[i]) / (yp[j] - ym[j]);
+        }
+    }
+    // The accumulators do not feed back: their columns are exactly zero.
+    for row in &exact {
+        prop_assert!(row[2 * N] == 0.0 && row[2 * N + 1] == 0.0);
+    }
+    Ok(compare(&exact, &fd, &s))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    #[test]
+    fn lorentzian_state_jacobian_matches_differences((q, qd, t) in lorentz_state()) {
+        let (row, norm) = state_check(Lorentzian::new(1.2).unwrap(), q, qd, t, [0.05, 50.0])?;
+        prop_assert!(row <= 1e-6 && norm <= 1e-6, "row {row:e}, norm {norm:e} at {q:?} {qd:?} {t}");
+    }
+
+    #[test]
+    fn gain_state_jacobian_matches_differences((q, qd, t) in gain_state()) {
+        let (row, norm) = state_check(LorentzianGain, q, qd, t, [0.05, 50.0, 1.0])?;
+        prop_assert!(row <= 1e-6 && norm <= 1e-6, "row {row:e}, norm {norm:e} at {q:?} {qd:?} {t}");
+    }
+
+    #[test]
+    fn affine_state_jacobian_matches_differences(
+        a in -30.0f64..30.0, b in -150.0f64..150.0, ad in -50.0f64..50.0, bd in -300.0f64..300.0, t in 0.0f64..1.25
+    ) {
+        let (row, norm) = state_check(AffineCurvature, [a, b], [ad, bd], t, [5.0, 20.0])?;
+        prop_assert!(row <= 1e-6 && norm <= 1e-6, "row {row:e}, norm {norm:e}");
+    }
+
+    /// A user ansatz without a closed-form angle: quadrature-Theta path, finite-difference
+    /// third derivatives (the documented fallback).
+    #[test]
+    fn user_ansatz_state_jacobian_matches_differences((q, qd, t) in lorentz_state()) {
+        let (row, norm) = state_check(UserLorentzian, q, qd, t, [0.05, 50.0])?;
+        prop_assert!(row <= 1e-6 && norm <= 1e-6, "row {row:e}, norm {norm:e} at {q:?} {qd:?} {t}");
+    }
+
+    #[test]
+    fn wave_input_jacobian_matches_schedule_differences(
+        (q, qd, t) in lorentz_state(),
+        a0 in 0.0f64..0.15, a1 in 0.0f64..0.3, b0 in 0.2f64..0.8, b1 in -0.1f64..0.1,
+    ) {
+        let wave = |a0: f64, a1: f64, b0: f64, b1: f64| StiffeningWave {
+            alpha: Schedule::Affine { intercept: a0, slope: a1 },
+            beta: Schedule::Affine { intercept: b0, slope: b1 },
+            steepness: 200.0,
+        };
+        let build = |w: StiffeningWave| {
+            let mut c = config(&q, &qd);
+            c.activation = w.into();
+            build_system(Lorentzian::new(1.2).unwrap(), &c)
+        };
+        let Ok((mut sys, _)) = build(wave(a0, a1, b0, b1)) else { return Ok(()) };
+        let mut y = vec![0.0; 6];
+        y[..2].copy_from_slice(&q);
+        y[2..4].copy_from_slice(&qd);
+        let mut out = [[0.0; 4]; 6];
+        let mut rj = RomJacobian::new(sys.model());
+        rj.wave_inputs(&mut sys, t, &y, &mut out).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        // d f / d p for p = a0, a1, b0, b1 by fourth-order central differences of the rebuilt
+        // system: f is linear in beta(t) = b0 + b1 t, so large steps there keep the rounding of
+        // the (large) accelerations out; alpha(t) = a0 + a1 t enters through the front of width
+        // 1/a = 5 mm, so small ones there.
+        let steps = [1e-5, 1e-5, 1e-3, 1e-3];
+        let mut dp = [[0.0; 6]; 4];
+        let e = sys.energy_scale();
+        for (k, row) in dp.iter_mut().enumerate() {
+            let h = steps[k];
+            let at = |x: f64| {
+                let mut p = [a0, a1, b0, b1];
+                p[k] += x;
+                let (mut sp, _) = build(wave(p[0], p[1], p[2], p[3])).unwrap();
+                // E_ref of a built system depends on the wave at t = 0: the power rows are
+                // compared in watts, scaled by the base system's E_ref.
+                let ep = sp.energy_scale();
+                let mut f = rhs_at(&mut sp, t, &y);
+                for v in &mut f[4..] {
+                    *v *= ep / e;
+                }
+                f
+            };
+            let (p1, m1, p2, m2) = (at(h), at(-h), at(2.0 * h), at(-2.0 * h));
+            for i in 0..6 {
+                row[i] = (8.0 * (p1[i] - m1[i]) - (p2[i] - m2[i])) / (12.0 * h);
+            }
+        }
+        // Chain rule: d/da0 = d/dalpha, d/da1 = t d/dalpha + d/dalpha' (same for beta).
+        let fd: Vec<Vec<f64>> = (0..6)
+            .map(|i| {
+                vec![
+                    dp[0][i],
+                    dp[1][i] - t * dp[0][i],
+                    dp[2][i],
+                    dp[3][i] - t * dp[2][i],
+                ]
+            })
+            .collect();
+        let exact: Vec<Vec<f64>> = out.iter().map(|r| r.to_vec()).collect();
+        // Column sizes: alpha 0.05 m, alpha' 0.2 m/s, beta 0.5, beta' 0.5 1/s.
+        let (row, norm) = compare(&exact, &fd, &[0.05, 0.2, 0.5, 0.5]);
+        prop_assert!(row <= 1e-6 && norm <= 1e-6, "row {row:e}, norm {norm:e} at {q:?} {qd:?} {t}");
+        prop_assert!(exact[0].iter().chain(&exact[1]).all(|v| *v == 0.0));
+        let _ = wave_input::ALPHA;
+    }
+}
+
+/// Central differences of the angle jet's Hessian in each coordinate.
+fn third_fd<A: CurvatureAnsatz<N>, const N: usize>(a: &A, s: f64, q: &[f64; N]) -> Third<N> {
+    let mut t = [[[0.0; N]; N]; N];
+    for c in 0..N {
+        let h = 1e-5 * q[c].abs().max(1e-2);
+        let (mut qp, mut qm) = (*q, *q);
+        qp[c] += h;
+        qm[c] -= h;
+        let (hp, hm) = (a.angle_jet(s, &qp).hess, a.angle_jet(s, &qm).hess);
+        for x in 0..N {
+            for y in 0..N {
+                t[x][y][c] = (hp[x][y] - hm[x][y]) / (2.0 * h);
+            }
+        }
+    }
+    t
+}
+
+#[test]
+fn closed_form_third_derivatives_match_differences() {
+    let lor = Lorentzian::new(1.2).unwrap();
+    for (q, s) in [([0.04, 100.0], 0.03), ([0.1, 20.0], 0.2), ([0.0, 250.0], 0.001)] {
+        let (e, f) = (lor.angle_third(s, &q), third_fd(&lor, s, &q));
+        let scale = f.iter().flatten().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        for a in 0..2 {
+            for b in 0..2 {
+                for c in 0..2 {
+                    assert!((e[a][b][c] - f[a][b][c]).abs() <= 1e-6 * scale, "{q:?} {s}: [{a}{b}{c}]");
+                }
+            }
+        }
+    }
+    let q = [0.07, 60.0, 1.3];
+    let (e, f) = (LorentzianGain.angle_third(0.12, &q), third_fd(&LorentzianGain, 0.12, &q));
+    let scale = f.iter().flatten().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    for a in 0..3 {
+        for b in 0..3 {
+            for c in 0..3 {
+                assert!((e[a][b][c] - f[a][b][c]).abs() <= 1e-6 * scale, "[{a}{b}{c}]");
+            }
+        }
+    }
+}
+
+#[test]
+fn hamiltonian_form_and_missing_wave_are_refused() {
+    let mut c = RomConfig::paper_bend_propagation();
+    c.form = bend_rom::EquationForm::Hamiltonian;
+    let (sys, _) = build_system(Lorentzian::new(1.2).unwrap(), &c).unwrap();
+    assert!(RomWithJacobian::new(sys).is_err());
+    let (mut sys, y0) = build_system(Lorentzian::new(1.2).unwrap(), &RomConfig::paper_unfolding()).unwrap();
+    let mut rj = RomJacobian::new(sys.model());
+    let mut out = [[0.0; 4]; 6];
+    let e = rj.wave_inputs(&mut sys, 0.0, &y0, &mut out).unwrap_err();
+    assert!(e.to_string().contains("stiffening-wave"), "{e}");
+}
+
+#[test]
+fn radau5_with_the_exact_jacobian_runs_the_paper_case() {
+    let cfg = RomConfig::paper_bend_propagation();
+    let t_end = 0.5;
+    let (sys, y0) = build_system(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
+    let mut stiff = RomWithJacobian::new(sys).unwrap();
+    let r = Radau5::new(1e-6, 1e-9).unwrap().integrate(&mut stiff, 0.0, &y0, t_end, t_end, &mut NoObserver);
+    assert_eq!(r.stop, OdeStop::Completed);
+    let (mut refsys, _) = build_system(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
+    let d = Dopri5::new(1e-12, 1e-15).unwrap().integrate(&mut refsys, 0.0, &y0, t_end, t_end, &mut NoObserver);
+    println!(
+        "radau5: {} steps, {} rhs, {} exact Jacobians ({} failed); mu {} vs {}, eps {} vs {}",
+        r.steps,
+        r.rhs_evals,
+        stiff.jacobian_evals(),
+        stiff.jacobian_failures(),
+        r.y[0],
+        d.y[0],
+        r.y[1],
+        d.y[1]
+    );
+    assert!((r.y[0] - d.y[0]).abs() <= 1e-5 * d.y[0].abs());
+    assert!((r.y[1] - d.y[1]).abs() <= 1e-5 * d.y[1].abs());
+    assert_eq!(stiff.jacobian_failures(), 0);
+    assert!(stiff.jacobian_evals() > 0);
+}
+
+#[test]
+fn state_jacobian_at_the_paper_state() {
+    let (row, norm) =
+        state_check(Lorentzian::new(1.2).unwrap(), [0.04, 100.0], [0.05, -30.0], 0.5, [0.05, 50.0])
+            .unwrap();
+    println!("paper state: row-relative {row:e}, norm-relative {norm:e}");
+    assert!(row > 0.0 && row <= 1e-6 && norm <= 1e-6, "{row} {norm}");
+}
