@@ -110,8 +110,7 @@ fn third_by_differences<const N: usize>(
         let (p1, m1, p2, m2) = (at(h), at(-h), at(2.0 * h), at(-2.0 * h));
         for a in 0..N {
             for b in 0..N {
-                t[a][b][c] =
-                    (8.0 * (p1[a][b] - m1[a][b]) - (p2[a][b] - m2[a][b])) / (12.0 * h);
+                t[a][b][c] = (8.0 * (p1[a][b] - m1[a][b]) - (p2[a][b] - m2[a][b])) / (12.0 * h);
             }
         }
     }
@@ -120,9 +119,9 @@ fn third_by_differences<const N: usize>(
     for a in 0..N {
         for b in 0..N {
             for c in 0..N {
-                s[a][b][c] = (t[a][b][c] + t[a][c][b] + t[b][a][c] + t[b][c][a] + t[c][a][b]
-                    + t[c][b][a])
-                    / 6.0;
+                s[a][b][c] =
+                    (t[a][b][c] + t[a][c][b] + t[b][a][c] + t[b][c][a] + t[c][a][b] + t[c][b][a])
+                        / 6.0;
             }
         }
     }
@@ -292,7 +291,8 @@ fn solve_dual<T: RomScalar, const N: usize>(mut m: [[T; N]; N], mut b: [T; N]) -
                 p = i;
             }
         }
-        if !(m[p][k].re().abs() > 0.0) {
+        let pivot = m[p][k].re().abs();
+        if pivot == 0.0 || pivot.is_nan() {
             return None;
         }
         m.swap(p, k);
@@ -522,14 +522,26 @@ impl<const N: usize> RomJacobian<N> {
             self.duq[j] = DualSVec64::from_re(du[j]);
         }
         let active = !act.is_none();
-        let cq = configuration_sweep(k, cum, &mut self.swq, &self.uq, &self.duq, active, phys.zeta2);
+        let cq = configuration_sweep(
+            k,
+            cum,
+            &mut self.swq,
+            &self.uq,
+            &self.duq,
+            active,
+            phys.zeta2,
+        );
         let qd_c: [DualSVec64<N>; N] = std::array::from_fn(|i| DualSVec64::from_re(r.qd[i]));
         let vq = velocity_sweep(k, cum, &mut self.swq, &qd_c, Sweep::Lagrange);
         let force: [DualSVec64<N>; N] = std::array::from_fn(|i| {
-            -(vq.coriolis[i] + cq.grad_elastic[i] + cq.grad_muscle[i] + vq.drag_force[i]
+            -(vq.coriolis[i]
+                + cq.grad_elastic[i]
+                + cq.grad_muscle[i]
+                + vq.drag_force[i]
                 + vq.damping_force[i])
         });
-        let qdd = solve_dual(cq.mass, force).ok_or(JacobianError::Fault(Fault::SingularSolve { t }))?;
+        let qdd =
+            solve_dual(cq.mass, force).ok_or(JacobianError::Fault(Fault::SingularSolve { t }))?;
         jac.fill_zero();
         for i in 0..N {
             jac.set(i, N + i, 1.0);
@@ -567,8 +579,10 @@ impl<const N: usize> RomJacobian<N> {
             -(vd.coriolis[i] + vd.drag_force[i] + vd.damping_force[i])
                 - (r.cfg.grad_elastic[i] + r.cfg.grad_muscle[i])
         });
-        let mass = std::array::from_fn(|a| std::array::from_fn(|b| DualSVec64::from_re(r.cfg.mass[a][b])));
-        let qdd = solve_dual(mass, force).ok_or(JacobianError::Fault(Fault::SingularSolve { t }))?;
+        let mass =
+            std::array::from_fn(|a| std::array::from_fn(|b| DualSVec64::from_re(r.cfg.mass[a][b])));
+        let qdd =
+            solve_dual(mass, force).ok_or(JacobianError::Fault(Fault::SingularSolve { t }))?;
         for i in 0..N {
             for j in 0..N {
                 jac.set(N + i, N + j, eps_of(&qdd[i], j));
@@ -604,7 +618,11 @@ impl<const N: usize> RomJacobian<N> {
         let wave: StiffeningWave = match &sys.model().physics().activation {
             ActivationLaw::Wave(w) => w.clone(),
             ActivationLaw::None => return Err(JacobianError::NotAWave { activation: "none" }),
-            _ => return Err(JacobianError::NotAWave { activation: "custom" }),
+            _ => {
+                return Err(JacobianError::NotAWave {
+                    activation: "custom",
+                })
+            }
         };
         let r = Self::reference(sys, t, y)?;
         let inv_e = 1.0 / sys.energy_scale();
@@ -623,17 +641,25 @@ impl<const N: usize> RomJacobian<N> {
             let (u, du) = act.sample(t);
             (u.to_vec(), du.to_vec())
         };
-        let nodes = act.wave_nodes(t).ok_or(JacobianError::NotAWave { activation: "custom" })?;
+        let nodes = act.wave_nodes(t).ok_or(JacobianError::NotAWave {
+            activation: "custom",
+        })?;
         for j in 0..n {
             let f = 1.0 / (1.0 + nodes.exp_at(j));
             let slope = f * (1.0 - f);
             // df/dalpha = a f (1 - f); d(f (1 - f))/dalpha = a (1 - 2 f) f (1 - f).
             let du_dalpha = beta * a * slope;
-            let ddu_dalpha = beta_rate * a * slope + beta * a * alpha_rate * a * (1.0 - 2.0 * f) * slope;
+            let ddu_dalpha =
+                beta_rate * a * slope + beta * a * alpha_rate * a * (1.0 - 2.0 * f) * slope;
             self.uw[j] = dual(u_ref[j], [du_dalpha, 0.0, ib * f, 0.0]);
             self.duw[j] = dual(
                 du_ref[j],
-                [ddu_dalpha, beta * a * slope, ib * a * alpha_rate * slope, ib * f],
+                [
+                    ddu_dalpha,
+                    beta * a * slope,
+                    ib * a * alpha_rate * slope,
+                    ib * f,
+                ],
             );
         }
         // The configuration as constants.
@@ -657,10 +683,16 @@ impl<const N: usize> RomJacobian<N> {
         let cw = configuration_sweep(k, cum, &mut self.sww, &self.uw, &self.duw, true, zeta2);
         let force: [DualSVec64<4>; N] = std::array::from_fn(|i| {
             -cw.grad_muscle[i]
-                - (r.vel.coriolis[i] + r.cfg.grad_elastic[i] + r.vel.drag_force[i] + r.vel.damping_force[i])
+                - (r.vel.coriolis[i]
+                    + r.cfg.grad_elastic[i]
+                    + r.vel.drag_force[i]
+                    + r.vel.damping_force[i])
         });
-        let mass = std::array::from_fn(|x| std::array::from_fn(|y2| DualSVec64::from_re(r.cfg.mass[x][y2])));
-        let qdd = solve_dual(mass, force).ok_or(JacobianError::Fault(Fault::SingularSolve { t }))?;
+        let mass = std::array::from_fn(|x| {
+            std::array::from_fn(|y2| DualSVec64::from_re(r.cfg.mass[x][y2]))
+        });
+        let qdd =
+            solve_dual(mass, force).ok_or(JacobianError::Fault(Fault::SingularSolve { t }))?;
         for row in out.iter_mut() {
             *row = [0.0; 4];
         }
@@ -692,7 +724,11 @@ impl<A: ThirdOrderAnsatz<N>, const N: usize> RomWithJacobian<A, N> {
             return Err(JacobianError::Form { form: sys.form() });
         }
         let jac = RomJacobian::new(sys.model());
-        Ok(Self { sys, jac, failed: 0 })
+        Ok(Self {
+            sys,
+            jac,
+            failed: 0,
+        })
     }
 
     /// The system.

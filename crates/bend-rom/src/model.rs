@@ -488,7 +488,12 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
                 .eval_nodes(&self.k.s, q, &mut self.jets, &mut self.curv);
             return;
         }
-        for ((cj, c), &x) in self.cjets.iter_mut().zip(self.curv.iter_mut()).zip(&self.k.s) {
+        for ((cj, c), &x) in self
+            .cjets
+            .iter_mut()
+            .zip(self.curv.iter_mut())
+            .zip(&self.k.s)
+        {
             *cj = self.ansatz.curvature_jet(x, q);
             *c = (cj.value, cj.grad);
         }
@@ -821,7 +826,8 @@ pub(crate) fn configuration_sweep<T: RomScalar, const N: usize>(
             }
         }
     }
-    let mass = std::array::from_fn(|a| std::array::from_fn(|b| if a <= b { m[a][b] } else { m[b][a] }));
+    let mass =
+        std::array::from_fn(|a| std::array::from_fn(|b| if a <= b { m[a][b] } else { m[b][a] }));
     ConfigTerms {
         mass,
         elastic,

@@ -45,13 +45,13 @@ fn rhs_at<A: CurvatureAnsatz<N>, const N: usize>(
 /// matrix's max norm.
 fn compare(exact: &[Vec<f64>], fd: &[Vec<f64>], s: &[f64]) -> (f64, f64) {
     let mut worst_row = 0.0f64;
-    let norm = exact
-        .iter()
-        .flatten()
-        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let norm = exact.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut worst_norm = 0.0f64;
     for (er, fr) in exact.iter().zip(fd) {
-        let row = er.iter().zip(s).fold(0.0f64, |m, (v, sj)| m.max((v * sj).abs()));
+        let row = er
+            .iter()
+            .zip(s)
+            .fold(0.0f64, |m, (v, sj)| m.max((v * sj).abs()));
         for ((e, f), sj) in er.iter().zip(fr).zip(s) {
             let d = (e - f).abs();
             if row > 0.0 {
@@ -84,14 +84,17 @@ fn state_check<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
     y[2 * N + 1] = 0.1;
     let mut jac = JacobianMatrix::dense(dim);
     let mut rj = RomJacobian::new(sys.model());
-    rj.state(&mut sys, t, &y, &mut jac).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    rj.state(&mut sys, t, &y, &mut jac)
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let mut s = vec![1.0; dim];
     for i in 0..N {
         s[i] = q[i].abs().max(size[i]);
         // Rates: the coordinate's size per 0.1 s.
         s[N + i] = qd[i].abs().max(10.0 * size[i]);
     }
-    let exact: Vec<Vec<f64>> = (0..dim).map(|i| (0..dim).map(|j| jac.get(i, j)).collect()).collect();
+    let exact: Vec<Vec<f64>> = (0..dim)
+        .map(|i| (0..dim).map(|j| jac.get(i, j)).collect())
+        .collect();
     let mut fd = vec![vec![0.0; dim]; dim];
     for j in 0..dim {
         // The drag |v| v has a kink at v = 0, where central differences err by O(h): small
@@ -233,24 +236,45 @@ fn third_fd<A: CurvatureAnsatz<N>, const N: usize>(a: &A, s: f64, q: &[f64; N]) 
 #[test]
 fn closed_form_third_derivatives_match_differences() {
     let lor = Lorentzian::new(1.2).unwrap();
-    for (q, s) in [([0.04, 100.0], 0.03), ([0.1, 20.0], 0.2), ([0.0, 250.0], 0.001)] {
+    for (q, s) in [
+        ([0.04, 100.0], 0.03),
+        ([0.1, 20.0], 0.2),
+        ([0.0, 250.0], 0.001),
+    ] {
         let (e, f) = (lor.angle_third(s, &q), third_fd(&lor, s, &q));
-        let scale = f.iter().flatten().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        let scale = f
+            .iter()
+            .flatten()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
         for a in 0..2 {
             for b in 0..2 {
                 for c in 0..2 {
-                    assert!((e[a][b][c] - f[a][b][c]).abs() <= 1e-6 * scale, "{q:?} {s}: [{a}{b}{c}]");
+                    assert!(
+                        (e[a][b][c] - f[a][b][c]).abs() <= 1e-6 * scale,
+                        "{q:?} {s}: [{a}{b}{c}]"
+                    );
                 }
             }
         }
     }
     let q = [0.07, 60.0, 1.3];
-    let (e, f) = (LorentzianGain.angle_third(0.12, &q), third_fd(&LorentzianGain, 0.12, &q));
-    let scale = f.iter().flatten().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (e, f) = (
+        LorentzianGain.angle_third(0.12, &q),
+        third_fd(&LorentzianGain, 0.12, &q),
+    );
+    let scale = f
+        .iter()
+        .flatten()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
     for a in 0..3 {
         for b in 0..3 {
             for c in 0..3 {
-                assert!((e[a][b][c] - f[a][b][c]).abs() <= 1e-6 * scale, "[{a}{b}{c}]");
+                assert!(
+                    (e[a][b][c] - f[a][b][c]).abs() <= 1e-6 * scale,
+                    "[{a}{b}{c}]"
+                );
             }
         }
     }
@@ -262,7 +286,8 @@ fn hamiltonian_form_and_missing_wave_are_refused() {
     c.form = bend_rom::EquationForm::Hamiltonian;
     let (sys, _) = build_system(Lorentzian::new(1.2).unwrap(), &c).unwrap();
     assert!(RomWithJacobian::new(sys).is_err());
-    let (mut sys, y0) = build_system(Lorentzian::new(1.2).unwrap(), &RomConfig::paper_unfolding()).unwrap();
+    let (mut sys, y0) =
+        build_system(Lorentzian::new(1.2).unwrap(), &RomConfig::paper_unfolding()).unwrap();
     let mut rj = RomJacobian::new(sys.model());
     let mut out = [[0.0; 4]; 6];
     let e = rj.wave_inputs(&mut sys, 0.0, &y0, &mut out).unwrap_err();
@@ -275,10 +300,24 @@ fn radau5_with_the_exact_jacobian_runs_the_paper_case() {
     let t_end = 0.5;
     let (sys, y0) = build_system(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
     let mut stiff = RomWithJacobian::new(sys).unwrap();
-    let r = Radau5::new(1e-6, 1e-9).unwrap().integrate(&mut stiff, 0.0, &y0, t_end, t_end, &mut NoObserver);
+    let r = Radau5::new(1e-6, 1e-9).unwrap().integrate(
+        &mut stiff,
+        0.0,
+        &y0,
+        t_end,
+        t_end,
+        &mut NoObserver,
+    );
     assert_eq!(r.stop, OdeStop::Completed);
     let (mut refsys, _) = build_system(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
-    let d = Dopri5::new(1e-12, 1e-15).unwrap().integrate(&mut refsys, 0.0, &y0, t_end, t_end, &mut NoObserver);
+    let d = Dopri5::new(1e-12, 1e-15).unwrap().integrate(
+        &mut refsys,
+        0.0,
+        &y0,
+        t_end,
+        t_end,
+        &mut NoObserver,
+    );
     println!(
         "radau5: {} steps, {} rhs, {} exact Jacobians ({} failed); mu {} vs {}, eps {} vs {}",
         r.steps,
@@ -298,9 +337,14 @@ fn radau5_with_the_exact_jacobian_runs_the_paper_case() {
 
 #[test]
 fn state_jacobian_at_the_paper_state() {
-    let (row, norm) =
-        state_check(Lorentzian::new(1.2).unwrap(), [0.04, 100.0], [0.05, -30.0], 0.5, [0.05, 50.0])
-            .unwrap();
+    let (row, norm) = state_check(
+        Lorentzian::new(1.2).unwrap(),
+        [0.04, 100.0],
+        [0.05, -30.0],
+        0.5,
+        [0.05, 50.0],
+    )
+    .unwrap();
     println!("paper state: row-relative {row:e}, norm-relative {norm:e}");
     assert!(row > 0.0 && row <= 1e-6 && norm <= 1e-6, "{row} {norm}");
 }

@@ -12,7 +12,10 @@
 //!   where the exact state is the initial one; same error. All four steppers.
 //! - `rom`: the paper's bend-propagation case (RomConfig::paper_bend_propagation, 1.25 s), samples
 //!   every 0.05 s; error = max over samples of |d mu| / max|mu_ref| and |d eps| / max|eps_ref|
-//!   (each coordinate relative to its own magnitude over the run). rk4 and dopri5.
+//!   (each coordinate relative to its own magnitude over the run). rk4, dopri5 and radau5
+//!   (Radau IIA order 5 with the ROM's exact Jacobian, `bend_rom::RomWithJacobian`; its
+//!   rhs_evals column does not count the Jacobian evaluations, each about as costly as a
+//!   few right-hand sides: compare wall times).
 //! - `full`: the full rod on the same case over 0.05 s (FullModelConfig::bend_propagation),
 //!   samples every 5 ms; error = max over samples of the tip-position error / max|tip_ref| and
 //!   of the curvature error at the internal nodes / max|kappa_ref|. position-verlet and pefrl.
@@ -24,13 +27,14 @@
 use crate::error::{Result, ScenarioError};
 use crate::write::write_atomic;
 use bend_rom::simulate::build_system;
-use bend_rom::{RomConfig, RomSystem};
+use bend_rom::{RomConfig, RomWithJacobian};
 use cosserat_full::{FullModelConfig, FullRod};
 use rod_core::ansatz::Lorentzian;
 use rod_core::integrate::test_models::{HarmonicOscillator, Pendulum};
 use rod_core::integrate::work_precision::{
-    dopri5_reference, dopri5_sweep, normalised_max_error, run_suite, test_model_suite, Method, Ode,
-    OdeProblem, Options, Problem, Reference, Split, SplitProblem, Suite, WorkPrecisionError,
+    dopri5_reference, dopri5_sweep, normalised_max_error, radau5_sweep, run_suite,
+    test_model_suite, Method, Ode, OdeProblem, Options, Problem, Reference, Split, SplitProblem,
+    Suite, WorkPrecisionError,
 };
 use rod_core::integrate::{PEFRL, POSITION_VERLET};
 use std::path::Path;
@@ -107,14 +111,18 @@ impl Problem for RomProblem {
 }
 
 impl OdeProblem for RomProblem {
-    type System = RomSystem<Lorentzian, 2>;
+    /// The ROM with its exact Jacobian (used by radau5; the explicit methods see the same
+    /// right-hand side).
+    type System = RomWithJacobian<Lorentzian, 2>;
     fn build_ode(&self) -> Result<(Self::System, Vec<f64>), WorkPrecisionError> {
         let fail = |reason: String| WorkPrecisionError::Build {
             problem: "rom".into(),
             reason,
         };
         let ansatz = Lorentzian::new(self.k).map_err(|e| fail(e.to_string()))?;
-        build_system(ansatz, &self.config).map_err(|e| fail(e.to_string()))
+        let (sys, y0) = build_system(ansatz, &self.config).map_err(|e| fail(e.to_string()))?;
+        let sys = RomWithJacobian::new(sys).map_err(|e| fail(e.to_string()))?;
+        Ok((sys, y0))
     }
     fn observe_ode(&self, _t: f64, y: &[f64], out: &mut Vec<f64>) {
         out.extend_from_slice(&y[..2]);
@@ -132,6 +140,7 @@ pub fn rom_suite(repeats: usize) -> Result<Suite> {
         m.push(Box::new(Ode::rk4(dt).map_err(wp_err)?));
     }
     m.extend(dopri5_sweep().map_err(wp_err)?);
+    m.extend(radau5_sweep().map_err(wp_err)?);
     let reference = dopri5_reference().map_err(wp_err)?;
     run_suite(&problem, &m, &reference, &options(repeats)).map_err(wp_err)
 }
@@ -305,9 +314,12 @@ mod tests {
             Box::new(Ode::rk4(1e-3).unwrap()),
             Box::new(Ode::dopri5(1e-5, 1e-8).unwrap()),
             Box::new(Ode::dopri5(1e-8, 1e-11).unwrap()),
+            Box::new(Ode::radau5(1e-5, 1e-8).unwrap()),
+            Box::new(Ode::radau5(1e-8, 1e-11).unwrap()),
         ];
         let s = run_suite(&p, &m, &dopri5_reference().unwrap(), &options(1)).unwrap();
         assert!(s.reference.passed, "{:?}", s.reference);
+        assert!(s.rows[5].error < s.rows[4].error, "{:?}", &s.rows[4..]);
         assert!(!s.reference.exact);
         let e: Vec<f64> = s.rows.iter().map(|r| r.error).collect();
         assert!(e.iter().all(|v| v.is_finite() && *v > 0.0), "{e:?}");
