@@ -2,7 +2,7 @@
 //! public run path (any ansatz of any N): the 2- and 3-coordinate models on the paper's bend
 //! propagation, side by side, with their energy balance.
 //!
-//! `cargo run --release --example gain_coordinate`
+//! `cargo run --release --example three_coordinates`
 
 use bendprop::bend_rom::{simulate, RomConfig, RomRun};
 use bendprop::rod_core::ansatz::{Lorentzian, LorentzianGain};
@@ -52,6 +52,6 @@ fn main() -> Result<(), Box<dyn Error>> {
 }
 
 #[test]
-fn gain_coordinate_runs() {
+fn three_coordinates_runs() {
     run(0.2).unwrap();
 }
