@@ -112,7 +112,7 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
     let show = std::io::stderr().is_terminal();
     let t0 = Instant::now();
     let progress = |d: usize, total: usize| {
-        if show && (d % 4 == 0 || d == total) {
+        if show && (d.is_multiple_of(4) || d == total) {
             let width = 30;
             let filled = (d * width).checked_div(total).unwrap_or(width);
             eprint!(

@@ -853,7 +853,7 @@ fn apply_drift(n: usize, st: &mut RodState, drift: &mut PendingDrift, h: f64) {
         }
     }
     drift.applied += 1;
-    if drift.applied % RESYNC_EVERY == 0 {
+    if drift.applied.is_multiple_of(RESYNC_EVERY) {
         st.sync_frames();
     }
 }

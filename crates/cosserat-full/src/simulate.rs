@@ -260,7 +260,7 @@ pub fn simulate_rod(
             let last = t >= t_end;
             let due = last || t >= next_out as f64 * dt_out - 1e-9 * dt;
             let cancelled = cancel.is_cancelled();
-            if due || cancelled || steps % check_every == 0 {
+            if due || cancelled || steps.is_multiple_of(check_every) {
                 if let Some(d) = check(&mut rod, config, t) {
                     stop = StopReason::Diverged(d);
                     break;

@@ -703,7 +703,7 @@ fn fit_model<A: CurvatureAnsatz<N>, const N: usize, const P: usize>(
         };
         if let Ok(o) = lm::solve(&mut prob, &p0, &bounds, &opts.lm) {
             iterations += o.iterations;
-            if stage1.map_or(true, |(c, _)| o.cost < c) {
+            if stage1.is_none_or(|(c, _)| o.cost < c) {
                 stage1 = Some((o.cost, o.q));
             }
         }

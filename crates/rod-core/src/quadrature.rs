@@ -506,7 +506,7 @@ impl PanelCumulator {
 /// [`PanelCumulator`]), or None for an odd order or a matrix without the symmetry to 1e-13
 /// of the largest weight.
 fn split_matrix(order: usize, cmat: &[f64], w: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
-    if order % 2 != 0 || order == 0 || cmat.len() != order * order || w.len() < order {
+    if !order.is_multiple_of(2) || order == 0 || cmat.len() != order * order || w.len() < order {
         return None;
     }
     let wmax = w[..order].iter().fold(0.0f64, |m, v| m.max(v.abs()));

@@ -269,7 +269,7 @@ impl<S: ?Sized, O: Observe<S>> Observe<S> for Every<O> {
     fn observe(&mut self, sample: &S) -> ControlFlow<()> {
         let k = self.seen;
         self.seen += 1;
-        if k % self.n == 0 {
+        if k.is_multiple_of(self.n) {
             self.inner.observe(sample)
         } else {
             ControlFlow::Continue(())

@@ -214,7 +214,7 @@ pub fn read_frames(path: &Path) -> Result<Vec<Frame>> {
         let t = tab.num(r, ct)?;
         let x = tab.num(r, cx)?;
         let y = tab.num(r, cy)?;
-        if frames.last().map_or(true, |(f, _)| f.t != t) {
+        if frames.last().is_none_or(|(f, _)| f.t != t) {
             if let Some((f, _)) = frames.last() {
                 if t < f.t {
                     return Err(tab.err(

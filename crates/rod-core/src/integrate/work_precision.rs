@@ -497,7 +497,7 @@ pub fn normalised_max_error(
     width: usize,
     groups: &[std::ops::Range<usize>],
 ) -> f64 {
-    if approx.len() != reference.len() || width == 0 || reference.len() % width != 0 {
+    if approx.len() != reference.len() || width == 0 || !reference.len().is_multiple_of(width) {
         return f64::INFINITY;
     }
     let mut worst = 0.0f64;
