@@ -17,11 +17,13 @@
 pub mod dopri5;
 mod output;
 pub mod rk4;
+pub mod split;
 pub mod test_models;
 pub mod work_precision;
 
 pub use dopri5::{Dopri5, Dopri5Options};
 pub use rk4::Rk4;
+pub use split::{integrate_split, SplitOptions, SplitPoint, SplitReport, SplitStop};
 
 use crate::error::RodError;
 
