@@ -83,7 +83,12 @@ fn main() {
     let bp = FullModelConfig::bend_propagation();
     let none = CancelToken::new();
     go("bend-propagation", &bp, &mut Never, &none);
-    go("unfolding", &FullModelConfig::unfolding(), &mut Never, &none);
+    go(
+        "unfolding",
+        &FullModelConfig::unfolding(),
+        &mut Never,
+        &none,
+    );
     go(
         "bp pefrl octopus 0.1 s",
         &bp.clone()

@@ -1,13 +1,16 @@
-//! The run loop: fixed-step splitting, in-memory samples on the output grid, divergence
-//! detection, cancellation, run statistics — in rod-core's run vocabulary
-//! ([`StopReason`], [`Divergence`], [`RunStats`], [`CancelToken`], [`Observe`]), shared with
-//! the ROM.
+//! The run: fixed-step splitting through rod-core's split driver
+//! ([`rod_core::integrate::split::integrate_split`]), with in-memory samples on the output grid,
+//! divergence detection, cancellation and run statistics as its observer — in rod-core's run
+//! vocabulary ([`StopReason`], [`Divergence`], [`RunStats`], [`CancelToken`], [`Observe`]),
+//! shared with the ROM.
 
 use crate::config::FullModelConfig;
 use crate::error::FullError;
 use crate::rod::FullRod;
+use rod_core::integrate::split::{integrate_split, SplitOptions, SplitPoint};
 use rod_core::integrate::SplitStepper;
 use rod_core::run::{CancelToken, Divergence, Observe, RunStats, StopReason};
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 /// One output sample of a full-rod run (SI units; the field names of the ROM's samples).
@@ -216,9 +219,10 @@ pub fn simulate(
 /// the stepper, dt, t_end, output interval and bounds of `config`, from t = 0 (the rod's own
 /// activation, damping and forcings are used, not those of `config`).
 ///
-/// Step k runs from k dt to min((k + 1) dt, t_end). A sample is taken at t = 0 and after every
-/// step that reaches the next multiple of `output_interval` (to 1e-9 dt), and at t_end. The
-/// state is checked for divergence every `bounds.check_every` steps and before every sample;
+/// The steps are those of rod-core's driver [`integrate_split`]: step k runs from k dt to
+/// min((k + 1) dt, t_end) (a remainder below 1e-10 dt merged into the last step). A sample is
+/// taken at t = 0 and after every step that reaches the next multiple of `output_interval` (to
+/// 1e-9 dt), and at t_end. The state is checked for divergence every `bounds.check_every` steps and before every sample;
 /// a divergence stops the run ([`StopReason::Diverged`]), keeping the samples taken so far
 /// (the last good one last). The cancellation token is read after every step (one relaxed
 /// atomic load); once it is set the run checks the state, takes a last sample and stops with
@@ -233,10 +237,9 @@ pub fn simulate_rod(
     config.validate()?;
     let stepper = config.stepper.splitting();
     let dt = config.dt;
-    let t_end = config.t_end;
     let dt_out = config.output_interval;
     let check_every = config.bounds.check_every;
-    let expected = (t_end / dt_out).ceil() as usize + 2;
+    let expected = (config.t_end / dt_out).ceil() as usize + 2;
     let mut samples = Vec::with_capacity(expected.min(1 << 20));
     let start = Instant::now();
     let first = sample(&mut rod, 0.0);
@@ -244,46 +247,51 @@ pub fn simulate_rod(
     let stopped_by_observer = observer.observe(&first).is_break();
     samples.push(first);
     let mut steps = 0usize;
-    let mut t = 0.0;
-    let mut next_out = 1usize;
     if stopped_by_observer {
         stop = StopReason::ObserverStop;
     } else {
-        while t < t_end {
-            let mut t_next = (steps + 1) as f64 * dt;
-            if t_next >= t_end - 1e-10 * dt {
-                t_next = t_end;
-            }
-            stepper.step(&mut rod, t, t_next - t);
-            steps += 1;
-            t = t_next;
-            let last = t >= t_end;
-            let due = last || t >= next_out as f64 * dt_out - 1e-9 * dt;
-            let cancelled = cancel.is_cancelled();
-            if due || cancelled || steps % check_every == 0 {
-                if let Some(d) = check(&mut rod, config, t) {
-                    stop = StopReason::Diverged(d);
-                    break;
+        let mut next_out = 1usize;
+        let opts = SplitOptions {
+            land_on: &[],
+            cancel: Some(cancel),
+        };
+        let report = integrate_split(
+            &stepper,
+            &mut rod,
+            0.0,
+            config.t_end,
+            dt,
+            &opts,
+            &mut |rod: &mut FullRod, p: &SplitPoint| {
+                let t = p.t;
+                let due = p.last || t >= next_out as f64 * dt_out - 1e-9 * dt;
+                if due || p.cancelled || p.steps % check_every == 0 {
+                    if let Some(d) = check(rod, config, t) {
+                        stop = StopReason::Diverged(d);
+                        return ControlFlow::Break(());
+                    }
                 }
-            }
-            if cancelled {
-                stop = StopReason::Interrupted;
-                samples.push(sample(&mut rod, t));
-                break;
-            }
-            if due {
-                let s = sample(&mut rod, t);
-                let flow = observer.observe(&s);
-                samples.push(s);
-                while next_out as f64 * dt_out <= t + 1e-9 * dt {
-                    next_out += 1;
+                if p.cancelled {
+                    stop = StopReason::Interrupted;
+                    samples.push(sample(rod, t));
+                    return ControlFlow::Break(());
                 }
-                if flow.is_break() {
-                    stop = StopReason::ObserverStop;
-                    break;
+                if due {
+                    let s = sample(rod, t);
+                    let flow = observer.observe(&s);
+                    samples.push(s);
+                    while next_out as f64 * dt_out <= t + 1e-9 * dt {
+                        next_out += 1;
+                    }
+                    if flow.is_break() {
+                        stop = StopReason::ObserverStop;
+                        return ControlFlow::Break(());
+                    }
                 }
-            }
-        }
+                ControlFlow::Continue(())
+            },
+        )?;
+        steps = report.steps;
     }
     let wall_seconds = start.elapsed().as_secs_f64();
     let t_reached = samples.last().map_or(0.0, |s| s.t);
