@@ -26,7 +26,8 @@
 //! - [`forcing`]: the [`Forcing`] trait and its built-ins, and the adapters of drag-muscle's
 //!   laws (activation, drag, damping) to the discrete rod;
 //! - [`boundary`]: clamped base, free tip, pure-bending initial condition;
-//! - [`simulate()`]: the run loop, samples, divergence detection.
+//! - [`simulate()`]: the run (through rod-core's split driver), samples, divergence detection;
+//! - [`stability`]: the stable-step estimate [`FullRod::stable_dt`] and the `auto` step.
 //!
 //! A run of the paper's bend propagation with gravity (in sea water) and a user forcing, a
 //! spring pulling the tip towards a point, whose work closes the energy balance:
@@ -68,6 +69,7 @@ pub mod error;
 pub mod forcing;
 pub mod rod;
 pub mod simulate;
+pub mod stability;
 pub mod state;
 
 pub use config::{DivergenceBounds, FullModelConfig, InitialCurvature, StepperId};

@@ -83,24 +83,24 @@ const C8: f64 = 1.0 / 40320.0;
 /// rigidities, drag factors, lumped masses, inertias and damping, arc lengths.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RodCoefficients {
-    n: usize,
-    dl0: f64,
+    pub(crate) n: usize,
+    pub(crate) dl0: f64,
     inv_dl0: f64,
     rod: RodParams,
     clamp: ClampedBase,
     // Element coefficients (N).
-    ea: Vec<f64>,
-    ga: Vec<f64>,
-    zeta1_ea: Vec<f64>,
+    pub(crate) ea: Vec<f64>,
+    pub(crate) ga: Vec<f64>,
+    pub(crate) zeta1_ea: Vec<f64>,
     drag_c1: Vec<f64>,
     drag_c2: Vec<f64>,
-    elem_inertia: Vec<f64>,
+    pub(crate) elem_inertia: Vec<f64>,
     elem_damp: Vec<f64>,
     // Node coefficients (N + 1); ei / zeta2_ei used at internal nodes 1..N-1 only.
-    node_mass: Vec<f64>,
+    pub(crate) node_mass: Vec<f64>,
     node_damp: Vec<f64>,
-    ei: Vec<f64>,
-    zeta2_ei: Vec<f64>,
+    pub(crate) ei: Vec<f64>,
+    pub(crate) zeta2_ei: Vec<f64>,
     // Reference arc lengths of the nodes (N + 1) and element centres (N).
     s_node: Vec<f64>,
     s_elem: Vec<f64>,
@@ -493,6 +493,17 @@ impl FullRod {
     /// centres and nodes at each stage). The muscle work booked so far is kept.
     pub fn set_activation(&mut self, law: impl Into<ActivationLaw>) {
         self.activation = ActivationSampler::new(law.into(), self.coef.n, self.coef.dl0);
+    }
+
+    /// Estimate of the largest stable step of position Verlet for this rod [s]:
+    /// 2 / omega_bound, omega_bound the Gershgorin bound on the undamped frequencies of the rod
+    /// linearised about its unstrained state with the muscles fully stiffened (u = 1:
+    /// EA (1 + zeta1), EI (1 + zeta2)) when an activation law is set, and u = 0 for a passive
+    /// rod; the damping, integrated exactly by the kick, does not limit it (see
+    /// [`crate::stability`]). Paper arm, N = 100: 1.51e-4 s active, 3.62e-4 s passive.
+    pub fn stable_dt(&self) -> f64 {
+        let u_max = if self.activation.is_none() { 0.0 } else { 1.0 };
+        self.coef.stable_dt(u_max)
     }
 
     /// The activation law.
