@@ -47,7 +47,7 @@ pub fn experiment_drag() -> DragParams {
 pub fn paper_numerics() -> Numerics {
     Numerics {
         n_elements: 100,
-        dt_full: 1e-5,
+        dt_full: 1e-5.into(),
         full_stepper: FullStepper::PositionVerlet,
         rom_integrator: RomIntegrator::Dopri5,
         dt_rom: 1e-3,

@@ -10,10 +10,11 @@
 //! ```
 
 use crate::error::{Result, ScenarioError};
-use crate::schema::{FullStepper, RomIntegrator, Scenario};
+use crate::schema::{FullStepper, RomIntegrator, Scenario, TimeStep};
 use crate::snapshot::{ansatz_snapshot, SNAPSHOT_POINTS};
 use bend_rom::{EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
-use cosserat_full::{DivergenceBounds, FullModelConfig, InitialCurvature, StepperId};
+use cosserat_full::stability::{grid_dt, AUTO_SAFETY};
+use cosserat_full::{DivergenceBounds, FullModelConfig, FullRod, InitialCurvature, StepperId};
 use drag_muscle::ActivationLaw;
 use rod_core::run::{CancelToken, RunStats, StopReason};
 
@@ -186,11 +187,12 @@ impl Scenario {
     }
 
     /// The full-rod configuration of this scenario (pure bending phi(s; mu0, eps0) at rest,
-    /// the scenario's stepper, dt, elements and horizon, default divergence bounds).
+    /// the scenario's stepper, dt, elements and horizon, default divergence bounds). A
+    /// `dt_full = "auto"` is resolved here ([`resolve_auto_dt`]).
     pub fn full_config(&self) -> Result<FullModelConfig> {
         self.validate()?;
         let n = &self.numerics;
-        Ok(FullModelConfig {
+        let mut cfg = FullModelConfig {
             rod: self.rod,
             drag: self.drag,
             damping: self.damping_params()?.into(),
@@ -207,15 +209,28 @@ impl Scenario {
                 FullStepper::PositionVerlet => StepperId::PositionVerlet,
                 FullStepper::Pefrl => StepperId::Pefrl,
             },
-            dt: n.dt_full,
+            dt: n.dt_full.value().unwrap_or(self.output_interval),
             t_end: self.t_end,
             output_interval: self.output_interval,
             snapshot_times: self.snapshot_times.clone(),
             bounds: DivergenceBounds::default(),
             tip_force: [0.0, 0.0],
             forcings: Vec::new(),
-        })
+        };
+        if n.dt_full == TimeStep::Auto {
+            cfg.dt = resolve_auto_dt(&cfg)?;
+        }
+        Ok(cfg)
     }
+}
+
+/// The `auto` time step of a full-rod configuration [s]: output_interval /
+/// ceil(output_interval / (AUTO_SAFETY x stable_dt)), stable_dt the estimate
+/// [`cosserat_full::FullRod::stable_dt`] of the rod `cfg` builds (its activation, rigidities,
+/// masses; see [`crate::schema::TimeStep::Auto`]).
+pub fn resolve_auto_dt(cfg: &FullModelConfig) -> Result<f64> {
+    let rod = FullRod::new(cfg).map_err(|e| ScenarioError::run("full-model time step", e))?;
+    Ok(grid_dt(rod.stable_dt(), cfg.output_interval, AUTO_SAFETY))
 }
 
 /// Runs `model` on `sc`.
@@ -332,6 +347,10 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
     let mut cfg = sc.full_config()?;
     if let Some(law) = &opts.activation {
         cfg.activation = law.clone();
+        // The stable step depends on whether a muscle can stiffen the rod.
+        if sc.numerics.dt_full == TimeStep::Auto {
+            cfg.dt = resolve_auto_dt(&cfg)?;
+        }
     }
     let r = cosserat_full::simulate(&cfg, &mut rod_core::run::Never, &opts.cancel)
         .map_err(|e| ScenarioError::run("full-model run", e))?;
@@ -389,4 +408,103 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             ("projection_failures".into(), proj.failures.into()),
         ],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::builtin::BUILTIN_NAMES;
+    use drag_muscle::StiffeningWave;
+
+    /// Largest |d mu| [m] and |d eps| / eps between the auto and the 1e-5 s runs of `name`
+    /// over `t_end` [s] (every sample), and the auto run's summary dt.
+    fn auto_vs_fixed(name: &str, t_end: Option<f64>) -> (f64, f64, f64) {
+        let mut sc = Scenario::builtin(name).unwrap();
+        if let Some(t) = t_end {
+            sc.set_t_end(t).unwrap();
+        }
+        assert_eq!(sc.numerics.dt_full, TimeStep::Value(1e-5));
+        let fixed = run_full(&sc, &RunOptions::default()).unwrap();
+        sc.numerics.dt_full = TimeStep::Auto;
+        let auto = run_full(&sc, &RunOptions::default()).unwrap();
+        for r in [&fixed, &auto] {
+            assert_eq!(r.stop.id(), "completed", "{name}: {}", r.stop.detail());
+            assert_eq!(r.extra_value("projection_failures"), Some(0.0), "{name}");
+        }
+        assert_eq!(fixed.samples.len(), auto.samples.len(), "{name}");
+        let (mut dmu, mut deps) = (0.0f64, 0.0f64);
+        for (a, b) in auto.samples.iter().zip(&fixed.samples) {
+            assert!((a.t - b.t).abs() < 1e-12, "{name}: t {} vs {}", a.t, b.t);
+            dmu = dmu.max((a.mu - b.mu).abs());
+            deps = deps.max(((a.eps - b.eps) / b.eps).abs());
+        }
+        let dt = auto.extra_value("dt").unwrap();
+        println!(
+            "{name}: auto dt = {dt:.6e} s ({} steps vs {}), max |d mu| = {dmu:.3e} m, max |d eps|/eps = {deps:.3e}",
+            auto.stats.steps, fixed.stats.steps
+        );
+        (dmu, deps, dt)
+    }
+
+    impl ModelRun {
+        fn extra_value(&self, key: &str) -> Option<f64> {
+            self.extra
+                .iter()
+                .find(|(k, _)| k == key)
+                .and_then(|(_, v)| v.as_f64())
+        }
+    }
+
+    #[test]
+    fn auto_is_stable_and_agrees_with_the_paper_step_on_every_builtin() {
+        // 0.15 s of each scenario (the whole horizons: `cargo test -p scenario --
+        // --ignored whole_horizons`).
+        for name in BUILTIN_NAMES {
+            let (dmu, deps, dt) = auto_vs_fixed(name, Some(0.15));
+            assert!(dmu < 1e-4, "{name}: mu differs by {dmu} m");
+            assert!(deps < 5e-3, "{name}: eps differs by {deps}");
+            let k = 1e-3 / dt;
+            assert!(
+                (k - k.round()).abs() < 1e-9,
+                "{name}: dt {dt} off the 1 ms grid"
+            );
+        }
+    }
+
+    #[test]
+    #[ignore = "whole horizons, about a minute"]
+    fn auto_agrees_with_the_paper_step_on_every_builtin_whole_horizons() {
+        for name in BUILTIN_NAMES {
+            let (dmu, deps, _) = auto_vs_fixed(name, None);
+            assert!(dmu < 1e-4, "{name}: mu differs by {dmu} m");
+            assert!(deps < 5e-3, "{name}: eps differs by {deps}");
+        }
+    }
+
+    #[test]
+    fn the_summary_dt_is_the_resolved_step() {
+        let mut sc = Scenario::builtin("bend-propagation").unwrap();
+        sc.set_t_end(0.01).unwrap();
+        let fixed = run_full(&sc, &RunOptions::default()).unwrap();
+        assert_eq!(fixed.extra_value("dt"), Some(1e-5));
+        sc.numerics.dt_full = TimeStep::Auto;
+        let cfg = sc.full_config().unwrap();
+        assert_eq!(cfg.dt, 1e-3 / 8.0);
+        assert_eq!(cfg.dt, resolve_auto_dt(&cfg).unwrap());
+        let auto = run_full(&sc, &RunOptions::default()).unwrap();
+        assert_eq!(auto.extra_value("dt"), Some(1e-3 / 8.0));
+        assert_eq!(auto.stats.steps, 80);
+        // The passive unfolding resolves to a longer step; a user activation on it to the
+        // stiffened one.
+        let mut un = Scenario::builtin("unfolding").unwrap();
+        un.numerics.dt_full = TimeStep::Auto;
+        assert_eq!(un.full_config().unwrap().dt, 1e-3 / 4.0);
+        un.set_t_end(0.002).unwrap();
+        let opts = RunOptions {
+            activation: Some(StiffeningWave::paper_bend_propagation(0.2).into()),
+            ..RunOptions::default()
+        };
+        let r = run_full(&un, &opts).unwrap();
+        assert_eq!(r.extra_value("dt"), Some(1e-3 / 8.0));
+    }
 }

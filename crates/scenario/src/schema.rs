@@ -237,8 +237,9 @@ impl FullStepper {
 pub struct Numerics {
     /// Number of elements N of the full rod (Table I: 100).
     pub n_elements: usize,
-    /// Time step of the full model [s] (Table I: 1e-5).
-    pub dt_full: f64,
+    /// Time step of the full model: a number [s] (Table I: 1e-5) or `"auto"` (see
+    /// [`TimeStep::Auto`]; position Verlet only).
+    pub dt_full: TimeStep,
     /// Splitting scheme of the full model.
     pub full_stepper: FullStepper,
     /// Integrator of the ROM.
@@ -255,6 +256,79 @@ pub struct Numerics {
     pub rom_panels: usize,
     /// Gauss-Legendre nodes per panel of the ROM's rule.
     pub rom_order: usize,
+}
+
+/// The full model's time step `numerics.dt_full`: a number [s] or the string `"auto"`.
+///
+/// In TOML: `dt_full = 1e-5` or `dt_full = "auto"`. Auto is the largest step that divides the
+/// output interval and stays below [`cosserat_full::stability::AUTO_SAFETY`] (0.9) times the
+/// rod's stable-step estimate [`cosserat_full::FullRod::stable_dt`]:
+///
+/// dt = output_interval / ceil(output_interval / (0.9 stable_dt)),
+///
+/// so every output sample lands on a step ([`cosserat_full::stability::grid_dt`]). On the paper's
+/// arm with 1 ms samples: 1e-3/8 s with an activation, 1e-3/4 s for the passive unfolding. The
+/// resolved step is the `dt` of a full run's summary.json.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStep {
+    /// A fixed step [s], finite and > 0.
+    Value(f64),
+    /// The stable step on the output grid (position Verlet only).
+    Auto,
+}
+
+impl TimeStep {
+    /// The fixed value [s], or None for `auto`.
+    pub fn value(self) -> Option<f64> {
+        match self {
+            TimeStep::Value(v) => Some(v),
+            TimeStep::Auto => None,
+        }
+    }
+}
+
+impl From<f64> for TimeStep {
+    fn from(v: f64) -> Self {
+        TimeStep::Value(v)
+    }
+}
+
+impl Serialize for TimeStep {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            TimeStep::Value(v) => ser.serialize_f64(*v),
+            TimeStep::Auto => ser.serialize_str("auto"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for TimeStep {
+    fn deserialize<D: serde::Deserializer<'de>>(de: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = TimeStep;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a time step in seconds or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<TimeStep, E> {
+                Ok(TimeStep::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<TimeStep, E> {
+                Ok(TimeStep::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<TimeStep, E> {
+                Ok(TimeStep::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<TimeStep, E> {
+                if v == "auto" {
+                    Ok(TimeStep::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        de.deserialize_any(V)
+    }
 }
 
 /// `[initial]`: the initial curvature phi(s; mu0, eps0) = k eps0 / (1 + (eps0 (s - mu0))^2),
@@ -349,7 +423,19 @@ impl Scenario {
                 format!("need at least 2 elements, got {}", n.n_elements),
             ));
         }
-        pos("numerics.dt_full", n.dt_full)?;
+        match n.dt_full {
+            TimeStep::Value(dt) => pos("numerics.dt_full", dt)?,
+            TimeStep::Auto if n.full_stepper != FullStepper::PositionVerlet => {
+                return Err(ScenarioError::field(
+                    "numerics.dt_full",
+                    format!(
+                        "\"auto\" is the stable step of position Verlet; give a number for `{}`",
+                        n.full_stepper.id()
+                    ),
+                ))
+            }
+            TimeStep::Auto => {}
+        }
         pos("numerics.dt_rom", n.dt_rom)?;
         pos("numerics.rtol", n.rtol)?;
         pos("numerics.atol", n.atol)?;
@@ -428,5 +514,66 @@ impl Scenario {
             self.snapshot_times.push(t);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dt_full_reads_a_number_or_auto_and_prints_back() {
+        let sc = Scenario::builtin("bend-propagation").unwrap();
+        let text = sc.to_toml();
+        assert!(
+            text.contains("\ndt_full = 1e-5  # full-model time step [s] or \"auto\"\n"),
+            "{text}"
+        );
+        let auto = text.replace("dt_full = 1e-5", "dt_full = \"auto\"");
+        let back = Scenario::from_toml(&auto).unwrap();
+        assert_eq!(back.numerics.dt_full, TimeStep::Auto);
+        assert!(back.to_toml().contains("\ndt_full = \"auto\"  #"));
+        assert_eq!(Scenario::from_toml(&back.to_toml()).unwrap(), back);
+        // An integer is a number of seconds.
+        let one = text.replace("dt_full = 1e-5", "dt_full = 1");
+        assert_eq!(
+            Scenario::from_toml(&one).unwrap().numerics.dt_full,
+            TimeStep::Value(1.0)
+        );
+    }
+
+    #[test]
+    fn bad_dt_full_values_name_the_line_and_the_field() {
+        let text = Scenario::builtin("unfolding").unwrap().to_toml();
+        let line = text.lines().position(|l| l.starts_with("dt_full")).unwrap() + 1;
+        for (bad, want) in [
+            ("dt_full = \"fast\"", "auto"),
+            ("dt_full = -1e-5", "> 0"),
+            ("dt_full = nan", "> 0"),
+            ("dt_full = true", "auto"),
+        ] {
+            let e = Scenario::from_toml(&text.replace("dt_full = 1e-5", bad)).unwrap_err();
+            let ScenarioError::Input {
+                line: l,
+                field,
+                msg,
+                ..
+            } = &e
+            else {
+                panic!("{e}");
+            };
+            assert_eq!(field.as_deref(), Some("numerics.dt_full"), "{bad}: {e}");
+            assert_eq!(*l, Some(line), "{bad}: {e}");
+            assert!(msg.contains(want), "{bad}: {msg}");
+        }
+        // Auto is position Verlet's stable step.
+        let pefrl = text
+            .replace("dt_full = 1e-5", "dt_full = \"auto\"")
+            .replace(
+                "full_stepper = \"position-verlet\"",
+                "full_stepper = \"pefrl\"",
+            );
+        let e = Scenario::from_toml(&pefrl).unwrap_err().to_string();
+        assert!(e.contains("numerics.dt_full") && e.contains("pefrl"), "{e}");
     }
 }

@@ -140,7 +140,7 @@ const LAYOUT: &[Table] = &[
         above: &["Numerics (Table I: N = 100, dt = 1e-5 s full, 1e-3 s reduced)"],
         keys: &[
             key("n_elements", "N elements of the full rod"),
-            key("dt_full", "full-model time step [s]"),
+            key("dt_full", "full-model time step [s] or \"auto\""),
             key("full_stepper", "\"position-verlet\" | \"pefrl\""),
             key(
                 "rom_integrator",
