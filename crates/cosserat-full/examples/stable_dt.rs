@@ -8,7 +8,7 @@
 //! (non-finite state or strain bounds); `whole` = the same over the whole horizon; `tip` = the
 //! whole run completes and its final tip lies within 1 mm of the dt = 1e-5 run (the criterion
 //! of the first table of docs/full-model.md section 4). `T_END` replaces the horizon, `PEFRL`
-//! bisects PEFRL instead.
+//! bisects PEFRL instead, `ONLY=text` keeps the cases whose name contains it.
 
 use cosserat_full::{simulate, FullModelConfig, FullRod, FullRun, InitialCurvature, StepperId};
 use drag_muscle::{Schedule, StiffeningWave};
@@ -79,9 +79,17 @@ fn main() {
             format!("bend-propagation {name}"),
             FullModelConfig::bend_propagation().with_damping(d),
         ));
+        cases.push((
+            format!("experiment-case-2 {name}"),
+            experiment(0.16, 1.0, 1.25).with_damping(d),
+        ));
     }
     println!("criterion: {mode}, stepper {}", stepper.id());
+    let only = std::env::var("ONLY").ok();
     for (name, mut base) in cases {
+        if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
+            continue;
+        }
         match (mode.as_str(), t_env) {
             (_, Some(t)) => base.t_end = t,
             ("short", None) => base.t_end = 0.1,

@@ -75,7 +75,7 @@ pub mod state;
 pub use config::{DivergenceBounds, FullModelConfig, InitialCurvature, StepperId};
 pub use error::FullError;
 pub use forcing::{Forcing, Gravity, Loads, RodView, TipLoad};
-pub use rod::{Energies, EnergyLedger, FullRod, RodCoefficients};
+pub use rod::{Energies, EnergyLedger, FullRod, RodCoefficients, Survey};
 /// rod-core's run vocabulary ([`run::StopReason`], [`run::Divergence`], [`run::RunStats`],
 /// [`run::CancelToken`], [`run::Observe`]), re-exported: the same types the ROM uses.
 pub use rod_core::run;

@@ -66,6 +66,51 @@ pub struct EnergyLedger {
     pub external_work: f64,
 }
 
+/// What an output sample and the divergence check read off the rod, in one pass over it
+/// ([`FullRod::survey`]): the same values, bit for bit, as [`RodState::is_finite`],
+/// [`FullRod::strain_extremes`], [`FullRod::energies`] and [`FullRod::ledger`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Survey {
+    /// Every position, velocity, angle, frame and angular velocity is finite.
+    pub finite: bool,
+    /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes.
+    pub extremes: [f64; 3],
+    /// Energies at the survey time [J] (zero unless requested).
+    pub energies: Energies,
+    /// The ledger [J] (zero unless energies were requested).
+    pub ledger: EnergyLedger,
+}
+
+/// Scratch of [`FullRod::survey`]: per-element and per-node terms, summed in order afterwards
+/// (so that the loops computing them vectorise and the sums keep the order of
+/// [`FullRod::energies`]).
+#[derive(Debug)]
+struct SurveyScratch {
+    e1: Vec<f64>,
+    nu2: Vec<f64>,
+    elastic_e: Vec<f64>,
+    muscle_e: Vec<f64>,
+    elastic_n: Vec<f64>,
+    muscle_n: Vec<f64>,
+    kinetic_n: Vec<f64>,
+    kinetic_e: Vec<f64>,
+}
+
+impl SurveyScratch {
+    fn new(n: usize) -> Self {
+        Self {
+            e1: vec![0.0; n],
+            nu2: vec![0.0; n],
+            elastic_e: vec![0.0; n],
+            muscle_e: vec![0.0; n],
+            elastic_n: vec![0.0; n],
+            muscle_n: vec![0.0; n],
+            kinetic_n: vec![0.0; n + 1],
+            kinetic_e: vec![0.0; n],
+        }
+    }
+}
+
 const CACHE_SLOTS: usize = 4;
 const RESYNC_EVERY: u64 = 1024;
 const TAYLOR_MAX_ANGLE: f64 = 0.05;
@@ -425,6 +470,7 @@ pub struct FullRod {
     forcings: Vec<Arc<dyn Forcing>>,
     work: KickWorkspace,
     book: EnergyBook,
+    scratch: SurveyScratch,
 }
 
 impl FullRod {
@@ -473,6 +519,7 @@ impl FullRod {
             forcings,
             work: KickWorkspace::new(n),
             book: EnergyBook::default(),
+            scratch: SurveyScratch::new(n),
         })
     }
 
@@ -681,6 +728,123 @@ impl FullRod {
             w.tau[e] = c;
         }
         (&w.fx, &w.fy, &w.tau, pw)
+    }
+
+    /// One pass over the rod at time `t` [s] for an output sample and the divergence check:
+    /// finiteness of the state, the strain extremes and, with `energies`, the energies (V^r
+    /// with u(t)) and the ledger. Bit for bit the values of [`RodState::is_finite`],
+    /// [`FullRod::strain_extremes`], [`FullRod::energies`] and [`FullRod::ledger`], at a
+    /// fraction of their cost (one strain pass, loops that vectorise, no allocation).
+    pub fn survey(&mut self, t: f64, energies: bool) -> Survey {
+        let arch = self.arch;
+        arch.dispatch(SurveyOp {
+            rod: self,
+            t,
+            energies,
+        })
+    }
+
+    /// The body of [`FullRod::survey`], inlined into each instruction-set variant.
+    #[inline(always)]
+    fn survey_body(&mut self, t: f64, energies: bool) -> Survey {
+        self.flush_drift();
+        let Self {
+            coef,
+            state: st,
+            activation,
+            book,
+            scratch: w,
+            ..
+        } = self;
+        let n = coef.n;
+        let dl0 = coef.dl0;
+        let finite = [
+            &st.x, &st.y, &st.vx, &st.vy, &st.theta, &st.c, &st.s, &st.omega,
+        ]
+        .iter()
+        .all(|v| all_finite(v));
+        let (x, y) = (&st.x[..=n], &st.y[..=n]);
+        let (fc, fs) = (&st.c[..n], &st.s[..n]);
+        let theta = &st.theta[..n];
+        let (e1, nu2) = (&mut w.e1[..n], &mut w.nu2[..n]);
+        for e in 0..n {
+            let dx = x[e + 1] - x[e];
+            let dy = y[e + 1] - y[e];
+            let (c, s) = (fc[e], fs[e]);
+            // As RodState::element_strain.
+            e1[e] = (c * dx + s * dy) / dl0 - 1.0;
+            nu2[e] = (c * dy - s * dx) / dl0;
+        }
+        let mut bend = 0.0f64;
+        for i in 1..n {
+            bend = bend.max((theta[i] - theta[i - 1]).abs());
+        }
+        let extremes = [max_abs(e1), max_abs(nu2), bend];
+        if !energies {
+            return Survey {
+                finite,
+                extremes,
+                ..Survey::default()
+            };
+        }
+        activation.update(t);
+        let u_e = &activation.u_elements()[..n];
+        let u_n = &activation.u_nodes()[..n];
+        let (ea, ga, z1) = (&coef.ea[..n], &coef.ga[..n], &coef.zeta1_ea[..n]);
+        let (el_e, mu_e) = (&mut w.elastic_e[..n], &mut w.muscle_e[..n]);
+        for e in 0..n {
+            // As RodCoefficients::energies.
+            let (a, b) = (e1[e], nu2[e]);
+            el_e[e] = 0.5 * (ea[e] * a * a + ga[e] * b * b) * dl0;
+            mu_e[e] = 0.5 * z1[e] * u_e[e] * a * a * dl0;
+        }
+        let (ei, z2) = (&coef.ei[..n], &coef.zeta2_ei[..n]);
+        let (el_n, mu_n) = (&mut w.elastic_n[..n], &mut w.muscle_n[..n]);
+        for i in 1..n {
+            let k = (theta[i] - theta[i - 1]) / dl0;
+            el_n[i] = 0.5 * ei[i] * k * k * dl0;
+            mu_n[i] = 0.5 * z2[i] * u_n[i] * k * k * dl0;
+        }
+        let (m, vx, vy) = (&coef.node_mass[..=n], &st.vx[..=n], &st.vy[..=n]);
+        let kin_n = &mut w.kinetic_n[..=n];
+        for i in FIRST_FREE_NODE..=n {
+            kin_n[i] = 0.5 * m[i] * (vx[i] * vx[i] + vy[i] * vy[i]);
+        }
+        let (jj, om) = (&coef.elem_inertia[..n], &st.omega[..n]);
+        let kin_e = &mut w.kinetic_e[..n];
+        for e in FIRST_FREE_ELEMENT..n {
+            kin_e[e] = 0.5 * jj[e] * om[e] * om[e];
+        }
+        // The sums in the order of RodCoefficients::energies and ::kinetic.
+        let (mut elastic, mut muscle, mut kinetic) = (0.0, 0.0, 0.0);
+        for e in 0..n {
+            elastic += el_e[e];
+            muscle += mu_e[e];
+        }
+        for i in 1..n {
+            elastic += el_n[i];
+            muscle += mu_n[i];
+        }
+        for v in &kin_n[FIRST_FREE_NODE..] {
+            kinetic += v;
+        }
+        for v in &kin_e[FIRST_FREE_ELEMENT..] {
+            kinetic += v;
+        }
+        // As EnergyBook::dissipated_damping, with this kinetic energy.
+        book.rebase(coef, st);
+        let mut ledger = book.ledger;
+        ledger.dissipated_damping = book.damp_accum + book.force_work - (kinetic - book.kinetic0);
+        Survey {
+            finite,
+            extremes,
+            energies: Energies {
+                kinetic,
+                elastic,
+                muscle,
+            },
+            ledger,
+        }
     }
 
     /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes.
@@ -910,6 +1074,22 @@ impl pulp::WithSimd for KickOp<'_> {
     }
 }
 
+/// [`FullRod::survey`] as a [`pulp::WithSimd`] operation (as [`KickOp`]).
+struct SurveyOp<'a> {
+    rod: &'a mut FullRod,
+    t: f64,
+    energies: bool,
+}
+
+impl pulp::WithSimd for SurveyOp<'_> {
+    type Output = Survey;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Survey {
+        self.rod.survey_body(self.t, self.energies)
+    }
+}
+
 impl FullRod {
     /// Instruction set of the kick: the best the CPU offers (`true`, the default; AVX2 or
     /// AVX-512 where available) or the portable baseline (`false`). Both give the same bits
@@ -1077,6 +1257,24 @@ fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
         s += a[i] * b[i] * c[i];
     }
     s
+}
+
+/// True when every entry is finite: the four partial sums of v_i * 0 are NaN exactly when some
+/// v_i is NaN or infinite (a loop that vectorises, unlike an early exit).
+#[inline(always)]
+fn all_finite(v: &[f64]) -> bool {
+    let mut a = [0.0f64; 4];
+    let mut it = v.chunks_exact(4);
+    for c in &mut it {
+        for k in 0..4 {
+            a[k] += c[k] * 0.0;
+        }
+    }
+    let mut s = (a[0] + a[1]) + (a[2] + a[3]);
+    for x in it.remainder() {
+        s += x * 0.0;
+    }
+    !s.is_nan()
 }
 
 /// max_i |v_i| with four partial maxima. NaNs are skipped: a NaN angular velocity propagates

@@ -6,7 +6,7 @@
 
 use crate::config::FullModelConfig;
 use crate::error::FullError;
-use crate::rod::FullRod;
+use crate::rod::{FullRod, Survey};
 use rod_core::integrate::split::{integrate_split, SplitOptions, SplitPoint};
 use rod_core::integrate::SplitStepper;
 use rod_core::run::{CancelToken, Divergence, Observe, RunStats, StopReason};
@@ -130,8 +130,14 @@ impl FullRun {
 
 /// Takes a sample of `rod` at time `t` [s] (energies with u(t), the ledger since its start).
 pub fn sample(rod: &mut FullRod, t: f64) -> FullSample {
-    let e = rod.energies(t);
-    let ledger = rod.ledger();
+    let survey = rod.survey(t, true);
+    sample_from(rod, t, &survey)
+}
+
+/// The sample of `rod` at time `t` from its survey at `t` (with energies).
+fn sample_from(rod: &mut FullRod, t: f64, survey: &Survey) -> FullSample {
+    let e = survey.energies;
+    let ledger = survey.ledger;
     let dl0 = rod.dl0();
     let n = rod.n_elements();
     let st = rod.state();
@@ -165,12 +171,13 @@ pub fn sample(rod: &mut FullRod, t: f64) -> FullSample {
     }
 }
 
-/// The divergence checks at time `t` [s]: a non-finite state, then the strain bounds.
-fn check(rod: &mut FullRod, config: &FullModelConfig, t: f64) -> Option<Divergence> {
-    if !rod.state().is_finite() {
+/// The divergence checks of a survey at time `t` [s]: a non-finite state, then the strain
+/// bounds.
+fn check(survey: &Survey, config: &FullModelConfig, t: f64) -> Option<Divergence> {
+    if !survey.finite {
         return Some(Divergence::NonFinite { t });
     }
-    let [st, sh, bd] = rod.strain_extremes();
+    let [st, sh, bd] = survey.extremes;
     let b = &config.bounds;
     let hit = |quantity: &str, value: f64, bound: f64| {
         (value > bound).then(|| Divergence::StrainBound {
@@ -265,19 +272,22 @@ pub fn simulate_rod(
             &mut |rod: &mut FullRod, p: &SplitPoint| {
                 let t = p.t;
                 let due = p.last || t >= next_out as f64 * dt_out - 1e-9 * dt;
-                if due || p.cancelled || p.steps % check_every == 0 {
-                    if let Some(d) = check(rod, config, t) {
-                        stop = StopReason::Diverged(d);
-                        return ControlFlow::Break(());
-                    }
+                if !(due || p.cancelled || p.steps % check_every == 0) {
+                    return ControlFlow::Continue(());
+                }
+                // One pass for the check and, when a sample is taken, its energies.
+                let survey = rod.survey(t, due || p.cancelled);
+                if let Some(d) = check(&survey, config, t) {
+                    stop = StopReason::Diverged(d);
+                    return ControlFlow::Break(());
                 }
                 if p.cancelled {
                     stop = StopReason::Interrupted;
-                    samples.push(sample(rod, t));
+                    samples.push(sample_from(rod, t, &survey));
                     return ControlFlow::Break(());
                 }
                 if due {
-                    let s = sample(rod, t);
+                    let s = sample_from(rod, t, &survey);
                     let flow = observer.observe(&s);
                     samples.push(s);
                     while next_out as f64 * dt_out <= t + 1e-9 * dt {

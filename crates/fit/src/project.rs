@@ -306,9 +306,50 @@ pub struct FitResult<const N: usize> {
 struct Projection<'a, A, const N: usize> {
     ansatz: &'a A,
     samples: &'a Samples,
+    /// Instruction set the evaluation is compiled for (the best the CPU has; every variant
+    /// gives the same bits: the same operations, no fused multiply-add).
+    arch: pulp::Arch,
+}
+
+/// Points per block of [`Projection::eval`].
+const BLOCK: usize = 8;
+
+impl<A: CurvatureAnsatz<N>, const N: usize> Projection<'_, A, N> {
+    /// The terms of points `i0..i0 + m` (m <= BLOCK) of the sums of [`Projection::eval`]:
+    /// w r^2, (w g_p) r and (w g_p) g_c (c >= p), r = phi - kappa, g = dphi/dq.
+    #[inline(always)]
+    fn block_terms(
+        &self,
+        q: &[f64; N],
+        i0: usize,
+        m: usize,
+        fr: &mut [f64; BLOCK],
+        gr: &mut [[f64; BLOCK]; N],
+        ac: &mut [[[f64; BLOCK]; N]; N],
+    ) {
+        let s = &self.samples.s()[i0..i0 + m];
+        let k = &self.samples.kappa()[i0..i0 + m];
+        let w = &self.samples.weights()[i0..i0 + m];
+        for l in 0..m {
+            let (v, g) = self.ansatz.value_grad(s[l], q);
+            let r = v - k[l];
+            let wi = w[l];
+            fr[l] = wi * r * r;
+            for p in 0..N {
+                let wg = wi * g[p];
+                gr[p][l] = wg * r;
+                for c in p..N {
+                    ac[p][c][l] = wg * g[c];
+                }
+            }
+        }
+    }
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize> Problem<N> for Projection<'_, A, N> {
+    /// F = 1/2 sum_i w_i r_i^2, g = J^T W r, J^T W J, summed point by point in index order.
+    /// The terms are computed a block of points at a time (a loop that vectorises) and then
+    /// added in index order, so the sums are exactly those of the plain loop.
     #[inline]
     fn eval(
         &mut self,
@@ -316,24 +357,67 @@ impl<A: CurvatureAnsatz<N>, const N: usize> Problem<N> for Projection<'_, A, N> 
         jtj: &mut SMatrix<f64, N, N>,
         g: &mut SVector<f64, N>,
     ) -> Option<f64> {
+        let arch = self.arch;
+        arch.dispatch(EvalOp {
+            proj: self,
+            q,
+            jtj,
+            g,
+        })
+    }
+}
+
+/// [`Projection::eval`] as a [`pulp::WithSimd`] operation: its body is compiled once per
+/// instruction set, so that the block loop vectorises with the widest registers.
+struct EvalOp<'p, 'a, A, const N: usize> {
+    proj: &'p Projection<'a, A, N>,
+    q: &'p [f64; N],
+    jtj: &'p mut SMatrix<f64, N, N>,
+    g: &'p mut SVector<f64, N>,
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> pulp::WithSimd for EvalOp<'_, '_, A, N> {
+    type Output = Option<f64>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Option<f64> {
+        self.proj.eval_body(self.q, self.jtj, self.g)
+    }
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> Projection<'_, A, N> {
+    #[inline(always)]
+    fn eval_body(
+        &self,
+        q: &[f64; N],
+        jtj: &mut SMatrix<f64, N, N>,
+        g: &mut SVector<f64, N>,
+    ) -> Option<f64> {
         let mut a = [[0.0; N]; N];
         let mut gg = [0.0; N];
         let mut f = 0.0;
-        let s = self.samples.s();
-        let k = self.samples.kappa();
-        let w = self.samples.weights();
-        for i in 0..s.len() {
-            let (v, gr) = self.ansatz.value_grad(s[i], q);
-            let r = v - k[i];
-            let wi = w[i];
-            f += wi * r * r;
-            for p in 0..N {
-                let wg = wi * gr[p];
-                gg[p] += wg * r;
-                for c in p..N {
-                    a[p][c] += wg * gr[c];
+        let n = self.samples.len();
+        let mut fr = [0.0; BLOCK];
+        let mut gr = [[0.0; BLOCK]; N];
+        let mut ac = [[[0.0; BLOCK]; N]; N];
+        let mut i0 = 0;
+        while i0 < n {
+            let m = (n - i0).min(BLOCK);
+            if m == BLOCK {
+                self.block_terms(q, i0, BLOCK, &mut fr, &mut gr, &mut ac);
+            } else {
+                self.block_terms(q, i0, m, &mut fr, &mut gr, &mut ac);
+            }
+            for l in 0..m {
+                f += fr[l];
+                for p in 0..N {
+                    gg[p] += gr[p][l];
+                    for c in p..N {
+                        a[p][c] += ac[p][c][l];
+                    }
                 }
             }
+            i0 += m;
         }
         for p in 0..N {
             g[p] = gg[p];
@@ -351,44 +435,55 @@ impl<A: CurvatureAnsatz<N>, const N: usize> Problem<N> for Projection<'_, A, N> 
 /// higher than their neighbour) whose topographic prominence exceeds `min_prominence` times the
 /// highest sample.
 pub fn significant_peaks(samples: &Samples, min_prominence: f64) -> Vec<(f64, f64)> {
-    let k = samples.kappa();
     let s = samples.s();
+    let mut out = Vec::new();
+    each_significant_peak(samples.kappa(), min_prominence, |i| {
+        out.push((s[i], samples.kappa()[i]));
+        true
+    });
+    out
+}
+
+/// Calls `visit(i)` for every significant peak i of `k` (see [`significant_peaks`]), in index
+/// order, until it returns false.
+fn each_significant_peak(k: &[f64], min_prominence: f64, mut visit: impl FnMut(usize) -> bool) {
     let n = k.len();
     let kmax = k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let mut out = Vec::new();
     if kmax.is_nan() || kmax <= 0.0 {
-        return out;
+        return;
     }
     for i in 0..n {
-        let left_ok = i == 0 || k[i] >= k[i - 1];
-        let right_ok = i + 1 == n || k[i] > k[i + 1];
-        let strict = (i > 0 && k[i] > k[i - 1]) || (i + 1 < n && k[i] > k[i + 1]);
+        let ki = k[i];
+        let left_ok = i == 0 || ki >= k[i - 1];
+        let right_ok = i + 1 == n || ki > k[i + 1];
+        let strict = (i > 0 && ki > k[i - 1]) || (i + 1 < n && ki > k[i + 1]);
         if !(left_ok && right_ok && strict) {
             continue;
         }
-        // Lowest value on each side before a higher sample (or the end).
-        let side_min = |range: &mut dyn Iterator<Item = usize>| -> Option<f64> {
-            let mut m: Option<f64> = None;
-            for j in range {
-                if k[j] > k[i] {
-                    break;
-                }
-                m = Some(m.map_or(k[j], |x: f64| x.min(k[j])));
+        // Lowest value on each side before a higher sample (or the end), if any.
+        let mut lmin: Option<f64> = None;
+        for &kj in k[..i].iter().rev() {
+            if kj > ki {
+                break;
             }
-            m
-        };
-        let lmin = side_min(&mut (0..i).rev());
-        let rmin = side_min(&mut (i + 1..n));
+            lmin = Some(lmin.map_or(kj, |x| x.min(kj)));
+        }
+        let mut rmin: Option<f64> = None;
+        for &kj in &k[i + 1..] {
+            if kj > ki {
+                break;
+            }
+            rmin = Some(rmin.map_or(kj, |x| x.min(kj)));
+        }
         let base = match (lmin, rmin) {
             (Some(a), Some(b)) => a.max(b),
             (Some(a), None) | (None, Some(a)) => a,
             (None, None) => continue,
         };
-        if k[i] > 0.0 && k[i] - base >= min_prominence * kmax {
-            out.push((s[i], k[i]));
+        if ki > 0.0 && ki - base >= min_prominence * kmax && !visit(i) {
+            return;
         }
     }
-    out
 }
 
 /// Shape checks of a single-bend profile before fitting.
@@ -408,8 +503,14 @@ fn check_single_bend(samples: &Samples, opts: &ProjectOptions) -> Result<(), Fit
             max_kappa: kmax,
         }));
     }
-    let peaks = significant_peaks(samples, opts.min_prominence);
-    if peaks.len() > 1 {
+    // Count up to two significant peaks without allocating; list them only to refuse.
+    let mut count = 0;
+    each_significant_peak(k, opts.min_prominence, |_| {
+        count += 1;
+        count < 2
+    });
+    if count > 1 {
+        let peaks = significant_peaks(samples, opts.min_prominence);
         return Err(FitError::NotABend(NotABend::MultiplePeaks { peaks }));
     }
     Ok(())
@@ -476,7 +577,11 @@ pub fn project_with_bounds<A: FitAnsatz<N>, const N: usize>(
         }
         None => ansatz.initial_guess(samples),
     };
-    let mut problem = Projection { ansatz, samples };
+    let mut problem = Projection {
+        ansatz,
+        samples,
+        arch: pulp::Arch::new(),
+    };
     let out = lm::solve(&mut problem, &q0, bounds, &opts.lm)?;
     let sw = samples.total_weight();
     let ss0: f64 = samples
@@ -612,4 +717,150 @@ pub fn parameter_covariance<A: CurvatureAnsatz<N>, const N: usize>(
         }
     }
     Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The plain one-pass loop the block evaluation replaced.
+    fn reference_eval<A: CurvatureAnsatz<N>, const N: usize>(
+        ansatz: &A,
+        samples: &Samples,
+        q: &[f64; N],
+    ) -> (f64, [f64; N], [[f64; N]; N]) {
+        let mut a = [[0.0; N]; N];
+        let mut gg = [0.0; N];
+        let mut f = 0.0;
+        let (s, k, w) = (samples.s(), samples.kappa(), samples.weights());
+        for i in 0..s.len() {
+            let (v, gr) = ansatz.value_grad(s[i], q);
+            let r = v - k[i];
+            let wi = w[i];
+            f += wi * r * r;
+            for p in 0..N {
+                let wg = wi * gr[p];
+                gg[p] += wg * r;
+                for c in p..N {
+                    a[p][c] += wg * gr[c];
+                }
+            }
+        }
+        (0.5 * f, gg, a)
+    }
+
+    /// The side scans of the former significant_peaks, for comparison.
+    fn reference_peaks(samples: &Samples, min_prominence: f64) -> Vec<(f64, f64)> {
+        let (k, s) = (samples.kappa(), samples.s());
+        let n = k.len();
+        let kmax = k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mut out = Vec::new();
+        if kmax.is_nan() || kmax <= 0.0 {
+            return out;
+        }
+        for i in 0..n {
+            let left_ok = i == 0 || k[i] >= k[i - 1];
+            let right_ok = i + 1 == n || k[i] > k[i + 1];
+            let strict = (i > 0 && k[i] > k[i - 1]) || (i + 1 < n && k[i] > k[i + 1]);
+            if !(left_ok && right_ok && strict) {
+                continue;
+            }
+            let side_min = |range: &mut dyn Iterator<Item = usize>| -> Option<f64> {
+                let mut m: Option<f64> = None;
+                for j in range {
+                    if k[j] > k[i] {
+                        break;
+                    }
+                    m = Some(m.map_or(k[j], |x: f64| x.min(k[j])));
+                }
+                m
+            };
+            let base = match (side_min(&mut (0..i).rev()), side_min(&mut (i + 1..n))) {
+                (Some(a), Some(b)) => a.max(b),
+                (Some(a), None) | (None, Some(a)) => a,
+                (None, None) => continue,
+            };
+            if k[i] > 0.0 && k[i] - base >= min_prominence * kmax {
+                out.push((s[i], k[i]));
+            }
+        }
+        out
+    }
+
+    fn profile(n: usize, seed: f64) -> Samples {
+        let s: Vec<f64> = (0..n).map(|i| 0.2 * i as f64 / (n - 1) as f64).collect();
+        let kap = s
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                48.0 / (1.0 + (40.0 * (x - 0.1)).powi(2))
+                    + 20.0 * (seed * i as f64).sin()
+                    + 30.0 / (1.0 + (60.0 * (x - 0.05 - 0.1 * seed.fract())).powi(2))
+            })
+            .collect();
+        Samples::new(s, kap).unwrap()
+    }
+
+    #[test]
+    fn the_block_evaluation_is_the_plain_loop_bit_for_bit() {
+        for n in [2, 3, 7, 8, 9, 16, 17, 99, 100, 101] {
+            let smp = profile(n, 0.37 + n as f64);
+            let lor = Lorentzian { k: 1.2 };
+            let gain = LorentzianGain;
+            for q in [[0.1, 40.0], [-0.05, 3.0], [0.31, 900.0]] {
+                let mut p = Projection {
+                    ansatz: &lor,
+                    samples: &smp,
+                    arch: pulp::Arch::new(),
+                };
+                let (mut jtj, mut g) = (SMatrix::<f64, 2, 2>::zeros(), SVector::<f64, 2>::zeros());
+                let f = p.eval(&q, &mut jtj, &mut g).unwrap();
+                let (f0, g0, a0) = reference_eval(&lor, &smp, &q);
+                assert_eq!(f.to_bits(), f0.to_bits(), "n = {n}");
+                for i in 0..2 {
+                    assert_eq!(g[i].to_bits(), g0[i].to_bits());
+                    for j in i..2 {
+                        assert_eq!(jtj[(i, j)].to_bits(), a0[i][j].to_bits());
+                        assert_eq!(jtj[(j, i)].to_bits(), a0[i][j].to_bits());
+                    }
+                }
+                // The same on the portable path, and with the gain as a third parameter.
+                p.arch = pulp::Arch::Scalar;
+                let f_scalar = p.eval(&q, &mut jtj, &mut g).unwrap();
+                assert_eq!(f_scalar.to_bits(), f0.to_bits());
+                let q3 = [q[0], q[1], 1.3];
+                let mut p3 = Projection {
+                    ansatz: &gain,
+                    samples: &smp,
+                    arch: pulp::Arch::new(),
+                };
+                let (mut j3, mut g3) = (SMatrix::<f64, 3, 3>::zeros(), SVector::<f64, 3>::zeros());
+                let f3 = p3.eval(&q3, &mut j3, &mut g3).unwrap();
+                let (f30, g30, a30) = reference_eval(&gain, &smp, &q3);
+                assert_eq!(f3.to_bits(), f30.to_bits());
+                for i in 0..3 {
+                    assert_eq!(g3[i].to_bits(), g30[i].to_bits());
+                    for j in i..3 {
+                        assert_eq!(j3[(i, j)].to_bits(), a30[i][j].to_bits());
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn significant_peaks_are_those_of_the_former_scan() {
+        for n in [2, 3, 5, 40, 99] {
+            for seed in [0.0, 0.3, 1.7, 2.9, 5.5] {
+                let smp = profile(n, seed);
+                for prom in [0.0, 0.05, 0.25, 0.9] {
+                    assert_eq!(
+                        significant_peaks(&smp, prom),
+                        reference_peaks(&smp, prom),
+                        "n = {n}, seed = {seed}, prominence = {prom}"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -5,9 +5,9 @@
 //!
 //! The discrete integral is the rod's: the curvature lives at the N - 1 internal nodes with
 //! their Voronoi lengths as weights (the weights of the rod's own bending energy). Frames are
-//! projected in time order, each warm-started from the last good result
-//! ([`fit::project_series`]); a frame that cannot be projected keeps NaN coordinates and is
-//! counted.
+//! projected in time order, each warm-started from the last converged result (the rule of
+//! [`fit::project_series`], on one reused profile whose curvature column is replaced frame by
+//! frame); a frame that cannot be projected keeps NaN coordinates and is counted.
 
 use cosserat_full::FullRun;
 use fit::{FitAnsatz, ProjectOptions, Samples};
@@ -44,28 +44,30 @@ pub fn project_full_run_with<A: FitAnsatz<N>, const N: usize>(
     opts: &ProjectOptions,
 ) -> Projection<N> {
     let t0 = Instant::now();
-    let mut frames = Vec::with_capacity(run.samples.len());
-    let mut index = Vec::with_capacity(run.samples.len());
-    for s in &run.samples {
-        match Samples::with_weights(run.s_internal.clone(), s.kappa.clone(), run.weights.clone()) {
-            Ok(f) => {
-                index.push(Some(frames.len()));
-                frames.push(f);
-            }
-            Err(_) => index.push(None),
-        }
-    }
-    let fits = fit::project_series(ansatz, &frames, opts);
     let mut q = Vec::with_capacity(run.samples.len());
     let mut residual_rms = Vec::with_capacity(run.samples.len());
     let mut failures = 0;
     let mut first_failure = None;
-    for (s, ix) in run.samples.iter().zip(&index) {
-        let ok = ix.and_then(|i| match &fits[i] {
-            Ok(fr) if fr.converged => Some((fr.params, fr.residual_rms)),
-            _ => None,
+    // One profile on the rod's grid, its curvature column replaced frame by frame (the grid
+    // and weights are validated once); frames in time order, each warm-started from the last
+    // converged one, exactly as fit::project_series does.
+    let zeros = vec![0.0; run.s_internal.len()];
+    let mut profile =
+        Samples::with_weights(run.s_internal.clone(), zeros, run.weights.clone()).ok();
+    let mut prev: Option<[f64; N]> = None;
+    for s in &run.samples {
+        let fit = profile.as_mut().and_then(|p| {
+            p.set_kappa(&s.kappa).ok()?;
+            let r = fit::project_warm(ansatz, p, opts, prev);
+            match r {
+                Ok(fr) if fr.converged => {
+                    prev = Some(fr.params);
+                    Some((fr.params, fr.residual_rms))
+                }
+                _ => None,
+            }
         });
-        match ok {
+        match fit {
             Some((p, r)) => {
                 q.push(p);
                 residual_rms.push(r);
