@@ -86,6 +86,8 @@ pub struct Survey {
 /// [`FullRod::energies`]).
 #[derive(Debug)]
 struct SurveyScratch {
+    /// kappa_i at the internal nodes (index i, 1..N-1) of the last survey with energies.
+    kappa: Vec<f64>,
     e1: Vec<f64>,
     nu2: Vec<f64>,
     elastic_e: Vec<f64>,
@@ -99,6 +101,7 @@ struct SurveyScratch {
 impl SurveyScratch {
     fn new(n: usize) -> Self {
         Self {
+            kappa: vec![0.0; n],
             e1: vec![0.0; n],
             nu2: vec![0.0; n],
             elastic_e: vec![0.0; n],
@@ -744,6 +747,13 @@ impl FullRod {
         })
     }
 
+    /// The curvature kappa_i = (theta_i - theta_{i-1}) / dl0 [1/m] at the internal nodes
+    /// i = 1..N-1 as of the last [`FullRod::survey`] with energies (what
+    /// [`RodState::curvature`] gives for that state).
+    pub(crate) fn surveyed_curvature(&self) -> &[f64] {
+        &self.scratch.kappa[1..self.coef.n]
+    }
+
     /// The body of [`FullRod::survey`], inlined into each instruction-set variant.
     #[inline(always)]
     fn survey_body(&mut self, t: f64, energies: bool) -> Survey {
@@ -800,8 +810,11 @@ impl FullRod {
         }
         let (ei, z2) = (&coef.ei[..n], &coef.zeta2_ei[..n]);
         let (el_n, mu_n) = (&mut w.elastic_n[..n], &mut w.muscle_n[..n]);
+        let kap = &mut w.kappa[..n];
         for i in 1..n {
+            // As RodState::curvature.
             let k = (theta[i] - theta[i - 1]) / dl0;
+            kap[i] = k;
             el_n[i] = 0.5 * ei[i] * k * k * dl0;
             mu_n[i] = 0.5 * z2[i] * u_n[i] * k * k * dl0;
         }

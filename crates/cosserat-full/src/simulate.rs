@@ -134,14 +134,12 @@ pub fn sample(rod: &mut FullRod, t: f64) -> FullSample {
     sample_from(rod, t, &survey)
 }
 
-/// The sample of `rod` at time `t` from its survey at `t` (with energies).
+/// The sample of `rod` at time `t` from its survey at `t` (with energies, the last survey).
 fn sample_from(rod: &mut FullRod, t: f64, survey: &Survey) -> FullSample {
     let e = survey.energies;
     let ledger = survey.ledger;
     let dl0 = rod.dl0();
-    let n = rod.n_elements();
-    let st = rod.state();
-    let kappa: Vec<f64> = (1..n).map(|i| st.curvature(i, dl0)).collect();
+    let kappa = rod.surveyed_curvature().to_vec();
     let (mut peak_kappa, mut s_peak) = (0.0, 0.0);
     let mut best = -1.0;
     for (j, k) in kappa.iter().enumerate() {
@@ -151,7 +149,8 @@ fn sample_from(rod: &mut FullRod, t: f64, survey: &Survey) -> FullSample {
             s_peak = (j + 1) as f64 * dl0;
         }
     }
-    let tip = [st.x[n], st.y[n]];
+    let st = rod.state();
+    let n = st.x.len() - 1;
     FullSample {
         t,
         kinetic: e.kinetic,
@@ -164,7 +163,7 @@ fn sample_from(rod: &mut FullRod, t: f64, survey: &Survey) -> FullSample {
         external_work: ledger.external_work,
         peak_kappa,
         s_peak,
-        tip,
+        tip: [st.x[n], st.y[n]],
         kappa,
         x: st.x.clone(),
         y: st.y.clone(),

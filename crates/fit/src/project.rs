@@ -436,8 +436,10 @@ impl<A: CurvatureAnsatz<N>, const N: usize> Projection<'_, A, N> {
 /// highest sample.
 pub fn significant_peaks(samples: &Samples, min_prominence: f64) -> Vec<(f64, f64)> {
     let s = samples.s();
+    let k = samples.kappa();
+    let kmax = k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let mut out = Vec::new();
-    each_significant_peak(samples.kappa(), min_prominence, |i| {
+    each_significant_peak(k, kmax, min_prominence, |i| {
         out.push((s[i], samples.kappa()[i]));
         true
     });
@@ -445,10 +447,14 @@ pub fn significant_peaks(samples: &Samples, min_prominence: f64) -> Vec<(f64, f6
 }
 
 /// Calls `visit(i)` for every significant peak i of `k` (see [`significant_peaks`]), in index
-/// order, until it returns false.
-fn each_significant_peak(k: &[f64], min_prominence: f64, mut visit: impl FnMut(usize) -> bool) {
+/// order, until it returns false; `kmax` is the largest sample of `k`.
+fn each_significant_peak(
+    k: &[f64],
+    kmax: f64,
+    min_prominence: f64,
+    mut visit: impl FnMut(usize) -> bool,
+) {
     let n = k.len();
-    let kmax = k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if kmax.is_nan() || kmax <= 0.0 {
         return;
     }
@@ -489,7 +495,10 @@ fn each_significant_peak(k: &[f64], min_prominence: f64, mut visit: impl FnMut(u
 /// Shape checks of a single-bend profile before fitting.
 fn check_single_bend(samples: &Samples, opts: &ProjectOptions) -> Result<(), FitError> {
     let k = samples.kappa();
-    let max_abs = k.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    // max |kappa| and max kappa in one pass (the folds of f64::max, exact in any order).
+    let (max_abs, kmax) = k.iter().fold((0.0_f64, f64::NEG_INFINITY), |(m, x), v| {
+        (m.max(v.abs()), x.max(*v))
+    });
     let turning = max_abs * samples.span();
     if turning < opts.min_turning {
         return Err(FitError::NotABend(NotABend::Flat {
@@ -497,7 +506,6 @@ fn check_single_bend(samples: &Samples, opts: &ProjectOptions) -> Result<(), Fit
             turning,
         }));
     }
-    let kmax = k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if kmax <= 0.0 {
         return Err(FitError::NotABend(NotABend::NonPositive {
             max_kappa: kmax,
@@ -505,7 +513,7 @@ fn check_single_bend(samples: &Samples, opts: &ProjectOptions) -> Result<(), Fit
     }
     // Count up to two significant peaks without allocating; list them only to refuse.
     let mut count = 0;
-    each_significant_peak(k, opts.min_prominence, |_| {
+    each_significant_peak(k, kmax, opts.min_prominence, |_| {
         count += 1;
         count < 2
     });
