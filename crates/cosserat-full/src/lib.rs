@@ -27,7 +27,9 @@
 //!   laws (activation, drag, damping) to the discrete rod;
 //! - [`boundary`]: clamped base, free tip, pure-bending initial condition;
 //! - [`simulate()`]: the run (through rod-core's split driver), samples, divergence detection;
-//! - [`stability`]: the stable-step estimate [`FullRod::stable_dt`] and the `auto` step.
+//! - [`stability`]: the stable-step estimate [`FullRod::stable_dt`] and the `auto` step;
+//! - [`ode`]: the rod as a first-order system ([`ode::FullRodOde`]) for Runge-Kutta methods,
+//!   with its banded Jacobian.
 //!
 //! A run of the paper's bend propagation with gravity (in sea water) and a user forcing, a
 //! spring pulling the tip towards a point, whose work closes the energy balance:
@@ -67,6 +69,7 @@ pub mod boundary;
 pub mod config;
 pub mod error;
 pub mod forcing;
+pub mod ode;
 pub mod rod;
 pub mod simulate;
 pub mod stability;

@@ -860,6 +860,67 @@ impl FullRod {
         }
     }
 
+    /// The state for a first-order integrator to overwrite (crate-private: unlike
+    /// [`FullRod::state_mut`] it leaves the energy book alone, which a first-order run does
+    /// not use). Keep the frames in sync with the angles.
+    pub(crate) fn state_for_ode(&mut self) -> &mut RodState {
+        self.flush_drift();
+        self.drift.omega_max = f64::INFINITY;
+        &mut self.state
+    }
+
+    /// The first-order dynamics of the free degrees of freedom at time `t` [s] and the current
+    /// state: accelerations a_i = (F_i - c_i v_i) / m_i of nodes 1..=N into `ax`, `ay` and
+    /// alpha_e = (tau_e - c_e omega_e) / J_e of elements 1..N-1 into `alpha` (entries of the
+    /// clamped node 0 and element 0 untouched), with F, tau the rod's forces, drag at the
+    /// current velocities and the forcing plug-ins (the code of [`FullRod::generalized_forces`])
+    /// and the linear damping c v explicit. Returns the ledger's rates [W]:
+    /// [sum c v^2 (damping), -sum F_drag . v (drag), dV^r/dt at fixed q (muscle),
+    /// sum F_ext . v + tau_ext omega (forcings)].
+    pub(crate) fn ode_accelerations(
+        &mut self,
+        t: f64,
+        ax: &mut [f64],
+        ay: &mut [f64],
+        alpha: &mut [f64],
+    ) -> [f64; 4] {
+        self.flush_drift();
+        let (coef, st, w) = (&self.coef, &self.state, &mut self.work);
+        let pw = element_pass(coef, st, &mut self.activation, w, t, 0.0);
+        let ext = !self.forcings.is_empty();
+        if ext {
+            apply_forcings(&self.forcings, coef, st, w, t, 0.0);
+        }
+        let n = coef.n;
+        let (mut damp, mut drag, mut work) = (0.0, 0.0, 0.0);
+        for i in FIRST_FREE_NODE..=n {
+            let [mut fx, mut fy, gx, gy] = node_force(&w.nx, &w.ny, &w.fdx, &w.fdy, i);
+            let (vx, vy) = (st.vx[i], st.vy[i]);
+            if ext {
+                fx += w.ext_fx[i];
+                fy += w.ext_fy[i];
+                work += w.ext_fx[i] * vx + w.ext_fy[i] * vy;
+            }
+            let (m, c) = (coef.node_mass[i], coef.node_damp[i]);
+            ax[i] = (fx - c * vx) / m;
+            ay[i] = (fy - c * vy) / m;
+            damp += c * (vx * vx + vy * vy);
+            drag -= gx * vx + gy * vy;
+        }
+        for e in FIRST_FREE_ELEMENT..n {
+            let mut tau = element_couple(&w.tau_shear, &w.moment, e);
+            let om = st.omega[e];
+            if ext {
+                tau += w.ext_tau[e];
+                work += w.ext_tau[e] * om;
+            }
+            let (j, c) = (coef.elem_inertia[e], coef.elem_damp[e]);
+            alpha[e] = (tau - c * om) / j;
+            damp += c * om * om;
+        }
+        [damp, drag, pw, work]
+    }
+
     /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes.
     pub fn strain_extremes(&mut self) -> [f64; 3] {
         self.flush_drift();

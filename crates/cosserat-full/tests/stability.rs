@@ -2,6 +2,9 @@
 //! (against the largest eigenvalue of the finite-difference Hessian), below the measured limit
 //! of the paper's runs but not far below it, and the `auto` grid rule.
 
+// Exact comparisons are intended here (the estimate's own formula, steps that divide 1 ms).
+#![allow(clippy::float_cmp)]
+
 use cosserat_full::stability::{grid_dt, AUTO_SAFETY};
 use cosserat_full::{simulate, FullModelConfig, FullRod, InitialCurvature, StepperId};
 use drag_muscle::{Schedule, StiffeningWave};

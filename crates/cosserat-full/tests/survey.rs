@@ -2,6 +2,9 @@
 //! the separate accessors bit for bit (mid-run, with forcings, after a state edit, and on a
 //! non-finite state).
 
+// Exact comparisons are intended here (bit-for-bit equal values).
+#![allow(clippy::float_cmp)]
+
 use cosserat_full::{FullModelConfig, FullRod, Gravity};
 use rod_core::integrate::SplitStepper;
 
@@ -31,7 +34,7 @@ fn same(rod: &mut FullRod, t: f64) {
     }
     let quick = rod.survey(t, false);
     assert_eq!(quick.finite, s.finite);
-    assert_eq!(quick.extremes, s.extremes);
+    assert_eq!(quick.extremes.map(bits), s.extremes.map(bits));
 }
 
 #[test]

@@ -728,6 +728,8 @@ pub fn parameter_covariance<A: CurvatureAnsatz<N>, const N: usize>(
 }
 
 #[cfg(test)]
+// Exact comparisons are intended here (bit-for-bit comparisons).
+#[allow(clippy::float_cmp)]
 mod tests {
     use super::*;
 

@@ -411,6 +411,8 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
 }
 
 #[cfg(test)]
+// Exact comparisons are intended here (resolved steps are exact quotients).
+#[allow(clippy::float_cmp)]
 mod tests {
     use super::*;
     use crate::builtin::BUILTIN_NAMES;

@@ -518,6 +518,8 @@ impl Scenario {
 }
 
 #[cfg(test)]
+// Exact comparisons are intended here (parsed values are exact).
+#[allow(clippy::float_cmp)]
 mod tests {
     use super::*;
 

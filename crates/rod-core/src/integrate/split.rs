@@ -255,6 +255,8 @@ where
 }
 
 #[cfg(test)]
+// Exact comparisons are intended here (the driver lands on times exactly).
+#[allow(clippy::float_cmp)]
 mod tests {
     use super::*;
     use crate::integrate::test_models::{DampedOscillator, HarmonicOscillator, TestModel};
