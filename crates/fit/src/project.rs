@@ -312,7 +312,7 @@ struct Projection<'a, A, const N: usize> {
 }
 
 /// Points per block of [`Projection::eval`].
-const BLOCK: usize = 8;
+const BLOCK: usize = 16;
 
 impl<A: CurvatureAnsatz<N>, const N: usize> Projection<'_, A, N> {
     /// The terms of points `i0..i0 + m` (m <= BLOCK) of the sums of [`Projection::eval`]:
@@ -460,10 +460,16 @@ fn each_significant_peak(
     }
     for i in 0..n {
         let ki = k[i];
-        let left_ok = i == 0 || ki >= k[i - 1];
-        let right_ok = i + 1 == n || ki > k[i + 1];
-        let strict = (i > 0 && ki > k[i - 1]) || (i + 1 < n && ki > k[i + 1]);
-        if !(left_ok && right_ok && strict) {
+        // A local maximum, higher than at least one neighbour: not lower than the left one
+        // and higher than the right one inside, higher than the only neighbour at an end.
+        let is_max = if i == 0 {
+            n > 1 && ki > k[1]
+        } else if i + 1 == n {
+            ki > k[i - 1]
+        } else {
+            ki >= k[i - 1] && ki > k[i + 1]
+        };
+        if !is_max {
             continue;
         }
         // Lowest value on each side before a higher sample (or the end), if any.
@@ -495,10 +501,17 @@ fn each_significant_peak(
 /// Shape checks of a single-bend profile before fitting.
 fn check_single_bend(samples: &Samples, opts: &ProjectOptions) -> Result<(), FitError> {
     let k = samples.kappa();
-    // max |kappa| and max kappa in one pass (the folds of f64::max, exact in any order).
-    let (max_abs, kmax) = k.iter().fold((0.0_f64, f64::NEG_INFINITY), |(m, x), v| {
-        (m.max(v.abs()), x.max(*v))
-    });
+    // max |kappa| and max kappa in one pass (the samples are finite: plain comparisons).
+    let (mut max_abs, mut kmax) = (0.0_f64, f64::NEG_INFINITY);
+    for &v in k {
+        let a = v.abs();
+        if a > max_abs {
+            max_abs = a;
+        }
+        if v > kmax {
+            kmax = v;
+        }
+    }
     let turning = max_abs * samples.span();
     if turning < opts.min_turning {
         return Err(FitError::NotABend(NotABend::Flat {
