@@ -257,6 +257,7 @@ pub fn simulate_rod(
         stop = StopReason::ObserverStop;
     } else {
         let mut next_out = 1usize;
+        let mut next_check = check_every;
         let opts = SplitOptions {
             land_on: &[],
             cancel: Some(cancel),
@@ -271,7 +272,12 @@ pub fn simulate_rod(
             &mut |rod: &mut FullRod, p: &SplitPoint| {
                 let t = p.t;
                 let due = p.last || t >= next_out as f64 * dt_out - 1e-9 * dt;
-                if !(due || p.cancelled || p.steps % check_every == 0) {
+                // A countdown instead of steps % check_every (an integer division per step).
+                let checked = p.steps == next_check;
+                if checked {
+                    next_check += check_every;
+                }
+                if !(due || p.cancelled || checked) {
                     return ControlFlow::Continue(());
                 }
                 // One pass for the check and, when a sample is taken, its energies.
