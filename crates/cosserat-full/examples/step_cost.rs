@@ -6,7 +6,10 @@
 //! Lines: each stepper without forcing plug-ins (the fast path), position Verlet with two
 //! plug-ins (gravity and a tip load), and the whole run through `simulate` (sampling every
 //! 1 ms, divergence checks, the cancellation token read at every step) per step.
-//! `ONLY=position-verlet` (or `pefrl`, `forcings`, `simulate`) restricts it to one line.
+//! `ONLY=position-verlet` (or `pefrl`, `forcings`, `simulate`, `sampling`) restricts it to one
+//! line. `sampling`: the bend-propagation run at the `auto` step 1e-3/8 s with 1 ms samples
+//! against the same run with two samples, wall time (best of 5 each, interleaved), whose
+//! difference per sample is the cost of a sample (survey, divergence check, profiles).
 
 use cosserat_full::{simulate, FullModelConfig, FullRod, Gravity, StepperId, TipLoad};
 use rod_core::integrate::SplitStepper;
@@ -105,6 +108,29 @@ fn main() {
         println!(
             "simulate (bend propagation 1.25 s, sampling every 1 ms, token read every step): {:.3} us/step CPU (best of 3 x {n} steps)",
             best * 1e6
+        );
+    }
+    if only("sampling") {
+        let base =
+            FullModelConfig::bend_propagation().with_stepper(StepperId::PositionVerlet, 1e-3 / 8.0);
+        let mut sparse = base.clone();
+        sparse.output_interval = base.t_end;
+        let (mut dense_best, mut sparse_best) = (f64::INFINITY, f64::INFINITY);
+        let (mut n_dense, mut steps) = (0, 0);
+        for _ in 0..5 {
+            let r = simulate(&base, &mut Never, &CancelToken::new()).expect("valid");
+            dense_best = dense_best.min(r.stats.wall_seconds);
+            n_dense = r.samples.len();
+            steps = r.stats.steps;
+            let r = simulate(&sparse, &mut Never, &CancelToken::new()).expect("valid");
+            sparse_best = sparse_best.min(r.stats.wall_seconds);
+        }
+        println!(
+            "simulate at dt = 1e-3/8 ({steps} steps): {:.2} ms with {n_dense} samples, {:.2} ms with 2: {:.3} us/step, {:.2} us/sample (wall, best of 5)",
+            dense_best * 1e3,
+            sparse_best * 1e3,
+            sparse_best / steps as f64 * 1e6,
+            (dense_best - sparse_best) / (n_dense - 2) as f64 * 1e6
         );
     }
 }

@@ -785,11 +785,12 @@ impl FullRod {
             e1[e] = (c * dx + s * dy) / dl0 - 1.0;
             nu2[e] = (c * dy - s * dx) / dl0;
         }
-        let mut bend = 0.0f64;
+        // theta_i - theta_{i-1} at the internal nodes (index i, 1..N-1).
+        let dth = &mut w.kappa[..n];
         for i in 1..n {
-            bend = bend.max((theta[i] - theta[i - 1]).abs());
+            dth[i] = theta[i] - theta[i - 1];
         }
-        let extremes = [max_abs(e1), max_abs(nu2), bend];
+        let extremes = [max_abs(e1), max_abs(nu2), max_abs(&dth[1..])];
         if !energies {
             return Survey {
                 finite,
@@ -812,15 +813,15 @@ impl FullRod {
         let (el_n, mu_n) = (&mut w.elastic_n[..n], &mut w.muscle_n[..n]);
         let kap = &mut w.kappa[..n];
         for i in 1..n {
-            // As RodState::curvature.
-            let k = (theta[i] - theta[i - 1]) / dl0;
+            // As RodState::curvature (kap holds theta_i - theta_{i-1} here).
+            let k = kap[i] / dl0;
             kap[i] = k;
             el_n[i] = 0.5 * ei[i] * k * k * dl0;
             mu_n[i] = 0.5 * z2[i] * u_n[i] * k * k * dl0;
         }
         let (m, vx, vy) = (&coef.node_mass[..=n], &st.vx[..=n], &st.vy[..=n]);
         let kin_n = &mut w.kinetic_n[..=n];
-        for i in FIRST_FREE_NODE..=n {
+        for i in FIRST_FREE_NODE..n + 1 {
             kin_n[i] = 0.5 * m[i] * (vx[i] * vx[i] + vy[i] * vy[i]);
         }
         let (jj, om) = (&coef.elem_inertia[..n], &st.omega[..n]);
@@ -828,21 +829,19 @@ impl FullRod {
         for e in FIRST_FREE_ELEMENT..n {
             kin_e[e] = 0.5 * jj[e] * om[e] * om[e];
         }
-        // The sums in the order of RodCoefficients::energies and ::kinetic.
+        // The sums in the order of RodCoefficients::energies (elements, then nodes) and
+        // ::kinetic (nodes 1..=N, then elements 1..N-1), the three chains side by side.
         let (mut elastic, mut muscle, mut kinetic) = (0.0, 0.0, 0.0);
+        let kin_free_n = &kin_n[FIRST_FREE_NODE..];
         for e in 0..n {
             elastic += el_e[e];
             muscle += mu_e[e];
+            kinetic += kin_free_n[e];
         }
         for i in 1..n {
             elastic += el_n[i];
             muscle += mu_n[i];
-        }
-        for v in &kin_n[FIRST_FREE_NODE..] {
-            kinetic += v;
-        }
-        for v in &kin_e[FIRST_FREE_ELEMENT..] {
-            kinetic += v;
+            kinetic += kin_e[i];
         }
         // As EnergyBook::dissipated_damping, with this kinetic energy.
         book.rebase(coef, st);
