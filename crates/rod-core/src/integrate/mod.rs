@@ -45,6 +45,7 @@ pub mod output;
 pub mod radau5;
 pub mod rk4;
 pub mod solver;
+pub mod split;
 pub mod stiff_models;
 pub mod tableau;
 pub mod test_models;
@@ -59,6 +60,7 @@ pub use jacobian::{JacobianMatrix, JacobianStructure};
 pub use radau5::{NewtonOptions, Radau5, Radau5State};
 pub use rk4::Rk4;
 pub use solver::{Event, Solver, SolverMethod, SolverStats, StepOutcome};
+pub use split::{integrate_split, SplitOptions, SplitPoint, SplitReport, SplitStop};
 pub use tableau::Tableau;
 pub use tsit5::Tsit5;
 
