@@ -12,7 +12,7 @@ use rod_core::ansatz::{
     AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian, LorentzianGain,
 };
 use rod_core::error::{finite, non_negative, positive};
-use rod_core::integrate::{Dopri5, Dopri5Options, Rk4};
+use rod_core::integrate::{Dop853, Dopri5, Dopri5Options, Rk4};
 use rod_core::params::{DampingParams, DragParams, MuscleParams, RodParams};
 use rod_core::RodError;
 use serde::{Deserialize, Serialize};
@@ -103,6 +103,20 @@ pub enum IntegratorConfig {
         /// Maximum number of accepted + rejected steps (default 10^7).
         max_steps: usize,
     },
+    /// Adaptive Dormand-Prince 8(5,3) with its seventh-order dense output (same settings and
+    /// meaning as `Dopri5`): at tight tolerances (rtol <= 1e-8) it needs about 2.5x fewer
+    /// right-hand sides than Dopri5 on the paper's runs (docs/benchmarks.md).
+    Dop853 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance as a fraction of each state component's characteristic size
+        /// (as for `Dopri5`).
+        atol: f64,
+        /// Step-size floor [s]: a smaller step stops the run as diverged.
+        h_min: f64,
+        /// Maximum number of accepted + rejected steps.
+        max_steps: usize,
+    },
     /// Classical fixed-step RK4 (Table I: dt = 1e-3 s).
     Rk4 {
         /// Step [s].
@@ -131,15 +145,27 @@ impl IntegratorConfig {
         }
     }
 
+    /// Dop853 with the given tolerances and the default floor and step budget of
+    /// [`IntegratorConfig::dopri5`].
+    pub fn dop853(rtol: f64, atol: f64) -> Self {
+        IntegratorConfig::Dop853 {
+            rtol,
+            atol,
+            h_min: 1e-12,
+            max_steps: 10_000_000,
+        }
+    }
+
     /// RK4 at Table I's dt = 1e-3 s.
     pub fn rk4_paper() -> Self {
         IntegratorConfig::Rk4 { dt: 1e-3 }
     }
 
-    /// Stepper id (`dopri5` or `rk4`, interface.md).
+    /// Stepper id (`dopri5`, `dop853` or `rk4`, interface.md).
     pub fn id(&self) -> &'static str {
         match self {
             IntegratorConfig::Dopri5 { .. } => "dopri5",
+            IntegratorConfig::Dop853 { .. } => "dop853",
             IntegratorConfig::Rk4 { .. } => "rk4",
         }
     }
@@ -148,6 +174,12 @@ impl IntegratorConfig {
     pub fn validate(&self) -> Result<(), RodError> {
         match self {
             IntegratorConfig::Dopri5 {
+                rtol,
+                atol,
+                h_min,
+                max_steps,
+            }
+            | IntegratorConfig::Dop853 {
                 rtol,
                 atol,
                 h_min,
@@ -174,6 +206,20 @@ impl IntegratorConfig {
     /// The rod-core Dopri5 stepper for a run of length `span` [s] (h_max = span).
     pub fn dopri5_stepper(rtol: f64, atol: f64, h_min: f64, max_steps: usize, span: f64) -> Dopri5 {
         Dopri5 {
+            opts: Dopri5Options {
+                rtol,
+                atol,
+                h_init: None,
+                h_min,
+                h_max: span.max(h_min),
+                max_steps,
+            },
+        }
+    }
+
+    /// The rod-core Dop853 stepper for a run of length `span` [s] (h_max = span).
+    pub fn dop853_stepper(rtol: f64, atol: f64, h_min: f64, max_steps: usize, span: f64) -> Dop853 {
+        Dop853 {
             opts: Dopri5Options {
                 rtol,
                 atol,

@@ -78,6 +78,9 @@ pub struct RomSystem<A: CurvatureAnsatz<N>, const N: usize> {
     tol_scale: Vec<f64>,
     /// Polled by the steppers at every step ([`OdeSystem::interrupted`]).
     cancel: Option<CancelToken>,
+    /// Times outside which the activation is not evaluated (see
+    /// [`RomSystem::set_activation_window`]).
+    window: (f64, f64),
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
@@ -101,6 +104,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
             rhs_evals: 0,
             tol_scale: vec![1.0; Self::DIM],
             cancel: None,
+            window: (f64::NEG_INFINITY, f64::INFINITY),
         }
     }
 
@@ -109,20 +113,52 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
         self.cancel = cancel;
     }
 
+    /// Evaluates the activation (the only explicit time dependence of the right-hand side) at
+    /// t clamped into [lo, hi] (default: the whole line, no clamping). The run loop integrates
+    /// each interval between two breakpoints b_k < b_{k+1} of the activation (the knots of a
+    /// table schedule, where du/dt jumps) as a run of its own with the window
+    /// [b_k, prev_float(b_{k+1})], so that the stages at the interval's ends see the one-sided
+    /// rates of that interval, not the rate of the next one (u itself moves by one rounding
+    /// unit times du/dt).
+    pub fn set_activation_window(&mut self, lo: f64, hi: f64) {
+        self.window = (lo, hi);
+    }
+
+    #[inline(always)]
+    fn activation_time(&self, t: f64) -> f64 {
+        if t < self.window.0 {
+            self.window.0
+        } else if t > self.window.1 {
+            self.window.1
+        } else {
+            t
+        }
+    }
+
     /// Fixes the characteristic sizes that scale the integrator's absolute tolerance
-    /// ([`OdeSystem::abs_tol_scale`]) from the initial configuration: s(q_i) = |q0_i| (1 where
-    /// q0_i = 0), s(qdot_i) = s(q_i) / (1 s) in Euler-Lagrange form, s(p_i) = |(M(q0) s(q))_i| /
-    /// (1 s) in Hamiltonian form, and 1 for the two energy accumulators (already divided by
-    /// E_ref). So `atol` is a fraction of each coordinate's own size: with (mu, eps) =
-    /// (0.04 m, 100 1/m), atol = 1e-6 allows 4e-8 m in mu and 1e-4 1/m in eps, where one
-    /// absolute number for both would be 2500x too strict on one of them or too loose on the
-    /// other. Without this call every scale is 1.
+    /// ([`OdeSystem::abs_tol_scale`]) from the problem: s(q_i) = max(|q0_i|, d_i), where
+    /// d_i = (1/L0) / ||d phi / d q_i (., q0)||, ||g|| = (int_0^L0 g^2 ds / L0)^(1/2) on the
+    /// model's quadrature, is the change of q_i that moves the curvature profile by the arm's
+    /// own curvature scale 1/L0 in the root-mean-square sense (1 where that sensitivity is zero
+    /// or not finite); s(qdot_i) = s(q_i) / (1 s) in Euler-Lagrange form,
+    /// s(p_i) = |(M(q0) s(q))_i| / (1 s) in Hamiltonian form, and 1 for the two energy
+    /// accumulators (already divided by E_ref). So `atol` is a fraction of each coordinate's
+    /// size: with (mu, eps) = (0.04 m, 100 1/m), atol = 1e-6 allows 4e-8 m in mu and
+    /// 1e-4 1/m in eps, where one absolute number for both would be 2500x too strict on one
+    /// of them or too loose on the other. The floor d_i keeps the tolerance from collapsing
+    /// when a coordinate starts at or near 0 (mu0 = 1e-9 m runs like mu0 = 0, at d_mu =
+    /// 2.1e-3 m on the paper's arm; without it the allowed error in mu was 1e-15 m and the run
+    /// stopped at its step-size floor at t = 0). On the paper's runs |q0_i| > d_i (d_mu =
+    /// 2.1e-3 m, d_eps = 21 1/m against (0.04 m, 100 1/m); docs/numerics.md), so their scales
+    /// are |q0_i| as before. Without this call every scale is 1.
     pub fn set_tolerance_scales(&mut self, q0: &[f64; N]) {
+        let floor = self.problem_sizes(q0);
         let sq: [f64; N] = std::array::from_fn(|i| {
-            if q0[i].is_finite() && q0[i] != 0.0 {
-                q0[i].abs()
+            let a = q0[i].abs();
+            if a.is_finite() && a >= floor[i] {
+                a
             } else {
-                1.0
+                floor[i]
             }
         });
         let sv: [f64; N] = match self.form {
@@ -140,6 +176,29 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
             }
         };
         self.tol_scale = sq.iter().chain(&sv).copied().chain([1.0, 1.0]).collect();
+    }
+
+    /// The problem's size of each coordinate, d_i = (1/L0) / ||d phi / d q_i (., q0)|| (see
+    /// [`RomSystem::set_tolerance_scales`]; 1 where the sensitivity is zero or not finite).
+    pub fn problem_sizes(&self, q0: &[f64; N]) -> [f64; N] {
+        let quad = self.model.quadrature();
+        let l0 = self.model.physics().rod.length;
+        let mut sum = [0.0; N];
+        for (&s, &w) in quad.nodes().iter().zip(quad.weights()) {
+            let (_, g) = self.model.ansatz().value_grad(s, q0);
+            for i in 0..N {
+                sum[i] += w * g[i] * g[i];
+            }
+        }
+        std::array::from_fn(|i| {
+            let rms = (sum[i] / l0).sqrt();
+            let d = 1.0 / (l0 * rms);
+            if d.is_finite() && d > 0.0 {
+                d
+            } else {
+                1.0
+            }
+        })
     }
 
     /// The model.
@@ -269,7 +328,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> OdeSystem for RomSystem<A, N> {
         let inv = 1.0 / self.energy_scale;
         if self.form == EquationForm::EulerLagrange {
             // The fused kernel (crate::kernel): the same integrals as the two passes below.
-            let r = self.model.lagrange_rhs(t, &q, &v);
+            let r = self.model.lagrange_rhs(self.activation_time(t), &q, &v);
             self.det_cache = Some((q, determinant(&r.mass)));
             let Some(qdd) = solve(&r.mass, &r.force) else {
                 self.fail(Fault::SingularSolve { t }, dy);
@@ -281,7 +340,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> OdeSystem for RomSystem<A, N> {
             dy[2 * N + 1] = r.muscle_power * inv;
             return;
         }
-        let cfg = self.model.configuration_pass(t, &q);
+        let cfg = self.model.configuration_pass(self.activation_time(t), &q);
         self.det_cache = Some((q, determinant(&cfg.mass)));
         let mut rhs = [0.0; N];
         let (qd, acc, vel) = match self.form {

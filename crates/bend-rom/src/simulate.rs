@@ -24,10 +24,14 @@ use crate::config::{AnsatzChoice, IntegratorConfig, RomConfig};
 use crate::dynamics::RomSystem;
 use crate::error::RomError;
 use crate::model::RomModel;
+use drag_muscle::Activation;
 use rod_core::ansatz::{
     AffineCurvature, ConstantCurvature, CurvatureAnsatz, Lorentzian, LorentzianGain,
 };
-use rod_core::integrate::{OdeReport, OdeStepper, OdeStop};
+use rod_core::integrate::output::{OutputGrid, Until};
+use rod_core::integrate::{
+    Observer, OdeReport, OdeStop, Solver, SolverMethod, SolverStats, StepOutcome,
+};
 use rod_core::run::{CancelToken, Divergence, Observe, RunStats, StopReason};
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
@@ -122,8 +126,14 @@ pub struct RawRun {
 /// Integrates `sys` from y0 over [0, t_end] with the configured stepper, calling `on_state`
 /// with every output state (t, y) inside the ansatz's domain; `on_state` returning `Break`
 /// stops the run ([`StopReason::ObserverStop`]), a sample outside the domain stops it as
-/// diverged ([`Divergence::Domain`]), and `cancel` is polled at every step
+/// diverged ([`Divergence::Domain`]), and `cancel` is polled before every step
 /// ([`StopReason::Interrupted`]). Maps the integrator's stop to a [`StopReason`].
+///
+/// **Breakpoints.** The activation's [`Activation::breakpoints`] inside (0, t_end) (the knots
+/// of a table schedule, where the muscle rate jumps) are handed to the solver as tstops, so
+/// that every step ends exactly on them and no step straddles a kink of the right-hand side
+/// (a smooth activation has none, and the run is then step for step the one-call
+/// [`OdeStepper::integrate`] path).
 pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     sys: &mut RomSystem<A, N>,
     y0: &[f64],
@@ -136,8 +146,16 @@ pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     let mut domain: Option<(String, f64)> = None;
     sys.clear_fault();
     sys.set_cancel(Some(cancel.clone()));
+    let tstops: Vec<f64> = sys
+        .model()
+        .physics()
+        .activation
+        .breakpoints()
+        .into_iter()
+        .filter(|&t| t > 0.0 && t < t_end)
+        .collect();
     let start = Instant::now();
-    let rep: OdeReport = {
+    let rep: Option<OdeReport> = {
         let ansatz = sys.model().ansatz().clone();
         let mut obs = |t: f64, y: &[f64]| -> ControlFlow<()> {
             let mut q = [0.0; N];
@@ -154,15 +172,59 @@ pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
                 atol,
                 h_min,
                 max_steps,
-            } => IntegratorConfig::dopri5_stepper(rtol, atol, h_min, max_steps, t_end)
-                .integrate(sys, 0.0, y0, t_end, dt_out, &mut obs),
-            IntegratorConfig::Rk4 { dt } => {
-                IntegratorConfig::rk4_stepper(dt).integrate(sys, 0.0, y0, t_end, dt_out, &mut obs)
-            }
+            } => drive(
+                &|h: Option<f64>| {
+                    let mut m =
+                        IntegratorConfig::dopri5_stepper(rtol, atol, h_min, max_steps, t_end);
+                    m.opts.h_init = h.map(|h| h.clamp(h_min, m.opts.h_max));
+                    m
+                },
+                sys,
+                y0,
+                t_end,
+                dt_out,
+                &tstops,
+                &mut obs,
+            ),
+            IntegratorConfig::Dop853 {
+                rtol,
+                atol,
+                h_min,
+                max_steps,
+            } => drive(
+                &|h: Option<f64>| {
+                    let mut m =
+                        IntegratorConfig::dop853_stepper(rtol, atol, h_min, max_steps, t_end);
+                    m.opts.h_init = h.map(|h| h.clamp(h_min, m.opts.h_max));
+                    m
+                },
+                sys,
+                y0,
+                t_end,
+                dt_out,
+                &tstops,
+                &mut obs,
+            ),
+            IntegratorConfig::Rk4 { dt } => drive(
+                &|_| IntegratorConfig::rk4_stepper(dt),
+                sys,
+                y0,
+                t_end,
+                dt_out,
+                &tstops,
+                &mut obs,
+            ),
         }
     };
     let wall_seconds = start.elapsed().as_secs_f64();
     sys.set_cancel(None);
+    sys.set_activation_window(f64::NEG_INFINITY, f64::INFINITY);
+    let Some(rep) = rep else {
+        return Err(RomError::Unsupported(format!(
+            "the {} integrator refused the run settings (t_end = {t_end}, dt_out = {dt_out})",
+            integrator.id()
+        )));
+    };
     let t = rep.t_reached;
     let fault = sys.fault().map(|f| f.divergence());
     let or_fault = |default: Divergence| StopReason::Diverged(fault.clone().unwrap_or(default));
@@ -197,6 +259,129 @@ pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
             wall_seconds,
         },
     })
+}
+
+/// The ROM's driver: rod-core's one-call path ([`rod_core::integrate::solver::integrate`])
+/// with breakpoints. Without `tstops` it is that path (`make(None).integrate(..)`). With
+/// them, each interval [b_k, b_{k+1}] of 0 < b_1 < ... < t_end is integrated by a
+/// [`Solver`] of its own that lands on b_{k+1}, with the activation evaluated at most at
+/// prev_float(b_{k+1}) ([`RomSystem::set_activation_window`]) and the next interval started
+/// afresh at b_{k+1} (its first stage at the right-hand limit, its first step the last
+/// step size, `make(Some(h))`): so no stage of a step sees the rate of the wrong side of a
+/// kink. `obs` gets t = 0, the grid samples k dt_out from the dense output of each step (they
+/// never force a step; a grid time on a breakpoint is the step-end state there) and the
+/// final state; the terminal det M event ends the run at its root. None: the method or the
+/// span refused the settings.
+#[allow(clippy::too_many_arguments)]
+fn drive<M, A, O, const N: usize>(
+    make: &dyn Fn(Option<f64>) -> M,
+    sys: &mut RomSystem<A, N>,
+    y0: &[f64],
+    t_end: f64,
+    dt_out: f64,
+    tstops: &[f64],
+    obs: &mut O,
+) -> Option<OdeReport>
+where
+    M: SolverMethod,
+    A: CurvatureAnsatz<N>,
+    O: Observer,
+{
+    if tstops.is_empty() {
+        // Exactly the one-call path.
+        return Some(make(None).integrate(sys, 0.0, y0, t_end, dt_out, obs))
+            .filter(|r| r.stop != OdeStop::InvalidInput);
+    }
+    make(None).validate().ok()?;
+    let mut grid = OutputGrid::new(y0.len(), 0.0, t_end, dt_out).ok()?;
+    let mut total = SolverStats::default();
+    let add = |total: &mut SolverStats, s: SolverStats| {
+        total.steps += s.steps;
+        total.rejected += s.rejected;
+        total.rhs_evals += s.rhs_evals;
+    };
+    let report = |stop: OdeStop, t: f64, y: &[f64], s: SolverStats| OdeReport {
+        stop,
+        t_reached: t,
+        y: y.to_vec(),
+        steps: s.steps,
+        rejected: s.rejected,
+        rhs_evals: s.rhs_evals,
+    };
+    if grid.start(obs, y0).is_break() {
+        return Some(report(OdeStop::Observer, 0.0, y0, total));
+    }
+    if t_end <= 0.0 {
+        return Some(report(OdeStop::Completed, 0.0, y0, total));
+    }
+    let mut ends: Vec<f64> = tstops.to_vec();
+    ends.push(t_end);
+    let mut y = y0.to_vec();
+    let mut t0 = 0.0;
+    let mut h_next = None;
+    for (k, &b) in ends.iter().enumerate() {
+        let last = k + 1 == ends.len();
+        let hi = if last { f64::INFINITY } else { b.next_down() };
+        sys.set_activation_window(f64::NEG_INFINITY, hi);
+        let mut solver = Solver::new(make(h_next), &mut *sys, t0, &y).ok()?;
+        solver.set_stop_time(b).ok()?;
+        loop {
+            let outcome = solver.step();
+            let until = match outcome {
+                StepOutcome::Stepped { t } | StepOutcome::Breakpoint { t } => Until::Through(t),
+                StepOutcome::StopTime { t } if !last => Until::Through(t),
+                StepOutcome::StopTime { t } => Until::Before(t),
+                StepOutcome::Event(e) => Until::Before(e.t),
+                StepOutcome::Failed(stop) => {
+                    grid.finish(obs, solver.t(), solver.state());
+                    add(&mut total, solver.stats());
+                    return Some(report(stop, solver.t(), solver.state(), total));
+                }
+                // A future kind of step end: an ordinary step.
+                _ => Until::Through(solver.t()),
+            };
+            if let ControlFlow::Break(tk) = grid.samples(obs, until, |s, out| {
+                // s lies in the last step by construction of the grid's bounds.
+                let _ = solver.interpolate(s, out);
+            }) {
+                add(&mut total, solver.stats());
+                return Some(report(OdeStop::Observer, tk, grid.last_sample(), total));
+            }
+            match outcome {
+                StepOutcome::StopTime { t } if last => {
+                    grid.deliver_final(obs, t, solver.state());
+                    add(&mut total, solver.stats());
+                    return Some(report(OdeStop::Completed, t, solver.state(), total));
+                }
+                StepOutcome::StopTime { .. } => break,
+                StepOutcome::Event(e) if e.terminal => {
+                    let y = solver.state().to_vec();
+                    let _ = obs.event(e.index, e.t, &y);
+                    grid.deliver_final(obs, e.t, &y);
+                    add(&mut total, solver.stats());
+                    let stop = OdeStop::Event {
+                        index: e.index,
+                        t: e.t,
+                    };
+                    return Some(report(stop, e.t, &y, total));
+                }
+                StepOutcome::Event(e) => {
+                    let y = solver.event_state().to_vec();
+                    if obs.event(e.index, e.t, &y).is_break() {
+                        add(&mut total, solver.stats());
+                        return Some(report(OdeStop::Observer, e.t, &y, total));
+                    }
+                }
+                _ => {}
+            }
+        }
+        add(&mut total, solver.stats());
+        h_next = Some(solver.step_size());
+        y.copy_from_slice(solver.state());
+        t0 = b;
+    }
+    // Not reached: the last interval returns at its stop time.
+    Some(report(OdeStop::Completed, t0, &y, total))
 }
 
 /// Builds the system of `config` over `ansatz` and its initial state (energy reference: the
@@ -307,6 +492,25 @@ pub fn sample_state<A: CurvatureAnsatz<N>, const N: usize>(
     }
 }
 
+/// The fast construction of output samples ([`simulate`] uses it): the same quantities as the
+/// reference path [`sample_state`], evaluated on its own copy of the system.
+#[derive(Debug, Clone)]
+pub struct Sampler<A: CurvatureAnsatz<N>, const N: usize> {
+    sys: RomSystem<A, N>,
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> Sampler<A, N> {
+    /// A sampler evaluating on `sys` (a clone of the integrated system).
+    pub fn new(sys: RomSystem<A, N>) -> Self {
+        Self { sys }
+    }
+
+    /// The sample at state y and time t [s].
+    pub fn sample(&mut self, t: f64, y: &[f64]) -> RomSample {
+        sample_state(&mut self.sys, t, y)
+    }
+}
+
 /// Runs the reduced-order model of `config` over any curvature ansatz with N coordinates.
 ///
 /// Every output sample (t = 0, the grid every `config.output_interval` from the integrator's
@@ -331,7 +535,7 @@ pub fn simulate<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     let names = ansatz.names().iter().map(|s| s.to_string()).collect();
     let (mut sys, y0) = build_system(ansatz, config)?;
     // Samples are evaluated on a copy of the system, so the stepper's buffers stay its own.
-    let mut sampler = sys.clone();
+    let mut sampler = Sampler::new(sys.clone());
     let mut samples: Vec<RomSample> =
         Vec::with_capacity(((config.t_end / config.output_interval) as usize).min(1 << 20) + 4);
     let run = integrate_system(
@@ -342,7 +546,7 @@ pub fn simulate<A: CurvatureAnsatz<N> + Clone, const N: usize>(
         config.output_interval,
         cancel,
         &mut |t, y| {
-            let sample = sample_state(&mut sampler, t, y);
+            let sample = sampler.sample(t, y);
             let flow = observer.observe(&sample);
             samples.push(sample);
             flow
