@@ -93,7 +93,7 @@ enum Cmd {
     /// Integrator benchmark: error against cost for every stepper that suits the model.
     WorkPrecision {
         /// Test model.
-        #[arg(long, value_parser = ["oscillator", "pendulum", "rom", "full"])]
+        #[arg(long, value_parser = ["oscillator", "pendulum", "rom", "full", "full-octopus"])]
         model: String,
         /// Output folder.
         #[arg(long)]

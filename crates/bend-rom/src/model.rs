@@ -714,22 +714,29 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     pub fn peak_curvature(&self, q: &[f64; N]) -> (f64, f64) {
         let l = self.phys.rod.length;
         let nodes = self.quad.nodes();
-        let mut grid = Vec::with_capacity(nodes.len() + 2);
-        grid.push(0.0);
-        grid.extend_from_slice(nodes);
-        grid.push(l);
+        // The scan grid 0, s_1, .., s_n, L0 (without building it: no allocation per sample).
+        let len = nodes.len() + 2;
+        let grid = |i: usize| {
+            if i == 0 {
+                0.0
+            } else if i <= nodes.len() {
+                nodes[i - 1]
+            } else {
+                l
+            }
+        };
         let f = |s: f64| self.ansatz.value(s, q).abs();
         let mut best = 0;
         let mut best_v = f64::NEG_INFINITY;
-        for (i, &s) in grid.iter().enumerate() {
-            let v = f(s);
+        for i in 0..len {
+            let v = f(grid(i));
             if v > best_v {
                 best_v = v;
                 best = i;
             }
         }
-        let lo0 = grid[best.saturating_sub(1)];
-        let hi0 = grid[(best + 1).min(grid.len() - 1)];
+        let lo0 = grid(best.saturating_sub(1));
+        let hi0 = grid((best + 1).min(len - 1));
         let (mut lo, mut hi) = (lo0, hi0);
         let g = 0.5 * (5f64.sqrt() - 1.0);
         let mut x1 = hi - g * (hi - lo);
@@ -755,7 +762,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             }
         }
         let sm = 0.5 * (lo + hi);
-        let s_best = if f(sm) > best_v { sm } else { grid[best] };
+        let s_best = if f(sm) > best_v { sm } else { grid(best) };
         (self.ansatz.value(s_best, q), s_best)
     }
 }
