@@ -962,7 +962,7 @@ pub fn error_label(model: &str) -> &'static str {
     match model {
         "oscillator" | "pendulum" => "error: max over samples of max(|dq|, |dp|) vs exact",
         "rom" => "error: max relative error in (mu, eps) over samples",
-        "full" => "error: max relative error in tip position and curvature",
+        "full" | "full-octopus" => "error: max relative error in tip position and curvature",
         _ => "error",
     }
 }

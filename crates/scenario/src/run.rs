@@ -177,6 +177,7 @@ impl Scenario {
             det_threshold: n.det_threshold,
             integrator: match n.rom_integrator {
                 RomIntegrator::Dopri5 => IntegratorConfig::dopri5(n.rtol, n.atol),
+                RomIntegrator::Dop853 => IntegratorConfig::dop853(n.rtol, n.atol),
                 RomIntegrator::Rk4 => IntegratorConfig::Rk4 { dt: n.dt_rom },
             },
             form: EquationForm::EulerLagrange,

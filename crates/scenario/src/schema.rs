@@ -197,6 +197,8 @@ impl DampingSpec {
 pub enum RomIntegrator {
     /// Adaptive Dormand-Prince 5(4) with dense output (default).
     Dopri5,
+    /// Adaptive Dormand-Prince 8(5,3) with dense output, at `rtol`/`atol` like dopri5.
+    Dop853,
     /// Fixed-step classical Runge-Kutta at `dt_rom` (Table I).
     Rk4,
 }
@@ -206,6 +208,7 @@ impl RomIntegrator {
     pub fn id(self) -> &'static str {
         match self {
             RomIntegrator::Dopri5 => "dopri5",
+            RomIntegrator::Dop853 => "dop853",
             RomIntegrator::Rk4 => "rk4",
         }
     }

@@ -31,17 +31,17 @@ use bend_rom::{RomConfig, RomWithJacobian};
 use cosserat_full::ode::FullRodOde;
 use cosserat_full::{FullModelConfig, FullRod};
 use rod_core::ansatz::Lorentzian;
+use rod_core::integrate::test_models::TestModel;
 use rod_core::integrate::test_models::{HarmonicOscillator, Pendulum};
 #[cfg(not(feature = "peers"))]
 use rod_core::integrate::work_precision::test_model_suite;
+#[cfg(feature = "peers")]
+use rod_core::integrate::work_precision::TestProblem;
 use rod_core::integrate::work_precision::{
     dop853_sweep, dopri5_reference, dopri5_sweep, normalised_max_error, radau5_sweep, run_suite,
     tsit5_sweep, Method, Ode, OdeProblem, Options, Problem, Reference, Split, SplitProblem, Suite,
     WorkPrecisionError,
 };
-use rod_core::integrate::test_models::TestModel;
-#[cfg(feature = "peers")]
-use rod_core::integrate::work_precision::TestProblem;
 use rod_core::integrate::{JacobianStructure, OdeSystem, PEFRL, POSITION_VERLET};
 use rod_core::params::DampingParams;
 use std::path::Path;
@@ -90,7 +90,9 @@ fn test_suite<M: TestModel + Clone + 'static>(model: M, repeats: usize) -> Resul
     let problem = TestProblem::new(model, period, 10).map_err(wp_err)?;
     let mut m: Methods<'_, TestProblem<M>> = Vec::new();
     for n in VERLET_STEPS_PER_PERIOD {
-        m.push(Box::new(Split::new(POSITION_VERLET, period / n).map_err(wp_err)?));
+        m.push(Box::new(
+            Split::new(POSITION_VERLET, period / n).map_err(wp_err)?,
+        ));
     }
     for n in PEFRL_STEPS_PER_PERIOD {
         m.push(Box::new(Split::new(PEFRL, period / n).map_err(wp_err)?));
@@ -104,8 +106,13 @@ fn test_suite<M: TestModel + Clone + 'static>(model: M, repeats: usize) -> Resul
     m.extend(bs3_sweep().map_err(wp_err)?);
     m.extend(radau5_sweep().map_err(wp_err)?);
     m.extend(peers::sweep(&PEER_RTOLS));
-    run_suite(&problem, &m, &dopri5_reference().map_err(wp_err)?, &options(repeats))
-        .map_err(wp_err)
+    run_suite(
+        &problem,
+        &m,
+        &dopri5_reference().map_err(wp_err)?,
+        &options(repeats),
+    )
+    .map_err(wp_err)
 }
 
 /// The ROM on a configuration, observables (mu, eps) every `interval` [s].
@@ -547,7 +554,11 @@ mod tests {
         assert!(s.rows.iter().all(|r| r.failure.is_none()), "{:?}", s.rows);
         assert!(s.rows[1].error < s.rows[0].error, "{:?}", s.rows);
         assert!(s.rows[3].error < s.rows[2].error, "{:?}", s.rows);
-        assert!(s.rows[1].error < 1e-5 && s.rows[3].error < 1e-4, "{:?}", s.rows);
+        assert!(
+            s.rows[1].error < 1e-5 && s.rows[3].error < 1e-4,
+            "{:?}",
+            s.rows
+        );
     }
 
     #[cfg(feature = "peers")]
@@ -801,9 +812,7 @@ pub mod peers {
             .atol(atol)
             .rhs_implicit(
                 |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| sh.rhs(t, x, y),
-                |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-                    sh.jac_vec(t, x, v, y)
-                },
+                |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| sh.jac_vec(t, x, v, y),
             )
             .init(
                 move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y_init),
@@ -875,7 +884,12 @@ pub mod peers {
     }
 
     impl<S: OdeSystem> ode_solvers::System<f64, ode_solvers::DVector<f64>> for Scaled<'_, S> {
-        fn system(&self, t: f64, z: &ode_solvers::DVector<f64>, dz: &mut ode_solvers::DVector<f64>) {
+        fn system(
+            &self,
+            t: f64,
+            z: &ode_solvers::DVector<f64>,
+            dz: &mut ode_solvers::DVector<f64>,
+        ) {
             let mut b = self.sh.buf.borrow_mut();
             let (y, dy, _) = &mut *b;
             for i in 0..y.len() {
