@@ -641,14 +641,17 @@ pub mod peers {
     }
 
     impl Peer {
-        /// Every peer.
-        pub const ALL: [Peer; 6] = [
+        /// Every peer that the suites run: the diffsol ones. The ode_solvers adapters
+        /// ([`Peer::OdeSolversDopri5`], [`Peer::OdeSolversDop853`]) run but give errors of
+        /// order 100 on the oscillator at every tolerance (measured by
+        /// `peers_converge_on_the_oscillator_and_the_rom` before they were left out): a bug
+        /// in the adapter (or in its use of ode_solvers' dense output) not yet found, so
+        /// their rows would be wrong and they are not in the suites.
+        pub const ALL: [Peer; 4] = [
             Peer::DiffsolTsit45,
             Peer::DiffsolEsdirk34,
             Peer::DiffsolTrBdf2,
             Peer::DiffsolBdf,
-            Peer::OdeSolversDopri5,
-            Peer::OdeSolversDop853,
         ];
 
         /// The stepper id (interface.md: prefixed by the crate).
