@@ -3,6 +3,7 @@
 //! samples, the dop853 option, and the sample construction against its reference path.
 //!
 //! `cargo test --release -p bend-rom --test run_loop -- --nocapture` prints the numbers.
+#![allow(clippy::float_cmp)] // exact equalities: a scale copied from q0, sample and stop times.
 
 use bend_rom::simulate::build_system;
 use bend_rom::{simulate, IntegratorConfig, RomConfig, RomRun, RomSample, StopReason};
@@ -123,11 +124,10 @@ fn tolerance_sizes_come_from_the_problem_and_keep_the_paper_scales() {
     );
     // Below |q0| on the paper's runs: their scales (and bits) are |q0| as before.
     assert!(d[0] < c.q0[0] && d[1] < c.q0[1], "{d:?}");
-    for ex in [RomConfig::paper_unfolding()] {
-        let (sys, _) = build_system(lz(), &ex).unwrap();
-        let d = sys.problem_sizes(&[ex.q0[0], ex.q0[1]]);
-        assert!(d[0] < ex.q0[0] && d[1] < ex.q0[1], "{d:?}");
-    }
+    let ex = RomConfig::paper_unfolding();
+    let (sys, _) = build_system(lz(), &ex).unwrap();
+    let d = sys.problem_sizes(&[ex.q0[0], ex.q0[1]]);
+    assert!(d[0] < ex.q0[0] && d[1] < ex.q0[1], "{d:?}");
     use rod_core::integrate::OdeSystem;
     assert_eq!(sys.abs_tol_scale(0), RomConfig::paper_unfolding().q0[0]);
 }
