@@ -34,7 +34,7 @@ use crate::project::{project, significant_peaks, ProjectOptions};
 use crate::samples::Samples;
 use crate::spline::SmoothingSpline;
 use nalgebra::{SMatrix, SVector};
-use rod_core::ansatz::{CurvatureAnsatz, Lorentzian, LorentzianGain};
+use rod_core::ansatz::{CurvatureAnsatz, Lorentzian, LorentzianGain, NodeJets};
 use rod_core::quadrature::GaussLegendre;
 
 /// The gain k of the ansatz: fixed, or fitted as a parameter (`--fit-k`).
@@ -262,10 +262,78 @@ struct ModelCurve<const P: usize> {
     h: f64,
     r: Vec<[f64; 2]>,
     th: Vec<f64>,
+    /// Unit tangent (cos theta, sin theta) at the panel ends.
+    tan: Vec<[f64; 2]>,
     dth: Vec<[f64; P]>,
     dr: Vec<[[f64; 2]; P]>,
     nodes: Vec<f64>,
     weights: Vec<f64>,
+    /// Every arc length where `build` evaluates the ansatz, in order: s = 0, then per panel
+    /// its Gauss nodes and its end.
+    s_all: Vec<f64>,
+    /// theta, cos theta, sin theta at `s_all` (buffers of `build`).
+    th_all: Vec<f64>,
+    cos_all: Vec<f64>,
+    sin_all: Vec<f64>,
+}
+
+/// sin x and cos x by a branch-free kernel, so that a loop over many angles vectorises (a
+/// libm call per element does not): x = n pi/2 + r with |r| <= pi/4 (Cody-Waite reduction,
+/// pi/2 split into a 33-bit head, exact times small n, and a tail), Taylor polynomials of
+/// degree 17 (sin) and 18 (cos) in r (truncation < 1e-19 relative), the quadrant restored by
+/// selects. Within 2e-16 absolute of `f64::sin_cos` for |x| <= 1e5 (tested); callers route
+/// larger or non-finite arguments to libm.
+#[inline(always)]
+fn sin_cos_kernel(x: f64) -> (f64, f64) {
+    const PIO2_1: f64 = 1.570_796_326_734_125_6; // first 33 bits of pi/2
+    const PIO2_1T: f64 = 6.077_100_506_506_192e-11; // pi/2 - PIO2_1
+                                                    // Round to nearest by the 1.5 * 2^52 shift (no libm `round`): the low mantissa bits of
+                                                    // `t` hold n in two's complement.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let t = x * std::f64::consts::FRAC_2_PI + SHIFT;
+    let n = t - SHIFT;
+    let quadrant = t.to_bits() & 3;
+    let r = (x - n * PIO2_1) - n * PIO2_1T;
+    let z = r * r;
+    // 1/k! for k = 3, 5, ..., 17 (signs alternate) and k = 4, 6, ..., 18.
+    let sp = -1.666_666_666_666_666_6e-1
+        + z * (8.333_333_333_333_333e-3
+            + z * (-1.984_126_984_126_984e-4
+                + z * (2.755_731_922_398_589_3e-6
+                    + z * (-2.505_210_838_544_172e-8
+                        + z * (1.605_904_383_682_161_3e-10
+                            + z * (-7.647_163_731_819_816e-13
+                                + z * 2.811_457_254_345_520_6e-15))))));
+    let cp = 4.166_666_666_666_666_4e-2
+        + z * (-1.388_888_888_888_889e-3
+            + z * (2.480_158_730_158_73e-5
+                + z * (-2.755_731_922_398_589e-7
+                    + z * (2.087_675_698_786_81e-9
+                        + z * (-1.147_074_559_772_972_5e-11
+                            + z * (4.779_477_332_387_385e-14
+                                - z * 1.561_920_696_858_622_5e-16))))));
+    let sr = r + r * z * sp;
+    let cr = 1.0 - 0.5 * z + z * z * cp;
+    // Quadrant n mod 4: 1 and 3 swap sin and cos, 2 and 3 negate sin, 1 and 2 negate cos.
+    let swap = quadrant & 1 == 1;
+    let (s0, c0) = if swap { (cr, sr) } else { (sr, cr) };
+    let s = if quadrant & 2 != 0 { -s0 } else { s0 };
+    let c = if (quadrant + 1) & 2 != 0 { -c0 } else { c0 };
+    (s, c)
+}
+
+/// cos and sin of every `theta` into `c`, `s` (equal lengths): the vectorisable kernel when
+/// every |theta| <= 1e5, else libm.
+fn sin_cos_all(theta: &[f64], c: &mut [f64], s: &mut [f64]) {
+    if theta.iter().all(|t| t.abs() <= 1e5) {
+        for ((t, c), s) in theta.iter().zip(c.iter_mut()).zip(s.iter_mut()) {
+            (*s, *c) = sin_cos_kernel(*t);
+        }
+    } else {
+        for ((t, c), s) in theta.iter().zip(c.iter_mut()).zip(s.iter_mut()) {
+            (*s, *c) = t.sin_cos();
+        }
+    }
 }
 
 fn split<const N: usize, const P: usize>(p: &[f64; P]) -> ([f64; N], f64) {
@@ -295,16 +363,34 @@ struct Foot<const P: usize> {
 impl<const P: usize> ModelCurve<P> {
     fn new(l: f64, panels: usize) -> Self {
         let gl = GaussLegendre::new(8);
+        let h = l / panels as f64;
+        let mut s_all = Vec::with_capacity(1 + panels * (gl.nodes().len() + 1));
+        s_all.push(0.0);
+        for j in 0..panels {
+            let lo = h * j as f64;
+            s_all.extend(gl.nodes().iter().map(|x| lo + 0.5 * h * (x + 1.0)));
+            s_all.push(lo + h);
+        }
         Self {
             l,
-            h: l / panels as f64,
+            h,
             r: vec![[0.0; 2]; panels + 1],
             th: vec![0.0; panels + 1],
+            tan: vec![[1.0, 0.0]; panels + 1],
             dth: vec![[0.0; P]; panels + 1],
             dr: vec![[[0.0; 2]; P]; panels + 1],
             nodes: gl.nodes().to_vec(),
             weights: gl.weights().to_vec(),
+            th_all: vec![0.0; s_all.len()],
+            cos_all: vec![0.0; s_all.len()],
+            sin_all: vec![0.0; s_all.len()],
+            s_all,
         }
+    }
+
+    /// Buffers for [`ModelCurve::build`] of an N-parameter ansatz.
+    fn jets<const N: usize>(&self) -> NodeJets<N> {
+        NodeJets::new(self.s_all.len())
     }
 
     fn panels(&self) -> usize {
@@ -326,21 +412,46 @@ impl<const P: usize> ModelCurve<P> {
         (th0 + j.value, d)
     }
 
-    fn build<A: CurvatureAnsatz<N>, const N: usize>(&mut self, a: &A, p: &[f64; P]) {
+    /// theta and dtheta/dp at entry `idx` of the batched evaluation `jets`.
+    #[inline]
+    fn node<const N: usize>(jets: &NodeJets<N>, th0: f64, idx: usize) -> (f64, [f64; P]) {
+        let mut d = [0.0; P];
+        for i in 0..N {
+            d[i] = jets.theta_q[i][idx];
+        }
+        d[N] = 1.0;
+        (th0 + jets.theta[idx], d)
+    }
+
+    /// Integrates r and dr/dp panel by panel; the ansatz is evaluated once at every node of
+    /// `s_all` by its batched [`CurvatureAnsatz::eval_nodes_soa`] (for the built-in families
+    /// one branch-free loop with a fast atan) into `jets`.
+    fn build<A: CurvatureAnsatz<N>, const N: usize>(
+        &mut self,
+        a: &A,
+        p: &[f64; P],
+        jets: &mut NodeJets<N>,
+    ) {
         let (q, th0) = split::<N, P>(p);
+        a.eval_nodes_soa(&self.s_all, &q, jets);
+        for (t, j) in self.th_all.iter_mut().zip(&jets.theta) {
+            *t = th0 + j;
+        }
+        sin_cos_all(&self.th_all, &mut self.cos_all, &mut self.sin_all);
         let m = self.panels();
+        let g = self.nodes.len();
         let (mut r, mut dr) = ([0.0; 2], [[0.0; 2]; P]);
-        let (t, d) = Self::angle(a, &q, th0, 0.0);
+        let (t, d) = Self::node(jets, th0, 0);
         self.r[0] = r;
         self.dr[0] = dr;
         self.th[0] = t;
+        self.tan[0] = [self.cos_all[0], self.sin_all[0]];
         self.dth[0] = d;
         for j in 0..m {
-            let lo = self.h * j as f64;
-            for (x, w) in self.nodes.iter().zip(&self.weights) {
-                let s = lo + 0.5 * self.h * (x + 1.0);
-                let (th, dth) = Self::angle(a, &q, th0, s);
-                let (sn, c) = th.sin_cos();
+            let first = 1 + j * (g + 1);
+            for (k, w) in self.weights.iter().enumerate() {
+                let (_, dth) = Self::node(jets, th0, first + k);
+                let (sn, c) = (self.sin_all[first + k], self.cos_all[first + k]);
                 let wh = 0.5 * self.h * w;
                 r[0] += wh * c;
                 r[1] += wh * sn;
@@ -349,10 +460,11 @@ impl<const P: usize> ModelCurve<P> {
                     dr[i][1] += wh * dth[i] * c;
                 }
             }
-            let (t, d) = Self::angle(a, &q, th0, lo + self.h);
+            let (t, d) = Self::node(jets, th0, first + g);
             self.r[j + 1] = r;
             self.dr[j + 1] = dr;
             self.th[j + 1] = t;
+            self.tan[j + 1] = [self.cos_all[first + g], self.sin_all[first + g]];
             self.dth[j + 1] = d;
         }
     }
@@ -363,9 +475,8 @@ impl<const P: usize> ModelCurve<P> {
         let j = ((s / self.h).floor() as usize).min(m - 1);
         let t = (s - self.h * j as f64) / self.h;
         let b = hermite(t);
-        let (ta, tb) = (self.th[j], self.th[j + 1]);
-        let (sa, ca) = ta.sin_cos();
-        let (sb, cb) = tb.sin_cos();
+        let [ca, sa] = self.tan[j];
+        let [cb, sb] = self.tan[j + 1];
         let h = self.h;
         let mut r = [0.0; 2];
         let va = [ca, sa];
@@ -497,6 +608,20 @@ struct PointsProblem<'a, A, const N: usize, const P: usize> {
     ansatz: &'a A,
     pts: &'a [[f64; 2]],
     curve: ModelCurve<P>,
+    jets: NodeJets<N>,
+}
+
+impl<'a, A: CurvatureAnsatz<N>, const N: usize, const P: usize> PointsProblem<'a, A, N, P> {
+    fn new(ansatz: &'a A, pts: &'a [[f64; 2]], l: f64, panels: usize) -> Self {
+        let curve = ModelCurve::new(l, panels);
+        let jets = curve.jets();
+        Self {
+            ansatz,
+            pts,
+            curve,
+            jets,
+        }
+    }
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize, const P: usize> Problem<P>
@@ -508,7 +633,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize, const P: usize> Problem<P>
         jtj: &mut SMatrix<f64, P, P>,
         g: &mut SVector<f64, P>,
     ) -> Option<f64> {
-        self.curve.build(self.ansatz, p);
+        self.curve.build(self.ansatz, p, &mut self.jets);
         let (q, th0) = split::<N, P>(p);
         jtj.fill(0.0);
         g.fill(0.0);
@@ -713,11 +838,7 @@ fn fit_model<A: CurvatureAnsatz<N>, const N: usize, const P: usize>(
         None => pack::<P>(fit_k, [0.5 * l, 10.0 / l, k_fixed, phi[0]]),
     };
     // Stage 2: distances of the points to the model curve.
-    let mut prob = PointsProblem::<A, N, P> {
-        ansatz: a,
-        pts: &rel,
-        curve: ModelCurve::new(l, opts.panels),
-    };
+    let mut prob = PointsProblem::<A, N, P>::new(a, &rel, l, opts.panels);
     let out = lm::solve(&mut prob, &p1, &bounds, &opts.lm)?;
     iterations += out.iterations;
     let [mu, eps, k, theta0] = unpack::<P>(fit_k, k_fixed, &out.q);
@@ -725,7 +846,7 @@ fn fit_model<A: CurvatureAnsatz<N>, const N: usize, const P: usize>(
     let s: Vec<f64> = (0..opts.output_samples)
         .map(|i| l * i as f64 / (opts.output_samples - 1) as f64)
         .collect();
-    let (x, y, theta) = integrate_centreline(&|x| theta0 + a.angle(x, &q), &s, base);
+    let (x, y, theta) = integrate_centreline_batched(a, &q, theta0, &s, base);
     let kappa: Vec<f64> = s.iter().map(|&x| a.value(x, &q)).collect();
     let residual_rms = (2.0 * out.cost / rel.len() as f64).sqrt();
     Ok(PointsFit {
@@ -781,6 +902,59 @@ pub fn integrate_centreline(
         th.push(theta(si));
     }
     (xs, ys, th)
+}
+
+/// [`integrate_centreline`] of theta0 + Theta(s; q) with the same nodes (2 sub-intervals x 8
+/// Gauss-Legendre points per interval) in the same order, the ansatz evaluated at all of them
+/// at once by [`CurvatureAnsatz::eval_nodes_soa`] and their cos, sin by the vectorised kernel.
+fn integrate_centreline_batched<A: CurvatureAnsatz<N>, const N: usize>(
+    a: &A,
+    q: &[f64; N],
+    theta0: f64,
+    s: &[f64],
+    base: [f64; 2],
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    const SUB: usize = 2;
+    let gl = GaussLegendre::new(8);
+    let g = gl.nodes().len();
+    let per = SUB * g + 1;
+    let mut nodes = Vec::with_capacity(s.len() * per);
+    let mut lo = 0.0;
+    for &si in s {
+        let h = (si - lo) / SUB as f64;
+        for j in 0..SUB {
+            let a0 = lo + h * j as f64;
+            nodes.extend(gl.nodes().iter().map(|t| a0 + 0.5 * h * (t + 1.0)));
+        }
+        nodes.push(si);
+        lo = si;
+    }
+    let mut jets = NodeJets::<N>::new(nodes.len());
+    a.eval_nodes_soa(&nodes, q, &mut jets);
+    let th: Vec<f64> = jets.theta.iter().map(|t| theta0 + t).collect();
+    let mut c = vec![0.0; th.len()];
+    let mut sn = vec![0.0; th.len()];
+    sin_cos_all(&th, &mut c, &mut sn);
+    let (mut x, mut y) = (base[0], base[1]);
+    let mut xs = Vec::with_capacity(s.len());
+    let mut ys = Vec::with_capacity(s.len());
+    let mut ths = Vec::with_capacity(s.len());
+    let mut lo = 0.0;
+    for (i, &si) in s.iter().enumerate() {
+        let h = (si - lo) / SUB as f64;
+        for j in 0..SUB {
+            for (k, w) in gl.weights().iter().enumerate() {
+                let idx = i * per + j * g + k;
+                x += 0.5 * h * w * c[idx];
+                y += 0.5 * h * w * sn[idx];
+            }
+        }
+        lo = si;
+        xs.push(x);
+        ys.push(y);
+        ths.push(th[i * per + SUB * g]);
+    }
+    (xs, ys, ths)
 }
 
 /// The spline route: smoothing splines in chord length (rescaled to L), curvature, projection.
@@ -926,11 +1100,7 @@ pub fn points_misfit(
         .iter()
         .map(|&(x, y)| [x - base[0], y - base[1]])
         .collect();
-    let mut prob = PointsProblem::<Lorentzian, 2, 3> {
-        ansatz: &a,
-        pts: &rel,
-        curve: ModelCurve::new(opts.length, opts.panels),
-    };
+    let mut prob = PointsProblem::<Lorentzian, 2, 3>::new(&a, &rel, opts.length, opts.panels);
     let mut jtj = SMatrix::<f64, 3, 3>::zeros();
     let mut g = SVector::<f64, 3>::zeros();
     let f = prob
@@ -945,6 +1115,34 @@ pub fn points_misfit(
 mod tests {
     use super::*;
 
+    /// The branch-free sin/cos kernel against libm on [-60, 60] (quadrant boundaries included).
+    #[test]
+    fn sin_cos_kernel_matches_libm() {
+        let mut worst: f64 = 0.0;
+        let n = 200_000;
+        let mut xs: Vec<f64> = (0..=n)
+            .map(|i| -60.0 + 120.0 * i as f64 / n as f64)
+            .collect();
+        for k in -40..=40 {
+            let c = k as f64 * std::f64::consts::FRAC_PI_4;
+            xs.extend([c, c.next_up(), c.next_down(), c + 1e-9, c - 1e-9]);
+        }
+        xs.extend([0.0, -0.0, 1e-300, 1e5, -1e5]);
+        for x in xs {
+            let (s, c) = sin_cos_kernel(x);
+            let (s0, c0) = x.sin_cos();
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        assert!(
+            worst <= 2e-16 * 60.0_f64.max(1.0) / 60.0 + 3e-17,
+            "worst {worst:e}"
+        );
+        let mut c = [0.0; 2];
+        let mut s = [0.0; 2];
+        sin_cos_all(&[2e5, 0.5], &mut c, &mut s);
+        assert_eq!((s[0], c[0]), 2e5_f64.sin_cos());
+    }
+
     /// The analytic gradient J^T r and Gauss-Newton matrix of the point-distance problem against
     /// central finite differences of F.
     #[test]
@@ -953,7 +1151,8 @@ mod tests {
         // Points off a different curve, so that the residuals are not small.
         let truth = [0.11, 35.0, 1.5, 0.2];
         let mut curve = ModelCurve::<4>::new(0.2, 64);
-        curve.build(&a, &truth);
+        let mut jets = curve.jets::<3>();
+        curve.build(&a, &truth, &mut jets);
         let pts: Vec<[f64; 2]> = (1..20)
             .map(|i| {
                 let (r, _) = curve.eval(0.2 * i as f64 / 19.0);
@@ -963,11 +1162,7 @@ mod tests {
                 ]
             })
             .collect();
-        let mut prob = PointsProblem::<LorentzianGain, 3, 4> {
-            ansatz: &a,
-            pts: &pts,
-            curve: ModelCurve::new(0.2, 64),
-        };
+        let mut prob = PointsProblem::<LorentzianGain, 3, 4>::new(&a, &pts, 0.2, 64);
         let p = [0.1, 40.0, 1.4, 0.25];
         let mut jtj = SMatrix::<f64, 4, 4>::zeros();
         let mut g = SVector::<f64, 4>::zeros();
