@@ -3,8 +3,10 @@
 
 use crate::error::{CliError, CliResult};
 use clap::{Args, ValueEnum};
+use scenario::dlc::{read_dlc, DlcOptions, PixelScale};
 use scenario::fit_io::{self, DEFAULT_K};
 use scenario::write::Staging;
+use scenario::ScenarioError;
 use std::path::PathBuf;
 
 /// Gain options shared by both fits.
@@ -61,11 +63,138 @@ pub enum MethodArg {
     Spline,
 }
 
+/// Input format of `fit points`.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FormatArg {
+    /// CSV with header `t,x,y` [s, m, m], the points of a frame base first.
+    Long,
+    /// DeepLabCut tracking CSV (scorer / [individuals /] bodyparts / coords header rows, x, y,
+    /// likelihood per body part in pixels, one row per video frame).
+    Dlc,
+}
+
+/// The flags of `--format dlc`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct DlcArgs {
+    /// dlc: body parts from base to tip, comma-separated (default: all, in file order).
+    #[arg(long, value_delimiter = ',', value_name = "a,b,...")]
+    pub bodyparts: Option<Vec<String>>,
+    /// dlc: individual of a multi-animal file (default: the first).
+    #[arg(long, value_name = "NAME")]
+    pub individual: Option<String>,
+    /// dlc: likelihood threshold in [0, 1]; points below it are dropped (default 0.6).
+    #[arg(long, value_name = "P", allow_hyphen_values = true)]
+    pub likelihood: Option<f64>,
+    /// dlc: frames keeping fewer points, or without their base point, are skipped (default 4).
+    #[arg(long, value_name = "N")]
+    pub min_points: Option<usize>,
+    /// dlc: pixel scale [m/px].
+    #[arg(
+        long,
+        value_name = "M_PER_PX",
+        allow_hyphen_values = true,
+        conflicts_with = "calibrate"
+    )]
+    pub scale: Option<f64>,
+    /// dlc: pixel scale from two image points [px] DIST_M metres apart.
+    #[arg(long, value_name = "X1,Y1,X2,Y2,DIST_M", allow_hyphen_values = true)]
+    pub calibrate: Option<String>,
+    /// dlc: video frame rate [1/s]; frames are numbered from 0, t = frame / fps (default 30).
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    pub fps: Option<f64>,
+    /// dlc: the file's y axis points down (image coordinates; default): y is flipped to y up.
+    #[arg(long, conflicts_with = "y_up")]
+    pub y_down: bool,
+    /// dlc: the file's y axis already points up.
+    #[arg(long)]
+    pub y_up: bool,
+}
+
+impl DlcArgs {
+    /// The first DeepLabCut flag given, if any.
+    fn first_given(&self) -> Option<&'static str> {
+        [
+            (self.bodyparts.is_some(), "--bodyparts"),
+            (self.individual.is_some(), "--individual"),
+            (self.likelihood.is_some(), "--likelihood"),
+            (self.min_points.is_some(), "--min-points"),
+            (self.scale.is_some(), "--scale"),
+            (self.calibrate.is_some(), "--calibrate"),
+            (self.fps.is_some(), "--fps"),
+            (self.y_down, "--y-down"),
+            (self.y_up, "--y-up"),
+        ]
+        .into_iter()
+        .find_map(|(given, flag)| given.then_some(flag))
+    }
+
+    /// The reader's options (a bad value names its flag).
+    fn options(&self) -> CliResult<DlcOptions> {
+        let scale = match (self.scale, &self.calibrate) {
+            (Some(m), None) => PixelScale::MetresPerPixel(m),
+            (None, Some(c)) => {
+                let v: Vec<f64> = c
+                    .split(',')
+                    .map(|x| x.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .ok()
+                    .filter(|v: &Vec<f64>| v.len() == 5)
+                    .ok_or_else(|| {
+                        CliError::usage(
+                            "--calibrate",
+                            format!("expected five numbers X1,Y1,X2,Y2,DIST_M (pixels, pixels, metres), got `{c}`"),
+                        )
+                    })?;
+                PixelScale::Calibration {
+                    a: [v[0], v[1]],
+                    b: [v[2], v[3]],
+                    distance: v[4],
+                }
+            }
+            _ => {
+                return Err(CliError::usage(
+                    "--scale/--calibrate",
+                    "--format dlc reads pixels: give the scale, --scale M_PER_PX or --calibrate X1,Y1,X2,Y2,DIST_M",
+                ))
+            }
+        };
+        let mut o = DlcOptions::new(scale);
+        o.bodyparts = self.bodyparts.clone();
+        o.individual = self.individual.clone();
+        o.likelihood = self.likelihood.unwrap_or(o.likelihood);
+        o.min_points = self.min_points.unwrap_or(o.min_points);
+        o.fps = self.fps.unwrap_or(o.fps);
+        o.y_down = !self.y_up;
+        o.validate().map_err(flag_error)?;
+        Ok(o)
+    }
+}
+
+/// A library error about an option (`min_points`) as a usage error of its flag
+/// (`--min-points`); other errors unchanged.
+fn flag_error(e: ScenarioError) -> CliError {
+    match e {
+        ScenarioError::Input {
+            file: None,
+            line: None,
+            field: Some(f),
+            msg,
+        } => CliError::usage(format!("--{}", f.replace('_', "-")), msg),
+        e => e.into(),
+    }
+}
+
 /// `fit points` arguments.
 #[derive(Args, Debug, Clone)]
 pub struct PointsArgs {
-    /// CSV with header `t,x,y`: labeled centreline points of each frame, base first.
+    /// Labelled points: CSV with header `t,x,y` (base first), or a DeepLabCut CSV with
+    /// `--format dlc`.
     pub file: PathBuf,
+    /// Input format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Long)]
+    pub format: FormatArg,
+    #[command(flatten)]
+    pub dlc: DlcArgs,
     #[command(flatten)]
     pub gain: GainArgs,
     /// Arc length L of the arm [m].
@@ -130,7 +259,21 @@ pub fn points(a: &PointsArgs) -> CliResult<i32> {
         ));
     }
     scenario::figures::check_png(a.png)?;
-    let frames = fit_io::read_frames(&a.file)?;
+    let (frames, dlc) = match a.format {
+        FormatArg::Long => {
+            if let Some(flag) = a.dlc.first_given() {
+                return Err(CliError::usage(
+                    flag,
+                    "applies to DeepLabCut files only: add --format dlc",
+                ));
+            }
+            (fit_io::read_frames(&a.file)?, None)
+        }
+        FormatArg::Dlc => {
+            let d = read_dlc(&a.file, &a.dlc.options()?).map_err(flag_error)?;
+            (d.to_fit_frames(), Some(d))
+        }
+    };
     let staging = Staging::begin(&a.out)?;
     let method = match a.method {
         MethodArg::Model => fit::Method::Model,
@@ -146,7 +289,11 @@ pub fn points(a: &PointsArgs) -> CliResult<i32> {
         ..fit::PointsOptions::default()
     };
     let results = fit_io::fit_frames(&frames, &opts);
-    let sum = fit_io::write_points_dir(staging.path(), &frames, &results, &a.file)?;
+    let individual = dlc.as_ref().and_then(|d| d.individual.as_deref());
+    let sum = fit_io::write_points_dir_of(staging.path(), &frames, &results, &a.file, individual)?;
+    if let Some(d) = &dlc {
+        eprintln!("bendprop: {}: {}", a.file.display(), d.report());
+    }
     for w in &sum.warnings {
         eprintln!("bendprop: warning: {w}");
     }

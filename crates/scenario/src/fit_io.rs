@@ -294,7 +294,30 @@ pub fn write_points_dir(
     results: &[std::result::Result<fit::PointsFit, fit::FitError>],
     source: &Path,
 ) -> Result<PointsSummary> {
-    let mut fit_csv = format!("{FIT_HEADER}\n");
+    write_points_dir_of(dir, frames, results, source, None)
+}
+
+/// [`write_points_dir`] for the frames of one `individual` of a multi-animal file: fit.csv
+/// gains a last column `individual` holding its name (header
+/// `t,mu,eps,k,residual_rms,individual`); `None` writes exactly what [`write_points_dir`]
+/// writes.
+pub fn write_points_dir_of(
+    dir: &Path,
+    frames: &[Frame],
+    results: &[std::result::Result<fit::PointsFit, fit::FitError>],
+    source: &Path,
+    individual: Option<&str>,
+) -> Result<PointsSummary> {
+    // A name with a comma or a quote is quoted as CSV.
+    let tail = match individual {
+        None => String::new(),
+        Some(n) if n.contains([',', '"']) => format!(",\"{}\"", n.replace('"', "\"\"")),
+        Some(n) => format!(",{n}"),
+    };
+    let mut fit_csv = match individual {
+        None => format!("{FIT_HEADER}\n"),
+        Some(_) => format!("{FIT_HEADER},individual\n"),
+    };
     let mut curv = format!("{CURVATURE_HEADER}\n");
     let mut shape = format!("{SHAPE_HEADER}\n");
     let mut sum = PointsSummary::default();
@@ -319,7 +342,7 @@ pub fn write_points_dir(
                     ));
                 }
                 fit_csv.push_str(&format!(
-                    "{t},{},{},{},{}\n",
+                    "{t},{},{},{},{}{tail}\n",
                     num(p.mu),
                     num(p.eps),
                     num(p.k),
@@ -342,7 +365,7 @@ pub fn write_points_dir(
                     f.t,
                     f.line
                 ));
-                fit_csv.push_str(&format!("{t},NaN,NaN,NaN,NaN\n"));
+                fit_csv.push_str(&format!("{t},NaN,NaN,NaN,NaN{tail}\n"));
             }
         }
     }

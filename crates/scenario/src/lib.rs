@@ -25,9 +25,12 @@
 //! # Ok::<(), scenario::ScenarioError>(())
 //! ```
 
+#[cfg(feature = "figures")]
+pub mod animate;
 pub mod builtin;
 pub mod compare;
 pub mod csv;
+pub mod dlc;
 pub mod error;
 #[cfg(feature = "figures")]
 pub mod figures;
