@@ -44,7 +44,8 @@ fn check_model(model: &str) {
             "dopri5",
             "dop853",
             "tsit5",
-            "bs3"
+            "bs3",
+            "radau5"
         ]
     );
     // Within each stepper, the finest setting gives the smallest error.

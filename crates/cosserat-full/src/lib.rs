@@ -26,7 +26,10 @@
 //! - [`forcing`]: the [`Forcing`] trait and its built-ins, and the adapters of drag-muscle's
 //!   laws (activation, drag, damping) to the discrete rod;
 //! - [`boundary`]: clamped base, free tip, pure-bending initial condition;
-//! - [`simulate()`]: the run loop, samples, divergence detection.
+//! - [`simulate()`]: the run (through rod-core's split driver), samples, divergence detection;
+//! - [`stability`]: the stable-step estimate [`FullRod::stable_dt`] and the `auto` step;
+//! - [`ode`]: the rod as a first-order system ([`ode::FullRodOde`]) for Runge-Kutta methods,
+//!   with its banded Jacobian.
 //!
 //! A run of the paper's bend propagation with gravity (in sea water) and a user forcing, a
 //! spring pulling the tip towards a point, whose work closes the energy balance:
@@ -66,14 +69,16 @@ pub mod boundary;
 pub mod config;
 pub mod error;
 pub mod forcing;
+pub mod ode;
 pub mod rod;
 pub mod simulate;
+pub mod stability;
 pub mod state;
 
 pub use config::{DivergenceBounds, FullModelConfig, InitialCurvature, StepperId};
 pub use error::FullError;
 pub use forcing::{Forcing, Gravity, Loads, RodView, TipLoad};
-pub use rod::{Energies, EnergyLedger, FullRod, RodCoefficients};
+pub use rod::{Energies, EnergyLedger, FullRod, RodCoefficients, Survey};
 /// rod-core's run vocabulary ([`run::StopReason`], [`run::Divergence`], [`run::RunStats`],
 /// [`run::CancelToken`], [`run::Observe`]), re-exported: the same types the ROM uses.
 pub use rod_core::run;

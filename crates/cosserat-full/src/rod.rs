@@ -66,6 +66,54 @@ pub struct EnergyLedger {
     pub external_work: f64,
 }
 
+/// What an output sample and the divergence check read off the rod, in one pass over it
+/// ([`FullRod::survey`]): the same values, bit for bit, as [`RodState::is_finite`],
+/// [`FullRod::strain_extremes`], [`FullRod::energies`] and [`FullRod::ledger`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Survey {
+    /// Every position, velocity, angle, frame and angular velocity is finite.
+    pub finite: bool,
+    /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes.
+    pub extremes: [f64; 3],
+    /// Energies at the survey time [J] (zero unless requested).
+    pub energies: Energies,
+    /// The ledger [J] (zero unless energies were requested).
+    pub ledger: EnergyLedger,
+}
+
+/// Scratch of [`FullRod::survey`]: per-element and per-node terms, summed in order afterwards
+/// (so that the loops computing them vectorise and the sums keep the order of
+/// [`FullRod::energies`]).
+#[derive(Debug)]
+struct SurveyScratch {
+    /// kappa_i at the internal nodes (index i, 1..N-1) of the last survey with energies.
+    kappa: Vec<f64>,
+    e1: Vec<f64>,
+    nu2: Vec<f64>,
+    elastic_e: Vec<f64>,
+    muscle_e: Vec<f64>,
+    elastic_n: Vec<f64>,
+    muscle_n: Vec<f64>,
+    kinetic_n: Vec<f64>,
+    kinetic_e: Vec<f64>,
+}
+
+impl SurveyScratch {
+    fn new(n: usize) -> Self {
+        Self {
+            kappa: vec![0.0; n],
+            e1: vec![0.0; n],
+            nu2: vec![0.0; n],
+            elastic_e: vec![0.0; n],
+            muscle_e: vec![0.0; n],
+            elastic_n: vec![0.0; n],
+            muscle_n: vec![0.0; n],
+            kinetic_n: vec![0.0; n + 1],
+            kinetic_e: vec![0.0; n],
+        }
+    }
+}
+
 const CACHE_SLOTS: usize = 4;
 const RESYNC_EVERY: u64 = 1024;
 const TAYLOR_MAX_ANGLE: f64 = 0.05;
@@ -83,24 +131,24 @@ const C8: f64 = 1.0 / 40320.0;
 /// rigidities, drag factors, lumped masses, inertias and damping, arc lengths.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RodCoefficients {
-    n: usize,
-    dl0: f64,
+    pub(crate) n: usize,
+    pub(crate) dl0: f64,
     inv_dl0: f64,
     rod: RodParams,
     clamp: ClampedBase,
     // Element coefficients (N).
-    ea: Vec<f64>,
-    ga: Vec<f64>,
-    zeta1_ea: Vec<f64>,
+    pub(crate) ea: Vec<f64>,
+    pub(crate) ga: Vec<f64>,
+    pub(crate) zeta1_ea: Vec<f64>,
     drag_c1: Vec<f64>,
     drag_c2: Vec<f64>,
-    elem_inertia: Vec<f64>,
+    pub(crate) elem_inertia: Vec<f64>,
     elem_damp: Vec<f64>,
     // Node coefficients (N + 1); ei / zeta2_ei used at internal nodes 1..N-1 only.
-    node_mass: Vec<f64>,
+    pub(crate) node_mass: Vec<f64>,
     node_damp: Vec<f64>,
-    ei: Vec<f64>,
-    zeta2_ei: Vec<f64>,
+    pub(crate) ei: Vec<f64>,
+    pub(crate) zeta2_ei: Vec<f64>,
     // Reference arc lengths of the nodes (N + 1) and element centres (N).
     s_node: Vec<f64>,
     s_elem: Vec<f64>,
@@ -425,6 +473,7 @@ pub struct FullRod {
     forcings: Vec<Arc<dyn Forcing>>,
     work: KickWorkspace,
     book: EnergyBook,
+    scratch: SurveyScratch,
 }
 
 impl FullRod {
@@ -473,6 +522,7 @@ impl FullRod {
             forcings,
             work: KickWorkspace::new(n),
             book: EnergyBook::default(),
+            scratch: SurveyScratch::new(n),
         })
     }
 
@@ -493,6 +543,17 @@ impl FullRod {
     /// centres and nodes at each stage). The muscle work booked so far is kept.
     pub fn set_activation(&mut self, law: impl Into<ActivationLaw>) {
         self.activation = ActivationSampler::new(law.into(), self.coef.n, self.coef.dl0);
+    }
+
+    /// Estimate of the largest stable step of position Verlet for this rod [s]:
+    /// 2 / omega_bound, omega_bound the Gershgorin bound on the undamped frequencies of the rod
+    /// linearised about its unstrained state with the muscles fully stiffened (u = 1:
+    /// EA (1 + zeta1), EI (1 + zeta2)) when an activation law is set, and u = 0 for a passive
+    /// rod; the damping, integrated exactly by the kick, does not limit it (see
+    /// [`crate::stability`]). Paper arm, N = 100: 1.51e-4 s active, 3.62e-4 s passive.
+    pub fn stable_dt(&self) -> f64 {
+        let u_max = if self.activation.is_none() { 0.0 } else { 1.0 };
+        self.coef.stable_dt(u_max)
     }
 
     /// The activation law.
@@ -670,6 +731,193 @@ impl FullRod {
             w.tau[e] = c;
         }
         (&w.fx, &w.fy, &w.tau, pw)
+    }
+
+    /// One pass over the rod at time `t` [s] for an output sample and the divergence check:
+    /// finiteness of the state, the strain extremes and, with `energies`, the energies (V^r
+    /// with u(t)) and the ledger. Bit for bit the values of [`RodState::is_finite`],
+    /// [`FullRod::strain_extremes`], [`FullRod::energies`] and [`FullRod::ledger`], at a
+    /// fraction of their cost (one strain pass, loops that vectorise, no allocation).
+    pub fn survey(&mut self, t: f64, energies: bool) -> Survey {
+        let arch = self.arch;
+        arch.dispatch(SurveyOp {
+            rod: self,
+            t,
+            energies,
+        })
+    }
+
+    /// The curvature kappa_i = (theta_i - theta_{i-1}) / dl0 [1/m] at the internal nodes
+    /// i = 1..N-1 as of the last [`FullRod::survey`] with energies (what
+    /// [`RodState::curvature`] gives for that state).
+    pub(crate) fn surveyed_curvature(&self) -> &[f64] {
+        &self.scratch.kappa[1..self.coef.n]
+    }
+
+    /// The body of [`FullRod::survey`], inlined into each instruction-set variant.
+    #[inline(always)]
+    fn survey_body(&mut self, t: f64, energies: bool) -> Survey {
+        self.flush_drift();
+        let Self {
+            coef,
+            state: st,
+            activation,
+            book,
+            scratch: w,
+            ..
+        } = self;
+        let n = coef.n;
+        let dl0 = coef.dl0;
+        let finite = [
+            &st.x, &st.y, &st.vx, &st.vy, &st.theta, &st.c, &st.s, &st.omega,
+        ]
+        .iter()
+        .all(|v| all_finite(v));
+        let (x, y) = (&st.x[..=n], &st.y[..=n]);
+        let (fc, fs) = (&st.c[..n], &st.s[..n]);
+        let theta = &st.theta[..n];
+        let (e1, nu2) = (&mut w.e1[..n], &mut w.nu2[..n]);
+        for e in 0..n {
+            let dx = x[e + 1] - x[e];
+            let dy = y[e + 1] - y[e];
+            let (c, s) = (fc[e], fs[e]);
+            // As RodState::element_strain.
+            e1[e] = (c * dx + s * dy) / dl0 - 1.0;
+            nu2[e] = (c * dy - s * dx) / dl0;
+        }
+        // theta_i - theta_{i-1} at the internal nodes (index i, 1..N-1).
+        let dth = &mut w.kappa[..n];
+        for i in 1..n {
+            dth[i] = theta[i] - theta[i - 1];
+        }
+        let extremes = [max_abs(e1), max_abs(nu2), max_abs(&dth[1..])];
+        if !energies {
+            return Survey {
+                finite,
+                extremes,
+                ..Survey::default()
+            };
+        }
+        activation.update(t);
+        let u_e = &activation.u_elements()[..n];
+        let u_n = &activation.u_nodes()[..n];
+        let (ea, ga, z1) = (&coef.ea[..n], &coef.ga[..n], &coef.zeta1_ea[..n]);
+        let (el_e, mu_e) = (&mut w.elastic_e[..n], &mut w.muscle_e[..n]);
+        for e in 0..n {
+            // As RodCoefficients::energies.
+            let (a, b) = (e1[e], nu2[e]);
+            el_e[e] = 0.5 * (ea[e] * a * a + ga[e] * b * b) * dl0;
+            mu_e[e] = 0.5 * z1[e] * u_e[e] * a * a * dl0;
+        }
+        let (ei, z2) = (&coef.ei[..n], &coef.zeta2_ei[..n]);
+        let (el_n, mu_n) = (&mut w.elastic_n[..n], &mut w.muscle_n[..n]);
+        let kap = &mut w.kappa[..n];
+        for i in 1..n {
+            // As RodState::curvature (kap holds theta_i - theta_{i-1} here).
+            let k = kap[i] / dl0;
+            kap[i] = k;
+            el_n[i] = 0.5 * ei[i] * k * k * dl0;
+            mu_n[i] = 0.5 * z2[i] * u_n[i] * k * k * dl0;
+        }
+        let (m, vx, vy) = (&coef.node_mass[..=n], &st.vx[..=n], &st.vy[..=n]);
+        let kin_n = &mut w.kinetic_n[..=n];
+        for i in FIRST_FREE_NODE..n + 1 {
+            kin_n[i] = 0.5 * m[i] * (vx[i] * vx[i] + vy[i] * vy[i]);
+        }
+        let (jj, om) = (&coef.elem_inertia[..n], &st.omega[..n]);
+        let kin_e = &mut w.kinetic_e[..n];
+        for e in FIRST_FREE_ELEMENT..n {
+            kin_e[e] = 0.5 * jj[e] * om[e] * om[e];
+        }
+        // The sums in the order of RodCoefficients::energies (elements, then nodes) and
+        // ::kinetic (nodes 1..=N, then elements 1..N-1), the three chains side by side.
+        let (mut elastic, mut muscle, mut kinetic) = (0.0, 0.0, 0.0);
+        let kin_free_n = &kin_n[FIRST_FREE_NODE..];
+        for e in 0..n {
+            elastic += el_e[e];
+            muscle += mu_e[e];
+            kinetic += kin_free_n[e];
+        }
+        for i in 1..n {
+            elastic += el_n[i];
+            muscle += mu_n[i];
+            kinetic += kin_e[i];
+        }
+        // As EnergyBook::dissipated_damping, with this kinetic energy.
+        book.rebase(coef, st);
+        let mut ledger = book.ledger;
+        ledger.dissipated_damping = book.damp_accum + book.force_work - (kinetic - book.kinetic0);
+        Survey {
+            finite,
+            extremes,
+            energies: Energies {
+                kinetic,
+                elastic,
+                muscle,
+            },
+            ledger,
+        }
+    }
+
+    /// The state for a first-order integrator to overwrite (crate-private: unlike
+    /// [`FullRod::state_mut`] it leaves the energy book alone, which a first-order run does
+    /// not use). Keep the frames in sync with the angles.
+    pub(crate) fn state_for_ode(&mut self) -> &mut RodState {
+        self.flush_drift();
+        self.drift.omega_max = f64::INFINITY;
+        &mut self.state
+    }
+
+    /// The first-order dynamics of the free degrees of freedom at time `t` [s] and the current
+    /// state: accelerations a_i = (F_i - c_i v_i) / m_i of nodes 1..=N into `ax`, `ay` and
+    /// alpha_e = (tau_e - c_e omega_e) / J_e of elements 1..N-1 into `alpha` (entries of the
+    /// clamped node 0 and element 0 untouched), with F, tau the rod's forces, drag at the
+    /// current velocities and the forcing plug-ins (the code of [`FullRod::generalized_forces`])
+    /// and the linear damping c v explicit. Returns the ledger's rates [W]:
+    /// [sum c v^2 (damping), -sum F_drag . v (drag), dV^r/dt at fixed q (muscle),
+    /// sum F_ext . v + tau_ext omega (forcings)].
+    pub(crate) fn ode_accelerations(
+        &mut self,
+        t: f64,
+        ax: &mut [f64],
+        ay: &mut [f64],
+        alpha: &mut [f64],
+    ) -> [f64; 4] {
+        self.flush_drift();
+        let (coef, st, w) = (&self.coef, &self.state, &mut self.work);
+        let pw = element_pass(coef, st, &mut self.activation, w, t, 0.0);
+        let ext = !self.forcings.is_empty();
+        if ext {
+            apply_forcings(&self.forcings, coef, st, w, t, 0.0);
+        }
+        let n = coef.n;
+        let (mut damp, mut drag, mut work) = (0.0, 0.0, 0.0);
+        for i in FIRST_FREE_NODE..=n {
+            let [mut fx, mut fy, gx, gy] = node_force(&w.nx, &w.ny, &w.fdx, &w.fdy, i);
+            let (vx, vy) = (st.vx[i], st.vy[i]);
+            if ext {
+                fx += w.ext_fx[i];
+                fy += w.ext_fy[i];
+                work += w.ext_fx[i] * vx + w.ext_fy[i] * vy;
+            }
+            let (m, c) = (coef.node_mass[i], coef.node_damp[i]);
+            ax[i] = (fx - c * vx) / m;
+            ay[i] = (fy - c * vy) / m;
+            damp += c * (vx * vx + vy * vy);
+            drag -= gx * vx + gy * vy;
+        }
+        for e in FIRST_FREE_ELEMENT..n {
+            let mut tau = element_couple(&w.tau_shear, &w.moment, e);
+            let om = st.omega[e];
+            if ext {
+                tau += w.ext_tau[e];
+                work += w.ext_tau[e] * om;
+            }
+            let (j, c) = (coef.elem_inertia[e], coef.elem_damp[e]);
+            alpha[e] = (tau - c * om) / j;
+            damp += c * om * om;
+        }
+        [damp, drag, pw, work]
     }
 
     /// Largest |nu1 - 1|, |nu2| over elements and |theta_i - theta_{i-1}| over internal nodes.
@@ -853,7 +1101,7 @@ fn apply_drift(n: usize, st: &mut RodState, drift: &mut PendingDrift, h: f64) {
         }
     }
     drift.applied += 1;
-    if drift.applied % RESYNC_EVERY == 0 {
+    if drift.applied.is_multiple_of(RESYNC_EVERY) {
         st.sync_frames();
     }
 }
@@ -896,6 +1144,22 @@ impl pulp::WithSimd for KickOp<'_> {
         } else {
             self.rod.kick_body::<true>(self.t, self.h);
         }
+    }
+}
+
+/// [`FullRod::survey`] as a [`pulp::WithSimd`] operation (as [`KickOp`]).
+struct SurveyOp<'a> {
+    rod: &'a mut FullRod,
+    t: f64,
+    energies: bool,
+}
+
+impl pulp::WithSimd for SurveyOp<'_> {
+    type Output = Survey;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Survey {
+        self.rod.survey_body(self.t, self.energies)
     }
 }
 
@@ -1066,6 +1330,24 @@ fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
         s += a[i] * b[i] * c[i];
     }
     s
+}
+
+/// True when every entry is finite: the four partial sums of v_i * 0 are NaN exactly when some
+/// v_i is NaN or infinite (a loop that vectorises, unlike an early exit).
+#[inline(always)]
+fn all_finite(v: &[f64]) -> bool {
+    let mut a = [0.0f64; 4];
+    let mut it = v.chunks_exact(4);
+    for c in &mut it {
+        for k in 0..4 {
+            a[k] += c[k] * 0.0;
+        }
+    }
+    let mut s = (a[0] + a[1]) + (a[2] + a[3]);
+    for x in it.remainder() {
+        s += x * 0.0;
+    }
+    !s.is_nan()
 }
 
 /// max_i |v_i| with four partial maxima. NaNs are skipped: a NaN angular velocity propagates
