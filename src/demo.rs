@@ -33,6 +33,14 @@ pub fn run(out: &Path, fig: &FigArgs) -> CliResult<i32> {
     let wo = write_options(fig)?;
     let sc = Scenario::builtin("bend-propagation")?;
     let c = compare_into(&sc, out, wo)?;
+    // The arm moving, both models overlaid (DIR/arm.gif, as `animate DIR/rom DIR/full` writes).
+    let gif = out.join("arm.gif");
+    let frames = crate::animate::animate_into(
+        &[out.join("rom"), out.join("full")],
+        &gif,
+        scenario::animate::DEFAULT_FPS,
+        false,
+    )?;
     let runs = [("ROM", &c.rom), ("full (projected)", &c.full)];
     let mut t = String::new();
     let _ = writeln!(t, "bendprop demo: {} ({})", sc.name, sc.description);
@@ -69,6 +77,11 @@ pub fn run(out: &Path, fig: &FigArgs) -> CliResult<i32> {
         t,
         "ROM vs full over [0, {:.3}] s ({} samples): mu RMS {:.2} mm, max {:.2} mm; eps RMS {:.2} 1/m, max {:.2} 1/m",
         d.t_common, d.n, 1e3 * d.mu_rms, 1e3 * d.mu_max, d.eps_rms, d.eps_max
+    );
+    let _ = writeln!(
+        t,
+        "animation: {} ({frames} frames)",
+        gif.display()
     );
     let _ = writeln!(t, "outputs in {}", out.display());
     crate::print_stdout(&t)?;

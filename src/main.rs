@@ -7,6 +7,7 @@
 //! The command line is the thinnest user of the library: it parses arguments, calls the
 //! `scenario` crate and prints.
 
+mod animate;
 mod demo;
 mod error;
 mod fit_cmd;
@@ -84,6 +85,9 @@ enum Cmd {
         #[command(flatten)]
         fig: FigArgs,
     },
+    /// The arm moving through a run's shape snapshots (or a compare pair's, overlaid):
+    /// arm.gif, and an animated SVG with --svg.
+    Animate(animate::AnimateArgs),
     /// Least-squares fits of the curvature ansatz phi(s; mu, eps) to user data.
     #[command(subcommand)]
     Fit(FitCmd),
@@ -216,6 +220,7 @@ fn dispatch(cli: Cli) -> error::CliResult<i32> {
             eps_bend,
             fig,
         } => sweep::merge(&dirs, &out, eps_bend, fig.png),
+        Cmd::Animate(a) => animate::run(&a),
         Cmd::Fit(FitCmd::Curvature(a)) => fit_cmd::curvature(&a),
         Cmd::Fit(FitCmd::Points(a)) => fit_cmd::points(&a),
         Cmd::Scenario(ScenarioCmd::List) => scenario_list(),

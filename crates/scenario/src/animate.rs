@@ -608,7 +608,7 @@ impl Animation {
             root.present()
                 .map_err(|e| ScenarioError::Failed(e.to_string()))?;
         }
-        let pal = Palette::new();
+        let mut pal = Palette::new();
         let mut out = Vec::new();
         {
             let mut enc =
@@ -762,10 +762,13 @@ fn xml_escape(s: &str) -> String {
 /// Palette index of the transparent pixel.
 const TRANSPARENT: u8 = 255;
 
-/// The fixed global palette and a 15-bit lookup table from RGB to its nearest entry.
+/// The fixed global palette and a lazily filled 24-bit table from RGB to its nearest entry
+/// (exact for the palette's own colours; a colour is searched once, on first use).
 struct Palette {
     rgb: Vec<u8>,
-    lut: Vec<u8>,
+    /// Nearest entry of every RGB colour seen; [`TRANSPARENT`] marks "not yet searched"
+    /// (no colour maps to it).
+    table: Vec<u8>,
 }
 
 impl Palette {
@@ -797,47 +800,52 @@ impl Palette {
         while cols.len() < 256 {
             cols.push([255, 255, 255]);
         }
-        let nearest = |p: [i32; 3]| -> u8 {
-            let mut best = (i32::MAX, 0u8);
-            for (i, c) in cols.iter().take(TRANSPARENT as usize).enumerate() {
-                let d: i32 = (0..3).map(|k| (p[k] - c[k] as i32).pow(2)).sum();
-                if d < best.0 {
-                    best = (d, i as u8);
-                }
-            }
-            best.1
-        };
-        let mut lut = vec![0u8; 1 << 15];
-        for (key, v) in lut.iter_mut().enumerate() {
-            let ch = |shift: usize| (((key >> shift) & 31) as i32) * 255 / 31;
-            *v = nearest([ch(10), ch(5), ch(0)]);
-        }
-        // Exact palette colours map to themselves.
-        for (i, c) in cols.iter().take(TRANSPARENT as usize).enumerate() {
-            let key = Self::key(c[0], c[1], c[2]);
-            let cur = lut[key] as usize;
-            let d = |j: usize| -> i32 {
-                (0..3)
-                    .map(|k| (c[k] as i32 - cols[j][k] as i32).pow(2))
-                    .sum()
-            };
-            if d(i) < d(cur) {
-                lut[key] = i as u8;
-            }
-        }
         let rgb = cols.iter().flatten().copied().collect();
-        Self { rgb, lut }
+        Self {
+            rgb,
+            table: vec![TRANSPARENT; 1 << 24],
+        }
     }
 
     #[inline]
     fn key(r: u8, g: u8, b: u8) -> usize {
-        ((r as usize >> 3) << 10) | ((g as usize >> 3) << 5) | (b as usize >> 3)
+        ((r as usize) << 16) | ((g as usize) << 8) | b as usize
+    }
+
+    /// The entry nearest to (r, g, b) in squared RGB distance (the first of equals).
+    fn nearest(&self, p: [u8; 3]) -> u8 {
+        let mut best = (i32::MAX, 0u8);
+        for (i, c) in self
+            .rgb
+            .chunks_exact(3)
+            .take(TRANSPARENT as usize)
+            .enumerate()
+        {
+            let d: i32 = (0..3).map(|k| (p[k] as i32 - c[k] as i32).pow(2)).sum();
+            if d < best.0 {
+                best = (d, i as u8);
+            }
+        }
+        best.1
+    }
+
+    /// Palette index of one colour.
+    #[inline]
+    fn lookup(&mut self, r: u8, g: u8, b: u8) -> u8 {
+        let k = Self::key(r, g, b);
+        let v = self.table[k];
+        if v != TRANSPARENT {
+            return v;
+        }
+        let v = self.nearest([r, g, b]);
+        self.table[k] = v;
+        v
     }
 
     /// Palette indices of an RGB buffer.
-    fn index(&self, rgb: &[u8], out: &mut [u8]) {
+    fn index(&mut self, rgb: &[u8], out: &mut [u8]) {
         for (p, o) in rgb.chunks_exact(3).zip(out.iter_mut()) {
-            *o = self.lut[Self::key(p[0], p[1], p[2])];
+            *o = self.lookup(p[0], p[1], p[2]);
         }
     }
 }
@@ -964,11 +972,22 @@ mod tests {
 
     #[test]
     fn palette_maps_its_own_colours_to_themselves() {
-        let p = Palette::new();
+        let mut p = Palette::new();
+        let rgb = p.rgb.clone();
         for i in 0..(TRANSPARENT as usize) {
-            let c = &p.rgb[3 * i..3 * i + 3];
-            let j = p.lut[Palette::key(c[0], c[1], c[2])] as usize;
-            assert_eq!(&p.rgb[3 * j..3 * j + 3], c, "entry {i}");
+            let c = &rgb[3 * i..3 * i + 3];
+            let j = p.lookup(c[0], c[1], c[2]) as usize;
+            assert_eq!(&rgb[3 * j..3 * j + 3], c, "entry {i}");
+        }
+        // Any other colour goes to an entry no farther than every other entry.
+        for c in [[1u8, 2, 3], [250, 10, 128], [77, 200, 33]] {
+            let j = p.lookup(c[0], c[1], c[2]) as usize;
+            let d = |k: usize| -> i32 {
+                (0..3)
+                    .map(|m| (c[m] as i32 - rgb[3 * k + m] as i32).pow(2))
+                    .sum()
+            };
+            assert!((0..TRANSPARENT as usize).all(|k| d(j) <= d(k)));
         }
     }
 

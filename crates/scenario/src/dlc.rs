@@ -30,8 +30,12 @@
 //! (metres per pixel, or two calibration points and their distance); the image's y axis
 //! points down, so y is flipped to the lab's y up unless `y_down` is false.
 //!
-//! Labelled-data files hold manual labels without `likelihood` columns: they are read only
-//! with a threshold of 0 (every labelled point kept), since no threshold can be applied.
+//! Labelled-data files hold manual labels without `likelihood` columns: every labelled point
+//! is kept (a manual label counts as likelihood 1) and only empty cells are dropped; the
+//! threshold has nothing to act on ([`DlcFrames::has_likelihood`] says so).
+//!
+//! pandas writes the index's names, when the index has them, as one more header row below
+//! `coords` (its data cells all empty, e.g. `frame,,,`): that row is skipped, not a frame.
 //!
 //! Bad files are refused with the file, the 1-based line and the column: wrong or missing
 //! header rows, unknown coordinates, a body part named twice, likelihood columns for some
@@ -262,6 +266,23 @@ fn split_line(line: &str) -> std::result::Result<Vec<String>, String> {
     }
     cells.push(cur.trim().to_string());
     Ok(cells)
+}
+
+/// Whether `r` (the row right below `coords`) is the row of index names that pandas writes
+/// for a named index: every data cell empty and index cells that name rather than number a
+/// frame (not a number, not an image path such as `labeled-data/...` or `img001.png`).
+fn is_index_names_row(r: &[String], index_columns: usize) -> bool {
+    let data_empty = r.iter().skip(index_columns).all(|c| c.is_empty());
+    let looks_like_frame = |c: &String| {
+        let lower = c.to_ascii_lowercase();
+        c.parse::<f64>().is_ok()
+            || lower.starts_with("labeled-data")
+            || c.contains(['/', '\\'])
+            || [".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff"]
+                .iter()
+                .any(|e| lower.ends_with(e))
+    };
+    data_empty && !r.iter().take(index_columns).any(looks_like_frame)
 }
 
 /// 1-based spreadsheet-style column name (1 -> A, 27 -> AA).
@@ -501,7 +522,10 @@ impl DlcTable {
         let scorer = first[index_columns].clone();
         let mut cells = Vec::with_capacity(rows.len() - nh);
         let mut lines = Vec::with_capacity(rows.len() - nh);
-        for (l, r) in rows.into_iter().skip(nh) {
+        for (k, (l, r)) in rows.into_iter().skip(nh).enumerate() {
+            if k == 0 && is_index_names_row(&r, index_columns) {
+                continue;
+            }
             if r.len() != width {
                 return Err(err(
                     l,
@@ -600,19 +624,6 @@ impl DlcTable {
             (None, false) => Some(self.individuals[0].clone()),
             (None, true) => None,
         };
-        if !self.has_likelihood && opts.likelihood > 0.0 {
-            return Err(ScenarioError::input(
-                Some(&self.path),
-                Some(self.header_rows),
-                Some("coords"),
-                format!(
-                    "no `likelihood` columns (the coords row has only x and y), so the \
-                     likelihood threshold {} cannot be applied; for manual labels (a labelled-data \
-                     file) pass --likelihood 0 to keep every labelled point",
-                    opts.likelihood
-                ),
-            ));
-        }
         let mine: Vec<&BodyPartColumns> = self
             .parts
             .iter()
@@ -671,6 +682,7 @@ impl DlcTable {
             metres_per_pixel: scale,
             fps: opts.fps,
             likelihood: opts.likelihood,
+            has_likelihood: self.has_likelihood,
             min_points: opts.min_points,
             total_frames: self.cells.len(),
             dropped_points: 0,
@@ -823,6 +835,9 @@ pub struct DlcFrames {
     pub fps: f64,
     /// Likelihood threshold used [-].
     pub likelihood: f64,
+    /// Whether the file has likelihood columns (labelled-data files have none: every
+    /// labelled point is kept).
+    pub has_likelihood: bool,
     /// Least points of a kept frame.
     pub min_points: usize,
     /// Data rows of the file (video frames).
@@ -858,12 +873,22 @@ impl DlcFrames {
             .collect()
     }
 
-    /// A one-line account: frames kept and skipped, points dropped.
+    /// A one-line account: frames kept and skipped (the first skipped frame numbers), points
+    /// dropped.
     pub fn report(&self) -> String {
         let base = self.skipped_base();
-        format!(
-            "{} of {} frames kept ({} skipped: {base} with the base point dropped, {} with fewer \
-             than {} points), {} of {} points dropped below likelihood {}",
+        let who = match &self.individual {
+            Some(i) => format!("individual `{i}`: "),
+            None => String::new(),
+        };
+        let dropped = if self.has_likelihood {
+            format!("below likelihood {} or empty", self.likelihood)
+        } else {
+            "empty (no likelihood columns: every labelled point kept)".to_string()
+        };
+        let mut text = format!(
+            "{who}{} of {} frames kept ({} skipped: {base} with the base point dropped, {} with \
+             fewer than {} points), {} of {} points dropped {dropped}",
             self.frames.len(),
             self.total_frames,
             self.skipped.len(),
@@ -871,8 +896,19 @@ impl DlcFrames {
             self.min_points,
             self.dropped_points,
             self.total_frames * self.bodyparts.len(),
-            self.likelihood
-        )
+        );
+        if !self.skipped.is_empty() {
+            const SHOWN: usize = 10;
+            let list: Vec<String> = self
+                .skipped
+                .iter()
+                .take(SHOWN)
+                .map(|f| f.frame.to_string())
+                .collect();
+            let more = if self.skipped.len() > SHOWN { ", ..." } else { "" };
+            let _ = write!(text, "; skipped frames {}{more}", list.join(", "));
+        }
+        text
     }
 }
 
@@ -1026,23 +1062,45 @@ mod tests {
     }
 
     #[test]
-    fn labelled_data_without_likelihood_needs_threshold_zero() {
+    fn labelled_data_without_likelihood_keeps_every_label() {
         let text = "scorer,,,A,A,A,A,A,A,A,A\nbodyparts,,,p,p,q,q,r,r,s,s\n\
             coords,,,x,y,x,y,x,y,x,y\n\
             labeled-data,v,img0.png,1,1,2,2,3,3,,\n\
             labeled-data,v,img1.png,1,1,2,2,3,4,5,5\n";
         let t = parse(text).unwrap();
         assert!(!t.has_likelihood);
-        let e = t.select(&opts()).unwrap_err().to_string();
-        assert!(e.contains("likelihood") && e.contains("line 3"), "{e}");
-        let mut o = opts();
-        o.likelihood = 0.0;
-        let f = t.select(&o).unwrap();
-        // The first image misses its tip label: 3 points, skipped.
-        assert_eq!(
-            (f.frames.len(), f.skipped.len(), f.dropped_points),
-            (1, 1, 1)
-        );
+        assert_eq!(t.index_columns, 3);
+        for l in [0.0, 0.6, 1.0] {
+            let mut o = opts();
+            o.likelihood = l;
+            let f = t.select(&o).unwrap();
+            // The first image misses its tip label: 3 points, skipped.
+            assert_eq!(
+                (f.frames.len(), f.skipped.len(), f.dropped_points),
+                (1, 1, 1)
+            );
+            assert_eq!(f.frames[0].frame, 1);
+            assert!((f.frames[0].y[2] + 4e-3).abs() < 1e-15);
+            assert!(!f.has_likelihood && f.report().contains("every labelled point kept"));
+        }
+    }
+
+    #[test]
+    fn index_names_row_is_skipped_but_an_unlabelled_image_is_a_frame() {
+        let named = SINGLE.replace("likelihood\n0,", "likelihood\nframe,,,,,,,,,,,,\n0,");
+        let t = parse(&named).unwrap();
+        assert_eq!(t.frames(), 3);
+        let f = t.select(&opts()).unwrap();
+        assert_eq!((f.frames[0].frame, f.frames[0].line), (0, 5));
+        // An image without labels (all cells empty) stays a frame, and is skipped.
+        let text = "scorer,A,A,A,A,A,A,A,A\nbodyparts,p,p,q,q,r,r,s,s\ncoords,x,y,x,y,x,y,x,y\n\
+            labeled-data/v/img0.png,,,,,,,,\n\
+            labeled-data/v/img1.png,1,1,2,2,3,4,5,5\n";
+        let t = parse(text).unwrap();
+        assert_eq!(t.frames(), 2);
+        let f = t.select(&opts()).unwrap();
+        assert_eq!(f.frames[0].frame, 1);
+        assert_eq!(f.skipped[0].reason, SkipReason::BaseDropped);
     }
 
     fn bad(text: &str) -> String {
