@@ -85,7 +85,13 @@ pub fn run(a: &AnimateArgs) -> CliResult<i32> {
             format!("`{}` is a folder: give the GIF file to write", out.display()),
         ));
     }
-    if let Some(p) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+    // The default lies in (or beside) the run folders, which are checked when read.
+    if let Some(p) = a
+        .out
+        .as_ref()
+        .and_then(|o| o.parent())
+        .filter(|p| !p.as_os_str().is_empty())
+    {
         if !p.is_dir() {
             return Err(CliError::usage(
                 "--out",

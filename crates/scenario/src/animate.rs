@@ -280,6 +280,17 @@ fn equal_aspect(r: (f64, f64, f64, f64), pw: f64, ph: f64) -> (f64, f64, f64, f6
     )
 }
 
+/// Axis tick label: up to 3 decimals without trailing zeros, and `0` rather than `-0`.
+fn tick(v: &f64) -> String {
+    let t = format!("{v:.3}");
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t == "-0" || t.is_empty() {
+        "0".to_string()
+    } else {
+        t.to_string()
+    }
+}
+
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 fn e2s<E: std::fmt::Display>(e: E) -> String {
@@ -452,6 +463,8 @@ impl Animation {
             .configure_mesh()
             .x_desc("x [m]")
             .y_desc("y [m]")
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
             .label_style(("sans-serif", 13))
             .axis_desc_style(("sans-serif", 15))
             .light_line_style(RGBColor(236, 236, 236))

@@ -1259,6 +1259,86 @@ mod tests {
         assert_eq!(t.bodyparts(Some("b")), ["p", "q", "r", "s"]);
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+        /// Render points -> DLC CSV -> read -> the same points: pixels written in shortest
+        /// round-trip form come back bit for bit, so the metres read equal px * scale (and
+        /// -px * scale for y down) exactly; dropped points are exactly those below the
+        /// threshold; frames and individuals keep their order.
+        #[test]
+        fn dlc_csv_round_trip(
+            n_parts in 4usize..9,
+            two in proptest::bool::ANY,
+            pick in 0usize..2,
+            scale in 1e-5f64..1e-2,
+            y_down in proptest::bool::ANY,
+            frames in proptest::collection::vec(
+                proptest::collection::vec(
+                    (-2000.0f64..2000.0, -2000.0f64..2000.0, 0.0f64..=1.0), 16),
+                1..6),
+        ) {
+            let individuals: Vec<String> =
+                if two { vec!["left arm".into(), "right".into()] } else { vec![] };
+            let n_ind = individuals.len().max(1);
+            let rows: Vec<Vec<[f64; 3]>> = frames
+                .iter()
+                .enumerate()
+                .map(|(fr, f)| {
+                    let mut r: Vec<[f64; 3]> =
+                        f.iter().take(n_parts * n_ind).map(|&(x, y, l)| [x, y, l]).collect();
+                    // Every base is seen; the first frame keeps its first four points, so
+                    // one frame at least is left.
+                    for i in 0..n_ind {
+                        let seen = if fr == 0 { 4 } else { 1 };
+                        for p in &mut r[i * n_parts..i * n_parts + seen] {
+                            p[2] = 1.0;
+                        }
+                    }
+                    r
+                })
+                .collect();
+            let w = DlcWriter {
+                scorer: "prop".into(),
+                individuals: individuals.clone(),
+                bodyparts: (0..n_parts).map(|j| format!("bp{j}")).collect(),
+            };
+            let t = parse(&w.csv(&rows)).unwrap();
+            let ind = if two { pick } else { 0 };
+            let mut o = DlcOptions::new(PixelScale::MetresPerPixel(scale));
+            o.individual = two.then(|| individuals[ind].clone());
+            o.y_down = y_down;
+            o.likelihood = 0.5;
+            let got = t.select(&o).unwrap();
+            let sy = if y_down { -scale } else { scale };
+            let mut kept = 0;
+            for (fr, row) in rows.iter().enumerate() {
+                let mine = &row[ind * n_parts..(ind + 1) * n_parts];
+                let want: Vec<(usize, f64, f64)> = mine
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| p[2] >= 0.5)
+                    .map(|(j, p)| (j, p[0] * scale, p[1] * sy))
+                    .collect();
+                if want.len() < DEFAULT_MIN_POINTS {
+                    proptest::prop_assert!(got.skipped.iter().any(|s| s.frame == fr));
+                    continue;
+                }
+                let f = &got.frames[kept];
+                kept += 1;
+                proptest::prop_assert_eq!(f.frame, fr);
+                proptest::prop_assert_eq!(f.t, fr as f64 / DEFAULT_FPS);
+                let have: Vec<(usize, f64, f64)> = f
+                    .bodyparts
+                    .iter()
+                    .zip(&f.x)
+                    .zip(&f.y)
+                    .map(|((&j, &x), &y)| (j, x, y))
+                    .collect();
+                proptest::prop_assert_eq!(have, want);
+            }
+        }
+    }
+
     #[test]
     fn column_letters_are_spreadsheet_names() {
         assert_eq!(column_letters(0), "A");
