@@ -24,7 +24,7 @@ fn synthetic_file(dir: &std::path::Path, n: usize) -> Result<std::path::PathBuf,
     for i in 0..n {
         let f = i as f64 / n.max(2) as f64;
         let (mu, eps) = (0.06 + 0.1 * f, 30.0 + 30.0 * f);
-        let pts = fit::synthetic::labeled_points(mu, eps, 1.65, 0.1, std::env::var("SYNL").map_or(0.2, |v| v.parse().unwrap()), parts, 0.0, i as u64)?;
+        let pts = fit::synthetic::labeled_points(mu, eps, 1.65, 0.1, 0.2, parts, 0.0, i as u64)?;
         let mut rng = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
         let mut uniform = || {
             rng ^= rng << 13;
@@ -56,6 +56,16 @@ fn synthetic_file(dir: &std::path::Path, n: usize) -> Result<std::path::PathBuf,
     Ok(path)
 }
 
+/// CPU time of the process (all threads, user + system) [s] from /proc/self/stat (Linux; 100
+/// ticks per second), so that the cost can be read on a loaded machine too.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let n: usize = match std::env::args().nth(1) {
         Some(a) => a.parse()?,
@@ -66,26 +76,27 @@ fn main() -> Result<(), Box<dyn Error>> {
     let path = synthetic_file(&dir, n)?;
     let mut opts = DlcOptions::new(PixelScale::MetresPerPixel(SCALE));
     opts.min_points = 6;
-    let mut popts = fit::PointsOptions {
+    let popts = fit::PointsOptions {
         gain: fit::Gain::Fixed(1.65),
         ..fit::PointsOptions::default()
     };
-    if let Ok(v) = std::env::var("PANELS") { popts.panels = v.parse()?; }
-    if let Ok(v) = std::env::var("XTOL") { popts.lm.xtol = v.parse()?; }
-    if let Ok(v) = std::env::var("FTOL") { popts.lm.ftol = v.parse()?; }
-    if let Ok(v) = std::env::var("SAMPLES") { popts.output_samples = v.parse()?; }
     println!(
         "{n} frames of 10 points, {} cores",
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     let mut best = [f64::INFINITY; 3];
+    let mut cpu_best = f64::INFINITY;
     for _ in 0..3 {
+        let c0 = cpu_seconds();
         let t0 = Instant::now();
         let data = read_dlc(&path, &opts)?;
         let frames = data.to_fit_frames();
         let t1 = Instant::now();
         let results = fit_io::fit_frames(&frames, &popts);
         let t2 = Instant::now();
+        if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
+            cpu_best = cpu_best.min(b - a);
+        }
         let out = dir.join("out");
         fit_io::write_points_dir(&out, &frames, &results, &path)?;
         let t3 = Instant::now();
@@ -93,15 +104,6 @@ fn main() -> Result<(), Box<dyn Error>> {
             *b = b.min(v.as_secs_f64());
         }
         let ok = results.iter().filter(|r| r.is_ok()).count();
-        if std::env::var_os("CMP").is_some() {
-            let d = fit_io::fit_frames(&frames, &fit::PointsOptions { gain: fit::Gain::Fixed(1.65), ..Default::default() });
-            let (mut dm, mut de) = (0.0f64, 0.0f64);
-            for (a, b) in results.iter().zip(&d) { if let (Ok(a), Ok(b)) = (a, b) { dm = dm.max((a.mu-b.mu).abs()); de = de.max(((a.eps-b.eps)/b.eps).abs()); } }
-            println!("max |dmu| {dm:e} m, max rel deps {de:e}");
-        }
-        let its: usize = results.iter().filter_map(|r| r.as_ref().ok()).map(|r| r.iterations).sum();
-        let nc = results.iter().filter_map(|r| r.as_ref().ok()).filter(|r| !r.converged).count();
-        println!("mean iterations {} not converged {nc}", its as f64 / ok as f64);
         println!("  {}; {ok} reconstructed", data.report());
     }
     println!(
@@ -111,6 +113,9 @@ fn main() -> Result<(), Box<dyn Error>> {
         best[0] + best[1],
         best[2]
     );
+    if cpu_best.is_finite() {
+        println!("read + reconstruct: {cpu_best:.2} s of CPU (all threads; 10 ms resolution)");
+    }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }

@@ -82,7 +82,10 @@ pub fn run(a: &AnimateArgs) -> CliResult<i32> {
     if out.is_dir() {
         return Err(CliError::usage(
             "--out",
-            format!("`{}` is a folder: give the GIF file to write", out.display()),
+            format!(
+                "`{}` is a folder: give the GIF file to write",
+                out.display()
+            ),
         ));
     }
     // The default lies in (or beside) the run folders, which are checked when read.

@@ -78,11 +78,7 @@ pub fn run(out: &Path, fig: &FigArgs) -> CliResult<i32> {
         "ROM vs full over [0, {:.3}] s ({} samples): mu RMS {:.2} mm, max {:.2} mm; eps RMS {:.2} 1/m, max {:.2} 1/m",
         d.t_common, d.n, 1e3 * d.mu_rms, 1e3 * d.mu_max, d.eps_rms, d.eps_max
     );
-    let _ = writeln!(
-        t,
-        "animation: {} ({frames} frames)",
-        gif.display()
-    );
+    let _ = writeln!(t, "animation: {} ({frames} frames)", gif.display());
     let _ = writeln!(t, "outputs in {}", out.display());
     crate::print_stdout(&t)?;
     Ok(combined_exit(&[&c.rom, &c.full]))

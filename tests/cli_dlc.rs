@@ -114,7 +114,11 @@ fn single_animal_frames_kept_skipped_and_recovered() {
     assert_eq!(frames, [0, 1, 4, 5]);
     for r in &rows {
         let i = (num(&r[0]) * 30.0).round() as usize;
-        assert_eq!(num(&r[0]).to_bits(), (i as f64 / 30.0).to_bits(), "t = frame / fps");
+        assert_eq!(
+            num(&r[0]).to_bits(),
+            (i as f64 / 30.0).to_bits(),
+            "t = frame / fps"
+        );
         let (mu, eps) = truth(i);
         // Noise-free points: only the optimiser's tolerance separates fit and truth.
         assert!((num(&r[1]) - mu).abs() < 1e-6, "frame {i}: {r:?}");
@@ -276,7 +280,9 @@ fn labelled_data_three_index_columns_bodyparts_and_y_up() {
         t.push_str(",,");
     }
     for img in 0..2 {
-        t.push_str(&format!("\r\nlabeled-data,\"arm, video 1\",img{img:03}.png"));
+        t.push_str(&format!(
+            "\r\nlabeled-data,\"arm, video 1\",img{img:03}.png"
+        ));
         for &j in &order {
             let (x, y) = pts[j];
             t.push_str(&format!(",{},{}", x / SCALE + 100.0, y / SCALE + 50.0));
@@ -307,7 +313,11 @@ fn labelled_data_three_index_columns_bodyparts_and_y_up() {
         ],
     );
     expect_code(&o, 0);
-    assert!(stderr(&o).contains("every labelled point kept"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("every labelled point kept"),
+        "{}",
+        stderr(&o)
+    );
     let rows = fit_rows(&s.join("o/fit.csv"));
     assert_eq!(rows.len(), 2);
     for r in &rows {
@@ -417,7 +427,12 @@ fn bad_files_are_refused_with_line_and_column() {
         &["--likelihood", "0.999"],
         &["no frame left", "`base`", "likelihood"],
     );
-    refused("too-few-parts", GOOD, &["--min-points", "5"], &["--min-points"]);
+    refused(
+        "too-few-parts",
+        GOOD,
+        &["--min-points", "5"],
+        &["--min-points"],
+    );
     refused("part", GOOD, &["--bodyparts", "base,a,b,nose"], &["nose"]);
     refused(
         "single",
@@ -425,7 +440,12 @@ fn bad_files_are_refused_with_line_and_column() {
         &["--individual", "arm1"],
         &["--individual", "single-animal"],
     );
-    refused("threshold", GOOD, &["--likelihood", "1.5"], &["--likelihood"]);
+    refused(
+        "threshold",
+        GOOD,
+        &["--likelihood", "1.5"],
+        &["--likelihood"],
+    );
     refused("fps", GOOD, &["--fps", "0"], &["--fps"]);
 }
 
@@ -433,7 +453,10 @@ fn bad_files_are_refused_with_line_and_column() {
 fn flags_need_the_dlc_format_and_a_scale() {
     let s = Scratch::new("dlc-flags");
     let f = s.write("arm.csv", GOOD);
-    let o = run_in(&s.0, &["fit", "points", f.to_str().unwrap(), "--format", "dlc"]);
+    let o = run_in(
+        &s.0,
+        &["fit", "points", f.to_str().unwrap(), "--format", "dlc"],
+    );
     expect_code(&o, 2);
     assert!(stderr(&o).contains("--scale"), "{}", stderr(&o));
     let long = s.write("long.csv", "t,x,y\n0,0,0\n0,1,0\n0,2,0\n0,3,0\n");

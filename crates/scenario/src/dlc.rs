@@ -905,7 +905,11 @@ impl DlcFrames {
                 .take(SHOWN)
                 .map(|f| f.frame.to_string())
                 .collect();
-            let more = if self.skipped.len() > SHOWN { ", ..." } else { "" };
+            let more = if self.skipped.len() > SHOWN {
+                ", ..."
+            } else {
+                ""
+            };
             let _ = write!(text, "; skipped frames {}{more}", list.join(", "));
         }
         text
@@ -981,6 +985,184 @@ impl DlcWriter {
             o.push('\n');
         }
         o
+    }
+}
+
+/// The figure of the field-data pipeline (docs/field-data.md): data, reconstruction and
+/// model in one figure.
+#[cfg(feature = "figures")]
+pub mod figure {
+    use crate::figures::{draw_lines, Figure, Panel, Series, FRAME_COLORS, FULL_COLOR, ROM_COLOR};
+    use plotters::coord::Shift;
+    use plotters::prelude::*;
+
+    /// One video frame shown on the shape panel.
+    #[derive(Debug, Clone)]
+    pub struct FieldFrame {
+        /// Time [s].
+        pub t: f64,
+        /// The labelled points read from the file (x, y) [m], base first.
+        pub points: Vec<(f64, f64)>,
+        /// The reconstructed centreline (x, y) [m].
+        pub reconstruction: Vec<(f64, f64)>,
+        /// The arm that was filmed (x, y) [m], in the same frame as the points.
+        pub truth: Vec<(f64, f64)>,
+    }
+
+    /// Left: labelled points (circles), reconstructed centreline (solid) and the filmed arm
+    /// (thin dashed) of a few frames; right: mu(t) and eps(t) reconstructed frame by frame
+    /// (crosses), the filmed arm's own projection (solid) and the model (dashed).
+    #[derive(Debug, Clone)]
+    pub struct FieldFig {
+        /// Title.
+        pub title: String,
+        /// Frames of the shape panel (4 read well).
+        pub frames: Vec<FieldFrame>,
+        /// (t [s], mu [m], eps [1/m]) reconstructed from the points, one per kept frame.
+        pub reconstructed: Vec<(f64, f64, f64)>,
+        /// (t, mu, eps) of the filmed arm's projection (the truth).
+        pub truth: Vec<(f64, f64, f64)>,
+        /// Label of the truth.
+        pub truth_label: String,
+        /// (t, mu, eps) of the model.
+        pub model: Vec<(f64, f64, f64)>,
+        /// Label of the model.
+        pub model_label: String,
+    }
+
+    /// Crosses of half-size (dx, dy) at `pts` as two-point series, the first one labelled.
+    fn crosses(pts: &[(f64, f64)], d: (f64, f64), label: &str, c: RGBColor) -> Vec<Series> {
+        let mut out = Vec::with_capacity(2 * pts.len());
+        for (i, &(x, y)) in pts.iter().enumerate() {
+            let l = if i == 0 { label } else { "" };
+            out.push(Series::solid(l, vec![(x - d.0, y), (x + d.0, y)], c));
+            out.push(Series::solid("", vec![(x, y - d.1), (x, y + d.1)], c));
+        }
+        out
+    }
+
+    fn span(v: impl Iterator<Item = f64>) -> f64 {
+        let (lo, hi) = v
+            .filter(|x| x.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+        if hi > lo {
+            hi - lo
+        } else {
+            1.0
+        }
+    }
+
+    impl Figure for FieldFig {
+        fn size(&self) -> (u32, u32) {
+            (1500, 760)
+        }
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+            let (top, rest) = root.split_vertically(36);
+            top.draw(&Text::new(
+                self.title.clone(),
+                (20, 8),
+                ("sans-serif", 20).into_font(),
+            ))
+            .map_err(|e| e.to_string())?;
+            let (left, right) = rest.split_horizontally(640);
+            let all = || {
+                self.frames
+                    .iter()
+                    .flat_map(|f| f.points.iter().chain(&f.truth))
+            };
+            let r = 0.011 * span(all().map(|p| p.0)).max(span(all().map(|p| p.1)));
+            let mut shapes = Vec::new();
+            for (i, fr) in self.frames.iter().enumerate() {
+                let c = FRAME_COLORS[i % FRAME_COLORS.len()];
+                shapes.push(Series {
+                    width: 3,
+                    ..Series::solid(
+                        format!("t = {:.3} s: reconstruction", fr.t),
+                        fr.reconstruction.clone(),
+                        c,
+                    )
+                });
+                let last = i + 1 == self.frames.len();
+                shapes.push(Series {
+                    width: 1,
+                    ..Series::dashed(
+                        if last { "dashed: the filmed arm" } else { "" },
+                        fr.truth.clone(),
+                        RGBColor(60, 60, 60),
+                    )
+                });
+                for (j, &(px, py)) in fr.points.iter().enumerate() {
+                    let ring: Vec<(f64, f64)> = (0..=16)
+                        .map(|q| {
+                            let a = std::f64::consts::TAU * q as f64 / 16.0;
+                            (px + r * a.cos(), py + r * a.sin())
+                        })
+                        .collect();
+                    let label = if last && j == 0 {
+                        "circles: labelled points kept"
+                    } else {
+                        ""
+                    };
+                    shapes.push(Series {
+                        width: 1,
+                        ..Series::solid(label, ring, c)
+                    });
+                }
+            }
+            let mut p = Panel::new(
+                "data (camera frame, metres) and reconstruction",
+                "x [m]",
+                "y [m]",
+            );
+            p.equal_aspect = true;
+            p.legend = Some(SeriesLabelPosition::UpperLeft);
+            draw_lines(&left, &p, &shapes)?;
+            let panels = right.split_evenly((2, 1));
+            for (k, (name, unit)) in [
+                ("bend centre mu(t)", "mu [m]"),
+                ("bend sharpness eps(t)", "eps [1/m]"),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let pick = |v: &[(f64, f64, f64)]| -> Vec<(f64, f64)> {
+                    v.iter()
+                        .map(|q| (q.0, if k == 0 { q.1 } else { q.2 }))
+                        .collect()
+                };
+                let rec = pick(&self.reconstructed);
+                let truth = pick(&self.truth);
+                let model = pick(&self.model);
+                let dx = 0.006 * span(truth.iter().chain(&rec).map(|q| q.0));
+                let dy = 0.018 * span(truth.iter().chain(&rec).chain(&model).map(|q| q.1));
+                let mut series = vec![
+                    Series {
+                        width: 3,
+                        ..Series::solid(self.truth_label.clone(), truth, FULL_COLOR)
+                    },
+                    Series {
+                        width: 3,
+                        ..Series::dashed(self.model_label.clone(), model, ROM_COLOR)
+                    },
+                ];
+                series.extend(crosses(
+                    &rec,
+                    (dx, dy),
+                    "crosses: reconstructed from the labelled points",
+                    BLACK,
+                ));
+                let mut p = Panel::new(name, "t [s]", unit);
+                p.legend = Some(if k == 0 {
+                    SeriesLabelPosition::UpperLeft
+                } else {
+                    SeriesLabelPosition::UpperRight
+                });
+                draw_lines(&panels[k], &p, &series)?;
+            }
+            Ok(())
+        }
     }
 }
 

@@ -1,0 +1,417 @@
+//! The paper's Section V pipeline end to end on a synthetic film (docs/field-data.md):
+//!
+//! 1. a full-rod run of a hidden-parameter variant of `experiment-case-2` (the "octopus");
+//! 2. filmed at 30 fps: 10 points along the arm rendered into a DeepLabCut CSV through a
+//!    rotated camera (image y down), with pixel noise, mis-detections at low likelihood, two
+//!    frames that lose the base and one that loses most points;
+//! 3. the file read back (`scenario::dlc`, as `bendprop fit points --format dlc` does) and
+//!    (mu, eps) reconstructed frame by frame;
+//! 4. compared with the full rod's own projection (the truth: what the reconstruction should
+//!    find) and with the ROM run of the published case (the model; `control track` fitting the
+//!    activation to the reconstruction is the next step, its target file is written);
+//! 5. one figure of data, reconstruction and model.
+//!
+//! `cargo run --release --example field_data [OUT_DIR]` (default `out/field-data`) prints the
+//! error per frame and its summary and writes `arm_dlc.csv`, `fit/` (fit.csv, curvature.csv,
+//! shape.csv), `full/` and `rom/` run folders, `reconstruction.csv`, `target.csv` and
+//! `field_data.svg`.
+
+use bendprop::drag_muscle::Schedule;
+use bendprop::fit;
+use bendprop::scenario::dlc::figure::{FieldFig, FieldFrame};
+use bendprop::scenario::dlc::{read_dlc, DlcOptions, DlcWriter, PixelScale};
+use bendprop::scenario::figures::write_figure;
+use bendprop::scenario::fit_io;
+use bendprop::scenario::schema::TimeStep;
+use bendprop::scenario::write::{num, write_run_dir, WriteOptions};
+use bendprop::scenario::{run_full, run_rom, ModelRun, RunOptions, Scenario};
+use std::error::Error;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Video frame rate [1/s].
+const FPS: f64 = 30.0;
+/// Camera scale [m/px]: the 0.2 m arm spans 800 px.
+const SCALE: f64 = 2.5e-4;
+/// Camera rotation [rad]: the image axes are turned by 20 degrees against the lab's.
+const ROT: f64 = 0.349_065_850_398_865_9;
+/// Pixel of the arm's base.
+const BASE_PX: (f64, f64) = (420.0, 700.0);
+/// Pixel noise (standard deviation) [px].
+const NOISE_PX: f64 = 0.7;
+/// Probability of a mis-detection of a point other than the base.
+const P_MISS: f64 = 0.04;
+/// Rod nodes filmed (of 101): 10 points, base and tip included.
+const NODES: [usize; 10] = [0, 11, 22, 33, 44, 56, 67, 78, 89, 100];
+
+/// SplitMix64 with Box-Muller normals (seeded: the same film every run).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn uniform(&mut self) -> f64 {
+        ((self.next() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let (a, b) = (self.uniform(), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
+/// Lab (x, y) [m] to image pixels: rotation, scale, y down.
+fn to_px(x: f64, y: f64) -> (f64, f64) {
+    let (c, s) = (ROT.cos(), ROT.sin());
+    let (xr, yr) = (c * x - s * y, s * x + c * y);
+    (BASE_PX.0 + xr / SCALE, BASE_PX.1 - yr / SCALE)
+}
+
+/// Lab (x, y) [m] to the metres the reader gives back (pixels times the scale, y flipped).
+fn to_camera_m(x: f64, y: f64) -> (f64, f64) {
+    let (px, py) = to_px(x, y);
+    (px * SCALE, -py * SCALE)
+}
+
+/// The scenarios: the filmed arm (hidden parameters) and the published case (the model's).
+fn scenarios() -> Result<(Scenario, Scenario), Box<dyn Error>> {
+    let mut model = Scenario::builtin("experiment-case-2")?;
+    // Samples every 1/300 s, so that every video frame k/30 s is a sample, and the full rod's
+    // step on that grid (dt_full = auto).
+    model.output_interval = 1.0 / 300.0;
+    model.numerics.dt_full = TimeStep::Auto;
+    let frames = (model.t_end * FPS + 1e-9).floor() as usize;
+    model.snapshot_times = (0..=frames).map(|k| k as f64 / FPS).collect();
+    let mut truth = model.clone();
+    truth.name = "experiment-case-2-hidden".into();
+    truth.description =
+        "experiment case 2 with hidden parameters: zeta2 12 (15), c_per 16.2 (20.26), front 0.18 t (0.16 t)"
+            .into();
+    truth.muscle.zeta2 = 12.0;
+    truth.drag.c_per = 16.2;
+    if let Some(w) = truth.activation.as_mut() {
+        w.alpha = Schedule::Affine {
+            intercept: 0.0,
+            slope: 0.18,
+        };
+    }
+    model.validate()?;
+    truth.validate()?;
+    Ok((truth, model))
+}
+
+/// (mu, eps) of the run's sample at `t`, and |t_sample - t|.
+fn state_at(run: &ModelRun, t: f64) -> (f64, f64, f64) {
+    let s = run
+        .samples
+        .iter()
+        .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+        .expect("a run has samples");
+    (s.mu, s.eps, (s.t - t).abs())
+}
+
+/// Renders the full run's shape snapshots into DeepLabCut rows (x px, y px, likelihood).
+fn film(full: &ModelRun) -> Vec<Vec<[f64; 3]>> {
+    let mut rng = Rng(2026);
+    full.snapshots
+        .iter()
+        .enumerate()
+        .map(|(k, snap)| {
+            NODES
+                .iter()
+                .enumerate()
+                .map(|(j, &n)| {
+                    let (px, py) = to_px(snap.x[n], snap.y[n]);
+                    let (mut px, mut py) =
+                        (px + NOISE_PX * rng.normal(), py + NOISE_PX * rng.normal());
+                    let mut l = 0.85 + 0.15 * rng.uniform();
+                    // A mis-detection: somewhere else, at low likelihood.
+                    let miss = j > 0 && rng.uniform() < P_MISS;
+                    let lost_base = j == 0 && (k == 7 || k == 23);
+                    let lost_most = k == 30 && (2..9).contains(&j);
+                    if miss || lost_base || lost_most {
+                        l = 0.05 + 0.45 * rng.uniform();
+                        px += 15.0 * rng.normal();
+                        py += 15.0 * rng.normal();
+                    }
+                    [px, py, l]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+fn run(out: &Path) -> Result<(), Box<dyn Error>> {
+    std::fs::create_dir_all(out)?;
+    let (truth, model) = scenarios()?;
+    let t0 = std::time::Instant::now();
+    let full = run_full(&truth, &RunOptions::default())?;
+    let rom = run_rom(&model, &RunOptions::default())?;
+    let rom_hidden = run_rom(&truth, &RunOptions::default())?;
+    let wo = WriteOptions::default();
+    write_run_dir(&out.join("full"), &truth, &full, wo)?;
+    write_run_dir(&out.join("rom"), &model, &rom, wo)?;
+    println!(
+        "runs: full rod ({}, {}) {} to t = {:.3} s, ROM ({}) {} to t = {:.3} s; {:.1} s",
+        truth.name,
+        full.extra
+            .iter()
+            .find(|(k, _)| k == "dt")
+            .map_or("dt ?".to_string(), |(_, v)| format!("dt = {v} s")),
+        full.stop.id(),
+        full.t_reached,
+        model.name,
+        rom.stop.id(),
+        rom.t_reached,
+        t0.elapsed().as_secs_f64()
+    );
+    // Do the snapshots land on the video frames?
+    let off = full
+        .snapshots
+        .iter()
+        .zip(&truth.snapshot_times)
+        .map(|(s, &t)| (s.t - t).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "{} snapshots (frames k/30 s); largest |t_snapshot - k/30| = {off:.1e} s",
+        full.snapshots.len()
+    );
+
+    // The film.
+    let rows = film(&full);
+    let writer = DlcWriter {
+        scorer: "DLC_resnet50_octopusArmDec17shuffle1_200000".into(),
+        individuals: vec![],
+        bodyparts: (0..NODES.len()).map(|j| format!("arm{j}")).collect(),
+    };
+    let file = out.join("arm_dlc.csv");
+    std::fs::write(&file, writer.csv(&rows))?;
+
+    // Read and reconstruct, as `bendprop fit points arm_dlc.csv --format dlc --scale 2.5e-4
+    // --k 1.65` does.
+    let t1 = std::time::Instant::now();
+    let data = read_dlc(&file, &DlcOptions::new(PixelScale::MetresPerPixel(SCALE)))?;
+    let frames = data.to_fit_frames();
+    let popts = fit::PointsOptions {
+        gain: fit::Gain::Fixed(truth.initial.k),
+        length: truth.rod.length,
+        ..fit::PointsOptions::default()
+    };
+    let results = fit_io::fit_frames(&frames, &popts);
+    let recon_s = t1.elapsed().as_secs_f64();
+    fit_io::write_points_dir(&out.join("fit"), &frames, &results, &file)?;
+    println!("{}: {}", file.display(), data.report());
+    println!("read + reconstruct: {recon_s:.3} s");
+
+    // The floor of the method: the same ten rod nodes without camera, noise or drop-outs.
+    // What is left is the difference between fitting positions (points) and fitting
+    // curvature (the projection), plus the rod's stretch (the fit takes the arc length L).
+    let clean: Vec<fit_io::Frame> = full
+        .snapshots
+        .iter()
+        .enumerate()
+        .map(|(k, snap)| fit_io::Frame {
+            t: snap.t,
+            x: NODES.iter().map(|&n| snap.x[n]).collect(),
+            y: NODES.iter().map(|&n| snap.y[n]).collect(),
+            line: k + 1,
+        })
+        .collect();
+    let clean_fit = fit_io::fit_frames(&clean, &popts);
+    let (mut cmu, mut ceps) = (vec![], vec![]);
+    for (f, r) in clean.iter().zip(&clean_fit) {
+        if let Ok(p) = r {
+            let (mf, ef, _) = state_at(&full, f.t);
+            cmu.push(p.mu - mf);
+            ceps.push(p.eps - ef);
+        }
+    }
+    // The spline route (points -> smoothing spline -> curvature -> projection) on the clean
+    // nodes: the projection's own definition, through ten points.
+    let spline = fit::PointsOptions {
+        method: fit::Method::Spline,
+        ..popts.clone()
+    };
+    let (mut smu, mut seps) = (vec![], vec![]);
+    for (f, r) in clean.iter().zip(fit_io::fit_frames(&clean, &spline)) {
+        if let Ok(p) = r {
+            let (mf, ef, _) = state_at(&full, f.t);
+            smu.push(p.mu - mf);
+            seps.push(p.eps - ef);
+        }
+    }
+    let stretch = full
+        .snapshots
+        .iter()
+        .map(|snap| {
+            let l: f64 = (1..snap.x.len())
+                .map(|i| (snap.x[i] - snap.x[i - 1]).hypot(snap.y[i] - snap.y[i - 1]))
+                .sum();
+            l / truth.rod.length - 1.0
+        })
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+
+    // Per frame: reconstruction - truth (the full rod's projection), model - truth.
+    let mut csv = String::from(
+        "t,frame,mu,eps,residual_rms,mu_full,eps_full,mu_rom,eps_rom,mu_rom_hidden,eps_rom_hidden\n",
+    );
+    let mut target = String::from("t,mu,eps\n");
+    let (mut dmu, mut deps, mut rmu, mut reps) = (vec![], vec![], vec![], vec![]);
+    let (mut rec, mut tru, mut mdl) = (vec![], vec![], vec![]);
+    let mut worst_t = 0.0f64;
+    println!(
+        "{:>6} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "frame", "t [s]", "mu [mm]", "full", "d [mm]", "eps [1/m]", "full", "d [1/m]"
+    );
+    for (f, (d, r)) in frames.iter().zip(data.frames.iter().zip(&results)) {
+        let (mf, ef, dt) = state_at(&full, f.t);
+        worst_t = worst_t.max(dt);
+        let (mr, er, _) = state_at(&rom, f.t);
+        let (mh, eh, _) = state_at(&rom_hidden, f.t);
+        tru.push((f.t, mf, ef));
+        mdl.push((f.t, mr, er));
+        let Ok(p) = r else {
+            println!("{:>6} {:>8.4}  no reconstruction", d.frame, f.t);
+            continue;
+        };
+        dmu.push(p.mu - mf);
+        deps.push(p.eps - ef);
+        rmu.push(mr - mf);
+        reps.push(er - ef);
+        rec.push((f.t, p.mu, p.eps));
+        println!(
+            "{:>6} {:>8.4} {:>9.2} {:>9.2} {:>9.3} {:>9.2} {:>9.2} {:>9.2}",
+            d.frame,
+            f.t,
+            1e3 * p.mu,
+            1e3 * mf,
+            1e3 * (p.mu - mf),
+            p.eps,
+            ef,
+            p.eps - ef
+        );
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            num(f.t),
+            d.frame,
+            num(p.mu),
+            num(p.eps),
+            num(p.residual_rms),
+            num(mf),
+            num(ef),
+            num(mr),
+            num(er),
+            num(mh),
+            num(eh)
+        );
+        let _ = writeln!(target, "{},{},{}", num(f.t), num(p.mu), num(p.eps));
+    }
+    std::fs::write(out.join("reconstruction.csv"), csv)?;
+    std::fs::write(out.join("target.csv"), target)?;
+    let mean_eps = tru.iter().map(|q| q.2).sum::<f64>() / tru.len() as f64;
+    println!("largest |t_sample - t_frame| of the truth: {worst_t:.1e} s");
+    println!(
+        "reconstruction - full rod projection over {} frames: mu RMS {:.3} mm, max {:.3} mm; \
+         eps RMS {:.3} 1/m, max {:.3} 1/m ({:.2} % of the mean eps {:.1} 1/m)",
+        dmu.len(),
+        1e3 * rms(&dmu),
+        1e3 * max_abs(&dmu),
+        rms(&deps),
+        max_abs(&deps),
+        100.0 * rms(&deps) / mean_eps,
+        mean_eps
+    );
+    println!(
+        "floor (the same nodes, no camera, noise or drop-outs) - projection over {} frames: mu \
+         RMS {:.3} mm, max {:.3} mm; eps RMS {:.3} 1/m, max {:.3} 1/m; the arm's stretch \
+         (polyline length / L - 1) in [{:.2} %, {:.2} %]",
+        cmu.len(),
+        1e3 * rms(&cmu),
+        1e3 * max_abs(&cmu),
+        rms(&ceps),
+        max_abs(&ceps),
+        100.0 * stretch.0,
+        100.0 * stretch.1
+    );
+    println!(
+        "spline route on the same clean nodes - projection over {} frames: mu RMS {:.3} mm, max \
+         {:.3} mm; eps RMS {:.3} 1/m, max {:.3} 1/m",
+        smu.len(),
+        1e3 * rms(&smu),
+        1e3 * max_abs(&smu),
+        rms(&seps),
+        max_abs(&seps)
+    );
+    println!(
+        "ROM of the published case - full rod projection at the same frames: mu RMS {:.2} mm, \
+         max {:.2} mm; eps RMS {:.2} 1/m, max {:.2} 1/m",
+        1e3 * rms(&rmu),
+        1e3 * max_abs(&rmu),
+        rms(&reps),
+        max_abs(&reps)
+    );
+
+    // The figure: four kept frames spread over the film.
+    let n = data.frames.len();
+    let shown: Vec<usize> = (0..4).map(|i| (i * (n - 1)) / 3).collect();
+    let mut fig_frames = Vec::new();
+    for &i in &shown {
+        let (d, r) = (&data.frames[i], &results[i]);
+        let Ok(p) = r else { continue };
+        let snap = &full.snapshots[d.frame];
+        fig_frames.push(FieldFrame {
+            t: d.t,
+            points: d.x.iter().copied().zip(d.y.iter().copied()).collect(),
+            reconstruction: p.x.iter().copied().zip(p.y.iter().copied()).collect(),
+            truth: snap
+                .x
+                .iter()
+                .zip(&snap.y)
+                .map(|(&x, &y)| to_camera_m(x, y))
+                .collect(),
+        });
+    }
+    let fig = FieldFig {
+        title: format!(
+            "Section V pipeline: DeepLabCut film of {} (30 fps, {} px noise, camera turned 20 deg) -> (mu, eps)",
+            truth.name, NOISE_PX
+        ),
+        frames: fig_frames,
+        reconstructed: rec,
+        truth: tru,
+        truth_label: "the filmed arm's own projection (full rod, hidden parameters)".into(),
+        model: mdl,
+        model_label: format!("model: ROM of {} (published parameters)", model.name),
+    };
+    write_figure(&out.join("field_data.svg"), &fig, false)?;
+    println!(
+        "next step: bendprop control track --target {} --scenario {} (fits the activation to \
+         the reconstruction)",
+        out.join("target.csv").display(),
+        model.name
+    );
+    println!("written to {}", out.display());
+    Ok(())
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let out = std::env::args()
+        .nth(1)
+        .map_or_else(|| PathBuf::from("out/field-data"), PathBuf::from);
+    run(&out)
+}
