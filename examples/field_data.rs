@@ -242,7 +242,7 @@ fn run(out: &Path) -> Result<(), Box<dyn Error>> {
     // nodes: the projection's own definition, through ten points.
     let spline = fit::PointsOptions {
         method: fit::Method::Spline,
-        ..popts.clone()
+        ..popts
     };
     let (mut smu, mut seps) = (vec![], vec![]);
     for (f, r) in clean.iter().zip(fit_io::fit_frames(&clean, &spline)) {

@@ -97,7 +97,7 @@ fn read_shapes(path: &Path) -> Result<Vec<ShapeFrame>> {
     let mut out: Vec<ShapeFrame> = Vec::new();
     for r in 0..tab.rows.len() {
         let t = tab.num(r, c[0])?;
-        if out.last().map_or(true, |f| f.t != t) {
+        if out.last().is_none_or(|f| f.t != t) {
             if let Some(f) = out.last() {
                 if t < f.t {
                     return Err(tab.err(
@@ -291,6 +291,9 @@ fn tick(v: &f64) -> String {
     }
 }
 
+/// A drawing on the SVG backend (background or one frame).
+type SvgDraw<'a> = dyn Fn(&DrawingArea<SVGBackend, Shift>) -> Result<(), String> + 'a;
+
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 fn e2s<E: std::fmt::Display>(e: E) -> String {
@@ -413,12 +416,17 @@ impl Animation {
 
     fn title(&self) -> String {
         let sc = &self.runs[0].scenario.name;
+        let short = |r: &ArmRun| match r.model {
+            Some(Model::Full) => "full rod".to_string(),
+            Some(Model::Rom) => "ROM".to_string(),
+            None => r.label(),
+        };
         match self.runs.as_slice() {
-            [r] => format!("{sc}: {}, coloured by the activation u(s, t)", r.label()),
+            [r] => format!("{sc}: {}, coloured by the activation u(s, t)", short(r)),
             [a, b] => format!(
-                "{sc}: {} (coloured by u(s, t)) and {} (red line)",
-                a.label(),
-                b.label()
+                "{sc}: {} coloured by u(s, t), {} in red",
+                short(a),
+                short(b)
             ),
             _ => sc.clone(),
         }
@@ -690,7 +698,7 @@ impl Animation {
         check_fps(fps)?;
         register_fonts();
         let (w, h) = SIZE;
-        let inner = |draw: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>| {
+        let inner = |draw: &SvgDraw| {
             let mut buf = String::new();
             {
                 let root = SVGBackend::with_string(&mut buf, (w, h)).into_drawing_area();

@@ -1508,7 +1508,7 @@ mod tests {
                 let f = &got.frames[kept];
                 kept += 1;
                 proptest::prop_assert_eq!(f.frame, fr);
-                proptest::prop_assert_eq!(f.t, fr as f64 / DEFAULT_FPS);
+                proptest::prop_assert_eq!(f.t.to_bits(), (fr as f64 / DEFAULT_FPS).to_bits());
                 let have: Vec<(usize, f64, f64)> = f
                     .bodyparts
                     .iter()
