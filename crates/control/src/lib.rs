@@ -1,0 +1,32 @@
+//! # control
+//!
+//! Designing the stiffening wave with the reduced-order model (ROM), above the models and the
+//! scenario layer:
+//!
+//! - [`family`]: parametrised activations (piecewise-linear alpha and beta on K knots, the
+//!   constant-speed wave, a bell-shaped front speed), each a `drag_muscle::StiffeningWave`,
+//!   and their feasible sets;
+//! - [`sensitivity`]: exact gradients of ROM runs by forward sensitivities on bend-rom's
+//!   exact Jacobian, including the det M stop time;
+//! - [`target`]: target trajectories (t, mu, eps) with weights, read and validated;
+//! - [`optim`]: a projected Levenberg-Marquardt method for bounded least squares;
+//! - [`track`]: fitting the controls to a target trajectory.
+//!
+//! ```no_run
+//! use control::family::{Controls, Family};
+//! use control::sensitivity::{Integration, RomProblem};
+//! let sc = scenario::Scenario::builtin("bend-propagation")?;
+//! let prob = RomProblem::new(sc.ansatz()?, &sc.rom_config()?)?;
+//! let c = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5])?;
+//! let ev = prob.run(&c, &[0.5, 1.0], 1.25, true, &Integration::default())?;
+//! println!("d eps(1 s)/d v0 = {} 1/m per m/s", ev.s_at(1, 1)[1]);
+//! # Ok::<(), control::ControlError>(())
+//! ```
+
+pub mod error;
+pub mod family;
+pub mod sensitivity;
+
+pub use error::{ControlError, Result};
+pub use family::{Controls, Family, FeasibleSet, Limits};
+pub use sensitivity::{Evaluation, Integration, Method, RomProblem};

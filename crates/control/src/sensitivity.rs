@@ -1,0 +1,556 @@
+//! Exact gradients of ROM runs by forward sensitivities.
+//!
+//! The ROM in Euler-Lagrange form, y = (q, qdot, W_d/E_ref, W_m/E_ref), y' = f(t, y; w(t; p))
+//! with the wave's inputs w = (alpha, alpha', beta, beta') depending on the control parameters
+//! p, is augmented by the sensitivities S_j = dy/dp_j:
+//!
+//! ```text
+//! S_j' = (df/dy) S_j + (df/dw) dw/dp_j,    S_j(0) = 0     (y0 does not depend on p)
+//! ```
+//!
+//! df/dy and df/dw are bend-rom's exact Jacobians ([`bend_rom::RomJacobian::state`],
+//! [`bend_rom::RomJacobian::wave_inputs`], dual numbers through the reference passes), dw/dp
+//! the family's [`Controls::input_derivative`]. The augmented system (dimension
+//! (2N + 2)(1 + P)) is integrated by an adaptive explicit pair (`dopri5` or `dop853`) with
+//! error control on every component (the sensitivities' absolute tolerance scaled by each
+//! parameter's size), landing exactly on the pwl knots (where alpha', beta' jump), and the
+//! samples come from the method's dense output. This is the derivative of the exact flow,
+//! computed to the integrator's tolerance — not the derivative of the discrete step
+//! sequence; the tests compare it with central differences of whole runs at rtol 1e-12.
+//!
+//! **The det M stop.** Where det M(q(t*)) = threshold the run ends; t* depends on p:
+//!
+//! ```text
+//! dt*/dp = -(dg/dy S(t*)) / (dg/dy f(t*, y*)),   g = det M(q) - threshold,
+//! dg/dq_k = det M tr(M^{-1} dM/dq_k)            (Jacobi's formula)
+//! ```
+//!
+//! and a quantity read at the stop, y(t*(p); p), has the total derivative
+//! S(t*) + f(t*, y*) dt*/dp. Samples requested after the stop hold the stop state (with that
+//! total derivative), so a tracking residual stays a continuous function of p.
+//!
+//! The energy reference E_ref that scales the two accumulators is fixed once per problem (the
+//! initial T + V^e + V^r of the scenario's own activation), so it does not depend on p.
+
+use crate::error::{ControlError, Result};
+use crate::family::{Controls, InputDerivative};
+use bend_rom::{RomConfig, RomJacobian, RomModel, RomSystem, ThirdOrderAnsatz};
+use drag_muscle::ActivationLaw;
+use rod_core::integrate::{
+    AdaptiveOptions, Dop853, Dopri5, JacobianMatrix, OdeStop, OdeSystem, SolverMethod, StepOutcome,
+};
+use rod_core::run::{CancelToken, Divergence, StopReason};
+
+/// The integrator of the augmented system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Dormand-Prince 5(4).
+    Dopri5,
+    /// Dormand-Prince 8(5,3).
+    Dop853,
+}
+
+/// Integrator settings of a sensitivity run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Integration {
+    /// The method.
+    pub method: Method,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance as a fraction of each component's size (as in bend-rom).
+    pub atol: f64,
+    /// Step budget (accepted + rejected).
+    pub max_steps: usize,
+}
+
+impl Default for Integration {
+    /// dop853 at rtol = atol = 1e-8 (the gradient benchmark's setting).
+    fn default() -> Self {
+        Self {
+            method: Method::Dop853,
+            rtol: 1e-8,
+            atol: 1e-8,
+            max_steps: 1_000_000,
+        }
+    }
+}
+
+impl Integration {
+    /// These settings at tolerance `tol` (rtol = atol).
+    pub fn at(tol: f64) -> Self {
+        Self {
+            rtol: tol,
+            atol: tol,
+            ..Self::default()
+        }
+    }
+}
+
+/// A ROM control problem: the model of a configuration (everything but the activation) and
+/// its initial state, over the horizon [0, T].
+#[derive(Debug, Clone)]
+pub struct RomProblem<A: ThirdOrderAnsatz<N> + Clone, const N: usize> {
+    ansatz: A,
+    config: RomConfig,
+    q0: [f64; N],
+    qd0: [f64; N],
+    energy_scale: f64,
+    cancel: Option<CancelToken>,
+}
+
+/// The outcome of one (augmented) ROM run at requested sample times.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// State dimension D = 2N + 2.
+    pub dim: usize,
+    /// Number of parameters P (0 without sensitivities).
+    pub n_params: usize,
+    /// The requested sample times [s].
+    pub times: Vec<f64>,
+    /// y at each sample, row-major (times.len() x D); after the stop, the stop state; after a
+    /// divergence, NaN.
+    pub y: Vec<f64>,
+    /// dy/dp at each sample: entry (k, i, j) at `(k * D + i) * P + j`.
+    pub s: Vec<f64>,
+    /// Why the run ended.
+    pub stop: StopReason,
+    /// Where it ended [s].
+    pub t_reached: f64,
+    /// The state there.
+    pub y_final: Vec<f64>,
+    /// Its total derivative (i * P + j), including the stop-time term.
+    pub s_final: Vec<f64>,
+    /// dt*/dp at a det M stop (None otherwise).
+    pub dt_stop_dp: Option<Vec<f64>>,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Right-hand sides of the augmented system.
+    pub rhs_evals: usize,
+    /// The energy reference E_ref [J] of the accumulators.
+    pub energy_scale: f64,
+}
+
+impl Evaluation {
+    /// y_i at sample k.
+    pub fn y_at(&self, k: usize, i: usize) -> f64 {
+        self.y[k * self.dim + i]
+    }
+
+    /// dy_i/dp at sample k (P entries).
+    pub fn s_at(&self, k: usize, i: usize) -> &[f64] {
+        let p = self.n_params;
+        &self.s[(k * self.dim + i) * p..(k * self.dim + i + 1) * p]
+    }
+
+    /// Whether the run ended normally (completed or at det M).
+    pub fn ok(&self) -> bool {
+        matches!(
+            self.stop,
+            StopReason::Completed | StopReason::MassMatrixSingular
+        )
+    }
+
+    /// Muscle work at the end [J] (W_m E_ref) and its derivative.
+    pub fn muscle_work_final(&self) -> (f64, Vec<f64>) {
+        self.accumulator_final(self.dim - 1)
+    }
+
+    /// Dissipated energy at the end [J] and its derivative.
+    pub fn dissipated_final(&self) -> (f64, Vec<f64>) {
+        self.accumulator_final(self.dim - 2)
+    }
+
+    fn accumulator_final(&self, i: usize) -> (f64, Vec<f64>) {
+        let p = self.n_params;
+        let e = self.energy_scale;
+        (
+            self.y_final[i] * e,
+            self.s_final[i * p..(i + 1) * p]
+                .iter()
+                .map(|v| v * e)
+                .collect(),
+        )
+    }
+}
+
+impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> RomProblem<A, N> {
+    /// The problem of `config` over `ansatz` (the configuration's activation fixes E_ref only;
+    /// each run replaces it by the control's wave).
+    pub fn new(ansatz: A, config: &RomConfig) -> Result<Self> {
+        let (sys, _) = bend_rom::simulate::build_system(ansatz.clone(), config)?;
+        let (q0, qd0) = config.validate_for(&ansatz)?;
+        if config.form != bend_rom::EquationForm::EulerLagrange {
+            return Err(ControlError::bad(
+                "form",
+                "the sensitivities need the Euler-Lagrange form",
+            ));
+        }
+        Ok(Self {
+            ansatz,
+            config: config.clone(),
+            q0,
+            qd0,
+            energy_scale: sys.energy_scale(),
+            cancel: None,
+        })
+    }
+
+    /// Polls `cancel` at every step (a cancelled run stops as interrupted).
+    pub fn set_cancel(&mut self, cancel: Option<CancelToken>) {
+        self.cancel = cancel;
+    }
+
+    /// The configuration (its horizon t_end, output interval, ...).
+    pub fn config(&self) -> &RomConfig {
+        &self.config
+    }
+
+    /// The ansatz.
+    pub fn ansatz(&self) -> &A {
+        &self.ansatz
+    }
+
+    /// The initial coordinates and rates.
+    pub fn initial(&self) -> ([f64; N], [f64; N]) {
+        (self.q0, self.qd0)
+    }
+
+    /// Replaces the initial state (e.g. an estimate of the full rod's reduced state for MPC).
+    pub fn set_initial(&mut self, q0: [f64; N], qd0: [f64; N]) -> Result<()> {
+        self.ansatz
+            .check(&q0)
+            .map_err(|e| ControlError::bad("q0", e.to_string()))?;
+        if q0.iter().chain(&qd0).any(|v| !v.is_finite()) {
+            return Err(ControlError::bad("q0", "non-finite initial state"));
+        }
+        self.q0 = q0;
+        self.qd0 = qd0;
+        Ok(())
+    }
+
+    /// The system of this problem with the control's wave.
+    fn system(&self, c: &Controls) -> Result<RomSystem<A, N>> {
+        let mut cfg = self.config.clone();
+        cfg.activation = ActivationLaw::Wave(c.wave()?);
+        let model = RomModel::new(self.ansatz.clone(), &cfg)?;
+        let mut sys = RomSystem::new(model, cfg.form, self.energy_scale);
+        sys.set_tolerance_scales(&self.q0);
+        Ok(sys)
+    }
+
+    /// Runs the ROM with control `c` over [0, t_end] and returns the state at `times`
+    /// (increasing, within [0, t_end]) and, with `sensitivities`, dy/dp (see the module docs).
+    pub fn run(
+        &self,
+        c: &Controls,
+        times: &[f64],
+        t_end: f64,
+        sensitivities: bool,
+        integ: &Integration,
+    ) -> Result<Evaluation> {
+        c.validate()?;
+        if !(t_end.is_finite() && t_end > 0.0) {
+            return Err(ControlError::bad("t_end", format!("need > 0, got {t_end}")));
+        }
+        if times.windows(2).any(|w| !(w[1] >= w[0]))
+            || times.iter().any(|&t| !(0.0..=t_end).contains(&t))
+        {
+            return Err(ControlError::bad(
+                "times",
+                format!("sample times must be sorted within [0, {t_end}]"),
+            ));
+        }
+        let sys = self.system(c)?;
+        let np = if sensitivities {
+            c.family.n_params()
+        } else {
+            0
+        };
+        let d = RomSystem::<A, N>::DIM;
+        let pscale = c.param_scales(self.config.rod.length, t_end);
+        let mut aug = Augmented {
+            jac: RomJacobian::new(sys.model()),
+            sys,
+            jm: JacobianMatrix::dense(d),
+            w: vec![[0.0; 4]; d],
+            dwdp: vec![[0.0; 4]; np],
+            jd: vec![0.0; d * d],
+            controls: c.clone(),
+            np,
+            pscale,
+        };
+        aug.sys.set_cancel(self.cancel.clone());
+        let mut y0 = vec![0.0; d * (1 + np)];
+        let st = aug.sys.initial_state(&self.q0, &self.qd0);
+        y0[..d].copy_from_slice(&st);
+        let opts = AdaptiveOptions {
+            rtol: integ.rtol,
+            atol: integ.atol,
+            h_init: None,
+            h_min: 1e-12,
+            h_max: t_end,
+            max_steps: integ.max_steps,
+        };
+        let stops: Vec<f64> = c
+            .breakpoints()
+            .into_iter()
+            .filter(|&b| b > 0.0 && b < t_end)
+            .collect();
+        let out = match integ.method {
+            Method::Dopri5 => drive(
+                Dopri5::with_options(opts)?,
+                &mut aug,
+                &y0,
+                &stops,
+                times,
+                t_end,
+            )?,
+            Method::Dop853 => drive(
+                Dop853::with_options(opts)?,
+                &mut aug,
+                &y0,
+                &stops,
+                times,
+                t_end,
+            )?,
+        };
+        let fault = aug.sys.fault().map(|f| f.divergence());
+        let stop = match out.stop {
+            End::Completed => StopReason::Completed,
+            End::Event => StopReason::MassMatrixSingular,
+            End::Failed(OdeStop::Interrupted) => StopReason::Interrupted,
+            End::Failed(OdeStop::MaxSteps) => {
+                StopReason::Diverged(Divergence::MaxSteps { t: out.t_reached })
+            }
+            End::Failed(_) => {
+                StopReason::Diverged(fault.unwrap_or(Divergence::NonFinite { t: out.t_reached }))
+            }
+        };
+        let mut ev = Evaluation {
+            dim: d,
+            n_params: np,
+            times: times.to_vec(),
+            y: Vec::with_capacity(times.len() * d),
+            s: Vec::with_capacity(times.len() * d * np),
+            stop,
+            t_reached: out.t_reached,
+            y_final: out.y_final[..d].to_vec(),
+            s_final: vec![0.0; d * np],
+            dt_stop_dp: None,
+            steps: out.steps,
+            rhs_evals: out.rhs_evals,
+            energy_scale: self.energy_scale,
+        };
+        // S(t*) re-laid out as (i, j); the stop-time term at a det M stop.
+        for j in 0..np {
+            for i in 0..d {
+                ev.s_final[i * np + j] = out.y_final[d + j * d + i];
+            }
+        }
+        if matches!(ev.stop, StopReason::MassMatrixSingular) && np > 0 {
+            let t_star = out.t_reached;
+            let ys = out.y_final[..d].to_vec();
+            let mut f = vec![0.0; d];
+            aug.sys.rhs(t_star, &ys, &mut f);
+            let q: [f64; N] = std::array::from_fn(|i| ys[i]);
+            let model = aug.sys.model_mut();
+            let m = model.mass_matrix(&q);
+            let dm = model.mass_matrix_derivative(&q);
+            let md = nalgebra::DMatrix::from_fn(N, N, |a, b| m[(a, b)]);
+            let det = md.determinant();
+            let minv = md.try_inverse().ok_or_else(|| {
+                ControlError::Failed(format!("M(q) not invertible at the stop t = {t_star}"))
+            })?;
+            let grad: Vec<f64> = (0..N)
+                .map(|k| {
+                    let dk = nalgebra::DMatrix::from_fn(N, N, |a, b| dm[k][(a, b)]);
+                    det * (&minv * dk).trace()
+                })
+                .collect();
+            let gf: f64 = (0..N).map(|k| grad[k] * f[k]).sum();
+            let mut dts = vec![0.0; np];
+            for j in 0..np {
+                let gs: f64 = (0..N).map(|k| grad[k] * ev.s_final[k * np + j]).sum();
+                dts[j] = -gs / gf;
+            }
+            for i in 0..d {
+                for j in 0..np {
+                    ev.s_final[i * np + j] += f[i] * dts[j];
+                }
+            }
+            ev.dt_stop_dp = Some(dts);
+        }
+        for (k, &t) in times.iter().enumerate() {
+            match out.samples.get(k) {
+                Some(Some(ya)) => {
+                    ev.y.extend_from_slice(&ya[..d]);
+                    for i in 0..d {
+                        for j in 0..np {
+                            ev.s.push(ya[d + j * d + i]);
+                        }
+                    }
+                }
+                _ if ev.ok() && t >= out.t_reached => {
+                    let yf = ev.y_final.clone();
+                    ev.y.extend_from_slice(&yf);
+                    let sf = ev.s_final.clone();
+                    ev.s.extend_from_slice(&sf);
+                }
+                _ => {
+                    ev.y.extend(std::iter::repeat_n(f64::NAN, d));
+                    ev.s.extend(std::iter::repeat_n(f64::NAN, d * np));
+                }
+            }
+        }
+        Ok(ev)
+    }
+}
+
+/// The augmented system y, S_0, ..., S_{P-1} (S_j contiguous, D entries each).
+struct Augmented<A: ThirdOrderAnsatz<N>, const N: usize> {
+    sys: RomSystem<A, N>,
+    jac: RomJacobian<N>,
+    jm: JacobianMatrix,
+    w: Vec<[f64; 4]>,
+    dwdp: Vec<InputDerivative>,
+    jd: Vec<f64>,
+    controls: Controls,
+    np: usize,
+    pscale: Vec<f64>,
+}
+
+impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
+    fn dim(&self) -> usize {
+        RomSystem::<A, N>::DIM * (1 + self.np)
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let d = RomSystem::<A, N>::DIM;
+        self.sys.rhs(t, &y[..d], &mut dy[..d]);
+        if self.np == 0 {
+            return;
+        }
+        let ok = dy[..d].iter().all(|v| v.is_finite())
+            && self
+                .jac
+                .state(&mut self.sys, t, &y[..d], &mut self.jm)
+                .is_ok()
+            && self
+                .jac
+                .wave_inputs(&mut self.sys, t, &y[..d], &mut self.w)
+                .is_ok();
+        if !ok {
+            dy.iter_mut().for_each(|v| *v = f64::NAN);
+            return;
+        }
+        for i in 0..d {
+            for k in 0..d {
+                self.jd[i * d + k] = self.jm.get(i, k);
+            }
+        }
+        self.controls.input_derivative(t, &mut self.dwdp);
+        for j in 0..self.np {
+            let s = &y[d + j * d..d + (j + 1) * d];
+            let wj = self.dwdp[j];
+            let out = &mut dy[d + j * d..d + (j + 1) * d];
+            for i in 0..d {
+                let row = &self.jd[i * d..(i + 1) * d];
+                let mut acc = 0.0;
+                for k in 0..d {
+                    acc += row[k] * s[k];
+                }
+                let wi = &self.w[i];
+                acc += wi[0] * wj[0] + wi[1] * wj[1] + wi[2] * wj[2] + wi[3] * wj[3];
+                out[i] = acc;
+            }
+        }
+    }
+
+    fn n_events(&self) -> usize {
+        1
+    }
+
+    fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        let d = RomSystem::<A, N>::DIM;
+        self.sys.events(t, &y[..d], g);
+    }
+
+    fn abs_tol_scale(&self, i: usize) -> f64 {
+        let d = RomSystem::<A, N>::DIM;
+        if i < d {
+            self.sys.abs_tol_scale(i)
+        } else {
+            let j = (i - d) / d;
+            self.sys.abs_tol_scale((i - d) % d) / self.pscale[j]
+        }
+    }
+
+    fn interrupted(&self) -> bool {
+        self.sys.interrupted()
+    }
+}
+
+enum End {
+    Completed,
+    Event,
+    Failed(OdeStop),
+}
+
+struct Driven {
+    stop: End,
+    t_reached: f64,
+    y_final: Vec<f64>,
+    samples: Vec<Option<Vec<f64>>>,
+    steps: usize,
+    rhs_evals: usize,
+}
+
+/// Steps `sys` from 0 to t_end with breakpoints `stops`, sampling the dense output at `times`.
+fn drive<M: SolverMethod, S: OdeSystem>(
+    method: M,
+    sys: &mut S,
+    y0: &[f64],
+    stops: &[f64],
+    times: &[f64],
+    t_end: f64,
+) -> Result<Driven> {
+    let n = y0.len();
+    let mut samples: Vec<Option<Vec<f64>>> = vec![None; times.len()];
+    let mut next = 0;
+    while next < times.len() && times[next] <= 0.0 {
+        samples[next] = Some(y0.to_vec());
+        next += 1;
+    }
+    let mut solver = method.solver(sys, 0.0, y0)?;
+    solver.add_tstops(stops)?;
+    solver.set_stop_time(t_end)?;
+    let mut buf = vec![0.0; n];
+    let stop = loop {
+        let outcome = solver.step();
+        let (t_hi, end) = match outcome {
+            StepOutcome::Stepped { t } | StepOutcome::Breakpoint { t } => (t, None),
+            StepOutcome::StopTime { t } => (t, Some(End::Completed)),
+            StepOutcome::Event(ev) if ev.terminal => (ev.t, Some(End::Event)),
+            StepOutcome::Event(_) => continue,
+            StepOutcome::Failed(s) => break End::Failed(s),
+            _ => continue,
+        };
+        while next < times.len() && times[next] <= t_hi {
+            solver.interpolate(times[next], &mut buf)?;
+            samples[next] = Some(buf.clone());
+            next += 1;
+        }
+        if let Some(e) = end {
+            break e;
+        }
+    };
+    let stats = solver.stats();
+    Ok(Driven {
+        stop,
+        t_reached: solver.t(),
+        y_final: solver.state().to_vec(),
+        samples,
+        steps: stats.steps,
+        rhs_evals: stats.rhs_evals,
+    })
+}

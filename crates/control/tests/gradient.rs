@@ -1,0 +1,225 @@
+//! Forward-sensitivity gradients against central differences of whole runs.
+//!
+//! Both the gradient run and the differenced runs are integrated at rtol = atol = 1e-12 with
+//! dop853; the difference step is 1e-4 of each parameter's scale (truncation ~1e-8, round-off
+//! ~1e-12 / 1e-4; fourth-order stencil), and each output's gradient must agree to 1e-6 of its
+//! norm.
+//!
+//! The identity is checked on the ROM without the quadratic drag (a smooth model: agreement
+//! ~1e-11, see docs/control.md). With Table I's drag on, |v| v is only C^1 (its second
+//! derivative jumps where a node's velocity changes sign) and the two disagree by up to
+//! ~1e-5 of the norm after the first sign changes (measured; the cause is not resolved, see
+//! docs/control.md): `with_drag_measured_level` pins that measured level, it is not the
+//! acceptance test.
+
+use control::family::{Controls, Family};
+use control::sensitivity::{Evaluation, Integration, RomProblem};
+use proptest::prelude::*;
+use rod_core::ansatz::Lorentzian;
+use rod_core::run::StopReason;
+use scenario::schema::{DampingPreset, DampingSpec};
+
+fn problem(t_end: f64, elastica: bool, drag: bool) -> (RomProblem<Lorentzian, 2>, f64) {
+    let mut sc = scenario::Scenario::builtin("bend-propagation").unwrap();
+    if !drag {
+        sc.drag.c_tan = 0.0;
+        sc.drag.c_per = 0.0;
+    }
+    if elastica {
+        sc.damping = DampingSpec::preset(DampingPreset::ElasticaOctopus);
+    }
+    sc.set_t_end(t_end).unwrap();
+    let cfg = sc.rom_config().unwrap();
+    (
+        RomProblem::new(sc.ansatz().unwrap(), &cfg).unwrap(),
+        sc.rod.length,
+    )
+}
+
+/// The outputs compared: mu, eps, mu', eps' at each sample, muscle work and dissipated
+/// energy at the end, and the stop time where the run stops at det M.
+fn outputs(ev: &Evaluation) -> Vec<f64> {
+    let mut o = Vec::new();
+    for k in 0..ev.times.len() {
+        for i in 0..4 {
+            o.push(ev.y_at(k, i));
+        }
+    }
+    o.push(ev.muscle_work_final().0);
+    o.push(ev.dissipated_final().0);
+    o.push(ev.t_reached);
+    o
+}
+
+fn gradients(ev: &Evaluation) -> Vec<Vec<f64>> {
+    let mut g = Vec::new();
+    for k in 0..ev.times.len() {
+        for i in 0..4 {
+            g.push(ev.s_at(k, i).to_vec());
+        }
+    }
+    g.push(ev.muscle_work_final().1);
+    g.push(ev.dissipated_final().1);
+    g.push(
+        ev.dt_stop_dp
+            .clone()
+            .unwrap_or_else(|| vec![0.0; ev.n_params]),
+    );
+    g
+}
+
+/// Largest |exact - FD| / |exact| over outputs (norms over parameters), and the stop reason.
+fn check(c: &Controls, times: &[f64], t_end: f64) -> (f64, StopReason) {
+    check_with(c, times, t_end, false, false)
+}
+
+fn check_with(
+    c: &Controls,
+    times: &[f64],
+    t_end: f64,
+    elastica: bool,
+    drag: bool,
+) -> (f64, StopReason) {
+    check_step(c, times, t_end, elastica, drag, 1e-4)
+}
+
+/// `rel_step`: the difference step as a fraction of each parameter's scale.
+fn check_step(
+    c: &Controls,
+    times: &[f64],
+    t_end: f64,
+    elastica: bool,
+    drag: bool,
+    rel_step: f64,
+) -> (f64, StopReason) {
+    let (prob, length) = problem(t_end, elastica, drag);
+    let integ = Integration::at(1e-12);
+    let ev = prob.run(c, times, t_end, true, &integ).unwrap();
+    assert!(ev.ok(), "run stopped: {:?}", ev.stop);
+    eprintln!("{} stop at t = {} s", ev.stop.id(), ev.t_reached);
+    let exact = gradients(&ev);
+    let scales = c.param_scales(length, t_end);
+    let np = c.p.len();
+    let mut fd = vec![vec![0.0; np]; exact.len()];
+    for j in 0..np {
+        // Fourth-order central differences: the front is 1/a = 5 mm wide, so a second-order
+        // stencil's truncation (a h)^2 / 6 would be ~1e-6 at h = 1e-4 L0.
+        let h = rel_step * scales[j];
+        let run_at = |m: f64| {
+            let mut cc = c.clone();
+            cc.p[j] += m * h;
+            let e = prob.run(&cc, times, t_end, false, &integ).unwrap();
+            assert_eq!(e.stop.id(), ev.stop.id());
+            outputs(&e)
+        };
+        let (o2, o1, m1, m2) = (run_at(2.0), run_at(1.0), run_at(-1.0), run_at(-2.0));
+        for r in 0..exact.len() {
+            fd[r][j] = (8.0 * (o1[r] - m1[r]) - (o2[r] - m2[r])) / (12.0 * h);
+        }
+    }
+    let mut worst: f64 = 0.0;
+    for (r, (e, f)) in exact.iter().zip(&fd).enumerate() {
+        // Relative to the gradient's norm in the parameters' own scales.
+        let norm = e
+            .iter()
+            .zip(&scales)
+            .map(|(v, s)| (v * s).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if norm == 0.0 {
+            // The stop time of a completed run: both are exactly zero.
+            assert!(f.iter().all(|v| v.abs() < 1e-9), "row {r}: FD {f:?}");
+            continue;
+        }
+        let err = e
+            .iter()
+            .zip(f)
+            .zip(&scales)
+            .map(|((a, b), s)| ((a - b) * s).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        worst = worst.max(err / norm);
+    }
+    (worst, ev.stop)
+}
+
+#[test]
+fn constant_family_completed_run() {
+    let c = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
+    let (err, stop) = check(&c, &[0.1, 0.25, 0.4], 0.4);
+    assert_eq!(stop, StopReason::Completed);
+    assert!(err < 1e-6, "worst relative error {err:e}");
+}
+
+#[test]
+fn constant_family_run_ending_at_det_m() {
+    // Without drag and with the elastica-octopus damping the bend-propagation wave reaches
+    // det M early: the last sample holds the stop state, and the stop time's gradient is
+    // checked too. Near det M = threshold the state's higher derivatives in p grow, so the
+    // difference step is 3e-5 of the scales (at 1e-4 the stencil's truncation is ~1e-6).
+    let c = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
+    let (err, stop) = check_step(&c, &[0.02, 0.05, 0.1, 0.2, 1.2], 1.25, true, false, 3e-5);
+    assert_eq!(stop, StopReason::MassMatrixSingular);
+    assert!(err < 1e-6, "worst relative error {err:e}");
+}
+
+#[test]
+fn with_drag_measured_level() {
+    let c = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
+    let (err, stop) = check_with(&c, &[0.1, 0.25, 0.4], 0.4, false, true);
+    assert_eq!(stop, StopReason::Completed);
+    eprintln!("with drag: worst relative error {err:e}");
+    assert!(err < 2e-5, "worst relative error {err:e}");
+}
+
+#[test]
+fn bell_family() {
+    let c = Controls::new(Family::Bell, vec![0.03, 0.3, 0.2, 0.08, 0.6]).unwrap();
+    let (err, _) = check(&c, &[0.1, 0.2, 0.35], 0.35);
+    assert!(err < 1e-6, "worst relative error {err:e}");
+}
+
+#[test]
+fn pwl_family() {
+    let fam = Family::pwl_uniform(4, 0.3).unwrap();
+    let c = Controls::new(fam, vec![0.03, 0.06, 0.1, 0.13, 0.4, 0.7, 0.5, 0.8]).unwrap();
+    let (err, _) = check(&c, &[0.05, 0.1, 0.22, 0.3], 0.3);
+    assert!(err < 1e-6, "worst relative error {err:e}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4, .. ProptestConfig::default() })]
+
+    /// Random pwl controls (monotone front, beta in [0.2, 1]) on a short horizon.
+    #[test]
+    fn random_pwl_controls(
+        a0 in 0.0..0.06f64,
+        inc in proptest::collection::vec(0.0..0.06f64, 2),
+        b in proptest::collection::vec(0.2..1.0f64, 3),
+    ) {
+        let fam = Family::pwl_uniform(3, 0.2).unwrap();
+        let p = vec![a0, a0 + inc[0], a0 + inc[0] + inc[1], b[0], b[1], b[2]];
+        let c = Controls::new(fam, p).unwrap();
+        let (err, _) = check(&c, &[0.07, 0.2], 0.2);
+        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
+    }
+
+    /// Random bell controls.
+    #[test]
+    fn random_bell_controls(
+        a0 in 0.0..0.05f64, vp in 0.05..0.5f64, tp in 0.0..0.2f64, w in 0.03..0.2f64,
+        b0 in 0.2..1.0f64,
+    ) {
+        let c = Controls::new(Family::Bell, vec![a0, vp, tp, w, b0]).unwrap();
+        let (err, _) = check(&c, &[0.1, 0.2], 0.2);
+        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
+    }
+
+    /// Random constant-speed controls.
+    #[test]
+    fn random_constant_controls(a0 in 0.0..0.05f64, v0 in 0.02..0.4f64, b0 in 0.1..1.0f64) {
+        let c = Controls::new(Family::Constant, vec![a0, v0, b0]).unwrap();
+        let (err, _) = check(&c, &[0.1, 0.2], 0.2);
+        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
+    }
+}
