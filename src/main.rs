@@ -7,6 +7,7 @@
 //! The command line is the thinnest user of the library: it parses arguments, calls the
 //! `scenario` crate and prints.
 
+mod control;
 mod demo;
 mod error;
 mod fit_cmd;
@@ -90,6 +91,9 @@ enum Cmd {
     /// Built-in scenarios.
     #[command(subcommand)]
     Scenario(ScenarioCmd),
+    /// Control of bend propagation with the ROM: `track` fits the activation to a target.
+    #[command(subcommand)]
+    Control(control::ControlCmd),
     /// Integrator benchmark: error against cost for every stepper that suits the model.
     WorkPrecision {
         /// Test model.
@@ -220,6 +224,7 @@ fn dispatch(cli: Cli) -> error::CliResult<i32> {
         Cmd::Fit(FitCmd::Points(a)) => fit_cmd::points(&a),
         Cmd::Scenario(ScenarioCmd::List) => scenario_list(),
         Cmd::Scenario(ScenarioCmd::Show { name }) => scenario_show(&name),
+        Cmd::Control(c) => control::run(&c),
         Cmd::WorkPrecision { model, out } => work_precision::run(&model, out.as_deref()),
     }
 }

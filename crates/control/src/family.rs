@@ -350,6 +350,47 @@ impl Controls {
         }
     }
 
+    /// The control of `family` closest to a given wave (the scenario's, as a starting
+    /// point): pwl samples alpha and beta at the knots; constant takes alpha(0), alpha'(0),
+    /// beta(0); bell puts its peak at horizon / 2 with width horizon / 4 and the same travel
+    /// alpha(T) - alpha(0). Without a wave: alpha = 0.5 L0 t / T, beta = 0.5. The result is
+    /// projected onto the feasible set of `lim`.
+    pub fn from_wave(
+        family: Family,
+        wave: Option<&StiffeningWave>,
+        length: f64,
+        lim: &Limits,
+    ) -> Result<Controls> {
+        let t_end = lim.horizon;
+        let alpha = |t: f64| wave.map_or(0.5 * length * t / t_end, |w| w.alpha.eval(t));
+        let rate = |t: f64| wave.map_or(0.5 * length / t_end, |w| w.alpha.rate(t));
+        let beta = |t: f64| wave.map_or(0.5, |w| w.beta.eval(t).clamp(0.0, 1.0));
+        let p = match &family {
+            Family::Pwl { knots } => knots
+                .iter()
+                .map(|&t| alpha(t))
+                .chain(knots.iter().map(|&t| beta(t)))
+                .collect(),
+            Family::Constant => vec![alpha(0.0), rate(0.0), beta(0.0)],
+            Family::Bell => {
+                let w = 0.25 * t_end;
+                let travel = (alpha(t_end) - alpha(0.0)).max(0.0);
+                // int_0^T G = w sqrt(pi/2) [erf(T/2 / (sqrt2 w)) * 2].
+                let int_g = w * (0.5 * PI).sqrt() * 2.0 * libm::erf(0.5 * t_end / (SQRT_2 * w));
+                vec![alpha(0.0), travel / int_g, 0.5 * t_end, w, beta(0.0)]
+            }
+        };
+        let mut c = Controls {
+            family,
+            p,
+            steepness: wave.map_or(PAPER_STEEPNESS, |w| w.steepness),
+        };
+        let set = c.feasible_set(lim);
+        c = c.with_z(&set.project(&c.to_z()));
+        c.validate()?;
+        Ok(c)
+    }
+
     /// The feasible set of the optimisers in their variables z (see the module docs and
     /// [`FeasibleSet`]).
     pub fn feasible_set(&self, lim: &Limits) -> FeasibleSet {

@@ -25,8 +25,13 @@
 
 pub mod error;
 pub mod family;
+pub mod optim;
 pub mod sensitivity;
+pub mod target;
+pub mod track;
 
 pub use error::{ControlError, Result};
 pub use family::{Controls, Family, FeasibleSet, Limits};
 pub use sensitivity::{Evaluation, Integration, Method, RomProblem};
+pub use target::Target;
+pub use track::{track, TrackOptions, TrackResult};

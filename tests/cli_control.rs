@@ -1,0 +1,186 @@
+//! `control track` end to end: a target made by the ROM from known constant-speed controls
+//! over a short horizon is fitted (exit 0, every file of interface.md with its header); a
+//! run stopped after one iteration exits 1 with the best iterate written; bad targets exit 2
+//! naming the file, line and field, leaving no output folder.
+
+mod cli_support;
+use cli_support::*;
+use control::family::{Controls, Family};
+use control::sensitivity::{Integration, RomProblem};
+
+const T_END: f64 = 0.1;
+
+/// The bend-propagation scenario cut to 0.1 s, as a TOML file.
+fn config(s: &Scratch) -> std::path::PathBuf {
+    let mut sc = scenario::Scenario::builtin("bend-propagation").unwrap();
+    sc.set_t_end(T_END).unwrap();
+    sc.snapshot_times = vec![0.0, 0.05, 0.1];
+    s.write("short.toml", &sc.to_toml())
+}
+
+/// mu, eps of the ROM with alpha = 0.035 + 0.2 t, beta = 0.6 every 5 ms.
+fn target_csv() -> String {
+    let mut sc = scenario::Scenario::builtin("bend-propagation").unwrap();
+    sc.set_t_end(T_END).unwrap();
+    let prob = RomProblem::new(sc.ansatz().unwrap(), &sc.rom_config().unwrap()).unwrap();
+    let c = Controls::new(Family::Constant, vec![0.035, 0.2, 0.6]).unwrap();
+    let times: Vec<f64> = (1..=20).map(|k| 0.005 * k as f64).collect();
+    let ev = prob
+        .run(&c, &times, T_END, false, &Integration::at(1e-10))
+        .unwrap();
+    let mut o = String::from("t,mu,eps\n");
+    for (k, t) in times.iter().enumerate() {
+        o.push_str(&format!("{t},{},{}\n", ev.y_at(k, 0), ev.y_at(k, 1)));
+    }
+    o
+}
+
+#[test]
+fn track_fits_a_rom_target_and_writes_every_file() {
+    let s = Scratch::new("control-track");
+    let cfg = config(&s);
+    s.write("target.csv", &target_csv());
+    let o = run_in(
+        &s.0,
+        &[
+            "control",
+            "track",
+            "--target",
+            "target.csv",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--family",
+            "constant",
+            "--out",
+            "res",
+        ],
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("iteration   0"), "progress lines: {err}");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.starts_with("[activation]\nalpha = { kind = \"affine\""),
+        "{out}"
+    );
+    let read = |p: &str| std::fs::read_to_string(s.join(p)).unwrap();
+    assert!(read("res/controls.csv").starts_with("t,alpha,beta\n"));
+    assert!(read("res/iterations.csv")
+        .starts_with("iteration,objective,gradient_norm,constraint_violation,step\n"));
+    for f in [
+        "rom/states.csv",
+        "full/states.csv",
+        "rom/summary.json",
+        "full/summary.json",
+        "scenario.toml",
+    ] {
+        assert!(s.join(&format!("res/{f}")).exists(), "{f} missing");
+    }
+    let j: serde_json::Value = serde_json::from_str(&read("res/summary.json")).unwrap();
+    for k in [
+        "problem",
+        "family",
+        "knots",
+        "objective",
+        "iterations",
+        "converged",
+        "reason",
+        "wall_seconds",
+        "rom_outcome",
+        "full_outcome",
+    ] {
+        assert!(j.get(k).is_some(), "summary.json lacks {k}");
+    }
+    assert_eq!(j["converged"], true);
+    let p = &j["parameters"];
+    for (name, v) in [("alpha0", 0.035), ("v0", 0.2), ("beta0", 0.6)] {
+        let got = p[name].as_f64().unwrap();
+        assert!((got - v).abs() < 1e-5 * v, "{name}: {got}");
+    }
+    // The ROM run of the optimised controls tracks its own target closely.
+    let rom_rms = j["rom_outcome"]["tracking_rms_mu"].as_f64().unwrap();
+    assert!(rom_rms < 1e-6, "ROM mu RMS {rom_rms}");
+    assert!(j["full_outcome"]["tracking_rms_mu"]
+        .as_f64()
+        .unwrap()
+        .is_finite());
+    // The printed activation block runs through simulate --config.
+    let sc_text = read("res/scenario.toml");
+    assert!(sc_text.contains(out.lines().nth(1).unwrap()));
+}
+
+#[test]
+fn track_that_does_not_converge_exits_1_with_its_best_iterate() {
+    let s = Scratch::new("control-track-noconv");
+    let cfg = config(&s);
+    s.write("target.csv", &target_csv());
+    let o = run_in(
+        &s.0,
+        &[
+            "control",
+            "track",
+            "--target",
+            "target.csv",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--family",
+            "constant",
+            "--max-iter",
+            "1",
+            "--out",
+            "res",
+        ],
+    );
+    assert_eq!(code(&o), Some(1), "{}", stderr(&o));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.join("res/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["converged"], false);
+    assert_eq!(j["reason"], "max iterations");
+    assert!(s.join("res/controls.csv").exists());
+}
+
+#[test]
+fn bad_targets_exit_2_naming_line_and_field() {
+    let s = Scratch::new("control-track-bad");
+    let cfg = config(&s);
+    let cases = [
+        (
+            "unsorted",
+            "t,mu,eps\n0.02,0.05,20\n0.01,0.05,20\n",
+            "line 3",
+        ),
+        (
+            "duplicate",
+            "t,mu,eps\n0.02,0.05,20\n0.02,0.05,20\n",
+            "increase strictly",
+        ),
+        ("nan", "t,mu,eps\n0.02,NaN,20\n", "line 2"),
+        ("negative_eps", "t,mu,eps\n0.02,0.05,-3\n", "eps"),
+        ("past_horizon", "t,mu,eps\n0.5,0.05,20\n", "horizon"),
+        ("missing_column", "t,mu\n0.02,0.05\n", "eps"),
+    ];
+    for (name, text, needle) in cases {
+        let f = s.write(&format!("{name}.csv"), text);
+        let o = run_in(
+            &s.0,
+            &[
+                "control",
+                "track",
+                "--target",
+                f.to_str().unwrap(),
+                "--config",
+                cfg.to_str().unwrap(),
+                "--out",
+                name,
+            ],
+        );
+        assert_eq!(code(&o), Some(2), "{name}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains(needle) && e.contains(&format!("{name}.csv")),
+            "{name}: {e}"
+        );
+        assert!(!s.join(name).exists(), "{name}: output folder left behind");
+    }
+}
