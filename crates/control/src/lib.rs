@@ -23,6 +23,9 @@
 //! # Ok::<(), control::ControlError>(())
 //! ```
 
+// `!(x > 0.0)` is the house's NaN-rejecting test (a NaN fails every comparison).
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod error;
 pub mod family;
 pub mod optim;
