@@ -1,0 +1,122 @@
+"""Type stubs of the native module bendprop._native (PyO3). Users call the wrappers in
+`bendprop` (documented there); these are the raw functions they call."""
+
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+import os
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+STATES_COLUMNS: List[str]
+BUILTIN_SCENARIOS: List[str]
+
+class InputError(ValueError):
+    """Bad input; the message names the field."""
+
+    field: Optional[str]
+    line: Optional[int]
+    file: Optional[str]
+
+class SimulationError(RuntimeError):
+    """A run that diverged or could not be done."""
+
+class Scenario:
+    """Every parameter of a run (SI units); immutable, `replace` returns an edited copy."""
+
+    @staticmethod
+    def builtin(name: str) -> "Scenario": ...
+    @staticmethod
+    def builtin_names() -> List[str]: ...
+    @staticmethod
+    def from_toml(text_or_path: Union[str, "os.PathLike[str]"]) -> "Scenario": ...
+    def to_toml(self) -> str: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+    def replace(self, **sections: Any) -> "Scenario": ...
+    def with_t_end(self, t: float) -> "Scenario": ...
+    def validate(self) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def t_end(self) -> float:
+        """Simulated horizon [s]."""
+    @property
+    def output_interval(self) -> float:
+        """Interval between output samples [s]."""
+    @property
+    def snapshot_times(self) -> List[float]:
+        """Snapshot times [s]."""
+    @property
+    def length(self) -> float:
+        """Arm length L0 [m]."""
+    def __eq__(self, other: object) -> bool: ...
+
+class NativeRun:
+    @property
+    def model(self) -> str: ...
+    @property
+    def scenario_name(self) -> str: ...
+    @property
+    def scenario(self) -> Scenario: ...
+    @property
+    def t_end(self) -> float: ...
+    @property
+    def t_reached(self) -> float: ...
+    @property
+    def stop_reason(self) -> str: ...
+    @property
+    def stop_detail(self) -> str: ...
+    @property
+    def activation_calls(self) -> int: ...
+    def states(self) -> Dict[str, npt.NDArray[np.float64]]: ...
+    def curvature(self) -> Dict[str, npt.NDArray[np.float64]]: ...
+    def shape(self) -> Dict[str, npt.NDArray[np.float64]]: ...
+    def summary_json(self) -> str: ...
+    def write(self, dir: str, figures: bool = False) -> None: ...
+
+def simulate(
+    scenario: Union[Scenario, str],
+    model: str = "rom",
+    t_end: Optional[float] = None,
+    activation: Optional[Callable[..., Any]] = None,
+    fd_step: float = 1e-6,
+    breakpoints: Sequence[float] = ...,
+    out: Optional[str] = None,
+    figures: bool = False,
+) -> NativeRun: ...
+def compare(
+    scenario: Union[Scenario, str],
+    t_end: Optional[float] = None,
+    activation: Optional[Callable[..., Any]] = None,
+    fd_step: float = 1e-6,
+    breakpoints: Sequence[float] = ...,
+) -> Tuple[NativeRun, NativeRun, Dict[str, float]]: ...
+def sweep(
+    scenario: Union[Scenario, str],
+    v0: Tuple[float, float, int] = (0.1, 2.0, 20),
+    beta0: Tuple[float, float, int] = (0.0, 1.0, 21),
+    t_end: Optional[float] = None,
+    jobs: Optional[int] = None,
+    out: Optional[str] = None,
+    figures: bool = False,
+    eps_bend: float = 57.0,
+) -> Dict[str, Any]: ...
+def project(
+    s: npt.NDArray[np.float64],
+    kappa: npt.NDArray[np.float64],
+    t: npt.NDArray[np.float64],
+    k: float = 1.2,
+    fit_k: bool = False,
+    warm_start: bool = False,
+) -> Dict[str, Any]: ...
+def fit_points(
+    t: npt.NDArray[np.float64],
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+    k: float = 1.2,
+    fit_k: bool = False,
+    length: float = 0.2,
+    method: str = "model",
+) -> Dict[str, Any]: ...
