@@ -72,6 +72,13 @@ scalar), or a pair (u, du_dt) with du/dt [1/s]."""
 PathLike = Union[str, "os.PathLike[str]"]
 
 
+def _input_error(field: str, msg: str) -> InputError:
+    """An InputError about `field` (the message and attributes the native errors carry)."""
+    e = InputError(f"field `{field}`: {msg}")
+    e.field, e.line, e.file = field, None, None
+    return e
+
+
 def to_pandas(columns: Dict[str, Any]):
     """A pandas DataFrame of a dict of equal-length columns (e.g. `run.states`,
     `run.curvature`, the dict `project` returns). Needs pandas (`pip install pandas`)."""
@@ -123,7 +130,7 @@ class Run:
     def to_pandas(self, what: str = "states"):
         """`states` (default), `curvature` or `shape` as a pandas DataFrame (needs pandas)."""
         if what not in ("states", "curvature", "shape"):
-            raise InputError(f"field `what`: use 'states', 'curvature' or 'shape', got {what!r}")
+            raise _input_error("what", f"use 'states', 'curvature' or 'shape', got {what!r}")
         return to_pandas(getattr(self, what))
 
     def snapshots(self) -> List[Tuple[float, np.ndarray, np.ndarray]]:
@@ -278,19 +285,19 @@ def _grid(name: str, g: Grid) -> Tuple[float, float, int]:
     if isinstance(g, str):
         parts = g.split(":")
         if len(parts) != 3:
-            raise InputError(f"field `{name}`: `{g}`: need three fields (expected A:B:N, e.g. 0.1:2.0:20)")
+            raise _input_error(name, f"`{g}`: need three fields (expected A:B:N, e.g. 0.1:2.0:20)")
         try:
             return (float(parts[0]), float(parts[1]), int(parts[2]))
         except ValueError:
-            raise InputError(f"field `{name}`: `{g}` is not A:B:N (numbers, then a count)") from None
+            raise _input_error(name, f"`{g}` is not A:B:N (numbers, then a count)") from None
     if np.isscalar(g):
         return (float(g), float(g), 1)
     try:
         a, b, n = g
     except (TypeError, ValueError):
-        raise InputError(f"field `{name}`: give (A, B, N), 'A:B:N' or one value, got {g!r}") from None
+        raise _input_error(name, f"give (A, B, N), 'A:B:N' or one value, got {g!r}") from None
     if int(n) != n:
-        raise InputError(f"field `{name}`: N must be a whole count, got {n!r}")
+        raise _input_error(name, f"N must be a whole count, got {n!r}")
     return (float(a), float(b), int(n))
 
 
@@ -380,10 +387,11 @@ def _float_array(name: str, a, ndim: Tuple[int, ...]) -> np.ndarray:
     try:
         arr = np.ascontiguousarray(a, dtype=np.float64)
     except (TypeError, ValueError) as e:
-        raise InputError(f"field `{name}`: not an array of numbers ({e})") from None
+        raise _input_error(name, f"not an array of numbers ({e})") from None
     if arr.ndim not in ndim:
-        raise InputError(
-            f"field `{name}`: must have {' or '.join(str(n) for n in ndim)} dimension(s), got shape {arr.shape}"
+        raise _input_error(
+            name,
+            f"must have {' or '.join(str(n) for n in ndim)} dimension(s), got shape {arr.shape}"
         )
     return arr
 
@@ -470,8 +478,9 @@ def fit_points(
     ta = np.asarray(t, dtype=np.float64)
     if xa.ndim == 2:
         if ya.shape != xa.shape or ta.shape != (xa.shape[0],):
-            raise InputError(
-                f"field `x/y`: with (frames, points) arrays x and y need equal shapes and t one time per frame; "
+            raise _input_error(
+                "x/y",
+                f"with (frames, points) arrays x and y need equal shapes and t one time per frame; "
                 f"got x {xa.shape}, y {ya.shape}, t {ta.shape}"
             )
         ta = np.repeat(ta, xa.shape[1])

@@ -4,7 +4,7 @@ use crate::errors::{input_error, scenario_err};
 use crate::interrupt::run_interruptible;
 use crate::scenario::scenario_arg;
 use bendprop::rod_core::run::CancelToken;
-use bendprop::scenario::sweep::{Grid, SweepSpec};
+use bendprop::scenario::sweep::{Cell, Grid, SweepMap, SweepSpec};
 use bendprop::scenario::write::Staging;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -21,6 +21,45 @@ fn grid(py: Python<'_>, name: &str, g: (f64, f64, i64)) -> PyResult<Grid> {
     }
     let text = format!("{:?}:{:?}:{}", g.0, g.1, g.2);
     text.parse::<Grid>().map_err(|e| input_error(py, name, e))
+}
+
+/// Cells per shard of [`sharded`].
+const CELLS_PER_SHARD: usize = 256;
+
+/// The map as consecutive shards (K/N, N = cells / [`CELLS_PER_SHARD`] rounded up), the
+/// cancellation token checked between them, merged in index order. A cancelled sweep still
+/// sets up every remaining cell of the running call before it returns (a fraction of a
+/// millisecond each), so one call over a large map would keep Ctrl-C waiting for seconds; the
+/// shards bound that wait. Every cell's result is the same whatever the shard
+/// (interface.md), so the merged map equals the unsharded one, row for row.
+fn sharded(
+    sc: &bendprop::scenario::Scenario,
+    spec: &SweepSpec,
+    cancel: &CancelToken,
+) -> bendprop::scenario::error::Result<SweepMap> {
+    let total = spec.v0.n * spec.beta0.n;
+    let n = total.div_ceil(CELLS_PER_SHARD).max(1);
+    let t0 = std::time::Instant::now();
+    let mut cells: Vec<(usize, Cell)> = Vec::with_capacity(total);
+    for k in 0..n {
+        if cancel.is_cancelled() {
+            break;
+        }
+        let part = SweepSpec {
+            shard: (k, n),
+            ..spec.clone()
+        };
+        let m = bendprop::scenario::sweep::sweep(sc, &part, cancel, &|_, _| {})?;
+        cells.extend(m.cells.into_iter().enumerate().map(|(j, c)| (k + j * n, c)));
+    }
+    cells.sort_by_key(|(i, _)| *i);
+    Ok(SweepMap {
+        scenario: sc.clone(),
+        spec: spec.clone(),
+        cells: cells.into_iter().map(|(_, c)| c).collect(),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        interrupted: cancel.is_cancelled(),
+    })
 }
 
 /// The map; see `bendprop.sweep`.
@@ -54,10 +93,8 @@ pub fn sweep<'py>(
     }
     let cancel = CancelToken::new();
     let c2 = cancel.clone();
-    let map = run_interruptible(py, &cancel, || {
-        bendprop::scenario::sweep::sweep(&sc, &spec, &c2, &|_, _| {})
-    })?
-    .map_err(|e| scenario_err(py, e, false))?;
+    let map = run_interruptible(py, &cancel, || sharded(&sc, &spec, &c2))?
+        .map_err(|e| scenario_err(py, e, false))?;
     if let Some(dir) = out {
         py.detach(|| -> bendprop::scenario::error::Result<()> {
             let staging = Staging::begin(&dir)?;
@@ -79,7 +116,7 @@ pub fn sweep<'py>(
         "t_reached",
         two_d(map.cells.iter().map(|c| c.t_reached).collect())?,
     )?;
-    let names = |f: &dyn Fn(&bendprop::scenario::sweep::Cell) -> String| -> Vec<Vec<String>> {
+    let names = |f: &dyn Fn(&Cell) -> String| -> Vec<Vec<String>> {
         map.cells.chunks(nb).map(|r| r.iter().map(f).collect()).collect()
     };
     d.set_item("stop_reason", names(&|c| c.stop_reason.clone()))?;
