@@ -153,7 +153,14 @@ impl PyActivation {
         Ok(false)
     }
 
-    fn eval(&self, py: Python<'_>, s: &[f64], t: f64, u: &mut [f64], du: &mut [f64]) -> PyResult<()> {
+    fn eval(
+        &self,
+        py: Python<'_>,
+        s: &[f64],
+        t: f64,
+        u: &mut [f64],
+        du: &mut [f64],
+    ) -> PyResult<()> {
         let arr = PyArray1::from_slice(py, s);
         if self.call(py, &arr, t, u, Some(du))? {
             check_u(py, s, u, t)?;
@@ -220,7 +227,11 @@ fn fill(py: Python<'_>, v: &Bound<'_, PyAny>, out: &mut [f64], what: &str, t: f6
 }
 
 fn check_u(py: Python<'_>, s: &[f64], u: &[f64], t: f64) -> PyResult<()> {
-    if let Some((i, x)) = u.iter().enumerate().find(|(_, x)| !(0.0..=1.0).contains(*x)) {
+    if let Some((i, x)) = u
+        .iter()
+        .enumerate()
+        .find(|(_, x)| !(0.0..=1.0).contains(*x))
+    {
         return Err(input_error(
             py,
             "activation",

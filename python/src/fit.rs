@@ -76,7 +76,9 @@ pub fn project<'py>(
     warm_start: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let k = gain(py, k, fit_k)?;
-    let s = s.as_slice().map_err(|_| input_error(py, "s", "must be contiguous"))?;
+    let s = s
+        .as_slice()
+        .map_err(|_| input_error(py, "s", "must be contiguous"))?;
     let n = s.len();
     let [m, nk] = [kappa.shape()[0], kappa.shape()[1]];
     if nk != n {
@@ -86,7 +88,9 @@ pub fn project<'py>(
             format!("has {nk} samples per profile but s has {n} (kappa is frames x len(s))"),
         ));
     }
-    let t = t.as_slice().map_err(|_| input_error(py, "t", "must be contiguous"))?;
+    let t = t
+        .as_slice()
+        .map_err(|_| input_error(py, "t", "must be contiguous"))?;
     if t.len() != m {
         return Err(input_error(
             py,
@@ -331,7 +335,10 @@ fn group_frames(py: Python<'_>, t: &[f64], x: &[f64], y: &[f64]) -> PyResult<Vec
                     return Err(input_error(
                         py,
                         "t",
-                        format!("times must not decrease: t = {} after t = {} (point {i})", t[i], f.t),
+                        format!(
+                            "times must not decrease: t = {} after t = {} (point {i})",
+                            t[i], f.t
+                        ),
                     ));
                 }
             }

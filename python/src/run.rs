@@ -275,7 +275,9 @@ pub fn simulate(
         ));
     }
     let (sc, opts, state) = prepare(py, scenario, t_end, activation, fd_step, breakpoints)?;
-    let run = finish(py, &opts, &state, || bendprop::scenario::run(&sc, model, &opts))?;
+    let run = finish(py, &opts, &state, || {
+        bendprop::scenario::run(&sc, model, &opts)
+    })?;
     if let Some(dir) = out {
         write_folder(py, &dir, &sc, &run, figures)?;
     }
@@ -312,7 +314,9 @@ pub fn compare<'py>(
 ) -> PyResult<(NativeRun, NativeRun, Bound<'py, PyDict>)> {
     let custom = activation.is_some();
     let (sc, opts, state) = prepare(py, scenario, t_end, activation, fd_step, breakpoints)?;
-    let c = finish(py, &opts, &state, || bendprop::scenario::compare(&sc, &opts))?;
+    let c = finish(py, &opts, &state, || {
+        bendprop::scenario::compare(&sc, &opts)
+    })?;
     let calls = state.map_or(0, |s| s.calls());
     let d = diff_dict(py, &c.diff)?;
     Ok((

@@ -183,15 +183,15 @@ impl PyScenario {
     /// added as the last snapshot (what `--t-end` does).
     fn with_t_end(&self, py: Python<'_>, t: f64) -> PyResult<Self> {
         let mut inner = self.inner.clone();
-        inner
-            .set_t_end(t)
-            .map_err(|e| scenario_err(py, e, false))?;
+        inner.set_t_end(t).map_err(|e| scenario_err(py, e, false))?;
         Ok(Self { inner })
     }
 
     /// Checks every value (as a TOML file is checked); raises InputError naming the key.
     fn validate(&self, py: Python<'_>) -> PyResult<()> {
-        self.inner.validate().map_err(|e| scenario_err(py, e, false))
+        self.inner
+            .validate()
+            .map_err(|e| scenario_err(py, e, false))
     }
 
     /// Scenario name.

@@ -117,7 +117,10 @@ pub fn sweep<'py>(
         two_d(map.cells.iter().map(|c| c.t_reached).collect())?,
     )?;
     let names = |f: &dyn Fn(&Cell) -> String| -> Vec<Vec<String>> {
-        map.cells.chunks(nb).map(|r| r.iter().map(f).collect()).collect()
+        map.cells
+            .chunks(nb)
+            .map(|r| r.iter().map(f).collect())
+            .collect()
     };
     d.set_item("stop_reason", names(&|c| c.stop_reason.clone()))?;
     d.set_item("stop_detail", names(&|c| c.stop_detail.clone()))?;
