@@ -98,7 +98,7 @@ impl PyActivation {
             ));
         }
         for (i, w) in breakpoints.windows(2).enumerate() {
-            if !(w[1] > w[0]) {
+            if w[1] <= w[0] || w[1].is_nan() {
                 return Err(input_error(
                     py,
                     "breakpoints",

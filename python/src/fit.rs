@@ -13,7 +13,10 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 /// (mu [m], eps [1/m], k [-], residual_rms) or why the profile could not be fitted.
-type Row = Result<(f64, f64, f64, f64), String>;
+type Row = Result<Params, String>;
+
+/// (mu [m], eps [1/m], k [-], residual_rms).
+type Params = (f64, f64, f64, f64);
 
 fn row<const N: usize>(r: Result<FitResult<N>, FitError>, k: f64) -> Row {
     match r {
@@ -45,7 +48,7 @@ fn gain(py: Python<'_>, k: f64, fit_k: bool) -> PyResult<Option<f64>> {
 /// The dict of fit.csv's columns (NaN for a failed row) and an `error` list ("" where fitted).
 fn fit_dict<'py>(py: Python<'py>, t: &[f64], rows: &[Row]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let col = |f: &dyn Fn(&(f64, f64, f64, f64)) -> f64| -> Vec<f64> {
+    let col = |f: &dyn Fn(&Params) -> f64| -> Vec<f64> {
         rows.iter()
             .map(|r| r.as_ref().map_or(f64::NAN, f))
             .collect()
