@@ -197,9 +197,10 @@ def simulate(
         time [s]; it returns u in [0, 1] (an array of len(s), or a scalar for a uniform u) or
         a pair (u, du_dt) with du/dt [1/s]. Called once per evaluation with the whole node
         array; without du_dt it is called three times (du/dt by central differences
-        (u(t + h) - u(t - h)) / (2 h), h = fd_step). This is the slow path: a Python call per
-        stage (~10-50 us) against ~1 us for the built-in wave, so a full-rod run with a
-        Python activation costs minutes; prefer the ROM, or the scenario's wave where it fits.
+        (u(t + h) - u(t - h)) / (2 h), h = fd_step). This is the slow path: one Python call
+        per stage (measured about 0.15 ms on the full rod, against about 3 us for a whole
+        built-in step), so a 1.25 s full-rod run with a Python activation costs about 20 s;
+        prefer the ROM (0.5 s of ROM: 1,809 calls, 0.44 s), or the scenario's wave.
       fd_step: h [s] of the central differences above (default 1e-6 s).
       breakpoints: times [s], increasing, where the activation has a kink in t (the ROM's
         adaptive integrator stops there instead of stepping across).
