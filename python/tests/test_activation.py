@@ -36,16 +36,19 @@ def test_rom_with_the_wave_written_in_python_reproduces_the_builtin(sc):
     for c in ("mu", "eps", "muscle_work", "elastic"):
         assert rel(r.states[c], ref.states[c]) < 1e-12, c
     assert r.activation_calls > 0
-    # One call per evaluation, with every quadrature node.
-    assert r.activation_calls <= r.summary["rhs_evals"] + 2 * len(r.states["t"])
+    # At most one call per right-hand side and per output sample (measured 1,809 calls for
+    # 1,568 right-hand sides and 501 samples), each with every quadrature node.
+    assert r.activation_calls <= r.summary["rhs_evals"] + len(r.states["t"])
 
 
 def test_rom_du_dt_by_central_differences(sc):
     ref = bendprop.simulate(sc, "rom", t_end=0.5)
     exact = bendprop.simulate(sc, "rom", t_end=0.5, activation=wave)
     fd = bendprop.simulate(sc, "rom", t_end=0.5, activation=wave_u)
-    # Three calls per evaluation without du_dt.
-    assert fd.activation_calls == 3 * exact.activation_calls or fd.activation_calls > 2 * exact.activation_calls
+    # Three calls per evaluation without du_dt (u(t), u(t + h), u(t - h)); the step sequence
+    # may differ by a step or two from the exact-rate run.
+    assert fd.activation_calls % 3 == 0
+    assert abs(fd.activation_calls / 3 - exact.activation_calls) <= 0.05 * exact.activation_calls
     # Measured 1.1e-10 (mu), 5.0e-10 (eps), 1.4e-10 (muscle_work) at h = 1e-6 s.
     for c in ("mu", "eps", "muscle_work"):
         assert rel(fd.states[c], ref.states[c]) < 1e-8, c
@@ -61,6 +64,8 @@ def test_full_rod_with_the_wave_in_python(sc):
         assert rel(r.states[c], ref.states[c]) < 1e-12, c
     for c in ("mu", "eps"):
         assert rel(r.states[c], ref.states[c]) < 1e-7, c
+    # One call per kick and per output sample (measured 1,011 for 1,000 steps, 11 samples).
+    assert r.activation_calls <= r.summary["kicks"] + len(r.states["t"])
 
 
 def test_compare_with_a_python_activation(sc):
