@@ -7,12 +7,12 @@
 //! users read; this crate's rules:
 //!
 //! - every computation runs with the GIL released, on a worker thread, while the calling
-//!   thread runs Python's signal handlers every 20 ms ([`interrupt`]): Ctrl-C sets the run's
+//!   thread runs Python's signal handlers every 20 ms (module `interrupt`): Ctrl-C sets the run's
 //!   cancellation token and raises `KeyboardInterrupt` once the worker has stopped;
 //! - bad input raises `bendprop.InputError` (a `ValueError`) naming the field; a run that
 //!   could not be done raises `bendprop.SimulationError`; nothing panics into Python;
 //! - a Python activation `u(s, t)` runs in both models through
-//!   `drag_muscle::Activation::eval_nodes` ([`activation`]).
+//!   `drag_muscle::Activation::eval_nodes` (module `activation`).
 
 mod activation;
 mod convert;
