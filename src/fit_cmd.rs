@@ -131,6 +131,25 @@ pub fn points(a: &PointsArgs) -> CliResult<i32> {
     }
     scenario::figures::check_png(a.png)?;
     let frames = fit_io::read_frames(&a.file)?;
+    for f in &frames {
+        let pts: Vec<(f64, f64)> = f.x.iter().copied().zip(f.y.iter().copied()).collect();
+        fit::points::check_length(&pts, a.length).map_err(|e| {
+            let why = match e {
+                fit::FitError::BadOption { reason, .. } => reason.to_string(),
+                other => other.to_string(),
+            };
+            CliError::usage(
+                "--length",
+                format!(
+                    "L = {:?} m: {why} (frame t = {} s, line {} of {})",
+                    a.length,
+                    f.t,
+                    f.line,
+                    a.file.display()
+                ),
+            )
+        })?;
+    }
     let staging = Staging::begin(&a.out)?;
     let method = match a.method {
         MethodArg::Model => fit::Method::Model,

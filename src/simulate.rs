@@ -94,6 +94,18 @@ pub fn report(run: &ModelRun, dir: &Path) {
     if run.stop.id() != "completed" {
         eprintln!("bendprop: stop detail: {}", run.stop.detail());
     }
+    let extra = |k: &str| run.extra.iter().find(|(n, _)| n == k).map(|(_, v)| v);
+    if let Some(n) = extra("projection_failures").and_then(|v| v.as_u64()) {
+        if n > 0 {
+            let first = extra("projection_first_failure_t")
+                .and_then(|v| v.as_f64())
+                .map_or(String::from("?"), scenario::write::num);
+            eprintln!(
+                "bendprop: warning: the (mu, eps) projection failed at {n} of {} samples (first at t = {first} s); their mu, eps fields in states.csv are empty",
+                run.samples.len()
+            );
+        }
+    }
 }
 
 /// `bendprop simulate`.
@@ -107,6 +119,11 @@ pub fn simulate(
     let wo = write_options(fig)?;
     let sc = load_scenario(src, t_end)?;
     let dir = out.unwrap_or_else(|| default_out(model.id(), &sc.name));
+    // Bad input is refused before the output folder is touched.
+    match model {
+        Model::Rom => sc.rom_config().map(|_| ())?,
+        Model::Full => sc.full_config().map(|_| ())?,
+    }
     let staging = Staging::begin(&dir)?;
     signals::install();
     let run = scenario::run(
@@ -172,6 +189,8 @@ fn compare_staged(sc: &Scenario, dir: &Path, wo: WriteOptions) -> CliResult<Comp
         "scenario": sc.name,
         "t_common_end": json_num(d.t_common),
         "samples_compared": d.n,
+        "samples_minimum": scenario::schema::limits::MIN_COMPARE_SAMPLES,
+        "agreement": d.enough(),
         "mu_rms": json_num(d.mu_rms),
         "mu_max_abs": json_num(d.mu_max),
         "eps_rms": json_num(d.eps_rms),
@@ -199,13 +218,23 @@ pub fn compare(
     let dir = out.unwrap_or_else(|| default_out("compare", &sc.name));
     let c = compare_into(&sc, &dir, wo)?;
     let d = &c.diff;
-    eprintln!(
-        "bendprop: ROM vs full over [0, {:.3}] s: mu RMS {:.3} mm (max {:.3} mm), eps RMS {:.3} 1/m (max {:.3} 1/m)",
-        d.t_common,
-        1e3 * d.mu_rms,
-        1e3 * d.mu_max,
-        d.eps_rms,
-        d.eps_max
-    );
+    if d.enough() {
+        eprintln!(
+            "bendprop: ROM vs full over [0, {:.3}] s ({} samples): mu RMS {:.3} mm (max {:.3} mm), eps RMS {:.3} 1/m (max {:.3} 1/m)",
+            d.t_common,
+            d.n,
+            1e3 * d.mu_rms,
+            1e3 * d.mu_max,
+            d.eps_rms,
+            d.eps_max
+        );
+    } else {
+        eprintln!(
+            "bendprop: ROM vs full: no agreement claimed: only {} common samples over [0, {}] s (at least {} needed)",
+            d.n,
+            scenario::write::num(d.t_common),
+            scenario::schema::limits::MIN_COMPARE_SAMPLES
+        );
+    }
     Ok(combined_exit(&[&c.rom, &c.full]))
 }

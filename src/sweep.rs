@@ -89,6 +89,45 @@ fn check_eps_bend(e: f64) -> CliResult<()> {
     Ok(())
 }
 
+/// Refuses grids beyond [`scenario::schema::limits::MAX_SWEEP_CELLS`] cells (before any
+/// allocation) and beta0 values outside [0, 1].
+fn check_grid(spec: &SweepSpec) -> CliResult<()> {
+    use scenario::schema::limits::MAX_SWEEP_CELLS;
+    for (flag, g) in [("--v0", &spec.v0), ("--beta0", &spec.beta0)] {
+        if g.n > MAX_SWEEP_CELLS {
+            return Err(CliError::usage(
+                flag,
+                format!(
+                    "N = {} is outside the valid range [1, {MAX_SWEEP_CELLS}] (a cell is one ROM run)",
+                    g.n
+                ),
+            ));
+        }
+    }
+    let cells = spec.v0.n.saturating_mul(spec.beta0.n);
+    if cells > MAX_SWEEP_CELLS {
+        return Err(CliError::usage(
+            "--v0/--beta0",
+            format!(
+                "{} x {} = {cells} cells, more than {MAX_SWEEP_CELLS} (a cell is one ROM run of \
+                 10 ms to 1 s: split the map into several sweeps)",
+                spec.v0.n, spec.beta0.n
+            ),
+        ));
+    }
+    let g = &spec.beta0;
+    if !(g.a >= 0.0 && g.b <= 1.0 && g.a <= 1.0 && g.b >= 0.0) {
+        return Err(CliError::usage(
+            "--beta0",
+            format!(
+                "`{}`: beta0 must lie within [0, 1] (the activation magnitude; nothing is clamped)",
+                g.text()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// `bendprop sweep`.
 pub fn run(a: &SweepArgs) -> CliResult<i32> {
     scenario::figures::check_png(a.png)?;
@@ -103,6 +142,7 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
         jobs: a.jobs,
     };
     check_eps_bend(a.eps_bend)?;
+    check_grid(&spec)?;
     let sc = match &a.config {
         Some(p) => Scenario::load(p)?,
         None => Scenario::builtin("bend-propagation")?,

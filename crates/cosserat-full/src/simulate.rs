@@ -76,8 +76,15 @@ pub struct FullRun {
     pub weights: Vec<f64>,
     /// Arc lengths of the nodes s_i = i dl0 [m] (N + 1).
     pub s_nodes: Vec<f64>,
-    /// Samples on the output grid, t = 0 first; the last one is the last good state.
+    /// Samples on the output grid, t = 0 first; the last one is the last good state. A
+    /// sample's `t` is its grid time i x output_interval (the step that reaches it ends within
+    /// 1e-9 dt of it, or is cut there), t_end for the last one, the time reached for an
+    /// interrupted run's last one.
     pub samples: Vec<FullSample>,
+    /// Samples at the configuration's snapshot times reached, each taken exactly there (the
+    /// driver lands a step on every snapshot time; `t` is the snapshot time, or the grid time
+    /// when it lies on the output grid).
+    pub snapshots: Vec<FullSample>,
     /// Why the run stopped (`completed` with detail "reached t_end", `diverged`,
     /// `interrupted` by the [`CancelToken`], or `observer_stop`).
     pub stop: StopReason,
@@ -191,6 +198,63 @@ fn check(survey: &Survey, config: &FullModelConfig, t: f64) -> Option<Divergence
         .or_else(|| hit("bend", bd, b.max_bend_angle))
 }
 
+/// A landing time of the output grid.
+const GRID: u8 = 1;
+/// A landing time of a snapshot.
+const SNAP: u8 = 2;
+
+/// The times the driver lands on: the output grid i x output_interval (i >= 1, before t_end)
+/// merged with the snapshot times in (0, t_end), each with its kinds ([`GRID`], [`SNAP`]); a
+/// snapshot time within 1e-9 max(dt, output_interval) of a grid time is that grid time. t_end
+/// itself is the driver's last point.
+fn landing_times(config: &FullModelConfig) -> (Vec<f64>, Vec<u8>) {
+    let (dt, dt_out, t_end) = (config.dt, config.output_interval, config.t_end);
+    let tol = 1e-9 * dt.max(dt_out);
+    let end = t_end - tol;
+    let n = (end / dt_out).floor().max(0.0) as usize;
+    let mut land = Vec::with_capacity(n + config.snapshot_times.len());
+    let mut kind = Vec::with_capacity(land.capacity());
+    let mut snaps = config
+        .snapshot_times
+        .iter()
+        .copied()
+        .filter(|&ts| ts > tol && ts < end)
+        .peekable();
+    let push = |t: f64, k: u8, land: &mut Vec<f64>, kind: &mut Vec<u8>| {
+        if let (Some(&last), Some(lk)) = (land.last(), kind.last_mut()) {
+            if t <= last + tol {
+                *lk |= k;
+                return;
+            }
+        }
+        land.push(t);
+        kind.push(k);
+    };
+    for i in 1..=n {
+        let tg = i as f64 * dt_out;
+        if tg >= end {
+            break;
+        }
+        while let Some(&ts) = snaps.peek() {
+            if ts < tg - tol {
+                push(ts, SNAP, &mut land, &mut kind);
+                snaps.next();
+            } else if ts <= tg + tol {
+                // On the grid: the grid time stands for it.
+                push(tg, GRID | SNAP, &mut land, &mut kind);
+                snaps.next();
+            } else {
+                break;
+            }
+        }
+        push(tg, GRID, &mut land, &mut kind);
+    }
+    for ts in snaps {
+        push(ts, SNAP, &mut land, &mut kind);
+    }
+    (land, kind)
+}
+
 /// Runs `config` from its initial state; see [`simulate_rod`].
 ///
 /// ```
@@ -226,9 +290,12 @@ pub fn simulate(
 /// activation, damping and forcings are used, not those of `config`).
 ///
 /// The steps are those of rod-core's driver [`integrate_split`]: step k runs from k dt to
-/// min((k + 1) dt, t_end) (a remainder below 1e-10 dt merged into the last step). A sample is
-/// taken at t = 0 and after every step that reaches the next multiple of `output_interval` (to
-/// 1e-9 dt), and at t_end. The state is checked for divergence every `bounds.check_every` steps and before every sample;
+/// min((k + 1) dt, t_end) (a remainder below 1e-10 dt merged into the last step), and the
+/// driver lands on every output time i x `output_interval` and every snapshot time: a step
+/// ending within 1e-9 dt of one reaches it, any other step containing one is cut there. So a
+/// sample is taken at t = 0, at every grid time (labelled i x output_interval, whatever dt;
+/// e.g. dt = 3e-5 with 1 ms samples cuts the steps at the grid) and at t_end, and a snapshot
+/// ([`FullRun::snapshots`]) exactly at every snapshot time reached. The state is checked for divergence every `bounds.check_every` steps and before every sample;
 /// a divergence stops the run ([`StopReason::Diverged`]), keeping the samples taken so far
 /// (the last good one last). The cancellation token is read after every step (one relaxed
 /// atomic load); once it is set the run checks the state, takes a last sample and stops with
@@ -247,8 +314,19 @@ pub fn simulate_rod(
     let check_every = config.bounds.check_every;
     let expected = (config.t_end / dt_out).ceil() as usize + 2;
     let mut samples = Vec::with_capacity(expected.min(1 << 20));
+    let (land, kind) = landing_times(config);
+    let snap_at = |t: f64| {
+        config
+            .snapshot_times
+            .iter()
+            .any(|&ts| (ts - t).abs() <= 1e-9 * dt.max(dt_out))
+    };
+    let mut snapshots = Vec::new();
     let start = Instant::now();
     let first = sample(&mut rod, 0.0);
+    if snap_at(0.0) {
+        snapshots.push(first.clone());
+    }
     let mut stop = StopReason::Completed;
     let stopped_by_observer = observer.observe(&first).is_break();
     samples.push(first);
@@ -256,10 +334,9 @@ pub fn simulate_rod(
     if stopped_by_observer {
         stop = StopReason::ObserverStop;
     } else {
-        let mut next_out = 1usize;
         let mut next_check = check_every;
         let opts = SplitOptions {
-            land_on: &[],
+            land_on: &land,
             cancel: Some(cancel),
         };
         let report = integrate_split(
@@ -271,17 +348,30 @@ pub fn simulate_rod(
             &opts,
             &mut |rod: &mut FullRod, p: &SplitPoint| {
                 let t = p.t;
-                let due = p.last || t >= next_out as f64 * dt_out - 1e-9 * dt;
+                let flags = p.landed.map_or(0, |j| kind[j])
+                    | if p.last {
+                        GRID | if snap_at(config.t_end) { SNAP } else { 0 }
+                    } else {
+                        0
+                    };
+                let due = flags & GRID != 0;
+                let snap = flags & SNAP != 0;
+                // The grid (or snapshot) time this point stands for.
+                let label = if p.last {
+                    config.t_end
+                } else {
+                    p.landed.map_or(t, |j| land[j])
+                };
                 // A countdown instead of steps % check_every (an integer division per step).
                 let checked = p.steps == next_check;
                 if checked {
                     next_check += check_every;
                 }
-                if !(due || p.cancelled || checked) {
+                if !(due || snap || p.cancelled || checked) {
                     return ControlFlow::Continue(());
                 }
                 // One pass for the check and, when a sample is taken, its energies.
-                let survey = rod.survey(t, due || p.cancelled);
+                let survey = rod.survey(t, due || snap || p.cancelled);
                 if let Some(d) = check(&survey, config, t) {
                     stop = StopReason::Diverged(d);
                     return ControlFlow::Break(());
@@ -291,13 +381,16 @@ pub fn simulate_rod(
                     samples.push(sample_from(rod, t, &survey));
                     return ControlFlow::Break(());
                 }
+                if snap && !due {
+                    snapshots.push(sample_from(rod, label, &survey));
+                }
                 if due {
-                    let s = sample_from(rod, t, &survey);
+                    let s = sample_from(rod, label, &survey);
+                    if snap {
+                        snapshots.push(s.clone());
+                    }
                     let flow = observer.observe(&s);
                     samples.push(s);
-                    while next_out as f64 * dt_out <= t + 1e-9 * dt {
-                        next_out += 1;
-                    }
                     if flow.is_break() {
                         stop = StopReason::ObserverStop;
                         return ControlFlow::Break(());
@@ -315,6 +408,7 @@ pub fn simulate_rod(
         weights: rod.voronoi_weights(),
         s_nodes: rod.node_arc_lengths(),
         samples,
+        snapshots,
         stop,
         t_reached,
         stats: RunStats {

@@ -184,6 +184,56 @@ impl PointsOptions {
     }
 }
 
+/// Smallest arm length over the largest distance of a point from the base: an arm of length
+/// L reaches at most L from its base, so points farther than 2 L (noise included) cannot lie
+/// on it.
+pub const MIN_LENGTH_OVER_REACH: f64 = 0.5;
+/// Largest arm length over the length of the labeled polyline: beyond 1000 the points cover
+/// under 0.1 % of the arm, and the bend of the rest is not determined by them.
+pub const MAX_LENGTH_OVER_SPAN: f64 = 1e3;
+
+/// Checks that an arm of length `length` [m] can carry the frame's points (base first):
+/// `length` >= [`MIN_LENGTH_OVER_REACH`] x the largest distance of a point from the base, and
+/// <= [`MAX_LENGTH_OVER_SPAN`] x the length of the polyline through the points. Frames of
+/// fewer than two points pass (others refuse them).
+pub fn check_length(points: &[(f64, f64)], length: f64) -> Result<(), FitError> {
+    if !(length.is_finite() && length > 0.0) {
+        return Err(FitError::ZeroLength {
+            what: "length",
+            value: length,
+        });
+    }
+    let Some(&(x0, y0)) = points.first() else {
+        return Ok(());
+    };
+    let reach = points
+        .iter()
+        .map(|&(x, y)| (x - x0).hypot(y - y0))
+        .fold(0.0, f64::max);
+    let span: f64 = points
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        .sum();
+    if !(reach.is_finite() && span.is_finite()) || span == 0.0 {
+        return Ok(());
+    }
+    if length < MIN_LENGTH_OVER_REACH * reach {
+        return Err(FitError::BadOption {
+            field: "length",
+            value: length,
+            reason: "the points reach farther than twice this length from the base: an arm this short cannot carry them",
+        });
+    }
+    if length > MAX_LENGTH_OVER_SPAN * span {
+        return Err(FitError::BadOption {
+            field: "length",
+            value: length,
+            reason: "more than 1000 times the length of the labeled polyline: the points would cover under 0.1 % of the arm",
+        });
+    }
+    Ok(())
+}
+
 fn check_points(points: &[(f64, f64)], need: usize) -> Result<(), FitError> {
     if points.len() < need {
         return Err(FitError::TooFewPoints {
@@ -230,6 +280,7 @@ fn check_points(points: &[(f64, f64)], need: usize) -> Result<(), FitError> {
 /// projection's [`NotABend`](crate::NotABend).
 pub fn fit_points(points: &[(f64, f64)], opts: &PointsOptions) -> Result<PointsFit, FitError> {
     opts.validate()?;
+    check_length(points, opts.length)?;
     match (opts.method, opts.gain) {
         (Method::Model, Gain::Fixed(k)) => {
             check_points(points, 4)?;

@@ -52,6 +52,15 @@ fn interp(s: &[Sample], t: f64) -> (f64, f64) {
     (a.mu + w * (b.mu - a.mu), a.eps + w * (b.eps - a.eps))
 }
 
+impl Diff {
+    /// True when the comparison rests on at least [`crate::schema::limits::MIN_COMPARE_SAMPLES`]
+    /// (10) common samples: only then are its RMS and max stated as an agreement (the CLI
+    /// says "no agreement claimed" otherwise, and comparison.json has `"agreement": false`).
+    pub fn enough(&self) -> bool {
+        self.n >= crate::schema::limits::MIN_COMPARE_SAMPLES
+    }
+}
+
 /// Differences over the common time range, at the ROM's sample times (the full model
 /// interpolated linearly between its samples); non-finite values are skipped.
 pub fn diff(rom: &ModelRun, full: &ModelRun) -> Diff {
@@ -96,6 +105,9 @@ pub fn diff(rom: &ModelRun, full: &ModelRun) -> Diff {
 /// println!("mu RMS {} m over {} samples", c.diff.mu_rms, c.diff.n);
 /// ```
 pub fn compare(sc: &Scenario, opts: &RunOptions) -> Result<Comparison> {
+    // Both configurations first: bad input is refused before either model runs.
+    sc.rom_config()?;
+    sc.full_config()?;
     let rom = run_rom(sc, opts)?;
     let full = run_full(sc, opts)?;
     let diff = diff(&rom, &full);

@@ -10,7 +10,7 @@
 //! ```
 
 use crate::error::{Result, ScenarioError};
-use crate::schema::{FullStepper, RomIntegrator, Scenario, TimeStep};
+use crate::schema::{limits, FullStepper, RomIntegrator, Scenario, TimeStep};
 use crate::snapshot::{ansatz_snapshot, SNAPSHOT_POINTS};
 use bend_rom::{EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
 use cosserat_full::stability::{grid_dt, AUTO_SAFETY};
@@ -166,7 +166,7 @@ impl Scenario {
             drag: self.drag,
             damping: self.damping_params()?.into(),
             muscle: self.muscle,
-            theta0: self.initial.theta0,
+            theta0: self.theta0_reduced(),
             activation: self.activation.clone().into(),
             q0: vec![self.initial.mu0, self.initial.eps0],
             qdot0: vec![0.0, 0.0],
@@ -189,7 +189,7 @@ impl Scenario {
     /// the scenario's stepper, dt, elements and horizon, default divergence bounds). A
     /// `dt_full = "auto"` is resolved here ([`resolve_auto_dt`]).
     pub fn full_config(&self) -> Result<FullModelConfig> {
-        self.validate()?;
+        self.validate_full()?;
         let n = &self.numerics;
         let mut cfg = FullModelConfig {
             rod: self.rod,
@@ -197,7 +197,7 @@ impl Scenario {
             damping: self.damping_params()?.into(),
             muscle: self.muscle,
             n_elements: n.n_elements,
-            theta0: self.initial.theta0,
+            theta0: self.theta0_reduced(),
             initial: InitialCurvature::Lorentzian {
                 k: self.initial.k,
                 mu: self.initial.mu0,
@@ -274,9 +274,15 @@ pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
     }
     let ansatz = sc.ansatz()?;
     let r = bend_rom::simulate(ansatz, &cfg, &mut rod_core::run::Never, &opts.cancel)
-        .map_err(|e| ScenarioError::run("ROM run", e))?;
-    let samples: Vec<Sample> = r
+        .map_err(|e| rom_start_error(sc, e))?;
+    // The last finite sample is the last one written (interface.md): a diverged run's final
+    // non-finite state is dropped.
+    let finite = r
         .samples
+        .iter()
+        .rposition(|s| s.q.iter().all(|x| x.is_finite()))
+        .map_or(0, |i| i + 1);
+    let samples: Vec<Sample> = r.samples[..finite]
         .iter()
         .map(|s| Sample {
             t: s.t,
@@ -293,17 +299,16 @@ pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             muscle_work: s.muscle_work,
         })
         .collect();
-    let ts: Vec<f64> = samples.iter().map(|s| s.t).collect();
-    let snapshots = snapshot_indices(&sc.snapshot_times, &ts, sc.output_interval)
+    let t_last = samples.last().map_or(0.0, |s| s.t);
+    let snapshots = rom_snapshot_states(sc, &cfg, &samples, t_last, &opts.cancel)?
         .into_iter()
-        .map(|(_, i)| {
-            let s = &samples[i];
+        .map(|(t, q)| {
             ansatz_snapshot(
                 &ansatz,
-                &[s.mu, s.eps],
+                &q,
                 sc.rod.length,
-                sc.initial.theta0,
-                s.t,
+                sc.theta0_reduced(),
+                t,
                 SNAPSHOT_POINTS,
             )
         })
@@ -324,6 +329,124 @@ pub fn run_rom(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             ("rhs_evals".into(), r.stats.rhs_evals.into()),
         ],
     })
+}
+
+/// A ROM that cannot start (det M(q0) at or below the threshold, or not finite) is bad input:
+/// the error names the `[initial]` field that most likely put it there, with every value.
+fn rom_start_error(sc: &Scenario, e: bend_rom::RomError) -> ScenarioError {
+    if let bend_rom::RomError::SingularStart { det, threshold } = e {
+        let i = &sc.initial;
+        let l0 = sc.rod.length;
+        let field = if !(0.0..=l0).contains(&i.mu0) {
+            "initial.mu0"
+        } else if i.k < 1.0 {
+            "initial.k"
+        } else {
+            "initial.eps0"
+        };
+        return ScenarioError::field(
+            field,
+            format!(
+                "the ROM cannot start: det M(mu0, eps0) = {} is not above \
+                 numerics.det_threshold = {} (mu0 = {} m on an arm of {} m, eps0 = {} 1/m, \
+                 k = {}); put the bend on the arm, raise k, or lower numerics.det_threshold",
+                crate::schema::show(det),
+                crate::schema::show(threshold),
+                crate::schema::show(i.mu0),
+                crate::schema::show(l0),
+                crate::schema::show(i.eps0),
+                crate::schema::show(i.k)
+            ),
+        );
+    }
+    ScenarioError::run("ROM run", e)
+}
+
+/// A time `t` lies on the output grid i x `interval` (to 1e-9 of the interval).
+fn on_grid(t: f64, interval: f64) -> bool {
+    let k = (t / interval).round();
+    (t - k * interval).abs() <= 1e-9 * interval
+}
+
+/// The ROM's state (mu, eps) at each snapshot time not beyond `t_last` [s], sampled exactly:
+/// a time on the output grid takes that sample; the others come from a second run of the same
+/// configuration whose output grid holds them (one run with the spacing of the off-grid times
+/// when they all lie on a common grid, e.g. every 1/30 s; otherwise one short run per time,
+/// ending at it). dopri5's steps do not depend on the output grid (dense output), so these
+/// states are those of the main run; rk4 lands its steps on the output times.
+fn rom_snapshot_states(
+    sc: &Scenario,
+    cfg: &RomConfig,
+    samples: &[Sample],
+    t_last: f64,
+    cancel: &CancelToken,
+) -> Result<Vec<(f64, [f64; 2])>> {
+    let h = sc.output_interval;
+    let mut out: Vec<(f64, Option<[f64; 2]>)> = Vec::new();
+    let mut off = Vec::new();
+    for &ts in &sc.snapshot_times {
+        if ts > t_last + 1e-9 * h {
+            break;
+        }
+        if on_grid(ts, h) || samples.is_empty() {
+            let i = snapshot_indices(&[ts], &samples.iter().map(|s| s.t).collect::<Vec<_>>(), h)
+                .first()
+                .map_or(0, |&(_, i)| i);
+            if let Some(s) = samples.get(i) {
+                out.push((s.t, Some([s.mu, s.eps])));
+            }
+        } else {
+            off.push(out.len());
+            out.push((ts, None));
+        }
+    }
+    if off.is_empty() {
+        return Ok(out
+            .into_iter()
+            .filter_map(|(t, q)| q.map(|q| (t, q)))
+            .collect());
+    }
+    let times: Vec<f64> = off.iter().map(|&j| out[j].0).collect();
+    let ansatz = sc.ansatz()?;
+    let run_to = |t_end: f64, interval: f64| -> Result<bend_rom::RomRun> {
+        let mut c = cfg.clone();
+        c.t_end = t_end;
+        c.output_interval = interval;
+        bend_rom::simulate(ansatz, &c, &mut rod_core::run::Never, cancel)
+            .map_err(|e| rom_start_error(sc, e))
+    };
+    let q_of = |s: &bend_rom::RomSample| [s.q[0], s.q[1]];
+    // A common grid: the smallest off-grid time as spacing.
+    let d = times[0];
+    let last = *times.last().unwrap_or(&d);
+    let common = times.iter().all(|&t| on_grid(t, d)) && last / d <= limits::MAX_SAMPLES;
+    if common {
+        let r = run_to(last, d)?;
+        for (&j, &t) in off.iter().zip(&times) {
+            let k = (t / d).round() as usize;
+            if let Some(s) = r.samples.get(k) {
+                if (s.t - t).abs() <= 1e-9 * d && s.q.iter().all(|x| x.is_finite()) {
+                    out[j].1 = Some(q_of(s));
+                }
+            }
+        }
+    } else {
+        for (&j, &t) in off.iter().zip(&times) {
+            if cancel.is_cancelled() {
+                break;
+            }
+            let r = run_to(t, t)?;
+            if let Some(s) = r.samples.last() {
+                if (s.t - t).abs() <= 1e-9 * t && s.q.iter().all(|x| x.is_finite()) {
+                    out[j].1 = Some(q_of(s));
+                }
+            }
+        }
+    }
+    Ok(out
+        .into_iter()
+        .filter_map(|(t, q)| q.map(|q| (t, q)))
+        .collect())
 }
 
 /// One full-rod run of the scenario, projected onto (mu, eps) at every sample
@@ -361,19 +484,17 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             muscle_work: s.muscle_work,
         })
         .collect();
+    // Exact samples at the snapshot times (the run lands its steps on them).
     let snapshots = r
-        .snapshot_indices(&sc.snapshot_times)
-        .into_iter()
-        .map(|i| {
-            let s = &r.samples[i];
-            Snapshot {
-                t: s.t,
-                s_kappa: r.s_internal.clone(),
-                kappa: s.kappa.clone(),
-                s_shape: r.s_nodes.clone(),
-                x: s.x.clone(),
-                y: s.y.clone(),
-            }
+        .snapshots
+        .iter()
+        .map(|s| Snapshot {
+            t: s.t,
+            s_kappa: r.s_internal.clone(),
+            kappa: s.kappa.clone(),
+            s_shape: r.s_nodes.clone(),
+            x: s.x.clone(),
+            y: s.y.clone(),
         })
         .collect();
     Ok(ModelRun {
@@ -392,6 +513,11 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
             ("n_elements".into(), cfg.n_elements.into()),
             ("kicks".into(), r.stats.kicks.into()),
             ("projection_failures".into(), proj.failures.into()),
+            (
+                "projection_first_failure_t".into(),
+                proj.first_failure
+                    .map_or(serde_json::Value::Null, crate::write::json_num),
+            ),
         ],
     })
 }

@@ -369,26 +369,183 @@ pub fn law_field(e: &drag_muscle::LawError) -> Option<&'static str> {
     }
 }
 
+/// The valid ranges of the numeric parameters (docs/reliability.md has the table and the
+/// derivations). Limits on counts are derived from memory and wall time: a run that
+/// validation accepts fits in a few GiB and ends in hours at most, and every loop of it reads
+/// the cancellation token often (Ctrl-C and SIGTERM take effect within milliseconds).
+pub mod limits {
+    /// Most output samples per run, t_end / output_interval + 1: a ROM sample is about 150 B in
+    /// memory and 200 B of states.csv, so 1e7 samples are 1.5 GB in memory and 2 GB on disk.
+    pub const MAX_SAMPLES: f64 = 1e7;
+    /// Most integrator steps per run (t_end / dt_full; t_end / dt_rom for rk4): at 1 to 5 us a
+    /// step (ROM rk4, 100 rod elements) 1e9 steps are 15 minutes to 1.5 hours.
+    pub const MAX_STEPS: f64 = 1e9;
+    /// Most element-steps of a full-rod run, n_elements x t_end / dt_full: at about 40 ns each
+    /// (docs/reliability.md) 1e12 of them are about 11 hours on one core.
+    pub const MAX_ELEMENT_STEPS: f64 = 1e12;
+    /// Most bytes of a full run's in-memory samples (each holds kappa, x and y at every node:
+    /// 24 n_elements + 200 B): 4 GiB.
+    pub const MAX_FULL_SAMPLE_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+    /// Most snapshot times (each is one block of curvature.csv and shape.csv).
+    pub const MAX_SNAPSHOTS: usize = 100_000;
+    /// Elements of the full rod: [2, 20000]. The stable step falls like 1/N^2 (bending), so at
+    /// N = 20000 one second of simulated time is about 4e8 steps, 8e12 element-steps: above
+    /// [`MAX_ELEMENT_STEPS`] whatever the horizon.
+    pub const MAX_ELEMENTS: usize = 20_000;
+    /// Gauss-Legendre nodes per panel of the ROM's rule: [1, 64]. The set-up grows like
+    /// order^3 to order^4 (38 s at 400); 64 nodes integrate polynomials of degree 127 exactly.
+    pub const MAX_ROM_ORDER: usize = 64;
+    /// Panels of the ROM's rule: [1, 1024].
+    pub const MAX_ROM_PANELS: usize = 1024;
+    /// Most nodes of the ROM's rule, panels x order: a right-hand side costs about 50 ns per
+    /// node, so 16384 nodes are about 1 ms per evaluation (64 x 16 = 1024 and the default
+    /// 16 x 8 well inside).
+    pub const MAX_ROM_NODES: usize = 16_384;
+    /// Smallest relative tolerance of dopri5 (rod-core's floor: below it round-off in the
+    /// error estimate dominates and the step control cannot meet it).
+    pub const MIN_RTOL: f64 = 1e-15;
+    /// Largest relative tolerance of dopri5 (beyond 10 % the error estimate is not
+    /// asymptotic).
+    pub const MAX_RTOL: f64 = 0.1;
+    /// Largest absolute tolerance of dopri5 (a fraction of each component's size).
+    pub const MAX_ATOL: f64 = 1.0;
+    /// Magnitude window of the physical parameters [SI]: the models form products of up to six
+    /// powers of them (E r^4, rho r^2 L0^3, ...), which stay far inside the f64 range when
+    /// every factor lies within [1e-12, 1e12].
+    pub const MIN_MAGNITUDE: f64 = 1e-12;
+    /// See [`MIN_MAGNITUDE`].
+    pub const MAX_MAGNITUDE: f64 = 1e12;
+    /// Gain k of the ansatz: [1e-3, 1e3]. The total bend angle is about k pi: below 1e-3 the
+    /// bend is under 0.2 degrees and its (mu, eps) are not identifiable; above 1e3 it is
+    /// hundreds of turns, which no discretisation of the rod resolves.
+    pub const K_RANGE: (f64, f64) = (1e-3, 1e3);
+    /// eps0 L0 (arm length over bend width): [1e-6, 1e6].
+    pub const EPS_L_RANGE: (f64, f64) = (1e-6, 1e6);
+    /// |mu0| / L0 at most 10 (a bend centre ten arm lengths from the base is not on the arm).
+    pub const MAX_MU_OVER_L: f64 = 10.0;
+    /// |theta0| at most 1e6 rad: the f64 spacing there is 1.2e-10 rad. The angle is reduced
+    /// modulo 2 pi before use ([`super::Scenario::theta0_reduced`]).
+    pub const MAX_THETA0: f64 = 1e6;
+    /// Most cells of a sweep grid (v0 points x beta0 points): a cell is one ROM run of 10 ms
+    /// to 1 s, so 1e6 cells are 3 hours to 12 days of CPU (shard larger maps into separate
+    /// sweeps).
+    pub const MAX_SWEEP_CELLS: usize = 1_000_000;
+    /// Fewest common samples from which `compare` states an agreement (RMS, max).
+    pub const MIN_COMPARE_SAMPLES: usize = 10;
+}
+
+/// A number in messages: shortest round-trip form, scientific notation for huge and tiny
+/// magnitudes (`1e300`, not 300 digits).
+pub fn show(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// `field` = `value` is outside `range` (text), because `why`.
+pub fn out_of_range(field: &str, value: f64, range: &str, why: &str) -> ScenarioError {
+    ScenarioError::field(
+        field,
+        format!("{} is outside the valid range {range}: {why}", show(value)),
+    )
+}
+
+/// Checks lo <= v <= hi (v finite); the error names `field`, the value and the range.
+pub fn within(field: &str, v: f64, lo: f64, hi: f64, why: &str) -> Result<()> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(out_of_range(
+            field,
+            v,
+            &format!("[{}, {}]", show(lo), show(hi)),
+            why,
+        ))
+    }
+}
+
+/// Checks a physical parameter against the magnitude window (0 allowed when `zero_ok`).
+fn magnitude(field: &str, v: f64, zero_ok: bool) -> Result<()> {
+    use limits::{MAX_MAGNITUDE, MIN_MAGNITUDE};
+    if (zero_ok && v == 0.0) || (v.abs() <= MAX_MAGNITUDE && v.abs() >= MIN_MAGNITUDE) {
+        return Ok(());
+    }
+    Err(out_of_range(
+        field,
+        v,
+        &format!(
+            "|value| in [{}, {}] (SI){}",
+            show(MIN_MAGNITUDE),
+            show(MAX_MAGNITUDE),
+            if zero_ok { " or 0" } else { "" }
+        ),
+        "products of such values overflow or underflow f64",
+    ))
+}
+
+/// Smallest and largest value of `s` over [0, t_end] (affine and bell schedules are monotone
+/// and a table is linear between its knots, so the ends and the knots suffice).
+fn schedule_range(s: &drag_muscle::Schedule, t_end: f64) -> (f64, f64) {
+    let mut ts = vec![0.0, t_end];
+    ts.extend(s.kinks().into_iter().filter(|&t| t > 0.0 && t < t_end));
+    ts.iter()
+        .map(|&t| s.eval(t))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        })
+}
+
 impl Scenario {
     /// Checks every value; the error names the TOML key (`table.key`) and says why.
     pub fn validate(&self) -> Result<()> {
+        use limits::*;
         let pos = |key: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
                 Err(ScenarioError::field(
                     key,
-                    format!("must be finite and > 0, got {v}"),
+                    format!("must be finite and > 0, got {}", show(v)),
                 ))
             }
         };
         pos("t_end", self.t_end)?;
         pos("output_interval", self.output_interval)?;
+        let samples = self.t_end / self.output_interval + 1.0;
+        if samples > MAX_SAMPLES {
+            return Err(out_of_range(
+                "output_interval",
+                self.output_interval,
+                &format!(
+                    "[t_end / {}, t_end] = [{}, {}] s",
+                    show(MAX_SAMPLES - 1.0),
+                    show(self.t_end / (MAX_SAMPLES - 1.0)),
+                    show(self.t_end)
+                ),
+                &format!(
+                    "it asks for {} samples, more than {} per run (memory: ~150 B each, \
+                     states.csv ~200 B a row)",
+                    show(samples.floor()),
+                    show(MAX_SAMPLES)
+                ),
+            ));
+        }
+        if self.snapshot_times.len() > MAX_SNAPSHOTS {
+            return Err(ScenarioError::field(
+                "snapshot_times",
+                format!(
+                    "{} times, more than {MAX_SNAPSHOTS} (each is a block of curvature.csv and shape.csv)",
+                    self.snapshot_times.len()
+                ),
+            ));
+        }
         for (i, w) in self.snapshot_times.iter().enumerate() {
             if !(w.is_finite() && *w >= 0.0 && *w <= self.t_end * (1.0 + 1e-12)) {
                 return Err(ScenarioError::field(
                     "snapshot_times",
-                    format!("entry {i} = {w} is not within [0, t_end = {}]", self.t_end),
+                    format!(
+                        "entry {i} = {} is not within [0, t_end = {}]",
+                        show(*w),
+                        show(self.t_end)
+                    ),
                 ));
             }
         }
@@ -399,9 +556,9 @@ impl Scenario {
                     format!(
                         "times must increase: entry {} = {} then entry {} = {}",
                         i,
-                        w[0],
+                        show(w[0]),
                         i + 1,
-                        w[1]
+                        show(w[1])
                     ),
                 ));
             }
@@ -412,19 +569,74 @@ impl Scenario {
                 e.to_string(),
             )
         };
+        let r = &self.rod;
+        for (k, v) in [
+            ("rod.length", r.length),
+            ("rod.base_radius", r.base_radius),
+            ("rod.tip_radius", r.tip_radius),
+            ("rod.density", r.density),
+            ("rod.youngs_modulus", r.youngs_modulus),
+        ] {
+            if v.is_finite() && v > 0.0 {
+                magnitude(k, v, false)?;
+            }
+        }
+        for (k, v) in [
+            ("drag.water_density", self.drag.water_density),
+            ("drag.c_tan", self.drag.c_tan),
+            ("drag.c_per", self.drag.c_per),
+            ("muscle.zeta1", self.muscle.zeta1),
+            ("muscle.zeta2", self.muscle.zeta2),
+        ] {
+            if v.is_finite() && v > 0.0 {
+                magnitude(k, v, true)?;
+            }
+        }
         self.rod.validate().map_err(|e| in_table("rod", &e))?;
         self.drag.validate().map_err(|e| in_table("drag", &e))?;
-        self.damping.resolve(&self.rod)?;
+        let damping = self.damping.resolve(&self.rod)?;
+        for (k, v) in [
+            ("damping.translational", damping.translational),
+            ("damping.rotational", damping.rotational),
+        ] {
+            if v > 0.0 {
+                magnitude(k, v, true)?;
+            }
+        }
+        for (k, v) in [
+            (
+                "damping.translational_exponent",
+                damping.translational_exponent,
+            ),
+            ("damping.rotational_exponent", damping.rotational_exponent),
+        ] {
+            within(
+                k,
+                v,
+                -20.0,
+                20.0,
+                "(r/r_base)^p must stay representable along the arm",
+            )?;
+        }
         self.muscle.validate().map_err(|e| in_table("muscle", &e))?;
         let n = &self.numerics;
-        if n.n_elements < 2 {
+        if n.n_elements < 2 || n.n_elements > MAX_ELEMENTS {
             return Err(ScenarioError::field(
                 "numerics.n_elements",
-                format!("need at least 2 elements, got {}", n.n_elements),
+                format!(
+                    "{} is outside the valid range [2, {MAX_ELEMENTS}]: the stable step falls \
+                     like 1/N^2, so a larger rod cannot run one second within \
+                     {} element-steps",
+                    n.n_elements,
+                    show(MAX_ELEMENT_STEPS)
+                ),
             ));
         }
         match n.dt_full {
-            TimeStep::Value(dt) => pos("numerics.dt_full", dt)?,
+            TimeStep::Value(dt) => {
+                pos("numerics.dt_full", dt)?;
+                self.check_steps("numerics.dt_full", dt)?;
+            }
             TimeStep::Auto if n.full_stepper != FullStepper::PositionVerlet => {
                 return Err(ScenarioError::field(
                     "numerics.dt_full",
@@ -437,41 +649,105 @@ impl Scenario {
             TimeStep::Auto => {}
         }
         pos("numerics.dt_rom", n.dt_rom)?;
-        pos("numerics.rtol", n.rtol)?;
+        if n.rom_integrator == RomIntegrator::Rk4 {
+            self.check_steps("numerics.dt_rom", n.dt_rom)?;
+        }
+        within(
+            "numerics.rtol",
+            n.rtol,
+            MIN_RTOL,
+            MAX_RTOL,
+            "dopri5's step control needs a tolerance above round-off and below 10 %",
+        )?;
         pos("numerics.atol", n.atol)?;
+        within(
+            "numerics.atol",
+            n.atol,
+            f64::MIN_POSITIVE,
+            MAX_ATOL,
+            "a fraction of each state component's size",
+        )?;
         pos("numerics.det_threshold", n.det_threshold)?;
-        if n.rom_panels == 0 {
+        if n.rom_panels == 0 || n.rom_panels > MAX_ROM_PANELS {
             return Err(ScenarioError::field(
                 "numerics.rom_panels",
-                "must be at least 1",
+                format!(
+                    "{} is outside the valid range [1, {MAX_ROM_PANELS}]",
+                    n.rom_panels
+                ),
             ));
         }
-        if n.rom_order == 0 {
+        if n.rom_order == 0 || n.rom_order > MAX_ROM_ORDER {
             return Err(ScenarioError::field(
                 "numerics.rom_order",
-                "must be at least 1",
+                format!(
+                    "{} is outside the valid range [1, {MAX_ROM_ORDER}] (the set-up of the \
+                     Gauss-Legendre rule grows like order^4)",
+                    n.rom_order
+                ),
+            ));
+        }
+        if n.rom_panels * n.rom_order > MAX_ROM_NODES {
+            return Err(ScenarioError::field(
+                "numerics.rom_panels",
+                format!(
+                    "rom_panels x rom_order = {} x {} = {} nodes, more than {MAX_ROM_NODES} \
+                     (about 50 ns per node and right-hand side evaluation)",
+                    n.rom_panels,
+                    n.rom_order,
+                    n.rom_panels * n.rom_order
+                ),
             ));
         }
         let i = &self.initial;
         pos("initial.k", i.k)?;
+        within(
+            "initial.k",
+            i.k,
+            K_RANGE.0,
+            K_RANGE.1,
+            "the total bend angle is about k pi: too small to identify (mu, eps), or hundreds of turns",
+        )?;
+        let l0 = self.rod.length;
         if !i.mu0.is_finite() {
             return Err(ScenarioError::field(
                 "initial.mu0",
-                format!("must be finite, got {}", i.mu0),
+                format!("must be finite, got {}", show(i.mu0)),
             ));
         }
+        within(
+            "initial.mu0",
+            i.mu0,
+            -MAX_MU_OVER_L * l0,
+            MAX_MU_OVER_L * l0,
+            "the bend centre must lie within ten arm lengths of the base",
+        )?;
         if !(i.eps0.is_finite() && i.eps0 > 0.0) {
             return Err(ScenarioError::field(
                 "initial.eps0",
-                format!("eps must be finite and > 0, got {}", i.eps0),
+                format!("eps must be finite and > 0, got {}", show(i.eps0)),
             ));
         }
+        within(
+            "initial.eps0",
+            i.eps0,
+            EPS_L_RANGE.0 / l0,
+            EPS_L_RANGE.1 / l0,
+            "eps0 L0 (arm length over bend width) must lie in [1e-6, 1e6]",
+        )?;
         if !i.theta0.is_finite() {
             return Err(ScenarioError::field(
                 "initial.theta0",
-                format!("must be finite, got {}", i.theta0),
+                format!("must be finite, got {}", show(i.theta0)),
             ));
         }
+        within(
+            "initial.theta0",
+            i.theta0,
+            -MAX_THETA0,
+            MAX_THETA0,
+            "beyond it the f64 spacing exceeds 1e-10 rad (the angle is reduced modulo 2 pi)",
+        )?;
         if let Some(w) = &self.activation {
             w.validate().map_err(|e| {
                 ScenarioError::field(
@@ -479,8 +755,116 @@ impl Scenario {
                     e.to_string(),
                 )
             })?;
+            let (lo, hi) = schedule_range(&w.beta, self.t_end);
+            if !(lo >= 0.0 && hi <= 1.0) {
+                return Err(ScenarioError::field(
+                    "activation.beta",
+                    format!(
+                        "beta(t) takes values in [{}, {}] over [0, t_end]; it must stay within \
+                         [0, 1] (the activation magnitude; nothing is clamped)",
+                        show(lo),
+                        show(hi)
+                    ),
+                ));
+            }
         }
         Ok(())
+    }
+
+    /// Checks the step count of a fixed step `dt` [s] of `field` against the horizon (and, for
+    /// the full rod, the element-steps and the memory of its samples).
+    fn check_steps(&self, field: &str, dt: f64) -> Result<()> {
+        use limits::*;
+        if dt > self.t_end {
+            return Err(out_of_range(
+                field,
+                dt,
+                &format!("(0, t_end = {}] s", show(self.t_end)),
+                "a step longer than the horizon",
+            ));
+        }
+        let steps = self.t_end / dt;
+        if steps > MAX_STEPS {
+            return Err(out_of_range(
+                field,
+                dt,
+                &format!(
+                    "[t_end / {}, t_end] = [{}, {}] s",
+                    show(MAX_STEPS),
+                    show(self.t_end / MAX_STEPS),
+                    show(self.t_end)
+                ),
+                &format!(
+                    "{} steps, more than {} per run",
+                    show(steps.ceil()),
+                    show(MAX_STEPS)
+                ),
+            ));
+        }
+        if field == "numerics.dt_full" {
+            let ne = self.numerics.n_elements as f64;
+            if ne * steps > MAX_ELEMENT_STEPS {
+                return Err(out_of_range(
+                    field,
+                    dt,
+                    &format!(
+                        "[n_elements t_end / {}, t_end] = [{}, {}] s",
+                        show(MAX_ELEMENT_STEPS),
+                        show(ne * self.t_end / MAX_ELEMENT_STEPS),
+                        show(self.t_end)
+                    ),
+                    &format!(
+                        "{} elements x {} steps = {} element-steps, more than {} (~11 h)",
+                        self.numerics.n_elements,
+                        show(steps.ceil()),
+                        show(ne * steps.ceil()),
+                        show(MAX_ELEMENT_STEPS)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the memory of a full-rod run's samples: (samples + snapshots) x (24 N + 200) B
+    /// must stay within [`limits::MAX_FULL_SAMPLE_BYTES`] (the ROM keeps no per-node data).
+    pub fn validate_full(&self) -> Result<()> {
+        self.validate()?;
+        let per = 24.0 * self.numerics.n_elements as f64 + 200.0;
+        let count = self.t_end / self.output_interval + 2.0 + self.snapshot_times.len() as f64;
+        let bytes = per * count;
+        if bytes > limits::MAX_FULL_SAMPLE_BYTES {
+            return Err(ScenarioError::field(
+                "output_interval",
+                format!(
+                    "a full-rod run keeps kappa, x and y at every node for each of its {} \
+                     samples: {} x {} B = {} GiB, more than {} GiB; raise output_interval \
+                     or lower numerics.n_elements",
+                    show(count.floor()),
+                    show(count.floor()),
+                    show(per),
+                    show((bytes / 1073741824.0 * 10.0).round() / 10.0),
+                    show(limits::MAX_FULL_SAMPLE_BYTES / 1073741824.0)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// theta0 reduced modulo 2 pi into (-pi, pi] [rad] (exact: `rem_euclid` of floats is
+    /// exact); an angle already in [-pi, pi] is returned unchanged. The models see this angle,
+    /// so mu(t) and eps(t) do not depend on how many turns theta0 has.
+    pub fn theta0_reduced(&self) -> f64 {
+        let t = self.initial.theta0;
+        if t.abs() <= std::f64::consts::PI {
+            return t;
+        }
+        let r = t.rem_euclid(std::f64::consts::TAU);
+        if r > std::f64::consts::PI {
+            r - std::f64::consts::TAU
+        } else {
+            r
+        }
     }
 
     /// The damping coefficients (the error names the `[damping]` key).

@@ -76,18 +76,24 @@ fn push_row(out: &mut String, vals: &[f64]) {
     out.push('\n');
 }
 
-/// states.csv text of `samples`.
+/// states.csv text of `samples`. A (mu, eps) that the projection could not determine (NaN)
+/// is written as an empty field, never as `NaN` (the run's summary counts such samples).
 pub fn states_csv(samples: &[Sample]) -> String {
     let mut o = String::with_capacity(samples.len() * 200 + 100);
     o.push_str(STATES_HEADER);
     o.push('\n');
     for s in samples {
+        o.push_str(&num(s.t));
+        for v in [s.mu, s.eps] {
+            o.push(',');
+            if v.is_finite() {
+                o.push_str(&num(v));
+            }
+        }
+        o.push(',');
         push_row(
             &mut o,
             &[
-                s.t,
-                s.mu,
-                s.eps,
                 s.peak_kappa,
                 s.s_peak,
                 s.tip_x,
