@@ -134,7 +134,21 @@ pub fn simulate(
     write_run_dir(staging.path(), &sc, &run, wo)?;
     staging.commit()?;
     report(&run, &dir);
-    Ok(exit_code(&run))
+    Ok(late_interrupt(exit_code(&run)))
+}
+
+/// A signal that arrives after the computation (while the files are written) does not cut
+/// the write short, since the folder must be complete; the exit code still says the run was
+/// stopped (130 / 143), and a line says the output is complete.
+pub fn late_interrupt(code: i32) -> i32 {
+    if code == EXIT_OK && signals::token().is_cancelled() {
+        eprintln!(
+            "bendprop: interrupted while writing; the output folder is complete (the run itself had finished)"
+        );
+        signals::interrupt_exit_code()
+    } else {
+        code
+    }
 }
 
 /// `out/<prefix>-<name>` with the scenario name made one safe path component (letters,
@@ -236,5 +250,5 @@ pub fn compare(
             scenario::schema::limits::MIN_COMPARE_SAMPLES
         );
     }
-    Ok(combined_exit(&[&c.rom, &c.full]))
+    Ok(late_interrupt(combined_exit(&[&c.rom, &c.full])))
 }

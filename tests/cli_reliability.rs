@@ -135,7 +135,12 @@ fn out_of_range_values_exit_2_naming_field_value_and_range() {
         (
             &[("mu0 =", "mu0 = -1")],
             "rom",
-            &["initial.mu0", "-1", "valid range"],
+            &["initial.mu0", "-1.0", "det M", "cannot start"],
+        ),
+        (
+            &[("mu0 =", "mu0 = -3")],
+            "full",
+            &["initial.mu0", "-3.0", "valid range"],
         ),
         (
             &[("mu0 =", "mu0 = -0.1")],
@@ -224,7 +229,7 @@ fn sweep_grids_are_bounded_and_beta0_stays_in_0_1() {
             "1:2:100000000000",
             &["--v0", "100000000000", "[1, 1000000]"][..],
         ),
-        ("--v0", "1:2:2000", &["--v0/--beta0", "cells"][..]),
+        ("--v0", "1:2:100000", &["--v0/--beta0", "2100000 cells"][..]),
         ("--beta0", "0:1.5:3", &["--beta0", "[0, 1]"][..]),
         ("--beta0", "-0.5:1:3", &["--beta0", "[0, 1]"][..]),
     ] {

@@ -27,6 +27,9 @@ pub struct Projection<const N: usize> {
     pub first_failure: Option<f64>,
     /// Wall time of the projection [s].
     pub seconds: f64,
+    /// Samples projected before the cancellation token was found set (None: all of them;
+    /// [`project_full_run_cancel`] reads it before every sample).
+    pub cancelled_at: Option<usize>,
 }
 
 /// Projects every sample of `run` onto `ansatz` with the default options.
@@ -43,6 +46,20 @@ pub fn project_full_run_with<A: FitAnsatz<N>, const N: usize>(
     ansatz: &A,
     opts: &ProjectOptions,
 ) -> Projection<N> {
+    project_full_run_cancel(run, ansatz, opts, &rod_core::run::CancelToken::new())
+}
+
+/// [`project_full_run_with`] that reads `cancel` before every sample (a projection takes
+/// about 30 us a sample, so Ctrl-C and SIGTERM take effect within a millisecond); once it is
+/// set the projection stops, `q` and `residual_rms` hold the samples done and
+/// [`Projection::cancelled_at`] says how many.
+pub fn project_full_run_cancel<A: FitAnsatz<N>, const N: usize>(
+    run: &FullRun,
+    ansatz: &A,
+    opts: &ProjectOptions,
+    cancel: &rod_core::run::CancelToken,
+) -> Projection<N> {
+    let mut cancelled_at = None;
     let t0 = Instant::now();
     let mut q = Vec::with_capacity(run.samples.len());
     let mut residual_rms = Vec::with_capacity(run.samples.len());
@@ -55,7 +72,11 @@ pub fn project_full_run_with<A: FitAnsatz<N>, const N: usize>(
     let mut profile =
         Samples::with_weights(run.s_internal.clone(), zeros, run.weights.clone()).ok();
     let mut prev: Option<[f64; N]> = None;
-    for s in &run.samples {
+    for (i, s) in run.samples.iter().enumerate() {
+        if cancel.is_cancelled() {
+            cancelled_at = Some(i);
+            break;
+        }
         let fit = profile.as_mut().and_then(|p| {
             p.set_kappa(&s.kappa).ok()?;
             let r = fit::project_warm(ansatz, p, opts, prev);
@@ -86,5 +107,6 @@ pub fn project_full_run_with<A: FitAnsatz<N>, const N: usize>(
         failures,
         first_failure,
         seconds: t0.elapsed().as_secs_f64(),
+        cancelled_at,
     }
 }

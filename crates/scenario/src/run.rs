@@ -464,7 +464,22 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
     let r = cosserat_full::simulate(&cfg, &mut rod_core::run::Never, &opts.cancel)
         .map_err(|e| ScenarioError::run("full-model run", e))?;
     let ansatz = sc.ansatz()?;
-    let proj = crate::project::project_full_run(&r, &ansatz);
+    let proj = crate::project::project_full_run_cancel(
+        &r,
+        &ansatz,
+        &fit::ProjectOptions::default(),
+        &opts.cancel,
+    );
+    // Ctrl-C during the projection: the samples projected are what was computed.
+    let mut r = r;
+    if let Some(n) = proj.cancelled_at {
+        let n = n.max(1).min(r.samples.len());
+        r.samples.truncate(n);
+        r.stop = StopReason::Interrupted;
+        r.t_reached = r.samples.last().map_or(0.0, |s| s.t);
+        let t = r.t_reached;
+        r.snapshots.retain(|s| s.t <= t);
+    }
     let samples: Vec<Sample> = r
         .samples
         .iter()

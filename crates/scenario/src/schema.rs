@@ -377,11 +377,12 @@ pub mod limits {
     /// Most output samples per run, t_end / output_interval + 1: a ROM sample is about 150 B in
     /// memory and 200 B of states.csv, so 1e7 samples are 1.5 GB in memory and 2 GB on disk.
     pub const MAX_SAMPLES: f64 = 1e7;
-    /// Most integrator steps per run (t_end / dt_full; t_end / dt_rom for rk4): at 1 to 5 us a
-    /// step (ROM rk4, 100 rod elements) 1e9 steps are 15 minutes to 1.5 hours.
+    /// Most integrator steps per run (t_end / dt_full; t_end / dt_rom for rk4): at 1 to 6 us a
+    /// step (ROM rk4, 100 rod elements) 1e9 steps are 15 minutes to 1.7 hours.
     pub const MAX_STEPS: f64 = 1e9;
-    /// Most element-steps of a full-rod run, n_elements x t_end / dt_full: at about 40 ns each
-    /// (docs/reliability.md) 1e12 of them are about 11 hours on one core.
+    /// Most element-steps of a full-rod run, n_elements x t_end / dt_full: at about 60 ns each
+    /// (bend-propagation: 125000 steps of 100 elements in 0.73 s) 1e12 of them are about 16
+    /// hours on one core.
     pub const MAX_ELEMENT_STEPS: f64 = 1e12;
     /// Most bytes of a full run's in-memory samples (each holds kappa, x and y at every node:
     /// 24 n_elements + 200 B): 4 GiB.
@@ -397,10 +398,11 @@ pub mod limits {
     pub const MAX_ROM_ORDER: usize = 64;
     /// Panels of the ROM's rule: [1, 1024].
     pub const MAX_ROM_PANELS: usize = 1024;
-    /// Most nodes of the ROM's rule, panels x order: a right-hand side costs about 50 ns per
-    /// node, so 16384 nodes are about 1 ms per evaluation (64 x 16 = 1024 and the default
-    /// 16 x 8 well inside).
-    pub const MAX_ROM_NODES: usize = 16_384;
+    /// Most nodes of the ROM's rule, panels x order: an evaluation of the equations of motion
+    /// costs about 0.5 us per node (measured on bend-propagation: 8192 nodes, 24 s), so a
+    /// dopri5 step (7 evaluations) at 2048 nodes is about 7 ms, within the 10 ms in which a
+    /// run must see Ctrl-C (64 x 16 = 1024 and the default 16 x 8 well inside).
+    pub const MAX_ROM_NODES: usize = 2048;
     /// Smallest relative tolerance of dopri5 (rod-core's floor: below it round-off in the
     /// error estimate dominates and the step control cannot meet it).
     pub const MIN_RTOL: f64 = 1e-15;
@@ -437,7 +439,11 @@ pub mod limits {
 /// A number in messages: shortest round-trip form, scientific notation for huge and tiny
 /// magnitudes (`1e300`, not 300 digits).
 pub fn show(x: f64) -> String {
-    format!("{x:?}")
+    if x.is_finite() && x != 0.0 && (x.abs() >= 1e6 || x.abs() < 1e-4) {
+        format!("{x:e}")
+    } else {
+        format!("{x:?}")
+    }
 }
 
 /// `field` = `value` is outside `range` (text), because `why`.
@@ -692,7 +698,7 @@ impl Scenario {
                 "numerics.rom_panels",
                 format!(
                     "rom_panels x rom_order = {} x {} = {} nodes, more than {MAX_ROM_NODES} \
-                     (about 50 ns per node and right-hand side evaluation)",
+                     (about 0.5 us per node and evaluation: a step must stay under 10 ms)",
                     n.rom_panels,
                     n.rom_order,
                     n.rom_panels * n.rom_order
@@ -814,7 +820,7 @@ impl Scenario {
                         show(self.t_end)
                     ),
                     &format!(
-                        "{} elements x {} steps = {} element-steps, more than {} (~11 h)",
+                        "{} elements x {} steps = {} element-steps, more than {} (~16 h)",
                         self.numerics.n_elements,
                         show(steps.ceil()),
                         show(ne * steps.ceil()),
@@ -906,6 +912,113 @@ impl Scenario {
 #[allow(clippy::float_cmp)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_limits_accept_what_the_issue_names_and_refuse_beyond() {
+        let base = Scenario::builtin("bend-propagation").unwrap();
+        // 1e7 steps of the full rod (100 elements: 1e9 element-steps) and 1e6 samples.
+        let mut sc = base.clone();
+        sc.numerics.dt_full = TimeStep::Value(sc.t_end / 1e7);
+        sc.output_interval = sc.t_end / 1e6;
+        sc.validate_full().unwrap();
+        // 1e7 rk4 steps of the ROM.
+        let mut sc = base.clone();
+        sc.numerics.rom_integrator = RomIntegrator::Rk4;
+        sc.numerics.dt_rom = sc.t_end / 1e7;
+        sc.validate().unwrap();
+        // 64 x 16 nodes, 2000 elements.
+        let mut sc = base.clone();
+        sc.numerics.rom_order = 64;
+        sc.numerics.rom_panels = 16;
+        sc.numerics.n_elements = 2000;
+        sc.validate_full().unwrap();
+        // Beyond: each names its field.
+        for (edit, field) in [
+            (
+                (|s: &mut Scenario| s.output_interval = s.t_end / 2e7) as fn(&mut Scenario),
+                "output_interval",
+            ),
+            (|s| s.numerics.n_elements = 20_001, "numerics.n_elements"),
+            (|s| s.numerics.rom_order = 65, "numerics.rom_order"),
+            (|s| s.numerics.rom_panels = 1025, "numerics.rom_panels"),
+            (
+                |s| s.numerics.dt_full = TimeStep::Value(2.0),
+                "numerics.dt_full",
+            ),
+            (|s| s.numerics.rtol = 1e-16, "numerics.rtol"),
+            (|s| s.initial.theta0 = 1.1e6, "initial.theta0"),
+        ] {
+            let mut sc = base.clone();
+            edit(&mut sc);
+            let e = sc.validate_full().unwrap_err();
+            let ScenarioError::Input { field: f, .. } = &e else {
+                panic!("{e}")
+            };
+            assert_eq!(f.as_deref(), Some(field), "{e}");
+        }
+        // The memory of full samples: 1e6 samples of 2000 elements are 48 GB.
+        let mut sc = base.clone();
+        sc.numerics.n_elements = 2000;
+        sc.output_interval = sc.t_end / 1e6;
+        assert!(sc.validate().is_ok());
+        let e = sc.validate_full().unwrap_err().to_string();
+        assert!(e.contains("GiB") && e.contains("output_interval"), "{e}");
+    }
+
+    #[test]
+    fn theta0_is_reduced_into_minus_pi_pi_and_kept_when_already_there() {
+        use std::f64::consts::{PI, TAU};
+        let mut sc = Scenario::builtin("bend-propagation").unwrap();
+        let th = sc.initial.theta0;
+        assert_eq!(sc.theta0_reduced(), th);
+        for n in [1.0, -3.0, 1e5] {
+            sc.initial.theta0 = th + TAU * n;
+            let r = sc.theta0_reduced();
+            assert!(r > -PI && r <= PI, "{r}");
+            assert!((r - th).abs() < 1e-9, "{n}: {r} vs {th}");
+        }
+        sc.initial.theta0 = PI;
+        assert_eq!(sc.theta0_reduced(), PI);
+    }
+
+    #[test]
+    fn beta_must_stay_within_0_1_over_the_horizon() {
+        use drag_muscle::Schedule;
+        let mut sc = Scenario::builtin("bend-propagation").unwrap();
+        let ok = [
+            Schedule::Constant { value: 1.0 },
+            Schedule::Constant { value: 0.0 },
+            // Leaves [0, 1] only after t_end = 1.25.
+            Schedule::Affine {
+                intercept: 0.5,
+                slope: 0.3,
+            },
+        ];
+        for b in ok {
+            sc.activation.as_mut().unwrap().beta = b.clone();
+            assert!(sc.validate().is_ok(), "{b:?}");
+        }
+        let bad = [
+            Schedule::Constant { value: 1.5 },
+            Schedule::Constant { value: -0.5 },
+            Schedule::Affine {
+                intercept: 0.5,
+                slope: 0.5,
+            },
+            Schedule::Table {
+                t: vec![0.0, 0.5, 1.0],
+                value: vec![0.2, -0.01, 0.3],
+            },
+        ];
+        for b in bad {
+            sc.activation.as_mut().unwrap().beta = b.clone();
+            let e = sc.validate().unwrap_err().to_string();
+            assert!(
+                e.contains("activation.beta") && e.contains("[0, 1]"),
+                "{b:?}: {e}"
+            );
+        }
+    }
 
     #[test]
     fn dt_full_reads_a_number_or_auto_and_prints_back() {

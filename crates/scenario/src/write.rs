@@ -456,6 +456,30 @@ mod staging_tests {
     }
 
     #[test]
+    fn a_failed_projection_is_an_empty_field_never_nan() {
+        let ok = crate::run::Sample {
+            t: 0.001,
+            mu: 0.04,
+            eps: 90.0,
+            ..Default::default()
+        };
+        let failed = crate::run::Sample {
+            t: 0.002,
+            mu: f64::NAN,
+            eps: f64::NAN,
+            ..Default::default()
+        };
+        let text = states_csv(&[ok, failed]);
+        let rows: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            rows[1],
+            "0.001,0.04,90.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0"
+        );
+        assert_eq!(rows[2], "0.002,,,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0");
+        assert!(!text.contains("NaN"));
+    }
+
+    #[test]
     fn stale_staging_folders_of_dead_processes_are_removed() {
         let root = scratch("stale");
         // PID 0 never names a user process (and /proc/0 does not exist).
