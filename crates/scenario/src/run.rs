@@ -464,11 +464,18 @@ pub fn run_full(sc: &Scenario, opts: &RunOptions) -> Result<ModelRun> {
     let r = cosserat_full::simulate(&cfg, &mut rod_core::run::Never, &opts.cancel)
         .map_err(|e| ScenarioError::run("full-model run", e))?;
     let ansatz = sc.ansatz()?;
+    // A run stopped by a signal projects every sample it computed; a signal that arrives
+    // during the projection of a finished run stops the projection there.
+    let never = CancelToken::new();
     let proj = crate::project::project_full_run_cancel(
         &r,
         &ansatz,
         &fit::ProjectOptions::default(),
-        &opts.cancel,
+        if r.stop == StopReason::Interrupted {
+            &never
+        } else {
+            &opts.cancel
+        },
     );
     // Ctrl-C during the projection: the samples projected are what was computed.
     let mut r = r;
