@@ -52,11 +52,14 @@ fn simulate(s: &Scratch, model: &str, toml: &str, extra: &[&str]) -> std::proces
     run_in(&s.0, &args)
 }
 
-/// Each case: (edits, model, needles that stderr must contain). All exit 2 and write nothing.
+/// One bad-input case: (edits, model, needles that stderr must contain).
+type Case<'a> = (&'a [(&'a str, &'a str)], &'a str, &'a [&'a str]);
+
+/// Each case exits 2 and writes nothing.
 #[test]
 fn out_of_range_values_exit_2_naming_field_value_and_range() {
     let s = Scratch::new("rel-ranges");
-    let cases: &[(&[(&str, &str)], &str, &[&str])] = &[
+    let cases: &[Case] = &[
         // Hangs of issue 13 item 1.
         (
             &[("dt_full =", "dt_full = 1e300")],
