@@ -76,18 +76,24 @@ fn push_row(out: &mut String, vals: &[f64]) {
     out.push('\n');
 }
 
-/// states.csv text of `samples`.
+/// states.csv text of `samples`. A (mu, eps) that the projection could not determine (NaN)
+/// is written as an empty field, never as `NaN` (the run's summary counts such samples).
 pub fn states_csv(samples: &[Sample]) -> String {
     let mut o = String::with_capacity(samples.len() * 200 + 100);
     o.push_str(STATES_HEADER);
     o.push('\n');
     for s in samples {
+        o.push_str(&num(s.t));
+        for v in [s.mu, s.eps] {
+            o.push(',');
+            if v.is_finite() {
+                o.push_str(&num(v));
+            }
+        }
+        o.push(',');
         push_row(
             &mut o,
             &[
-                s.t,
-                s.mu,
-                s.eps,
                 s.peak_kappa,
                 s.s_peak,
                 s.tip_x,
@@ -447,6 +453,30 @@ mod staging_tests {
         drop(st);
         assert!(!tmp.exists() && !root.join("other").exists());
         let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn a_failed_projection_is_an_empty_field_never_nan() {
+        let ok = crate::run::Sample {
+            t: 0.001,
+            mu: 0.04,
+            eps: 90.0,
+            ..Default::default()
+        };
+        let failed = crate::run::Sample {
+            t: 0.002,
+            mu: f64::NAN,
+            eps: f64::NAN,
+            ..Default::default()
+        };
+        let text = states_csv(&[ok, failed]);
+        let rows: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            rows[1],
+            "0.001,0.04,90.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0"
+        );
+        assert_eq!(rows[2], "0.002,,,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0");
+        assert!(!text.contains("NaN"));
     }
 
     #[test]
