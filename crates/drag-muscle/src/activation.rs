@@ -563,6 +563,17 @@ struct WaveCache {
 }
 
 impl WaveCache {
+    /// Every node its own reference point: e_node = 1, one exp per node and time.
+    fn per_node(steepness: f64, s: &[f64]) -> Self {
+        Self {
+            steepness,
+            refs: s.to_vec(),
+            e_node: vec![1.0; s.len()],
+            ref_of: (0..s.len()).collect(),
+            g: vec![0.0; s.len()],
+        }
+    }
+
     fn new(steepness: f64, s: &[f64]) -> Self {
         let a = steepness;
         let smax = s.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -572,7 +583,13 @@ impl WaveCache {
             let lo = s.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = s.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let span = (hi - lo).max(0.0);
-            let m = ((a * span) / (2.0 * CACHE_HALF_RANGE)).ceil().max(1.0) as usize;
+            let m = ((a * span) / (2.0 * CACHE_HALF_RANGE)).ceil().max(1.0);
+            if m > s.len() as f64 {
+                // More bins than nodes (a front narrow against a huge arm): one reference
+                // point per node, c_j = s_j (exact, and no allocation sized by a L).
+                return Self::per_node(steepness, s);
+            }
+            let m = m as usize;
             let width = span / m as f64;
             let refs = (0..m).map(|k| lo + (k as f64 + 0.5) * width).collect();
             let ref_of = s
