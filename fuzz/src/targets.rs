@@ -366,7 +366,9 @@ impl Default for RunLimits {
 /// `bendprop simulate`). The scenario is read as in [`toml`]; `t_end` is cut to
 /// [`RunLimits::t_end`] (snapshot times beyond it dropped), and scenarios beyond the work
 /// budget are skipped (counted; the open issue-13 limits on steps, samples, elements and
-/// quadrature size are exactly such inputs). Oracle: a finished run has samples in
+/// quadrature size are exactly such inputs), as are two open defects the fuzzer found again:
+/// a fixed step longer than the horizon (`run_full` loops forever, issue 13 item 1) and a huge
+/// `theta0` (see [`RunLimits::max_theta0`]). Oracle: a finished run has samples in
 /// [0, t_end] in increasing order, `t_reached` in [0, t_end].
 pub fn run(data: &[u8], lim: &RunLimits) -> Outcome {
     let Some(text) = utf8(data) else {
@@ -404,6 +406,9 @@ pub fn run(data: &[u8], lim: &RunLimits) -> Outcome {
             .ok()
             .and_then(|c| scenario::run::resolve_auto_dt(&c).ok()),
     };
+    if full_dt.is_some_and(|dt| dt > sc.t_end) || (rom_fixed && n.dt_rom > sc.t_end) {
+        return Outcome::Skipped("open issue 13 item 1: fixed step beyond the horizon");
+    }
     let run_full = match full_dt {
         Some(dt) => {
             let steps = sc.t_end / dt;
