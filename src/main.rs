@@ -7,6 +7,8 @@
 //! The command line is the thinnest user of the library: it parses arguments, calls the
 //! `scenario` crate and prints.
 
+mod animate;
+mod control;
 mod demo;
 mod error;
 mod fit_cmd;
@@ -84,12 +86,18 @@ enum Cmd {
         #[command(flatten)]
         fig: FigArgs,
     },
+    /// The arm moving through a run's shape snapshots (or a compare pair's, overlaid):
+    /// arm.gif, and an animated SVG with --svg.
+    Animate(animate::AnimateArgs),
     /// Least-squares fits of the curvature ansatz phi(s; mu, eps) to user data.
     #[command(subcommand)]
     Fit(FitCmd),
     /// Built-in scenarios.
     #[command(subcommand)]
     Scenario(ScenarioCmd),
+    /// Control of bend propagation with the ROM: `track` fits the activation to a target.
+    #[command(subcommand)]
+    Control(control::ControlCmd),
     /// Integrator benchmark: error against cost for every stepper that suits the model.
     WorkPrecision {
         /// Test model.
@@ -216,10 +224,12 @@ fn dispatch(cli: Cli) -> error::CliResult<i32> {
             eps_bend,
             fig,
         } => sweep::merge(&dirs, &out, eps_bend, fig.png),
+        Cmd::Animate(a) => animate::run(&a),
         Cmd::Fit(FitCmd::Curvature(a)) => fit_cmd::curvature(&a),
         Cmd::Fit(FitCmd::Points(a)) => fit_cmd::points(&a),
         Cmd::Scenario(ScenarioCmd::List) => scenario_list(),
         Cmd::Scenario(ScenarioCmd::Show { name }) => scenario_show(&name),
+        Cmd::Control(c) => control::run(&c),
         Cmd::WorkPrecision { model, out } => work_precision::run(&model, out.as_deref()),
     }
 }
