@@ -6,6 +6,7 @@ use crate::simulate::{load_scenario, report, write_options};
 use crate::{signals, FigArgs, ScenarioArgs};
 use ::control::family::{Controls, Family, Limits};
 use ::control::optim::{IterationRecord, LmOptions};
+use ::control::report::{activation_block, at_times};
 use ::control::sensitivity::{Integration, RomProblem};
 use ::control::target::Target;
 use ::control::track::{track, tracking_rms, TrackOptions};
@@ -73,47 +74,6 @@ pub fn run(cmd: &ControlCmd) -> CliResult<i32> {
 
 fn lib_err(e: ::control::ControlError) -> CliError {
     CliError::Lib(e.into())
-}
-
-/// The activation block of a scenario TOML (`[activation]` to the next section), as
-/// `scenario show` prints it.
-pub fn activation_block(sc: &Scenario) -> String {
-    let text = sc.to_toml();
-    let mut out = String::new();
-    let mut inside = false;
-    for line in text.lines() {
-        if line.starts_with('[') {
-            inside = line == "[activation]";
-        }
-        if inside {
-            out.push_str(line);
-            out.push('\n');
-        }
-    }
-    out
-}
-
-/// mu, eps of a run linearly interpolated at the target times (the last sample held after
-/// the run's end).
-fn at_times(run: &ModelRun, t: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let s = &run.samples;
-    let mut mu = Vec::with_capacity(t.len());
-    let mut eps = Vec::with_capacity(t.len());
-    for &x in t {
-        let i = s.partition_point(|p| p.t < x);
-        let (m, e) = if i == 0 {
-            (s[0].mu, s[0].eps)
-        } else if i >= s.len() {
-            (s[s.len() - 1].mu, s[s.len() - 1].eps)
-        } else {
-            let (a, b) = (&s[i - 1], &s[i]);
-            let w = (x - a.t) / (b.t - a.t);
-            (a.mu + w * (b.mu - a.mu), a.eps + w * (b.eps - a.eps))
-        };
-        mu.push(m);
-        eps.push(e);
-    }
-    (mu, eps)
 }
 
 fn outcome(run: &ModelRun, target: &Target) -> serde_json::Value {

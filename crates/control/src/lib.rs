@@ -29,6 +29,7 @@
 pub mod error;
 pub mod family;
 pub mod optim;
+pub mod report;
 pub mod sensitivity;
 pub mod target;
 pub mod track;
