@@ -61,6 +61,15 @@ pub struct Integration {
     pub atol: f64,
     /// Step budget (accepted + rejected).
     pub max_steps: usize,
+    /// `Some(h)`: the step sequence frozen at h [s] — the method as a fixed-step scheme (error
+    /// control off, every step h except where one is shortened to land on a breakpoint or
+    /// the horizon); `None`: adaptive steps at `rtol`, `atol`. Explicit Runge-Kutta methods
+    /// commute with differentiation, so the sensitivities of a frozen-step run are the exact
+    /// derivatives of that run's discrete map: the setting for checking gradients against
+    /// finite differences, which an adaptive step sequence makes noisy (its outputs jump by
+    /// about the local error where the accepted steps change with p, so differences of step
+    /// h_p carry errors of about rtol / h_p; see docs/control.md).
+    pub fixed_step: Option<f64>,
 }
 
 impl Default for Integration {
@@ -71,6 +80,7 @@ impl Default for Integration {
             rtol: 1e-8,
             atol: 1e-8,
             max_steps: 1_000_000,
+            fixed_step: None,
         }
     }
 }
@@ -84,7 +94,51 @@ impl Integration {
             ..Self::default()
         }
     }
+
+    /// `method` with its step sequence frozen at `h` [s] (see [`Integration::fixed_step`]).
+    pub fn frozen(method: Method, h: f64) -> Self {
+        Self {
+            method,
+            fixed_step: Some(h),
+            ..Self::default()
+        }
+    }
+
+    /// The solver options of these settings over a horizon `t_end` [s].
+    fn options(&self, t_end: f64) -> Result<AdaptiveOptions> {
+        match self.fixed_step {
+            None => Ok(AdaptiveOptions {
+                rtol: self.rtol,
+                atol: self.atol,
+                h_init: None,
+                h_min: 1e-12,
+                h_max: t_end,
+                max_steps: self.max_steps,
+            }),
+            Some(h) => {
+                if !(h.is_finite() && h > 0.0) {
+                    return Err(ControlError::bad(
+                        "fixed_step",
+                        format!("need a finite step > 0 s, got {h}"),
+                    ));
+                }
+                // Tolerances so loose that every trial step is accepted (error norm ~0) and
+                // the proposal, grown by the controller, is capped back to h by h_max.
+                Ok(AdaptiveOptions {
+                    rtol: FROZEN_TOL,
+                    atol: FROZEN_TOL,
+                    h_init: Some(h.min(t_end)),
+                    h_min: 0.0,
+                    h_max: h,
+                    max_steps: self.max_steps,
+                })
+            }
+        }
+    }
 }
+
+/// The tolerance of a frozen-step run: any error norm is below 1.
+const FROZEN_TOL: f64 = 1e300;
 
 /// A ROM control problem: the model of a configuration (everything but the activation) and
 /// its initial state, over the horizon [0, T].
@@ -283,14 +337,7 @@ impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> RomProblem<A, N> {
         let mut y0 = vec![0.0; d * (1 + np)];
         let st = aug.sys.initial_state(&self.q0, &self.qd0);
         y0[..d].copy_from_slice(&st);
-        let opts = AdaptiveOptions {
-            rtol: integ.rtol,
-            atol: integ.atol,
-            h_init: None,
-            h_min: 1e-12,
-            h_max: t_end,
-            max_steps: integ.max_steps,
-        };
+        let opts = integ.options(t_end)?;
         let stops: Vec<f64> = c
             .breakpoints()
             .into_iter()

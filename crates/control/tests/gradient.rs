@@ -5,15 +5,17 @@
 //! ~1e-12 / 1e-4; fourth-order stencil), and each output's gradient must agree to 1e-6 of its
 //! norm.
 //!
-//! The identity is checked on the ROM without the quadratic drag (a smooth model: agreement
-//! ~1e-11, see docs/control.md). With Table I's drag on, |v| v is only C^1 (its second
-//! derivative jumps where a node's velocity changes sign) and the two disagree by up to
-//! ~1e-5 of the norm after the first sign changes (measured; the cause is not resolved, see
-//! docs/control.md): `with_drag_measured_level` pins that measured level, it is not the
-//! acceptance test.
+//! The adaptive identity is checked on the ROM without the quadratic drag (a smooth model:
+//! agreement ~1e-11, see docs/control.md). With Table I's drag on, |v| v is only C^1, the
+//! accepted step sequence changes with p once node velocities change sign, and differences of
+//! adaptive runs become noisy: their error grows like rtol / h_p (measured at t = 0.06-0.11 s:
+//! 1e-4 of the norm at rtol 1e-10 and h_p = 1e-4, 1e-5 at h_p = 1e-5 and rtol 1e-12, 1e-6 at
+//! rtol 1e-12 and h_p = 1e-4) — the gradient is not what is wrong. With drag, the identity is
+//! therefore checked with the step sequence frozen (`Integration::frozen`), where the
+//! sensitivities are the exact derivatives of the discrete map: `with_drag_frozen_steps`.
 
 use control::family::{Controls, Family};
-use control::sensitivity::{Evaluation, Integration, RomProblem};
+use control::sensitivity::{Evaluation, Integration, Method, RomProblem};
 use proptest::prelude::*;
 use rod_core::ansatz::Lorentzian;
 use rod_core::run::StopReason;
@@ -92,9 +94,23 @@ fn check_step(
     drag: bool,
     rel_step: f64,
 ) -> (f64, StopReason) {
-    let (prob, length) = problem(t_end, elastica, drag);
     let integ = Integration::at(1e-12);
-    let ev = prob.run(c, times, t_end, true, &integ).unwrap();
+    check_integ(c, times, t_end, elastica, drag, rel_step, &integ)
+}
+
+/// [`check_step`] with the integrator settings `integ` for both the gradient run and the
+/// differenced runs.
+fn check_integ(
+    c: &Controls,
+    times: &[f64],
+    t_end: f64,
+    elastica: bool,
+    drag: bool,
+    rel_step: f64,
+    integ: &Integration,
+) -> (f64, StopReason) {
+    let (prob, length) = problem(t_end, elastica, drag);
+    let ev = prob.run(c, times, t_end, true, integ).unwrap();
     assert!(ev.ok(), "run stopped: {:?}", ev.stop);
     eprintln!("{} stop at t = {} s", ev.stop.id(), ev.t_reached);
     let exact = gradients(&ev);
@@ -108,7 +124,7 @@ fn check_step(
         let run_at = |m: f64| {
             let mut cc = c.clone();
             cc.p[j] += m * h;
-            let e = prob.run(&cc, times, t_end, false, &integ).unwrap();
+            let e = prob.run(&cc, times, t_end, false, integ).unwrap();
             assert_eq!(e.stop.id(), ev.stop.id());
             outputs(&e)
         };
@@ -163,13 +179,18 @@ fn constant_family_run_ending_at_det_m() {
     assert!(err < 1e-6, "worst relative error {err:e}");
 }
 
+/// Table I's drag on, dopri5 with its step sequence frozen at 2e-4 s (500 steps; within
+/// 8e-9 of the adaptive rtol 1e-12 run). Measured worst 2e-7 of the norm (eps' after
+/// t = 0.07 s, where the drag's C^1 kinks fall inside the stencil: it halves the error ~8x
+/// when the time step is halved), 1e-11 before the first velocity sign changes.
 #[test]
-fn with_drag_measured_level() {
+fn with_drag_frozen_steps() {
     let c = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
-    let (err, stop) = check_with(&c, &[0.1, 0.25, 0.4], 0.4, false, true);
+    let integ = Integration::frozen(Method::Dopri5, 2e-4);
+    let (err, stop) = check_integ(&c, &[0.05, 0.075, 0.1], 0.1, false, true, 1e-4, &integ);
     assert_eq!(stop, StopReason::Completed);
-    eprintln!("with drag: worst relative error {err:e}");
-    assert!(err < 2e-5, "worst relative error {err:e}");
+    eprintln!("with drag, frozen steps: worst relative error {err:e}");
+    assert!(err < 1e-6, "worst relative error {err:e}");
 }
 
 #[test]
@@ -220,6 +241,57 @@ proptest! {
     fn random_constant_controls(a0 in 0.0..0.05f64, v0 in 0.02..0.4f64, b0 in 0.1..1.0f64) {
         let c = Controls::new(Family::Constant, vec![a0, v0, b0]).unwrap();
         let (err, _) = check(&c, &[0.1, 0.2], 0.2);
+        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
+    }
+}
+
+/// A frozen-step run takes exactly ceil(T / h) steps (none rejected) and refuses a step
+/// that is not a finite positive number.
+#[test]
+fn frozen_steps_are_fixed_and_validated() {
+    let (prob, _) = problem(0.01, false, true);
+    let c = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
+    let ev = prob
+        .run(
+            &c,
+            &[0.01],
+            0.01,
+            false,
+            &Integration::frozen(Method::Dopri5, 3e-4),
+        )
+        .unwrap();
+    assert_eq!(
+        ev.steps, 34,
+        "0.01 s in steps of 3e-4 s: 33 full steps and one short one"
+    );
+    for h in [0.0, -1e-4, f64::NAN, f64::INFINITY] {
+        let r = prob.run(
+            &c,
+            &[0.01],
+            0.01,
+            false,
+            &Integration::frozen(Method::Dop853, h),
+        );
+        assert!(r.is_err(), "accepted a frozen step of {h}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2, .. ProptestConfig::default() })]
+
+    /// Random pwl controls with Table I's drag, the step sequence frozen (2 cases: each
+    /// gradient run is 500 steps with a dual-number Jacobian per stage).
+    #[test]
+    fn random_pwl_controls_with_drag_frozen(
+        a0 in 0.0..0.06f64,
+        inc in proptest::collection::vec(0.0..0.06f64, 2),
+        b in proptest::collection::vec(0.2..1.0f64, 3),
+    ) {
+        let fam = Family::pwl_uniform(3, 0.1).unwrap();
+        let p = vec![a0, a0 + inc[0], a0 + inc[0] + inc[1], b[0], b[1], b[2]];
+        let c = Controls::new(fam, p).unwrap();
+        let integ = Integration::frozen(Method::Dopri5, 2e-4);
+        let (err, _) = check_integ(&c, &[0.05, 0.1], 0.1, false, true, 1e-4, &integ);
         prop_assert!(err < 1e-6, "worst relative error {:e}", err);
     }
 }
