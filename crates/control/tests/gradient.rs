@@ -277,10 +277,10 @@ fn frozen_steps_are_fixed_and_validated() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 1, .. ProptestConfig::default() })]
 
-    /// Random pwl controls with Table I's drag, the step sequence frozen (2 cases: each
-    /// gradient run is 500 steps with a dual-number Jacobian per stage).
+    /// Random pwl controls with Table I's drag, the step sequence frozen (one case per run:
+    /// the gradient run is 500 steps with a dual-number Jacobian per stage, plus 24 runs).
     #[test]
     fn random_pwl_controls_with_drag_frozen(
         a0 in 0.0..0.06f64,

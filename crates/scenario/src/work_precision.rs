@@ -612,7 +612,9 @@ mod tests {
 /// - ode_solvers 0.6: `ode_solvers-dopri5`, `ode_solvers-dop853`, output every sample
 ///   interval by their dense output. Their absolute tolerance is one number, so they
 ///   integrate the state divided by `OdeSystem::abs_tol_scale` (the per-component scale our
-///   methods apply to atol; rtol is scale-free).
+///   methods apply to atol; rtol is scale-free). They integrate one output interval past
+///   the last sample: ode_solvers 0.6.2's state at its own end point is wrong when that
+///   point is on its output grid (see `run_ode_solvers`).
 ///
 /// Tolerances: rtol as the row's setting and atol = 1e-3 rtol, each scaled per component,
 /// like our adaptive rows. rhs_evals counts every call of the system's right-hand side.
@@ -641,17 +643,14 @@ pub mod peers {
     }
 
     impl Peer {
-        /// Every peer that the suites run: the diffsol ones. The ode_solvers adapters
-        /// ([`Peer::OdeSolversDopri5`], [`Peer::OdeSolversDop853`]) run but give errors of
-        /// order 100 on the oscillator at every tolerance (measured by
-        /// `peers_converge_on_the_oscillator_and_the_rom` before they were left out): a bug
-        /// in the adapter (or in its use of ode_solvers' dense output) not yet found, so
-        /// their rows would be wrong and they are not in the suites.
-        pub const ALL: [Peer; 4] = [
+        /// Every peer that the suites run.
+        pub const ALL: [Peer; 6] = [
             Peer::DiffsolTsit45,
             Peer::DiffsolEsdirk34,
             Peer::DiffsolTrBdf2,
             Peer::DiffsolBdf,
+            Peer::OdeSolversDopri5,
+            Peer::OdeSolversDop853,
         ];
 
         /// The stepper id (interface.md: prefixed by the crate).
@@ -923,7 +922,13 @@ pub mod peers {
         let n = y0.len();
         let z0 = DVector::from_iterator(n, (0..n).map(|i| y0[i] / sh.scale[i]));
         let (t0, dt) = (problem.t0(), problem.sample_interval());
-        let t_end = problem.sample_time(problem.n_samples());
+        // One output interval past the last sample: ode_solvers 0.6.2 returns a wrong state
+        // at x_end when x_end lands exactly on its dense-output grid (measured on the
+        // oscillator y'' = -(2 pi)^2 y, x_end = 2, dx = 1: error 45 at rtol 1e-8 for Dopri5
+        // and 243 for Dop853, while the points before it are right to 1e-8), so no sample
+        // is taken at the solver's end point. The extra interval's right-hand sides are
+        // counted (1 / n_samples more work than needed).
+        let t_end = problem.sample_time(problem.n_samples()) + dt;
         let atol = 1e-3 * m.rtol;
         let sys = Scaled { sh };
         let (xs, zs, steps, err) = match m.peer {
