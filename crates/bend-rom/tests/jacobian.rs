@@ -174,6 +174,9 @@ proptest! {
         // 1/a = 5 mm, so small ones there.
         let steps = [1e-5, 1e-5, 1e-3, 1e-3];
         let mut dp = [[0.0; 6]; 4];
+        // Rounding of each difference: the stencil's weights sum to 18/12, so a row whose
+        // values are about |f_i| is differenced to within about 1.5 eps |f_i| / h.
+        let mut rounding = [[0.0; 4]; 6];
         let e = sys.energy_scale();
         for (k, row) in dp.iter_mut().enumerate() {
             let h = steps[k];
@@ -193,6 +196,8 @@ proptest! {
             let (p1, m1, p2, m2) = (at(h), at(-h), at(2.0 * h), at(-2.0 * h));
             for i in 0..6 {
                 row[i] = (8.0 * (p1[i] - m1[i]) - (p2[i] - m2[i])) / (12.0 * h);
+                let fmax = [p1[i], m1[i], p2[i], m2[i]].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                rounding[i][k] = 1.5 * f64::EPSILON * fmax / h;
             }
         }
         // Chain rule: d/da0 = d/dalpha, d/da1 = t d/dalpha + d/dalpha' (same for beta).
@@ -208,8 +213,26 @@ proptest! {
             .collect();
         let exact: Vec<Vec<f64>> = out.iter().map(|r| r.to_vec()).collect();
         // Column sizes: alpha 0.05 m, alpha' 0.2 m/s, beta 0.5, beta' 0.5 1/s.
-        let (row, norm) = compare(&exact, &fd, &[0.05, 0.2, 0.5, 0.5]);
-        prop_assert!(row <= 1e-6 && norm <= 1e-6, "row {row:e}, norm {norm:e} at {q:?} {qd:?} {t}");
+        let sizes = [0.05, 0.2, 0.5, 0.5];
+        let (_, norm) = compare(&exact, &fd, &sizes);
+        prop_assert!(norm <= 1e-6, "norm {norm:e} at {q:?} {qd:?} {t}");
+        // Each entry within 1e-6 of its row's size (in the columns' sizes) plus the rounding
+        // the differences carry (the chain rule's d/da1 = ... - t d/da0 adds the d/da0
+        // column's rounding times t): a row that is small beside its own large accelerations
+        // (a front far from the bend) is resolved only to that rounding.
+        for i in 0..6 {
+            let rowsize = exact[i].iter().zip(&sizes).fold(0.0f64, |m, (v, sj)| m.max((v * sj).abs()));
+            let r = rounding[i];
+            let round = [r[0], r[1] + t * r[0], r[2], r[3] + t * r[2]];
+            for k in 0..4 {
+                let d = (exact[i][k] - fd[i][k]).abs();
+                prop_assert!(
+                    d <= 1e-6 * rowsize / sizes[k] + 10.0 * round[k],
+                    "row {i}, column {k}: exact {:e}, differences {:e} (row size {rowsize:e}, rounding {:e}) at {q:?} {qd:?} {t}, wave {:?}",
+                    exact[i][k], fd[i][k], round[k], [a0, a1, b0, b1]
+                );
+            }
+        }
         prop_assert!(exact[0].iter().chain(&exact[1]).all(|v| *v == 0.0));
         let _ = wave_input::ALPHA;
     }
