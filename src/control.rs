@@ -1,18 +1,21 @@
-//! `bendprop control track`: fit the stiffening wave to a target trajectory with the ROM
-//! (`control::track` does the work), then run the optimised controls in both models.
+//! `bendprop control track` and `deliver`: fit the stiffening wave to a target trajectory, or
+//! carry the bend to a target at the least effort, with the ROM (`control::track`,
+//! `control::deliver` do the work; `control::report` writes the folder), then run the
+//! optimised controls in both models.
 
 use crate::error::{CliError, CliResult, EXIT_OK, EXIT_RUN};
 use crate::simulate::{load_scenario, report, write_options};
 use crate::{signals, FigArgs, ScenarioArgs};
+use ::control::deliver::{deliver, DeliverOptions, Delivery};
 use ::control::family::{Controls, Family, Limits};
-use ::control::optim::{IterationRecord, LmOptions};
-use ::control::report::{activation_block, at_times};
+use ::control::optim::LmOptions;
+use ::control::report::{activation_block, deliver_summary, run_both, track_summary, write_folder};
 use ::control::sensitivity::{Integration, RomProblem};
 use ::control::target::Target;
-use ::control::track::{track, tracking_rms, TrackOptions};
+use ::control::track::{track, TrackOptions};
 use clap::{Args, Subcommand, ValueEnum};
-use scenario::write::{json_bytes, json_num, num, write_atomic, write_run_dir, Staging};
-use scenario::{ModelRun, RunOptions, Scenario};
+use scenario::write::Staging;
+use scenario::RunOptions;
 use std::path::PathBuf;
 
 /// `bendprop control ...`.
@@ -22,6 +25,10 @@ pub enum ControlCmd {
     /// (projected Levenberg-Marquardt on exact forward-sensitivity Jacobians), then run the
     /// optimised controls in the ROM and the full rod.
     Track(TrackArgs),
+    /// Carry the bend to --s-target by --t-final with eps >= --eps-min at every output sample,
+    /// at the least effort int int u^2 ds dt (augmented Lagrangian, projected BFGS on exact
+    /// gradients), then run the optimised controls in the ROM and the full rod.
+    Deliver(DeliverArgs),
 }
 
 /// Control families.
@@ -65,10 +72,44 @@ pub struct TrackArgs {
     pub fig: FigArgs,
 }
 
+/// `bendprop control deliver`.
+#[derive(Args, Debug)]
+pub struct DeliverArgs {
+    #[command(flatten)]
+    pub src: ScenarioArgs,
+    /// Target bend position s_target [m], 0 < S <= L0.
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub s_target: f64,
+    /// Final time t_f [s] > 0: mu(t_f) >= S; the run's horizon.
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
+    pub t_final: f64,
+    /// Smallest sharpness eps_min [1/m] >= 0 at every output sample (paper: eps_bend = 57).
+    #[arg(long, value_name = "E", allow_hyphen_values = true)]
+    pub eps_min: f64,
+    /// Control family.
+    #[arg(long, value_enum, default_value = "pwl")]
+    pub family: FamilyArg,
+    /// Knots of the pwl family (2 to 40), uniform over [0, t_f].
+    #[arg(long, default_value_t = 8)]
+    pub knots: usize,
+    /// Relative tolerance of the ROM runs inside the optimisation.
+    #[arg(long, default_value_t = 1e-8, allow_hyphen_values = true)]
+    pub rtol: f64,
+    /// Largest number of inner iterations in all (each one gradient).
+    #[arg(long, default_value_t = 100)]
+    pub max_iter: usize,
+    /// Output folder (default out/control-deliver).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub fig: FigArgs,
+}
+
 /// Dispatch of `bendprop control`.
 pub fn run(cmd: &ControlCmd) -> CliResult<i32> {
     match cmd {
         ControlCmd::Track(a) => track_cmd(a),
+        ControlCmd::Deliver(a) => deliver_cmd(a),
     }
 }
 
@@ -76,73 +117,38 @@ fn lib_err(e: ::control::ControlError) -> CliError {
     CliError::Lib(e.into())
 }
 
-fn outcome(run: &ModelRun, target: &Target) -> serde_json::Value {
-    let (mu, eps) = at_times(run, &target.t);
-    let (rm, re) = tracking_rms(target, &mu, &eps);
-    let last = run.samples.last();
-    serde_json::json!({
-        "stop_reason": run.stop.id(),
-        "t_reached": json_num(run.t_reached),
-        "mu_final": json_num(last.map_or(f64::NAN, |s| s.mu)),
-        "eps_min": json_num(run.samples.iter().map(|s| s.eps).fold(f64::INFINITY, f64::min)),
-        "tracking_rms_mu": json_num(rm),
-        "tracking_rms_eps": json_num(re),
-        "units": {"mu": "m", "eps": "1/m"},
-    })
+fn fam_id(f: FamilyArg) -> &'static str {
+    match f {
+        FamilyArg::Pwl => "pwl",
+        FamilyArg::Constant => "constant",
+        FamilyArg::Bell => "bell",
+    }
 }
 
-/// controls.csv: `t,alpha,beta` every output interval over [0, t_end] (beta as the wave
-/// applies it, clamped into [0, 1]).
-fn controls_csv(sc: &Scenario, c: &Controls) -> CliResult<String> {
-    let w = c.wave().map_err(lib_err)?;
-    let n = (sc.t_end / sc.output_interval).round() as usize;
-    let mut s = String::from("t,alpha,beta\n");
-    for k in 0..=n {
-        let t = (k as f64 * sc.output_interval).min(sc.t_end);
-        s.push_str(&format!(
-            "{},{},{}\n",
-            num(t),
-            num(w.alpha.eval(t)),
-            num(w.beta.eval(t).clamp(0.0, 1.0))
+fn check_knots_rtol(knots: usize, rtol: f64) -> CliResult<()> {
+    if !(2..=40).contains(&knots) {
+        return Err(CliError::usage(
+            "--knots",
+            format!("need 2 to 40 knots, got {knots}"),
         ));
     }
-    Ok(s)
-}
-
-fn iterations_csv(hist: &[IterationRecord]) -> String {
-    let mut s = String::from("iteration,objective,gradient_norm,constraint_violation,step\n");
-    for h in hist {
-        s.push_str(&format!(
-            "{},{},{},{},{}\n",
-            h.iteration,
-            num(h.objective),
-            num(h.gradient_norm),
-            num(h.constraint_violation),
-            num(h.step)
+    if !(1e-14..=1e-2).contains(&rtol) {
+        return Err(CliError::usage(
+            "--rtol",
+            format!("must lie in [1e-14, 1e-2], got {rtol}"),
         ));
     }
-    s
+    Ok(())
 }
 
 fn track_cmd(a: &TrackArgs) -> CliResult<i32> {
     let wo = write_options(&a.fig)?;
     let sc = load_scenario(&a.src, None)?;
-    if !(2..=40).contains(&a.knots) {
-        return Err(CliError::usage(
-            "--knots",
-            format!("need 2 to 40 knots, got {}", a.knots),
-        ));
-    }
+    check_knots_rtol(a.knots, a.rtol)?;
     if !(a.smoothness.is_finite() && a.smoothness >= 0.0) {
         return Err(CliError::usage(
             "--smoothness",
             format!("must be finite and >= 0, got {}", a.smoothness),
-        ));
-    }
-    if !(a.rtol.is_finite() && a.rtol >= 1e-14 && a.rtol <= 1e-2) {
-        return Err(CliError::usage(
-            "--rtol",
-            format!("must lie in [1e-14, 1e-2], got {}", a.rtol),
         ));
     }
     let t_end = sc.t_end;
@@ -154,12 +160,7 @@ fn track_cmd(a: &TrackArgs) -> CliResult<i32> {
     let staging = Staging::begin(&dir)?;
     signals::install();
     let length = sc.rod.length;
-    let fam_id = match a.family {
-        FamilyArg::Pwl => "pwl",
-        FamilyArg::Constant => "constant",
-        FamilyArg::Bell => "bell",
-    };
-    let family = Family::from_id(fam_id, a.knots, t_end).map_err(lib_err)?;
+    let family = Family::from_id(fam_id(a.family), a.knots, t_end).map_err(lib_err)?;
     let limits = Limits::defaults(length, t_end);
     let initial =
         Controls::from_wave(family, sc.activation.as_ref(), length, &limits).map_err(lib_err)?;
@@ -183,52 +184,12 @@ fn track_cmd(a: &TrackArgs) -> CliResult<i32> {
     })
     .map_err(lib_err)?;
     // The optimised controls in both models.
-    let mut sc_opt = sc.clone();
-    sc_opt.activation = Some(res.controls.wave().map_err(lib_err)?);
     let ropts = RunOptions::with_cancel(signals::token().clone());
-    let rom = scenario::run_rom(&sc_opt, &ropts)?;
-    let full = scenario::run_full(&sc_opt, &ropts)?;
-    let d = staging.path();
-    write_run_dir(&d.join("rom"), &sc_opt, &rom, wo)?;
-    write_run_dir(&d.join("full"), &sc_opt, &full, wo)?;
-    write_atomic(&d.join("scenario.toml"), sc_opt.to_toml().as_bytes())?;
-    write_atomic(
-        &d.join("controls.csv"),
-        controls_csv(&sc_opt, &res.controls)?.as_bytes(),
-    )?;
-    write_atomic(
-        &d.join("iterations.csv"),
-        iterations_csv(&res.lm.history).as_bytes(),
-    )?;
-    let params: serde_json::Map<String, serde_json::Value> = res
-        .controls
-        .family
-        .param_names()
-        .into_iter()
-        .zip(&res.controls.p)
-        .map(|(n, v)| (n, json_num(*v)))
-        .collect();
-    let j = serde_json::json!({
-        "problem": "track",
-        "scenario": sc.name,
-        "family": fam_id,
-        "knots": match &res.controls.family { Family::Pwl { knots } => knots.len(), _ => 0 },
-        "parameters": params,
-        "objective": json_num(res.lm.objective),
-        "iterations": res.lm.iterations,
-        "converged": res.lm.converged,
-        "reason": res.lm.reason,
-        "wall_seconds": json_num(res.wall_seconds),
-        "target_rows": target.t.len(),
-        "weights": if target.w_mu.is_some() { "columns" } else { "dimensionless (mu / L0, eps / mean target eps)" },
-        "rom_outcome": outcome(&rom, &target),
-        "full_outcome": outcome(&full, &target),
-    });
-    write_atomic(&d.join("summary.json"), &json_bytes(&j))?;
-    staging.commit()?;
-    report(&rom, &dir.join("rom"));
-    report(&full, &dir.join("full"));
-    crate::print_stdout(&activation_block(&sc_opt))?;
+    let runs = run_both(&sc, &res.controls, &ropts).map_err(lib_err)?;
+    let j = track_summary(&sc, &res, &target, &runs);
+    let (c, h) = (&res.controls, &res.lm.history);
+    write_folder(staging.path(), &runs, c, h, &j, wo).map_err(lib_err)?;
+    finish(staging, &dir, &runs)?;
     eprintln!(
         "bendprop: control track: {} after {} iterations ({}), objective {:.6e}, {:.2} s -> {}",
         if res.lm.converged {
@@ -243,4 +204,65 @@ fn track_cmd(a: &TrackArgs) -> CliResult<i32> {
         dir.display()
     );
     Ok(if res.lm.converged { EXIT_OK } else { EXIT_RUN })
+}
+
+/// Commits the folder, reports both runs, prints the activation block.
+fn finish(
+    staging: Staging,
+    dir: &std::path::Path,
+    runs: &::control::report::ControlRuns,
+) -> CliResult<()> {
+    staging.commit()?;
+    report(&runs.rom, &dir.join("rom"));
+    report(&runs.full, &dir.join("full"));
+    crate::print_stdout(&activation_block(&runs.scenario))?;
+    Ok(())
+}
+
+fn deliver_cmd(a: &DeliverArgs) -> CliResult<i32> {
+    let wo = write_options(&a.fig)?;
+    let mut sc = load_scenario(&a.src, None)?;
+    check_knots_rtol(a.knots, a.rtol)?;
+    let (length, eps0) = (sc.rod.length, sc.initial.eps0);
+    let d = Delivery::new(a.s_target, a.t_final, a.eps_min, length, eps0).map_err(lib_err)?;
+    // The run's horizon is t_f, within the scenario layer's limits (samples, steps, memory).
+    sc.set_t_end(d.t_final)?;
+    sc.validate_full().map_err(|e| {
+        CliError::usage(
+            "--t-final",
+            format!("{} s is past the horizon limits: {e}", d.t_final),
+        )
+    })?;
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/control-deliver"));
+    let staging = Staging::begin(&dir)?;
+    signals::install();
+    let family = Family::from_id(fam_id(a.family), a.knots, d.t_final).map_err(lib_err)?;
+    let mut opts = DeliverOptions::defaults(length, d.t_final, sc.output_interval);
+    opts.integration = Integration::at(a.rtol);
+    opts.max_iter = a.max_iter;
+    let initial = Controls::from_wave(family, sc.activation.as_ref(), length, &opts.limits)
+        .map_err(lib_err)?;
+    let mut prob = RomProblem::new(sc.ansatz()?, &sc.rom_config()?).map_err(lib_err)?;
+    prob.set_cancel(Some(signals::token().clone()));
+    let res = deliver(&prob, &d, &initial, &opts, &mut |r| {
+        eprintln!(
+            "bendprop: control deliver: iteration {:>3}  effort {:.6e} m s  projected gradient {:.3e}  violation {:.3e}  step {:.3e}",
+            r.iteration, r.objective, r.gradient_norm, r.constraint_violation, r.step
+        );
+    })
+    .map_err(lib_err)?;
+    let ropts = RunOptions::with_cancel(signals::token().clone());
+    let runs = run_both(&sc, &res.controls, &ropts).map_err(lib_err)?;
+    let j = deliver_summary(&sc, &d, &res, &runs);
+    write_folder(staging.path(), &runs, &res.controls, &res.history, &j, wo).map_err(lib_err)?;
+    finish(staging, &dir, &runs)?;
+    eprintln!(
+        "bendprop: control deliver: {} after {} iterations, {} gradients ({}), effort {:.6e} m s, mu(t_f) {:.4} m, eps min {:.2} 1/m (ROM), {:.2} s -> {}",
+        if res.converged { "converged" } else { "NOT converged" },
+        res.iterations, res.gradients, res.reason, res.effort, res.mu_final, res.eps_min, res.wall_seconds, dir.display()
+    );
+    Ok(if res.converged { EXIT_OK } else { EXIT_RUN })
 }

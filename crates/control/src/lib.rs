@@ -10,7 +10,11 @@
 //!   exact Jacobian, including the det M stop time;
 //! - [`target`]: target trajectories (t, mu, eps) with weights, read and validated;
 //! - [`optim`]: a projected Levenberg-Marquardt method for bounded least squares;
-//! - [`track`]: fitting the controls to a target trajectory.
+//! - [`track`]: fitting the controls to a target trajectory;
+//! - [`deliver`]: carrying the bend to a target position by a final time with a sharpness
+//!   floor at the least effort (augmented Lagrangian, projected BFGS), and the constant-speed
+//!   map it is compared with;
+//! - [`report`]: the files and `summary.json` objects of a control folder.
 //!
 //! ```no_run
 //! use control::family::{Controls, Family};
@@ -26,6 +30,7 @@
 // `!(x > 0.0)` is the house's NaN-rejecting test (a NaN fails every comparison).
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod deliver;
 pub mod error;
 pub mod family;
 pub mod optim;
@@ -34,6 +39,7 @@ pub mod sensitivity;
 pub mod target;
 pub mod track;
 
+pub use deliver::{deliver, DeliverOptions, DeliverResult, Delivery};
 pub use error::{ControlError, Result};
 pub use family::{Controls, Family, FeasibleSet, Limits};
 pub use sensitivity::{Evaluation, Integration, Method, RomProblem};

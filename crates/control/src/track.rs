@@ -199,22 +199,7 @@ pub fn track<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         set.fix(j, v);
     }
     let z0 = initial.to_z();
-    let scales = {
-        let ps = initial.param_scales(length, t_end);
-        // The pwl increments' scale: the largest increment allowed, or the alpha scale.
-        match &initial.family {
-            Family::Pwl { knots } => (0..ps.len())
-                .map(|j| {
-                    if j > 0 && j < knots.len() {
-                        set.upper[j].max(1e-3 * length)
-                    } else {
-                        ps[j]
-                    }
-                })
-                .collect(),
-            _ => ps,
-        }
-    };
+    let scales = crate::deliver::z_scales(initial, &set, length, t_end);
     let mut tp = TrackProblem {
         prob,
         target,

@@ -1,0 +1,1094 @@
+//! Deliver: carry the bend to a target position by a final time, keeping it sharp, at the
+//! least muscle effort.
+//!
+//! **The problem.** Over the run [0, t_f] (the control horizon is t_f: pwl knots uniform over
+//! it), with the ROM's bend position mu(t) [m] and sharpness eps(t) [1/m]:
+//!
+//! ```text
+//! min_p  E(p) = int_0^{t_f} int_0^{L0} u(s, t; p)^2 ds dt          [m s]
+//! s.t.   mu(t_f; p) >= s_target                                     (terminal)
+//!        eps(t_k; p) >= eps_min,  t_k = k dt_out, k = 0..n, t_n = t_f (path, every output sample)
+//!        p in the family's feasible set                             (bounds, by projection)
+//! ```
+//!
+//! u = beta / (1 + exp(a (s - alpha))) is the paper's activation (dimensionless), so E is the
+//! integral of u^2 over the arm and the run. The terminal constraint is an inequality ("by
+//! t_f": the bend may be beyond s_target); carrying the bend further costs effort (a faster
+//! or stronger wave), so at the optimum it is active and its multiplier is reported. A run
+//! that ends at det M before t_f holds its stop state at the later samples (see
+//! [`crate::sensitivity`]), so the constraints stay continuous in p.
+//!
+//! **Effort, exactly.** The inner integral has the closed form
+//!
+//! ```text
+//! G(alpha) = int_0^{L0} ds / (1 + e^{a (s - alpha)})^2 = (1/a) [F(a (L0 - alpha)) - F(-a alpha)],
+//! F(x) = x - ln(1 + e^x) + 1 / (1 + e^x),      F'(x) = 1 / (1 + e^x)^2,
+//! G'(alpha) = F'(-a alpha) - F'(a (L0 - alpha)),
+//! ```
+//!
+//! so E = int_0^{t_f} beta(t)^2 G(alpha(t)) dt needs no ODE; the time integral is a composite
+//! Gauss-Legendre rule (order 8, at least [`EFFORT_PANELS`] panels over [0, t_f], panel edges
+//! on the pwl knots, where the integrand has kinks), and the gradient is that rule applied to
+//! dE/dp_j = int [2 beta G dbeta/dp_j + beta^2 G' dalpha/dp_j] dt with the family's
+//! [`Controls::input_derivative`] — the exact derivative of the computed E.
+//!
+//! **Method: augmented Lagrangian** (Powell-Hestenes-Rockafellar for inequalities), on the
+//! scaled quantities f = E / E_ref (E_ref the start's effort, or L0 t_f if that is zero), c_0 = (s_target - mu(t_f)) / L0,
+//! c_k = (eps_min - eps(t_k)) / eps_ref (eps_ref = eps_min, or eps(0) when eps_min = 0),
+//! c <= 0:
+//!
+//! ```text
+//! L_A(z; lambda, rho) = f(z) + 1/(2 rho) sum_i [max(0, lambda_i + rho c_i(z))^2 - lambda_i^2]
+//! grad L_A = grad f + sum_i max(0, lambda_i + rho c_i) grad c_i
+//! ```
+//!
+//! Each outer iteration minimises L_A over the feasible set by a projected BFGS method (the
+//! inner solver, below) to a tolerance omega_j = max(kkt_tol, 10^-(j+1)), then updates
+//! lambda_i <- max(0, lambda_i + rho c_i), and multiplies rho by 10 (up to 1e8) when the
+//! progress measure V = max_i |max(c_i, -lambda_i / rho)| (feasibility and complementarity
+//! together) did not fall below a tenth of its previous value. The gradients of f are the
+//! closed form above, those of c the forward sensitivities (one augmented run gives all
+//! n + 1 constraint gradients), mapped to the optimiser's variables z by
+//! [`Controls::grad_p_to_z`].
+//!
+//! **Inner solver** (projected quasi-Newton): in the variables scaled by their sizes s_j,
+//! the free variables (not at a bound the gradient pushes against) take the step
+//! B_ff d_f = -g_f of a BFGS Hessian B (started from the structured model
+//! S hess f S + rho S J_A^T J_A S — hess f by differences of the exact effort gradient, J_A
+//! the constraints with lambda + rho c > 0 — with its eigenvalues floored at 1e-8 of the
+//! largest; carried over the outer iterations, a larger rho adding its share of the
+//! Gauss-Newton term; the update is skipped unless s.y > 1e-10 |s| |y|; steepest descent of
+//! scaled length 0.1 when B_ff is not positive definite or d not a descent direction),
+//! the trial points P(z + tau d) are projected onto the feasible set ([`FeasibleSet::project`]:
+//! every trial point is feasible) and tau is halved from 1 until the Armijo condition
+//! L_A(trial) <= L_A(z) + 1e-4 grad L_A . (trial - z) holds (at most 30 halvings; a failed
+//! BFGS search is retried once along steepest descent). Trial points are plain runs; an
+//! accepted point gets one sensitivity run.
+//!
+//! **Convergence test** (what `converged = true` means), with lambda^+ = max(0, lambda +
+//! rho c) the updated multipliers: the scaled projected gradient of the Lagrangian
+//! max_j |z_j - P(z - s^2 (grad f + sum_i lambda^+_i grad c_i))_j| / s_j <= `kkt_tol`
+//! (default 1e-4), the largest violation max_i max(0, c_i) <= `feas_tol` (default 1e-4: 0.02 mm
+//! of mu on a 0.2 m arm, 0.006 1/m of eps at eps_min = 57 1/m), and the complementarity
+//! max_i lambda^+_i |c_i| <= `feas_tol`. Otherwise the run ends at `max_outer` outer or
+//! `max_iter` inner iterations in all (or a failed line search) with `converged = false` and
+//! the best iterate: the least effort among the points within `feas_tol`, else the least
+//! violation.
+
+use crate::error::{ControlError, Result};
+use crate::family::{Controls, Family, FeasibleSet, Limits};
+use crate::optim::{projected_gradient, IterationRecord};
+use crate::sensitivity::{Integration, RomProblem};
+use bend_rom::ThirdOrderAnsatz;
+use nalgebra::{DMatrix, DVector};
+use rod_core::quadrature::GaussLegendre;
+use std::time::Instant;
+
+/// Fewest panels of the effort's time rule over [0, t_f] (order 8 each).
+pub const EFFORT_PANELS: usize = 64;
+
+/// Gauss-Legendre nodes per panel of the effort's time rule.
+pub const EFFORT_ORDER: usize = 8;
+
+/// A delivery: the bend at s_target [m] by t_final [s], eps >= eps_min [1/m] at every output
+/// sample of the run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Delivery {
+    /// Target bend position s_target [m], 0 < s_target <= L0.
+    pub s_target: f64,
+    /// Final time t_f [s] > 0 (the run's horizon).
+    pub t_final: f64,
+    /// Smallest admissible sharpness eps_min [1/m] >= 0 (the paper's eps_bend = 57 1/m).
+    pub eps_min: f64,
+}
+
+impl Delivery {
+    /// A validated delivery on an arm of length `length` [m] whose initial sharpness is
+    /// `eps0` [1/m]: 0 < s_target <= length, t_final finite > 0, 0 <= eps_min <= eps0 (eps(0)
+    /// = eps0 is fixed, so a larger eps_min fails the path constraint at t = 0 whatever the
+    /// control). Errors name the field and the value.
+    pub fn new(s_target: f64, t_final: f64, eps_min: f64, length: f64, eps0: f64) -> Result<Self> {
+        if !(s_target.is_finite() && s_target > 0.0 && s_target <= length) {
+            return Err(ControlError::bad(
+                "s_target",
+                format!("must lie in (0, L0 = {length}] m, got {s_target}"),
+            ));
+        }
+        if !(t_final.is_finite() && t_final > 0.0) {
+            return Err(ControlError::bad(
+                "t_final",
+                format!("must be finite and > 0 s, got {t_final}"),
+            ));
+        }
+        if !(eps_min.is_finite() && eps_min >= 0.0) {
+            return Err(ControlError::bad(
+                "eps_min",
+                format!("must be finite and >= 0 1/m, got {eps_min}"),
+            ));
+        }
+        if eps_min > eps0 {
+            return Err(ControlError::bad(
+                "eps_min",
+                format!(
+                    "{eps_min} 1/m is above the initial sharpness eps(0) = {eps0} 1/m: the path \
+                     constraint fails at t = 0 whatever the control"
+                ),
+            ));
+        }
+        Ok(Self {
+            s_target,
+            t_final,
+            eps_min,
+        })
+    }
+
+    /// Whether a run with final position `mu_final` [m] and smallest sharpness `eps_min` [1/m]
+    /// over its samples meets the delivery, to `tol` (scaled as the constraints: by L0 =
+    /// `length` and by eps_min).
+    pub fn met(&self, mu_final: f64, eps_min: f64, length: f64, tol: f64) -> bool {
+        let e_ref = if self.eps_min > 0.0 {
+            self.eps_min
+        } else {
+            1.0
+        };
+        (self.s_target - mu_final) / length <= tol && (self.eps_min - eps_min) / e_ref <= tol
+    }
+}
+
+/// The sample times of the path constraint: k dt for k dt < t_final, then t_final.
+pub fn sample_times(t_final: f64, dt: f64) -> Vec<f64> {
+    let n = (t_final / dt * (1.0 - 1e-12)).floor() as usize;
+    let mut t: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
+    t.retain(|&x| x < t_final * (1.0 - 1e-12));
+    t.push(t_final);
+    t
+}
+
+/// F(x) = x - ln(1 + e^x) + 1 / (1 + e^x), without overflow.
+fn f_int(x: f64) -> f64 {
+    // x - ln(1 + e^x) = -ln(1 + e^-x).
+    let sp = if x > 0.0 {
+        (-x).exp().ln_1p()
+    } else {
+        -x + x.exp().ln_1p()
+    };
+    -sp + logistic_neg(x)
+}
+
+/// 1 / (1 + e^x), without overflow.
+fn logistic_neg(x: f64) -> f64 {
+    if x > 0.0 {
+        let e = (-x).exp();
+        e / (1.0 + e)
+    } else {
+        1.0 / (1.0 + x.exp())
+    }
+}
+
+/// G(alpha) = int_0^L ds / (1 + e^{a (s - alpha)})^2 [m] and G'(alpha) [-] (module docs; a = 0
+/// gives L / 4 and 0).
+pub fn arm_integral(alpha: f64, length: f64, steepness: f64) -> (f64, f64) {
+    let a = steepness;
+    if a * length < 1e-8 {
+        return (0.25 * length, 0.0);
+    }
+    let g = (f_int(a * (length - alpha)) - f_int(-a * alpha)) / a;
+    let dg = logistic_neg(-a * alpha).powi(2) - logistic_neg(a * (length - alpha)).powi(2);
+    (g, dg)
+}
+
+/// The panel edges of the effort's rule over [0, t_final]: the pwl knots inside, each segment
+/// cut into panels of at most t_final / [`EFFORT_PANELS`].
+fn effort_edges(c: &Controls, t_final: f64) -> Vec<f64> {
+    let mut cuts = vec![0.0];
+    for b in c.breakpoints() {
+        if b > 0.0 && b < t_final {
+            cuts.push(b);
+        }
+    }
+    cuts.push(t_final);
+    let hmax = t_final / EFFORT_PANELS as f64;
+    let mut edges = vec![0.0];
+    for w in cuts.windows(2) {
+        let m = ((w[1] - w[0]) / hmax).ceil().max(1.0) as usize;
+        for i in 1..=m {
+            edges.push(w[0] + (w[1] - w[0]) * i as f64 / m as f64);
+        }
+    }
+    edges
+}
+
+/// The effort E = int_0^{t_f} int_0^{L0} u^2 ds dt [m s] of control `c` and its gradient
+/// dE/dp [m s per unit of each parameter] (module docs: closed form in s, Gauss-Legendre in t).
+pub fn effort(c: &Controls, t_final: f64, length: f64) -> Result<(f64, Vec<f64>)> {
+    c.validate()?;
+    if !(t_final.is_finite() && t_final > 0.0) {
+        return Err(ControlError::bad(
+            "t_final",
+            format!("must be finite and > 0 s, got {t_final}"),
+        ));
+    }
+    let gl = GaussLegendre::new(EFFORT_ORDER);
+    let np = c.family.n_params();
+    let mut d = vec![[0.0; 4]; np];
+    let mut e = 0.0;
+    let mut grad = vec![0.0; np];
+    let wave = c.wave()?;
+    for w in effort_edges(c, t_final).windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let half = 0.5 * (b - a);
+        for (x, wt) in gl.nodes().iter().zip(gl.weights()) {
+            let t = a + half * (1.0 + x);
+            let alpha = wave.alpha.eval(t);
+            let beta = wave.beta.eval(t);
+            let (g, dg) = arm_integral(alpha, length, c.steepness);
+            let q = half * wt;
+            e += q * beta * beta * g;
+            c.input_derivative(t, &mut d);
+            for (gj, dj) in grad.iter_mut().zip(&d) {
+                *gj += q * (2.0 * beta * g * dj[2] + beta * beta * dg * dj[0]);
+            }
+        }
+    }
+    Ok((e, grad))
+}
+
+/// Options of [`deliver`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeliverOptions {
+    /// Integrator of the ROM runs.
+    pub integration: Integration,
+    /// Bounds of the controls (`horizon` = t_final).
+    pub limits: Limits,
+    /// Output interval dt_out [s] of the path constraint's samples.
+    pub sample_interval: f64,
+    /// Largest number of outer (multiplier) iterations.
+    pub max_outer: usize,
+    /// Largest number of inner iterations in all (each one sensitivity run).
+    pub max_iter: usize,
+    /// Tolerance of the scaled projected gradient of the Lagrangian.
+    pub kkt_tol: f64,
+    /// Tolerance of the scaled constraint violation and complementarity.
+    pub feas_tol: f64,
+    /// Initial penalty rho_0 (dimensionless).
+    pub rho0: f64,
+}
+
+impl DeliverOptions {
+    /// Defaults for an arm of length `length` [m] delivering by `t_final` [s] with samples every
+    /// `sample_interval` [s]: rtol = atol = 1e-8 (dop853), interface.md's bounds, 12 outer and
+    /// 100 inner iterations, kkt_tol = feas_tol = 1e-4, rho_0 = 100.
+    pub fn defaults(length: f64, t_final: f64, sample_interval: f64) -> Self {
+        Self {
+            integration: Integration::at(1e-8),
+            limits: Limits::defaults(length, t_final),
+            sample_interval,
+            max_outer: 12,
+            max_iter: 100,
+            kkt_tol: 1e-4,
+            feas_tol: 1e-4,
+            rho0: 100.0,
+        }
+    }
+
+    fn validate(&self, t_final: f64) -> Result<()> {
+        self.limits.validate()?;
+        if (self.limits.horizon - t_final).abs() > 1e-12 * t_final {
+            return Err(ControlError::bad(
+                "horizon",
+                format!(
+                    "the control horizon {} s must be t_final = {t_final} s",
+                    self.limits.horizon
+                ),
+            ));
+        }
+        for (f, v) in [
+            ("sample_interval", self.sample_interval),
+            ("kkt_tol", self.kkt_tol),
+            ("feas_tol", self.feas_tol),
+            ("rho0", self.rho0),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ControlError::bad(
+                    f,
+                    format!("must be finite and > 0, got {v}"),
+                ));
+            }
+        }
+        if t_final / self.sample_interval > 1e6 {
+            return Err(ControlError::bad(
+                "sample_interval",
+                format!(
+                    "{} s gives more than 1e6 path samples over {t_final} s",
+                    self.sample_interval
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The result of [`deliver`].
+#[derive(Debug, Clone)]
+pub struct DeliverResult {
+    /// The best controls found (the optimum when converged).
+    pub controls: Controls,
+    /// Their effort E [m s].
+    pub effort: f64,
+    /// The ROM's mu(t_f) [m] with them.
+    pub mu_final: f64,
+    /// The ROM's smallest eps over the samples [1/m].
+    pub eps_min: f64,
+    /// Largest scaled violation max_i max(0, c_i).
+    pub violation: f64,
+    /// Scaled projected gradient of the Lagrangian at the end.
+    pub kkt: f64,
+    /// max_i lambda_i |c_i|.
+    pub complementarity: f64,
+    /// Multiplier of the terminal constraint (scaled: d f / d (mu / L0)).
+    pub terminal_multiplier: f64,
+    /// Number of path samples whose multiplier is > 0 (the active part of the path).
+    pub active_path_samples: usize,
+    /// Whether the convergence test was met.
+    pub converged: bool,
+    /// `kkt` (converged), or `max outer iterations`, `max iterations`, `line search failed`,
+    /// `model failed at the start`.
+    pub reason: String,
+    /// Outer iterations done.
+    pub outer_iterations: usize,
+    /// Inner iterations done (rows of the history after the start).
+    pub iterations: usize,
+    /// Sensitivity runs (gradients).
+    pub gradients: usize,
+    /// Plain ROM runs (line-search trials).
+    pub runs: usize,
+    /// Every inner iteration: objective = effort [m s], gradient norm = the scaled projected
+    /// gradient of the augmented Lagrangian, constraint violation = max_i max(0, c_i), step =
+    /// scaled step length.
+    pub history: Vec<IterationRecord>,
+    /// Wall time [s].
+    pub wall_seconds: f64,
+}
+
+/// One evaluated point: f, c and, from a sensitivity run, their gradients in z.
+#[derive(Clone)]
+struct Point {
+    z: Vec<f64>,
+    f: f64,
+    c: Vec<f64>,
+    gf: Vec<f64>,
+    /// Rows: constraints; columns: z.
+    gc: Option<DMatrix<f64>>,
+    mu_final: f64,
+    eps_min: f64,
+}
+
+impl Point {
+    fn violation(&self) -> f64 {
+        self.c.iter().fold(0.0, |m, &v| m.max(v))
+    }
+}
+
+/// The scaled problem around one delivery.
+struct Problem<'a, A: ThirdOrderAnsatz<N> + Clone, const N: usize> {
+    prob: &'a RomProblem<A, N>,
+    d: Delivery,
+    base: Controls,
+    times: Vec<f64>,
+    integ: Integration,
+    length: f64,
+    eps_ref: f64,
+    e_ref: f64,
+    gradients: usize,
+    runs: usize,
+}
+
+impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> Problem<'_, A, N> {
+    fn eval(&mut self, z: &[f64], grad: bool) -> Option<Point> {
+        let c = self.base.with_z(z);
+        let ev = self
+            .prob
+            .run(&c, &self.times, self.d.t_final, grad, &self.integ)
+            .ok()?;
+        if grad {
+            self.gradients += 1;
+        } else {
+            self.runs += 1;
+        }
+        if !ev.ok() {
+            return None;
+        }
+        let (e, ge) = effort(&c, self.d.t_final, self.length).ok()?;
+        let n = self.times.len();
+        let mut cv = Vec::with_capacity(n + 1);
+        let mu_final = ev.y_at(n - 1, 0);
+        cv.push((self.d.s_target - mu_final) / self.length);
+        let mut eps_min = f64::INFINITY;
+        for k in 0..n {
+            let e = ev.y_at(k, 1);
+            eps_min = eps_min.min(e);
+            cv.push((self.d.eps_min - e) / self.eps_ref);
+        }
+        if !(e.is_finite() && cv.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        let gf = c.grad_p_to_z(&ge.iter().map(|v| v / self.e_ref).collect::<Vec<_>>());
+        let gc = grad.then(|| {
+            let nz = z.len();
+            let mut m = DMatrix::<f64>::zeros(n + 1, nz);
+            let row = |m: &mut DMatrix<f64>, r: usize, sp: &[f64], scale: f64| {
+                let g = c.grad_p_to_z(&sp.iter().map(|v| v * scale).collect::<Vec<_>>());
+                for (j, v) in g.iter().enumerate() {
+                    m[(r, j)] = *v;
+                }
+            };
+            row(&mut m, 0, ev.s_at(n - 1, 0), -1.0 / self.length);
+            for k in 0..n {
+                row(&mut m, k + 1, ev.s_at(k, 1), -1.0 / self.eps_ref);
+            }
+            m
+        });
+        if gc
+            .as_ref()
+            .is_some_and(|m| m.iter().any(|v| !v.is_finite()))
+        {
+            return None;
+        }
+        Some(Point {
+            z: z.to_vec(),
+            f: e / self.e_ref,
+            c: cv,
+            gf,
+            gc,
+            mu_final,
+            eps_min,
+        })
+    }
+}
+
+impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> Problem<'_, A, N> {
+    /// The structured model of L_A's Hessian in the scaled variables (the BFGS start),
+    /// S hess f S + rho S J_A^T J_A S, with hess f by central differences of the exact effort
+    /// gradient (no ROM run) and J_A the rows of the constraints with lambda + rho c > 0, its
+    /// eigenvalues floored at 1e-8 of the largest.
+    fn model_hessian(&self, p: &Point, lam: &[f64], rho: f64, scales: &[f64]) -> DMatrix<f64> {
+        let n = p.z.len();
+        let grad_f = |z: &[f64]| -> Option<Vec<f64>> {
+            let c = self.base.with_z(z);
+            let (_, g) = effort(&c, self.d.t_final, self.length).ok()?;
+            Some(c.grad_p_to_z(&g))
+        };
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        for j in 0..n {
+            let h = 1e-5 * scales[j];
+            let (mut zp, mut zm) = (p.z.clone(), p.z.clone());
+            zp[j] += h;
+            zm[j] -= h;
+            if let (Some(a), Some(b)) = (grad_f(&zp), grad_f(&zm)) {
+                for i in 0..n {
+                    m[(i, j)] = (a[i] - b[i]) / (2.0 * h) / self.e_ref * scales[i] * scales[j];
+                }
+            }
+        }
+        let m = (&m + m.transpose()) * 0.5 + penalty_term(p, lam, rho, scales);
+        let eig = m.symmetric_eigen();
+        let top = eig.eigenvalues.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let floor = (1e-8 * top).max(1e-300);
+        let ev = eig.eigenvalues.map(|v| v.max(floor));
+        &eig.eigenvectors * DMatrix::from_diagonal(&ev) * eig.eigenvectors.transpose()
+    }
+}
+
+/// rho S J_A^T J_A S: the Gauss-Newton part of L_A's Hessian over the constraints with
+/// lambda + rho c > 0, in the scaled variables.
+fn penalty_term(p: &Point, lam: &[f64], rho: f64, scales: &[f64]) -> DMatrix<f64> {
+    let n = p.z.len();
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    if let Some(gc) = &p.gc {
+        for (i, (c, l)) in p.c.iter().zip(lam).enumerate() {
+            if l + rho * c > 0.0 {
+                let r: Vec<f64> = (0..n).map(|a| gc[(i, a)] * scales[a]).collect();
+                for a in 0..n {
+                    for b in 0..n {
+                        m[(a, b)] += rho * r[a] * r[b];
+                    }
+                }
+            }
+        }
+    }
+    m
+}
+
+/// max(0, lambda + rho c), the updated multipliers.
+fn shifted(p: &Point, lam: &[f64], rho: f64) -> Vec<f64> {
+    p.c.iter()
+        .zip(lam)
+        .map(|(c, l)| (l + rho * c).max(0.0))
+        .collect()
+}
+
+/// L_A(z; lambda, rho) (module docs).
+pub fn augmented_lagrangian(f: f64, c: &[f64], lam: &[f64], rho: f64) -> f64 {
+    f + c
+        .iter()
+        .zip(lam)
+        .map(|(c, l)| ((l + rho * c).max(0.0).powi(2) - l * l) / (2.0 * rho))
+        .sum::<f64>()
+}
+
+fn la_value(p: &Point, lam: &[f64], rho: f64) -> f64 {
+    augmented_lagrangian(p.f, &p.c, lam, rho)
+}
+
+/// grad f + sum_i mult_i grad c_i (needs the gradients).
+fn lagrangian_gradient(p: &Point, mult: &[f64]) -> Vec<f64> {
+    let gc = p.gc.as_ref().expect("a point with gradients");
+    let m = DVector::from_column_slice(mult);
+    let g = gc.transpose() * m;
+    p.gf.iter().zip(g.iter()).map(|(a, b)| a + b).collect()
+}
+
+/// Which point to keep: the least effort within `tol` of feasibility, else the least
+/// violation.
+fn better(a: &Point, b: &Point, tol: f64) -> bool {
+    let (va, vb) = (a.violation(), b.violation());
+    match (va <= tol, vb <= tol) {
+        (true, true) => a.f < b.f,
+        (true, false) => true,
+        (false, true) => false,
+        (false, false) => va < vb,
+    }
+}
+
+/// The scales of the optimiser's variables: the parameters' sizes, and for pwl increments the
+/// largest increment allowed (at least 1e-3 L0), as in [`crate::track`].
+pub(crate) fn z_scales(c: &Controls, set: &FeasibleSet, length: f64, horizon: f64) -> Vec<f64> {
+    let ps = c.param_scales(length, horizon);
+    match &c.family {
+        Family::Pwl { knots } => (0..ps.len())
+            .map(|j| {
+                if j > 0 && j < knots.len() {
+                    set.upper[j].max(1e-3 * length)
+                } else {
+                    ps[j]
+                }
+            })
+            .collect(),
+        _ => ps,
+    }
+}
+
+/// The bend delivery (module docs) from `initial` (projected onto the feasible set first);
+/// `on_iter` sees every inner iteration (the CLI's progress line). Errors: bad options or
+/// controls; a start point where the model cannot be run is a result with
+/// `reason = "model failed at the start"`, not an error.
+pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
+    prob: &RomProblem<A, N>,
+    delivery: &Delivery,
+    initial: &Controls,
+    opts: &DeliverOptions,
+    on_iter: &mut dyn FnMut(&IterationRecord),
+) -> Result<DeliverResult> {
+    let start = Instant::now();
+    let length = prob.config().rod.length;
+    // eps(0): the ansatz's second coordinate (the state's y_1, as the samples read it).
+    let eps0 = prob.initial().0.get(1).copied().unwrap_or(f64::NAN);
+    let d = Delivery::new(
+        delivery.s_target,
+        delivery.t_final,
+        delivery.eps_min,
+        length,
+        eps0,
+    )?;
+    opts.validate(d.t_final)?;
+    initial.validate()?;
+    let set = initial.feasible_set(&opts.limits);
+    let scales = z_scales(initial, &set, length, d.t_final);
+    let z0 = set.project(&initial.to_z());
+    let mut pb = Problem {
+        prob,
+        d,
+        base: initial.clone(),
+        times: sample_times(d.t_final, opts.sample_interval),
+        integ: opts.integration,
+        length,
+        eps_ref: 1.0,
+        e_ref: 1.0,
+        gradients: 0,
+        runs: 0,
+    };
+    let nc = pb.times.len() + 1;
+    // E_ref: the start's effort (so f(z0) = 1), or L0 t_f (u = 1 everywhere) if it is zero.
+    let e0 = effort(&initial.with_z(&z0), d.t_final, length)?.0;
+    pb.e_ref = if e0 > 1e-12 * length * d.t_final {
+        e0
+    } else {
+        length * d.t_final
+    };
+    pb.eps_ref = if d.eps_min > 0.0 {
+        d.eps_min
+    } else {
+        eps0.abs().max(1e-300)
+    };
+    let mut history = Vec::new();
+    let finish = |pb: &Problem<A, N>,
+                  best: Option<&Point>,
+                  lam: &[f64],
+                  kkt: f64,
+                  converged: bool,
+                  reason: &str,
+                  outer: usize,
+                  history: Vec<IterationRecord>| {
+        let controls = initial.with_z(best.map_or(&z0, |p| &p.z));
+        let (effort_v, _) = effort(&controls, d.t_final, length).unwrap_or((f64::NAN, vec![]));
+        let (viol, compl) = best.map_or((f64::NAN, f64::NAN), |p| {
+            (
+                p.violation(),
+                p.c.iter()
+                    .zip(lam)
+                    .map(|(c, l)| l * c.abs())
+                    .fold(0.0, f64::max),
+            )
+        });
+        DeliverResult {
+            controls,
+            effort: effort_v,
+            mu_final: best.map_or(f64::NAN, |p| p.mu_final),
+            eps_min: best.map_or(f64::NAN, |p| p.eps_min),
+            violation: viol,
+            kkt,
+            complementarity: compl,
+            terminal_multiplier: lam.first().copied().unwrap_or(0.0),
+            active_path_samples: lam.iter().skip(1).filter(|&&l| l > 0.0).count(),
+            converged,
+            reason: reason.to_string(),
+            outer_iterations: outer,
+            iterations: history.len().saturating_sub(1),
+            gradients: pb.gradients,
+            runs: pb.runs,
+            history,
+            wall_seconds: start.elapsed().as_secs_f64(),
+        }
+    };
+    let (Some(mut pt), Some(mut plain)) = (pb.eval(&z0, true), pb.eval(&z0, false)) else {
+        let lam = vec![0.0; nc];
+        return Ok(finish(
+            &pb,
+            None,
+            &lam,
+            f64::NAN,
+            false,
+            "model failed at the start",
+            0,
+            history,
+        ));
+    };
+    let mut lam = vec![0.0; nc];
+    let mut rho = opts.rho0;
+    let mut best = pt.clone();
+    let mut prev_viol = f64::INFINITY;
+    let mut last_step = 0.0;
+    let mut iters = 0usize;
+    let mut outer = 0usize;
+    let mut kkt;
+    let mut hess: Option<DMatrix<f64>> = None;
+    let mut rho_of_hess = rho;
+    let (converged, reason) = 'outer: loop {
+        let omega = opts.kkt_tol.max(10f64.powi(-(outer as i32 + 1)));
+        // Inner: projected BFGS on L_A(.; lam, rho), in scaled variables x = z / s.
+        let n = pt.z.len();
+        // The Hessian model: built at the start, then carried over the outer iterations
+        // (BFGS keeps the learned curvature of the constraints; a larger rho adds its share of
+        // the Gauss-Newton term).
+        let bm = match hess.take() {
+            None => pb.model_hessian(&pt, &lam, rho, &scales),
+            Some(b) if rho > rho_of_hess => b + penalty_term(&pt, &lam, rho - rho_of_hess, &scales),
+            Some(b) => b,
+        };
+        rho_of_hess = rho;
+        let mut h = Some(bm);
+        let mut g = lagrangian_gradient(&pt, &shifted(&pt, &lam, rho));
+        let inner_end = loop {
+            let pg = projected_gradient(&set, &pt.z, &g, &scales);
+            kkt = pg;
+            let rec = IterationRecord {
+                iteration: history.len(),
+                objective: pt.f * pb.e_ref,
+                gradient_norm: pg,
+                constraint_violation: pt.violation(),
+                step: last_step,
+            };
+            on_iter(&rec);
+            history.push(rec);
+            if pg <= omega {
+                break None;
+            }
+            if iters >= opts.max_iter {
+                break Some("max iterations");
+            }
+            iters += 1;
+            let gx: Vec<f64> = g.iter().zip(&scales).map(|(g, s)| g * s).collect();
+            let tol = |j: usize| 1e-12 * scales[j];
+            let free: Vec<bool> = (0..n)
+                .map(|j| {
+                    let at_lo = pt.z[j] <= set.lower[j] + tol(j);
+                    let at_hi = pt.z[j] >= set.upper[j] - tol(j);
+                    !((at_lo && gx[j] > 0.0) || (at_hi && gx[j] < 0.0) || (at_lo && at_hi))
+                })
+                .collect();
+            let gmax = gx.iter().fold(0.0_f64, |m, v| m.max(v.abs())).max(1e-300);
+            let steepest: Vec<f64> = (0..n)
+                .map(|j| if free[j] { -gx[j] * 0.1 / gmax } else { 0.0 })
+                .collect();
+            // Newton step of the model on the free variables: B_ff d_f = -g_f.
+            let quasi = h.as_ref().and_then(|b| {
+                let fi: Vec<usize> = (0..n).filter(|&i| free[i]).collect();
+                let bf = DMatrix::from_fn(fi.len(), fi.len(), |p, q| b[(fi[p], fi[q])]);
+                let rhs = DVector::from_iterator(fi.len(), fi.iter().map(|&i| -gx[i]));
+                let sol = bf.cholesky()?.solve(&rhs);
+                let mut dx = vec![0.0; n];
+                for (p, &i) in fi.iter().enumerate() {
+                    dx[i] = sol[p];
+                }
+                Some(dx)
+            });
+            let la0 = la_value(&plain, &lam, rho);
+            let mut accepted = None;
+            let dirs: Vec<Vec<f64>> = match quasi {
+                Some(q) if q.iter().zip(&gx).map(|(a, b)| a * b).sum::<f64>() < 0.0 => {
+                    vec![q, steepest]
+                }
+                _ => vec![steepest],
+            };
+            'dirs: for dx in &dirs {
+                let mut tau = 1.0;
+                for _ in 0..30 {
+                    let trial: Vec<f64> =
+                        (0..n).map(|j| pt.z[j] + tau * dx[j] * scales[j]).collect();
+                    let zt = set.project(&trial);
+                    let gd: f64 = (0..n).map(|j| g[j] * (zt[j] - pt.z[j])).sum();
+                    if gd < 0.0 {
+                        if let Some(tp) = pb.eval(&zt, false) {
+                            if la_value(&tp, &lam, rho) <= la0 + 1e-4 * gd {
+                                accepted = Some((zt, tp));
+                                break 'dirs;
+                            }
+                        }
+                    }
+                    tau *= 0.5;
+                }
+            }
+            let Some((zt, tp)) = accepted else {
+                break Some("line search failed");
+            };
+            let Some(np) = pb.eval(&zt, true) else {
+                break Some("line search failed");
+            };
+            let gn = lagrangian_gradient(&np, &shifted(&np, &lam, rho));
+            let sx: Vec<f64> = (0..n).map(|j| (np.z[j] - pt.z[j]) / scales[j]).collect();
+            let yx: Vec<f64> = (0..n).map(|j| (gn[j] - g[j]) * scales[j]).collect();
+            let sy: f64 = sx.iter().zip(&yx).map(|(a, b)| a * b).sum();
+            let ns = sx.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let ny = yx.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if sy > 1e-10 * ns * ny {
+                if let Some(b) = h.as_mut() {
+                    // B+ = B - (B s)(B s)^T / (s^T B s) + y y^T / (y^T s).
+                    let sv = DVector::from_column_slice(&sx);
+                    let yv = DVector::from_column_slice(&yx);
+                    let bs = &*b * &sv;
+                    let sbs = sv.dot(&bs);
+                    if sbs > 0.0 {
+                        *b = &*b - (&bs * bs.transpose()) / sbs + (&yv * yv.transpose()) / sy;
+                    }
+                }
+            }
+            last_step = ns;
+            pt = np;
+            plain = tp;
+            g = gn;
+            if better(&pt, &best, opts.feas_tol) {
+                best = pt.clone();
+            }
+        };
+        hess = h;
+        outer += 1;
+        let mult = shifted(&pt, &lam, rho);
+        let viol = pt.violation();
+        let compl =
+            pt.c.iter()
+                .zip(&mult)
+                .map(|(c, l)| l * c.abs())
+                .fold(0.0, f64::max);
+        if kkt <= opts.kkt_tol && viol <= opts.feas_tol && compl <= opts.feas_tol {
+            best = pt.clone();
+            lam = mult;
+            break 'outer (true, "kkt".to_string());
+        }
+        if let Some(r) = inner_end {
+            lam = mult;
+            break (false, r.to_string());
+        }
+        if outer >= opts.max_outer {
+            lam = mult;
+            break (false, "max outer iterations".to_string());
+        }
+        // Progress of feasibility and complementarity, V = max_i |max(c_i, -lambda_i / rho)|
+        // (lambda the multipliers before the update): rho grows by 10 when V did not halve.
+        let v =
+            pt.c.iter()
+                .zip(&lam)
+                .map(|(c, l)| c.max(-l / rho).abs())
+                .fold(0.0, f64::max);
+        if v > 0.1 * prev_viol {
+            rho = (rho * 10.0).min(1e8);
+        }
+        prev_viol = v;
+        lam = mult;
+    };
+    Ok(finish(
+        &pb,
+        Some(&best),
+        &lam,
+        kkt,
+        converged,
+        &reason,
+        outer,
+        history,
+    ))
+}
+
+/// The augmented Lagrangian L_A(z; lambda, rho) of a delivery at control `c` and its
+/// gradient d L_A / dz in the optimiser's variables (module docs: f = E / `e_ref`, the
+/// constraints scaled by L0 and by `eps_ref`; `lambda` has one entry for the terminal
+/// constraint, then one per sample of [`sample_times`]). What [`deliver`] minimises; public
+/// for the finite-difference tests. With `gradient = false` the gradient is empty. Errors: bad
+/// input, a run that cannot be done or does not end normally.
+#[allow(clippy::too_many_arguments)]
+pub fn lagrangian_at<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
+    prob: &RomProblem<A, N>,
+    delivery: &Delivery,
+    c: &Controls,
+    lambda: &[f64],
+    rho: f64,
+    e_ref: f64,
+    eps_ref: f64,
+    sample_interval: f64,
+    integ: &Integration,
+    gradient: bool,
+) -> Result<(f64, Vec<f64>)> {
+    let mut pb = Problem {
+        prob,
+        d: *delivery,
+        base: c.clone(),
+        times: sample_times(delivery.t_final, sample_interval),
+        integ: *integ,
+        length: prob.config().rod.length,
+        eps_ref,
+        e_ref,
+        gradients: 0,
+        runs: 0,
+    };
+    if lambda.len() != pb.times.len() + 1 {
+        return Err(ControlError::bad(
+            "lambda",
+            format!(
+                "need {} multipliers (terminal + samples), got {}",
+                pb.times.len() + 1,
+                lambda.len()
+            ),
+        ));
+    }
+    let p = pb
+        .eval(&c.to_z(), gradient)
+        .ok_or_else(|| ControlError::Failed("the ROM run failed".into()))?;
+    let g = if gradient {
+        lagrangian_gradient(&p, &shifted(&p, lambda, rho))
+    } else {
+        Vec::new()
+    };
+    Ok((la_value(&p, lambda, rho), g))
+}
+
+/// One cell of the constant-speed map (alpha = v0 t, beta = beta0, the control map's wave)
+/// judged against a delivery.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapCell {
+    /// v0 / L0 [1/s].
+    pub v0_over_l0: f64,
+    /// beta0 [-].
+    pub beta0: f64,
+    /// Effort E [m s] over [0, t_f].
+    pub effort: f64,
+    /// mu(t_f) [m] (NaN if the run failed).
+    pub mu_final: f64,
+    /// Smallest eps over the samples [1/m].
+    pub eps_min: f64,
+    /// Stop reason id of the ROM run.
+    pub stop: String,
+    /// Whether it meets the delivery (exactly: no tolerance).
+    pub delivered: bool,
+}
+
+/// The control map's constant-speed waves alpha = v0 t, beta = beta0 (v0 = v0/L0 x L0, every
+/// pair of the grids) run over [0, t_f] with samples every `sample_interval` [s], each
+/// judged against `delivery` and costed by [`effort`].
+pub fn constant_speed_map<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
+    prob: &RomProblem<A, N>,
+    delivery: &Delivery,
+    v0_over_l0: &[f64],
+    beta0: &[f64],
+    sample_interval: f64,
+    integ: &Integration,
+) -> Result<Vec<MapCell>> {
+    let length = prob.config().rod.length;
+    let times = sample_times(delivery.t_final, sample_interval);
+    let mut out = Vec::with_capacity(v0_over_l0.len() * beta0.len());
+    for &v in v0_over_l0 {
+        for &b in beta0 {
+            let c = Controls::new(Family::Constant, vec![0.0, v * length, b])?;
+            let (e, _) = effort(&c, delivery.t_final, length)?;
+            let ev = prob.run(&c, &times, delivery.t_final, false, integ)?;
+            let n = times.len();
+            let (mu, em) = if ev.ok() {
+                (
+                    ev.y_at(n - 1, 0),
+                    (0..n).map(|k| ev.y_at(k, 1)).fold(f64::INFINITY, f64::min),
+                )
+            } else {
+                (f64::NAN, f64::NAN)
+            };
+            out.push(MapCell {
+                v0_over_l0: v,
+                beta0: b,
+                effort: e,
+                mu_final: mu,
+                eps_min: em,
+                stop: ev.stop.id().to_string(),
+                delivered: mu >= delivery.s_target && em >= delivery.eps_min,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The cell of least effort among those that meet the delivery.
+pub fn best_cell(cells: &[MapCell]) -> Option<&MapCell> {
+    cells
+        .iter()
+        .filter(|c| c.delivered)
+        .min_by(|a, b| a.effort.total_cmp(&b.effort))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arm_integral_matches_a_fine_rule_and_its_derivative() {
+        let (l, a) = (0.2, 200.0);
+        let gl = rod_core::quadrature::CompositeGauss::new(0.0, l, 400, 8).unwrap();
+        for &alpha in &[-0.05, 0.0, 0.003, 0.05, 0.1, 0.199, 0.25, 2.0] {
+            let fine: f64 = gl
+                .nodes()
+                .iter()
+                .zip(gl.weights())
+                .map(|(s, w)| w / (1.0 + (a * (s - alpha)).exp()).powi(2))
+                .sum();
+            let (g, dg) = arm_integral(alpha, l, a);
+            assert!((g - fine).abs() < 1e-13, "alpha {alpha}: {g} vs {fine}");
+            let h = 1e-6;
+            let fd =
+                (arm_integral(alpha + h, l, a).0 - arm_integral(alpha - h, l, a).0) / (2.0 * h);
+            assert!((fd - dg).abs() < 1e-8, "alpha {alpha}: {dg} vs {fd}");
+        }
+        // No steepness: u = beta / 2 everywhere.
+        assert_eq!(arm_integral(0.1, l, 0.0), (0.25 * l, 0.0));
+    }
+
+    #[test]
+    fn effort_gradient_matches_differences_for_every_family() {
+        let l = 0.2;
+        let cases = [
+            Controls::new(
+                Family::pwl_uniform(4, 0.9).unwrap(),
+                vec![0.01, 0.05, 0.12, 0.2, 0.3, 0.8, 0.6, 0.9],
+            )
+            .unwrap(),
+            Controls::new(Family::Constant, vec![0.02, 0.15, 0.7]).unwrap(),
+            Controls::new(Family::Bell, vec![0.01, 0.3, 0.4, 0.15, 0.6]).unwrap(),
+        ];
+        for c in cases {
+            let (e, g) = effort(&c, 0.9, l).unwrap();
+            assert!(e > 0.0 && e < l * 0.9);
+            for j in 0..g.len() {
+                let h = 1e-6;
+                let mut cp = c.clone();
+                cp.p[j] += h;
+                let mut cm = c.clone();
+                cm.p[j] -= h;
+                let fd =
+                    (effort(&cp, 0.9, l).unwrap().0 - effort(&cm, 0.9, l).unwrap().0) / (2.0 * h);
+                assert!(
+                    (fd - g[j]).abs() < 1e-7 * (1.0 + g[j].abs()),
+                    "{} p{j}: {} vs {fd}",
+                    c.family.id(),
+                    g[j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn effort_of_a_constant_wave_is_the_double_integral() {
+        // alpha = v t, beta = b: E = b^2 int_0^T G(v t) dt; brute force on a 2-D rule.
+        let (l, a, v, b, tf) = (0.2, 200.0, 0.16, 0.5, 1.25);
+        let c = Controls::new(Family::Constant, vec![0.0, v, b]).unwrap();
+        let (e, _) = effort(&c, tf, l).unwrap();
+        let gs = rod_core::quadrature::CompositeGauss::new(0.0, l, 200, 8).unwrap();
+        let gt = rod_core::quadrature::CompositeGauss::new(0.0, tf, 200, 8).unwrap();
+        let mut brute = 0.0;
+        for (t, wt) in gt.nodes().iter().zip(gt.weights()) {
+            for (s, ws) in gs.nodes().iter().zip(gs.weights()) {
+                let u = b / (1.0 + (a * (s - v * t)).exp());
+                brute += wt * ws * u * u;
+            }
+        }
+        assert!((e - brute).abs() < 1e-10 * brute, "{e} vs {brute}");
+    }
+
+    #[test]
+    fn augmented_lagrangian_is_the_phr_function() {
+        // Inactive (lambda + rho c <= 0): f - lambda^2 / (2 rho); active: f + lambda c + rho c^2 / 2.
+        let (f, rho) = (0.3, 10.0);
+        let v = augmented_lagrangian(f, &[-1.0, 0.02], &[0.5, 0.1], rho);
+        let want = f - 0.25 / 20.0 + (0.1 * 0.02 + 0.5 * rho * 0.02 * 0.02);
+        assert!((v - want).abs() < 1e-15, "{v} vs {want}");
+    }
+
+    #[test]
+    fn deliveries_out_of_range_are_refused_naming_the_field() {
+        let cases = [
+            (0.0, 1.0, 57.0, "s_target"),
+            (0.3, 1.0, 57.0, "s_target"),
+            (f64::NAN, 1.0, 57.0, "s_target"),
+            (0.1, 0.0, 57.0, "t_final"),
+            (0.1, f64::INFINITY, 57.0, "t_final"),
+            (0.1, 1.0, -1.0, "eps_min"),
+            (0.1, 1.0, 101.0, "eps_min"),
+        ];
+        for (s, t, e, field) in cases {
+            let err = Delivery::new(s, t, e, 0.2, 100.0).unwrap_err();
+            assert!(err.is_input() && err.to_string().contains(field), "{err}");
+        }
+        assert!(Delivery::new(0.2, 1.0, 0.0, 0.2, 100.0).is_ok());
+    }
+
+    #[test]
+    fn sample_times_end_on_t_final() {
+        assert_eq!(sample_times(0.003, 1e-3).len(), 4);
+        let t = sample_times(0.0035, 1e-3);
+        assert_eq!(t.len(), 5);
+        assert!((t.last().unwrap() - 0.0035).abs() < 1e-18);
+        assert!(t.windows(2).all(|w| w[1] > w[0]));
+    }
+}

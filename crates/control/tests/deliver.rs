@@ -1,0 +1,139 @@
+//! Deliver: the augmented Lagrangian's gradient against central differences of whole runs,
+//! and a small delivery solved to its KKT test, checked against the constant-speed map.
+
+use control::deliver::{
+    best_cell, constant_speed_map, deliver, effort, lagrangian_at, sample_times, DeliverOptions,
+    Delivery,
+};
+use control::family::{Controls, Family, Limits};
+use control::sensitivity::{Integration, RomProblem};
+use rod_core::ansatz::Lorentzian;
+
+const T_F: f64 = 0.08;
+const DT: f64 = 0.005;
+
+fn problem() -> (RomProblem<Lorentzian, 2>, f64) {
+    let mut sc = scenario::Scenario::builtin("bend-propagation").unwrap();
+    sc.set_t_end(T_F).unwrap();
+    (
+        RomProblem::new(sc.ansatz().unwrap(), &sc.rom_config().unwrap()).unwrap(),
+        sc.rod.length,
+    )
+}
+
+/// d L_A / dz (forward sensitivities + the closed-form effort gradient) against fourth-order
+/// central differences of L_A from plain runs at rtol 1e-12, relative to the gradient's norm
+/// in the variables' scales; pwl with 3 knots (6 variables) and the bell family, every
+/// constraint active (lambda = 1, rho = 1) and a mix with inactive ones (lambda = 0, rho = 50).
+#[test]
+fn lagrangian_gradient_matches_central_differences() {
+    let (prob, l0) = problem();
+    let d = Delivery::new(0.05, T_F, 57.0, l0, 100.0).unwrap();
+    let n = sample_times(T_F, DT).len() + 1;
+    let fine = Integration::at(1e-12);
+    let cases = [
+        Controls::new(
+            Family::pwl_uniform(3, T_F).unwrap(),
+            vec![0.035, 0.045, 0.06, 0.4, 0.7, 0.5],
+        )
+        .unwrap(),
+        Controls::new(Family::Bell, vec![0.03, 0.3, 0.04, 0.03, 0.6]).unwrap(),
+    ];
+    for c in cases {
+        for (lam, rho) in [(vec![1.0; n], 1.0), (vec![0.0; n], 50.0)] {
+            let (_, g) =
+                lagrangian_at(&prob, &d, &c, &lam, rho, 1e-5, 57.0, DT, &fine, true).unwrap();
+            let z = c.to_z();
+            let scales = match &c.family {
+                Family::Pwl { .. } => vec![l0, 0.01, 0.01, 1.0, 1.0, 1.0],
+                _ => c.param_scales(l0, T_F),
+            };
+            let la = |z: &[f64]| {
+                lagrangian_at(
+                    &prob,
+                    &d,
+                    &c.with_z(z),
+                    &lam,
+                    rho,
+                    1e-5,
+                    57.0,
+                    DT,
+                    &fine,
+                    false,
+                )
+                .unwrap()
+                .0
+            };
+            let mut err = 0.0_f64;
+            let mut norm = 0.0_f64;
+            for j in 0..z.len() {
+                let h = 1e-4 * scales[j];
+                let at = |k: f64| {
+                    let mut zz = z.clone();
+                    zz[j] += k * h;
+                    la(&zz)
+                };
+                let fd = (8.0 * (at(1.0) - at(-1.0)) - (at(2.0) - at(-2.0))) / (12.0 * h);
+                err = err.max(((fd - g[j]) * scales[j]).abs());
+                norm = norm.max((g[j] * scales[j]).abs());
+            }
+            eprintln!(
+                "{} rho {rho}: error {err:e} of norm {norm:e}",
+                c.family.id()
+            );
+            assert!(
+                norm > 0.0 && err <= 1e-6 * norm,
+                "{} rho {rho}: error {err:e} of norm {norm:e}",
+                c.family.id()
+            );
+        }
+    }
+}
+
+/// The constant family over 0.08 s: the optimiser meets its KKT test, the delivery holds in
+/// the ROM (to the feasibility tolerance), the terminal constraint is active, and no cell of a
+/// constant-speed grid (alpha0 = 0 there, a subset of the family) that meets the delivery has
+/// less effort.
+#[test]
+fn a_small_delivery_converges_and_beats_the_constant_speed_grid() {
+    let (prob, l0) = problem();
+    let d = Delivery::new(0.045, T_F, 57.0, l0, 100.0).unwrap();
+    let mut opts = DeliverOptions::defaults(l0, T_F, DT);
+    opts.integration = Integration::at(1e-9);
+    let lim = Limits::defaults(l0, T_F);
+    let start = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
+    let mut lines = 0;
+    let res = deliver(&prob, &d, &start, &opts, &mut |_| lines += 1).unwrap();
+    assert!(res.converged, "{}", res.reason);
+    assert_eq!(lines, res.history.len());
+    assert!(res.kkt <= opts.kkt_tol && res.violation <= opts.feas_tol);
+    assert!(d.met(res.mu_final, res.eps_min, l0, opts.feas_tol));
+    // Active: mu(t_f) at s_target, with a positive multiplier.
+    assert!(
+        ((res.mu_final - d.s_target) / l0).abs() <= 1e-3,
+        "{}",
+        res.mu_final
+    );
+    assert!(res.terminal_multiplier > 0.0);
+    assert!(res
+        .controls
+        .feasible_set(&lim)
+        .contains(&res.controls.to_z(), 1e-12));
+    let (e, _) = effort(&res.controls, T_F, l0).unwrap();
+    assert!((e - res.effort).abs() <= 1e-15 * e);
+    let v: Vec<f64> = (0..6).map(|k| 0.1 + 0.3 * k as f64).collect();
+    let b: Vec<f64> = (0..6).map(|k| 0.2 * k as f64).collect();
+    let cells = constant_speed_map(&prob, &d, &v, &b, DT, &Integration::at(1e-9)).unwrap();
+    assert_eq!(cells.len(), 36);
+    let best = best_cell(&cells).expect("some cell of the grid delivers");
+    // Equal effort allowed up to the optimum's feasibility slack.
+    assert!(
+        res.effort <= best.effort * (1.0 + 1e-3),
+        "{} vs {best:?}",
+        res.effort
+    );
+    eprintln!(
+        "deliver: effort {:.6e} m s ({} gradients) vs best cell {:.6e} m s ({best:?})",
+        res.effort, res.gradients, best.effort
+    );
+}
