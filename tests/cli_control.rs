@@ -184,3 +184,147 @@ fn bad_targets_exit_2_naming_line_and_field() {
         assert!(!s.join(name).exists(), "{name}: output folder left behind");
     }
 }
+
+/// `control deliver` with the constant family on the short scenario: exit 0 (its KKT test
+/// met), every file of interface.md, the delivery met by the ROM run of the optimised
+/// controls, the activation block on stdout.
+#[test]
+fn deliver_meets_a_small_delivery_and_writes_every_file() {
+    let s = Scratch::new("control-deliver");
+    let cfg = config(&s);
+    let o = run_in(
+        &s.0,
+        &[
+            "control",
+            "deliver",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--s-target",
+            "0.045",
+            "--t-final",
+            "0.08",
+            "--eps-min",
+            "57",
+            "--family",
+            "constant",
+            "--out",
+            "res",
+        ],
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("control deliver: iteration   0"));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.starts_with("[activation]\nalpha = { kind = \"affine\""),
+        "{out}"
+    );
+    let read = |p: &str| std::fs::read_to_string(s.join(p)).unwrap();
+    assert!(read("res/controls.csv").starts_with("t,alpha,beta\n"));
+    assert!(read("res/iterations.csv")
+        .starts_with("iteration,objective,gradient_norm,constraint_violation,step\n"));
+    for f in [
+        "rom/states.csv",
+        "full/states.csv",
+        "full/summary.json",
+        "scenario.toml",
+    ] {
+        assert!(s.join(&format!("res/{f}")).exists(), "{f} missing");
+    }
+    let j: serde_json::Value = serde_json::from_str(&read("res/summary.json")).unwrap();
+    for k in [
+        "problem",
+        "family",
+        "knots",
+        "objective",
+        "iterations",
+        "converged",
+        "reason",
+        "wall_seconds",
+        "rom_outcome",
+        "full_outcome",
+    ] {
+        assert!(j.get(k).is_some(), "summary.json lacks {k}");
+    }
+    assert_eq!(j["problem"], "deliver");
+    assert_eq!(j["converged"], true);
+    assert!(j["gradients"].as_u64().unwrap() > 0);
+    // The scenario run to t_f = 0.08 s: the ROM's final mu within the 1e-4 L0 tolerance.
+    let mu = j["rom_outcome"]["mu_final"].as_f64().unwrap();
+    assert!(mu >= 0.045 - 1e-4 * 0.2, "ROM mu_final {mu}");
+    assert!(j["rom_outcome"]["eps_min"].as_f64().unwrap() >= 57.0 * (1.0 - 1e-4));
+    assert!(j["full_outcome"]["mu_final"].as_f64().unwrap().is_finite());
+    assert!(read("res/scenario.toml").contains("t_end = 0.08"));
+}
+
+/// A budget of one iteration: exit 1, the best iterate written.
+#[test]
+fn deliver_that_does_not_converge_exits_1_with_its_best_iterate() {
+    let s = Scratch::new("control-deliver-noconv");
+    let cfg = config(&s);
+    let o = run_in(
+        &s.0,
+        &[
+            "control",
+            "deliver",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--s-target",
+            "0.045",
+            "--t-final",
+            "0.05",
+            "--eps-min",
+            "57",
+            "--family",
+            "constant",
+            "--max-iter",
+            "1",
+            "--out",
+            "res",
+        ],
+    );
+    assert_eq!(code(&o), Some(1), "{}", stderr(&o));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.join("res/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["converged"], false);
+    assert_eq!(j["reason"], "max iterations");
+    assert!(s.join("res/controls.csv").exists());
+}
+
+/// Infeasible requests exit 2 naming the value, before any folder exists.
+#[test]
+fn deliver_refuses_infeasible_requests_with_exit_2() {
+    let s = Scratch::new("control-deliver-bad");
+    let cfg = config(&s);
+    let cases = [
+        ("beyond_tip", "0.3", "0.05", "57", "s_target"),
+        ("zero_target", "0", "0.05", "57", "s_target"),
+        ("zero_time", "0.05", "0", "57", "t_final"),
+        ("negative_time", "0.05", "-1", "57", "t_final"),
+        ("past_limits", "0.05", "1e9", "57", "horizon limits"),
+        ("negative_eps", "0.05", "0.05", "-1", "eps_min"),
+        ("above_eps0", "0.05", "0.05", "150", "initial sharpness"),
+    ];
+    for (name, st, tf, em, needle) in cases {
+        let o = run_in(
+            &s.0,
+            &[
+                "control",
+                "deliver",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--s-target",
+                st,
+                "--t-final",
+                tf,
+                "--eps-min",
+                em,
+                "--out",
+                name,
+            ],
+        );
+        assert_eq!(code(&o), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{name}: {}", stderr(&o));
+        assert!(!s.join(name).exists(), "{name}: output folder left behind");
+    }
+}
