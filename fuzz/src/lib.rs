@@ -1,7 +1,7 @@
 //! # bendprop-fuzz
 //!
 //! Fuzzing of bendprop's input paths on the stable toolchain (issue 13): a seeded,
-//! feedback-driven text mutator ([`mutate`]), five targets ([`targets`]) and a driver
+//! feedback-driven text mutator ([`mutate`]), six targets ([`targets`]) and a driver
 //! (`src/bin/fuzz.rs`). No nightly, no sanitizer, no C++ fuzzing engine: the feedback is the
 //! *outcome signature* of each input (which reader or validator refused it and with which
 //! message, numbers stripped, or the shape of what it accepted), so inputs that reach a new
@@ -24,7 +24,7 @@ pub mod targets;
 use std::path::{Path, PathBuf};
 
 /// The targets by name (the `fuzz/corpus/` folder names).
-pub const TARGETS: &[&str] = &["toml", "fit_curvature", "fit_points", "shard", "run"];
+pub const TARGETS: &[&str] = &["toml", "fit_curvature", "fit_points", "dlc", "shard", "run"];
 
 /// What a target made of one input: the signature (the fuzzer's feedback; inputs with a new
 /// signature are kept) or a skip (input outside what the target exercises).
@@ -44,6 +44,7 @@ pub fn run_target(name: &str, data: &[u8], scratch: &Path) -> Option<Outcome> {
         "toml" => targets::toml(data),
         "fit_curvature" => targets::fit_curvature(data, scratch),
         "fit_points" => targets::fit_points(data, scratch),
+        "dlc" => targets::dlc(data, scratch),
         "shard" => targets::shard(data, scratch),
         "run" => targets::run(data, &targets::RunLimits::default()),
         _ => return None,

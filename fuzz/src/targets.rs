@@ -14,6 +14,25 @@ fn utf8(data: &[u8]) -> Option<&str> {
     std::str::from_utf8(data).ok()
 }
 
+/// `s` with every number replaced by `#`, at most 60 characters (a stop reason's values
+/// would make every diverged run a new signature).
+fn numbers_out(s: &str) -> String {
+    let mut out = String::new();
+    let mut in_num = false;
+    for c in s.chars() {
+        let num = c.is_ascii_digit() || (in_num && matches!(c, '.' | 'e' | '-' | '+'));
+        if num {
+            if !in_num {
+                out.push('#');
+            }
+        } else {
+            out.push(c);
+        }
+        in_num = num;
+    }
+    cut(&out, 60)
+}
+
 /// The first `n` characters of `s`.
 fn cut(s: &str, n: usize) -> String {
     s.chars().take(n).collect()
@@ -26,9 +45,17 @@ fn err_sig(prefix: &str, e: &scenario::ScenarioError) -> Outcome {
         // The field only when it is a plain key or column name (a key the mutator garbled
         // would make every input new), and the message's words.
         scenario::ScenarioError::Input { field, msg, .. } => {
+            // DeepLabCut columns are named `column N (LETTERS: part/coord)`: only `column`.
             let f = field
                 .as_deref()
-                .filter(|f| known_fields().contains(*f))
+                .map(|f| {
+                    if f.starts_with("column ") {
+                        "column"
+                    } else {
+                        f
+                    }
+                })
+                .filter(|f| *f == "column" || known_fields().contains(*f))
                 .unwrap_or("?");
             format!("input:{f}:{}", cut(&shape_of(msg), 40))
         }
@@ -65,6 +92,13 @@ fn known_fields() -> &'static std::collections::HashSet<String> {
             "alpha",
             "beta",
             "steepness",
+            "likelihood",
+            "min_points",
+            "fps",
+            "scale",
+            "calibrate",
+            "individual",
+            "bodyparts",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -321,11 +355,14 @@ pub fn shard(data: &[u8], scratch: &Path) -> Outcome {
     }
 }
 
-/// Limits of the `run` target: the horizon every scenario is cut to, a work budget that keeps
-/// one input well under a second, and the watchdog time after which a run is cancelled.
+/// Limits of the `run` target: the horizon every scenario is cut to, and a work budget that
+/// keeps one input well under a second (valid scenarios beyond it are skipped and counted: they
+/// are valid, only too slow for a fuzzing loop), and the watchdog time after which a run is
+/// cancelled.
 #[derive(Debug, Clone, Copy)]
 pub struct RunLimits {
-    /// Horizon [s] (scenarios with a longer `t_end` are cut to it).
+    /// Horizon [s] (scenarios with a longer `t_end` are cut to it, or to their longest fixed
+    /// step or output interval when that is longer: one step).
     pub t_end: f64,
     /// Largest number of fixed steps (t_end / dt) of either model.
     pub max_steps: f64,
@@ -333,15 +370,6 @@ pub struct RunLimits {
     pub max_samples: f64,
     /// Largest element count of the full rod times its fixed steps.
     pub max_element_steps: f64,
-    /// Largest quadrature order and panel count of the ROM (issue 13: 64 x 16 must be
-    /// accepted; the fuzzer stays within it).
-    pub max_rom_order: usize,
-    /// See `max_rom_order`.
-    pub max_rom_panels: usize,
-    /// Largest |theta0| [rad] run: at theta0 = 1e9 the ROM's snapshot centreline
-    /// (`Walker::refine`, sin and cos of 1e9 rad) takes 12 s and does not poll the
-    /// cancellation token; theta0 has no range yet (open issue 13, items 2 and 6).
-    pub max_theta0: f64,
     /// The run is cancelled after this wall time; the driver's watchdog reports a hang when
     /// it does not stop soon after.
     pub cancel_after: Duration,
@@ -354,23 +382,24 @@ impl Default for RunLimits {
             max_steps: 2e4,
             max_samples: 1e4,
             max_element_steps: 2e6,
-            max_rom_order: 16,
-            max_rom_panels: 64,
-            max_theta0: 1e6,
             cancel_after: Duration::from_secs(5),
         }
     }
 }
 
 /// Scenario -> model construction and a tiny run of both models (`scenario::run`, as
-/// `bendprop simulate`). The scenario is read as in [`toml`]; `t_end` is cut to
-/// [`RunLimits::t_end`] (snapshot times beyond it dropped), and scenarios beyond the work
-/// budget are skipped (counted; the open issue-13 limits on steps, samples, elements and
-/// quadrature size are exactly such inputs), as are two open defects the fuzzer found again:
-/// a fixed step longer than the horizon (`run_full` loops forever, issue 13 item 1) and a huge
-/// `theta0` (see [`RunLimits::max_theta0`]). Oracle: a finished run has samples in
-/// [0, t_end] in increasing order, `t_reached` in [0, t_end].
+/// `bendprop simulate`). The scenario is read and validated as in [`toml`]: the classes the
+/// first fuzzing round had to skip (a fixed step beyond the horizon, which looped forever,
+/// issue 13 item 1; a huge `theta0`, item 6; quadrature, step, sample and element counts
+/// beyond memory and time, items 1 and 3) are now refused there with the field named, and
+/// the target asserts that nothing of those classes gets past validation. `t_end` is then cut
+/// to [`RunLimits::t_end`] (or to the longest fixed step or output interval, so that the cut
+/// scenario stays valid; snapshot times beyond it dropped) and validated again
+/// (`validate_full` before the full rod, as the CLI). Valid scenarios beyond the work budget
+/// (steps, samples, element-steps) are skipped and counted. Oracle: a finished run has
+/// samples in [0, t_end] in increasing order, `t_reached` in [0, t_end].
 pub fn run(data: &[u8], lim: &RunLimits) -> Outcome {
+    use scenario::schema::limits;
     let Some(text) = utf8(data) else {
         return Outcome::Skipped("not UTF-8");
     };
@@ -378,24 +407,53 @@ pub fn run(data: &[u8], lim: &RunLimits) -> Outcome {
         Ok(sc) => sc,
         Err(e) => return err_sig("run", &e),
     };
-    if sc.t_end > lim.t_end {
-        sc.t_end = lim.t_end;
-        sc.snapshot_times.retain(|&t| t <= lim.t_end);
+    let n = &sc.numerics;
+    let rom_fixed = matches!(n.rom_integrator, RomIntegrator::Rk4);
+    let fixed_full = match n.dt_full {
+        TimeStep::Value(dt) => Some(dt),
+        TimeStep::Auto => None,
+    };
+    // What validation must have refused (the classes skipped before it did).
+    assert!(
+        sc.initial.theta0.abs() <= limits::MAX_THETA0,
+        "theta0 = {} accepted",
+        sc.initial.theta0
+    );
+    assert!(
+        fixed_full.is_none_or(|dt| dt <= sc.t_end) && (!rom_fixed || n.dt_rom <= sc.t_end),
+        "a fixed step beyond the horizon accepted"
+    );
+    assert!(
+        n.rom_order <= limits::MAX_ROM_ORDER
+            && n.rom_panels <= limits::MAX_ROM_PANELS
+            && n.rom_order * n.rom_panels <= limits::MAX_ROM_NODES
+            && n.n_elements <= limits::MAX_ELEMENTS,
+        "ROM rule {} x {} or {} elements accepted",
+        n.rom_order,
+        n.rom_panels,
+        n.n_elements
+    );
+    assert!(sc.t_end / sc.output_interval + 1.0 <= limits::MAX_SAMPLES * (1.0 + 1e-12));
+    // The cut horizon: at least one fixed step and one output interval.
+    let mut horizon = lim.t_end.max(sc.output_interval);
+    if let Some(dt) = fixed_full {
+        horizon = horizon.max(dt);
     }
-    if sc.validate().is_err() {
-        return Outcome::Skipped("invalid after cutting t_end");
+    if rom_fixed {
+        horizon = horizon.max(n.dt_rom);
+    }
+    if sc.t_end > horizon {
+        sc.t_end = horizon;
+        sc.snapshot_times.retain(|&t| t <= horizon);
+    }
+    if let Err(e) = sc.validate() {
+        // Not expected (cutting keeps every check); a refusal is still a clean outcome.
+        return err_sig("run:cut", &e);
     }
     let n = &sc.numerics;
     if sc.t_end / sc.output_interval > lim.max_samples {
         return Outcome::Skipped("over budget: output samples");
     }
-    if sc.initial.theta0.abs() > lim.max_theta0 {
-        return Outcome::Skipped("open issue 13 item 6: huge theta0");
-    }
-    if n.rom_order > lim.max_rom_order || n.rom_panels > lim.max_rom_panels {
-        return Outcome::Skipped("over budget: ROM quadrature");
-    }
-    let rom_fixed = matches!(n.rom_integrator, RomIntegrator::Rk4);
     if rom_fixed && sc.t_end / n.dt_rom > lim.max_steps {
         return Outcome::Skipped("over budget: ROM steps");
     }
@@ -406,18 +464,23 @@ pub fn run(data: &[u8], lim: &RunLimits) -> Outcome {
             .ok()
             .and_then(|c| scenario::run::resolve_auto_dt(&c).ok()),
     };
-    if full_dt.is_some_and(|dt| dt > sc.t_end) || (rom_fixed && n.dt_rom > sc.t_end) {
-        return Outcome::Skipped("open issue 13 item 1: fixed step beyond the horizon");
-    }
+    let full_refused = sc.validate_full().err();
     let run_full = match full_dt {
         Some(dt) => {
-            let steps = sc.t_end / dt;
+            let steps = (sc.t_end / dt).ceil();
             steps <= lim.max_steps && steps * n.n_elements as f64 <= lim.max_element_steps
         }
         None => false,
     };
     let mut sig = String::from("run:ok");
     for (model, go) in [(Model::Rom, true), (Model::Full, run_full)] {
+        if model == Model::Full {
+            if let Some(e) = &full_refused {
+                sig.push_str(":full-refused:");
+                sig.push_str(&cut(&shape_of(&e.to_string()), 40));
+                continue;
+            }
+        }
         if !go {
             sig.push_str(":skip");
             continue;
@@ -461,7 +524,7 @@ pub fn run(data: &[u8], lim: &RunLimits) -> Outcome {
                         sc.t_end
                     );
                 }
-                sig.push_str(&format!(":{:?}", mr.stop));
+                sig.push_str(&format!(":{}", numbers_out(&format!("{:?}", mr.stop))));
             }
             Err(e) => {
                 sig.push(':');
@@ -470,4 +533,156 @@ pub fn run(data: &[u8], lim: &RunLimits) -> Outcome {
         }
     }
     Outcome::Seen(sig)
+}
+
+/// First line of a `dlc` input that sets the reader's options (the flags of
+/// `fit points --format dlc`) instead of the defaults: `#dlc key=value key=value ...` with keys
+/// `likelihood`, `min_points`, `fps`, `scale` (m/px), `calibrate` (`x1,y1,x2,y2,dist`),
+/// `individual`, `bodyparts` (comma-separated) and `y_up` (`1` or `0`). The line is not part
+/// of the file the reader sees. Without it: scale 1e-3 m/px and the reader's defaults.
+pub const DLC_OPTIONS_MARK: &str = "#dlc ";
+
+/// The options line of a `dlc` input (see [`DLC_OPTIONS_MARK`]), as the CLI's flags would
+/// give them; `Err` for a value that does not parse (the CLI refuses it as a usage error).
+fn dlc_options(line: Option<&str>) -> Result<scenario::dlc::DlcOptions, &'static str> {
+    use scenario::dlc::{DlcOptions, PixelScale};
+    let mut o = DlcOptions::new(PixelScale::MetresPerPixel(1e-3));
+    let Some(line) = line else {
+        return Ok(o);
+    };
+    let num = |v: &str| v.trim().parse::<f64>().map_err(|_| "not a number");
+    for kv in line.split_whitespace() {
+        let Some((k, v)) = kv.split_once('=') else {
+            continue;
+        };
+        match k {
+            "likelihood" => o.likelihood = num(v)?,
+            "min_points" => o.min_points = v.parse().map_err(|_| "not a count")?,
+            "fps" => o.fps = num(v)?,
+            "scale" => o.scale = PixelScale::MetresPerPixel(num(v)?),
+            "calibrate" => {
+                let c: Vec<f64> = v.split(',').map(num).collect::<Result<_, _>>()?;
+                let [x1, y1, x2, y2, d] = c[..] else {
+                    return Err("calibrate needs five numbers");
+                };
+                o.scale = PixelScale::Calibration {
+                    a: [x1, y1],
+                    b: [x2, y2],
+                    distance: d,
+                };
+            }
+            "individual" => o.individual = Some(v.to_string()),
+            "bodyparts" => o.bodyparts = Some(v.split(',').map(str::to_string).collect()),
+            "y_up" => o.y_down = v != "1",
+            _ => {}
+        }
+    }
+    Ok(o)
+}
+
+/// `fit points --format dlc` input: the DeepLabCut reader `scenario::dlc::read_dlc` on the
+/// bytes as a file (after an optional options line, [`DLC_OPTIONS_MARK`]), then, as the CLI
+/// does, `fit::points::check_length` and (small inputs) `fit_io::fit_frames` on the kept
+/// frames. Oracle: every data row is kept or skipped, once, in file order; a kept frame has
+/// its base point, at least `min_points` finite points, body-part indices increasing, its
+/// dropped count plus its points equal to the body parts, t = frame / fps; the dropped total
+/// adds up; the account (`report`) is not empty; successful fits are finite.
+// Exact float equality is intended: t is computed as frame / fps by the reader.
+#[allow(clippy::float_cmp)]
+pub fn dlc(data: &[u8], scratch: &Path) -> Outcome {
+    // The options line is text; the file after it is passed on as bytes (non-UTF-8 files are
+    // the reader's to refuse).
+    let (opts_line, file) = match data.strip_prefix(DLC_OPTIONS_MARK.as_bytes()) {
+        Some(rest) => {
+            let end = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+            let Some(line) = utf8(&rest[..end]) else {
+                return Outcome::Skipped("options line not UTF-8");
+            };
+            (Some(line), &rest[(end + 1).min(rest.len())..])
+        }
+        None => (None, data),
+    };
+    let opts = match dlc_options(opts_line) {
+        Ok(o) => o,
+        Err(why) => return Outcome::Seen(format!("dlc:badopt:{why}")),
+    };
+    let p = write_input(scratch, "dlc.csv", file);
+    match scenario::dlc::read_dlc(&p, &opts) {
+        Ok(d) => {
+            assert!(!d.frames.is_empty(), "accepted without a frame");
+            assert_eq!(
+                d.frames.len() + d.skipped.len(),
+                d.total_frames,
+                "rows neither kept nor skipped"
+            );
+            assert!(d.bodyparts.len() >= opts.min_points);
+            assert!(d.metres_per_pixel.is_finite() && d.metres_per_pixel > 0.0);
+            // Kept and skipped frames together number 0..total_frames in order.
+            let mut seen: Vec<(usize, usize)> =
+                d.frames.iter().map(|f| (f.frame, f.line)).collect();
+            seen.extend(d.skipped.iter().map(|f| (f.frame, f.line)));
+            seen.sort_unstable();
+            for (i, w) in seen.iter().enumerate() {
+                assert_eq!(w.0, i, "frame numbers are not 0..{}", d.total_frames);
+                if i > 0 {
+                    assert!(w.1 > seen[i - 1].1, "frame lines not increasing");
+                }
+            }
+            let mut dropped = 0;
+            for f in &d.frames {
+                let n = f.x.len();
+                assert_eq!(n, f.y.len());
+                assert_eq!(n, f.bodyparts.len());
+                assert!(n >= opts.min_points, "a frame of {n} points kept");
+                assert_eq!(f.bodyparts.first(), Some(&0), "a frame without its base");
+                assert!(f.bodyparts.windows(2).all(|w| w[1] > w[0]));
+                assert!(f.bodyparts.iter().all(|&k| k < d.bodyparts.len()));
+                assert_eq!(f.dropped + n, d.bodyparts.len(), "dropped count");
+                assert!(f.x.iter().chain(&f.y).all(|v| v.is_finite()), "{f:?}");
+                assert_eq!(f.t, f.frame as f64 / opts.fps, "t is not frame / fps");
+                dropped += f.dropped;
+            }
+            for s in &d.skipped {
+                assert!(s.dropped <= d.bodyparts.len());
+                dropped += s.dropped;
+            }
+            assert_eq!(dropped, d.dropped_points, "dropped total");
+            assert!(!d.report().is_empty());
+            let frames = d.to_fit_frames();
+            assert_eq!(frames.len(), d.frames.len());
+            let fit_opts = fit::PointsOptions::default();
+            let total: usize = frames.iter().map(|f| f.x.len()).sum();
+            let length_ok = frames.iter().all(|f| {
+                let pts: Vec<(f64, f64)> = f.x.iter().copied().zip(f.y.iter().copied()).collect();
+                fit::points::check_length(&pts, fit_opts.length).is_ok()
+            });
+            let mut kinds = std::collections::BTreeSet::new();
+            if !length_ok {
+                kinds.insert("length refused".to_string());
+            } else if total <= 120 {
+                let res = fit_io::fit_frames(&frames, &fit_opts);
+                assert_eq!(res.len(), frames.len());
+                for r in &res {
+                    match r {
+                        Ok(pf) => {
+                            assert!(pf.mu.is_finite() && pf.eps.is_finite(), "{pf:?}");
+                            kinds.insert("fit".to_string());
+                        }
+                        Err(e) => {
+                            kinds.insert(cut(&shape_of(&e.to_string()), 40));
+                        }
+                    }
+                }
+            }
+            Outcome::Seen(format!(
+                "dlc:ok:{}:{}:{}:{}:{}",
+                d.individual.is_some(),
+                d.has_likelihood,
+                d.frames.len().min(3),
+                d.skipped.len().min(2),
+                kinds.into_iter().collect::<Vec<_>>().join("|")
+            ))
+        }
+        Err(e) => err_sig("dlc", &e),
+    }
 }

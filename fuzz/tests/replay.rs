@@ -1,8 +1,11 @@
 //! Replays the regression corpus `fuzz/corpus/TARGET/*` through every target (cheap: a few
 //! hundred small inputs, the `run` target with its tiny horizon). Each input must finish
 //! without a panic and without breaking the target's invariants (the targets assert them);
-//! the seeds of every target must be accepted (an outcome other than a refusal), so that a
-//! corpus that silently stops reaching the code past the readers fails here.
+//! the seeds of every target (`seed-*`) must be accepted (an outcome other than a refusal), so
+//! that a corpus that silently stops reaching the code past the readers fails here, and the
+//! `refused-*` inputs (the classes validation now refuses: a fixed step beyond the horizon,
+//! a huge theta0, quadrature or element counts beyond memory, ...) must be refused with an
+//! input error naming the field, not skipped.
 
 use bendprop_fuzz::{corpus_files, run_target, Outcome};
 
@@ -21,11 +24,21 @@ fn replay(target: &str) {
         if let Outcome::Seen(sig) = &out {
             if sig.contains(":ok") {
                 accepted += 1;
+                assert!(
+                    !name.starts_with("refused-"),
+                    "{target}: {name} must be refused, got {sig}"
+                );
             } else if name.starts_with("seed-") {
                 panic!("{target}: seed {name} is refused: {sig}");
+            } else if name.starts_with("refused-") {
+                // A clean refusal: an input error that names a known field.
+                assert!(
+                    sig.contains(":err:input:") && !sig.contains(":err:input:?:"),
+                    "{target}: {name} is not refused with a named field: {sig}"
+                );
             }
-        } else if name.starts_with("seed-") {
-            panic!("{target}: seed {name} is skipped: {out:?}");
+        } else if name.starts_with("seed-") || name.starts_with("refused-") {
+            panic!("{target}: {name} is skipped: {out:?}");
         }
     }
     let _ = std::fs::remove_dir_all(&scratch);
@@ -46,6 +59,11 @@ fn replay_fit_curvature() {
 #[test]
 fn replay_fit_points() {
     replay("fit_points");
+}
+
+#[test]
+fn replay_dlc() {
+    replay("dlc");
 }
 
 #[test]

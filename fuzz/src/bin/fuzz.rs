@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! bendprop-fuzz TARGET [--secs N] [--seed S] [--max-len BYTES] [--hang-secs N]
-//! bendprop-fuzz make-seeds
+//! bendprop-fuzz make-seeds [TARGET]
 //! bendprop-fuzz show TARGET FILE...
 //! ```
 //!
@@ -32,7 +32,7 @@ struct Args {
 fn usage() -> ! {
     eprintln!(
         "usage: bendprop-fuzz TARGET [--secs N] [--seed S] [--max-len BYTES] [--hang-secs N]\n       \
-         bendprop-fuzz make-seeds\ntargets: {}",
+         bendprop-fuzz make-seeds [TARGET]\ntargets: {}",
         TARGETS.join(", ")
     );
     std::process::exit(2)
@@ -84,9 +84,18 @@ fn main() {
         show();
         return;
     }
+    if std::env::args().nth(1).as_deref() == Some("make-seeds") {
+        if let Some(t) = std::env::args().nth(2) {
+            if !TARGETS.contains(&t.as_str()) {
+                usage();
+            }
+            make_seeds(Some(&t));
+            return;
+        }
+    }
     let a = parse_args();
     if a.target == "make-seeds" {
-        make_seeds();
+        make_seeds(None);
         return;
     }
 
@@ -247,11 +256,15 @@ fn show() {
     let _ = std::fs::remove_dir_all(&scratch);
 }
 
-/// Writes the seed inputs of every target into `fuzz/corpus/` (built-in scenarios, small
-/// synthetic profiles, labelled points, and two shards of a tiny sweep).
-fn make_seeds() {
+/// Writes the seed inputs of every target (or of `only`) into `fuzz/corpus/` (built-in
+/// scenarios, small synthetic profiles, labelled points, DeepLabCut files, and two shards of a
+/// tiny sweep).
+fn make_seeds(only: Option<&str>) {
     let root = crate_dir().join("corpus");
     let put = |target: &str, name: &str, data: &[u8]| {
+        if only.is_some_and(|o| o != target) {
+            return;
+        }
         let d = root.join(target);
         std::fs::create_dir_all(&d).expect("corpus folder");
         std::fs::write(d.join(name), data).expect("write seed");
@@ -293,6 +306,11 @@ fn make_seeds() {
         }
     }
     put("fit_points", "seed-two-frames.csv", pts.as_bytes());
+    dlc_seeds(&put);
+    if only.is_some_and(|o| o != "shard") {
+        eprintln!("seeds written under {}", root.display());
+        return;
+    }
     // Two shards of a 2 x 2 map over a tiny horizon.
     let sc = scenario::Scenario::builtin(scenario::BUILTIN_NAMES[0]).expect("built-in");
     let tmp = std::env::temp_dir().join(format!("bendprop-fuzz-seeds-{}", std::process::id()));
@@ -329,4 +347,112 @@ fn make_seeds() {
     let _ = std::fs::remove_dir_all(&tmp);
     put("shard", "seed-two-shards.txt", text.as_bytes());
     eprintln!("seeds written under {}", root.display());
+}
+
+/// DeepLabCut seeds (`dlc` target, pixels at the target's default 1e-3 m/px, image y down):
+/// a single-animal video file (one index column, likelihoods, one low-likelihood point and one
+/// frame with its base dropped), a multi-animal labelled-data file (three index columns,
+/// `individuals`, likelihoods) read for its second individual and a chosen body-part order
+/// through the options line, and a labelled-data file without likelihoods with quoted index
+/// cells, CRLF and a byte-order mark.
+fn dlc_seeds(put: &dyn Fn(&str, &str, &[u8])) {
+    use scenario::dlc::DlcWriter;
+    // One frame of an arm (mu, eps, seed) as (x, y, likelihood) pixels.
+    let arm = |mu: f64, eps: f64, n: usize, seed: u64| -> Vec<[f64; 3]> {
+        fit::synthetic::labeled_points(mu, eps, 1.2, 0.3, 0.2, n, 1e-4, seed)
+            .expect("synthetic points")
+            .into_iter()
+            .map(|(x, y)| {
+                let r = |v: f64| (v * 10.0).round() / 10.0;
+                [r(320.0 + x / 1e-3), r(240.0 - y / 1e-3), 0.98]
+            })
+            .collect()
+    };
+    let parts = |n: usize| -> Vec<String> {
+        (0..n)
+            .map(|i| match i {
+                0 => "base".to_string(),
+                i if i + 1 == n => "tip".to_string(),
+                i => format!("p{i}"),
+            })
+            .collect()
+    };
+    // Single animal, one index column.
+    let mut frames: Vec<Vec<[f64; 3]>> = (0..3)
+        .map(|f| arm(0.06 + 0.02 * f as f64, 35.0, 8, 11 + f as u64))
+        .collect();
+    frames[1][4][2] = 0.2;
+    frames[2][0][2] = 0.1;
+    let w = DlcWriter {
+        scorer: "DLC_resnet50_armDec17shuffle1_100000".into(),
+        individuals: Vec::new(),
+        bodyparts: parts(8),
+    };
+    put("dlc", "seed-single-animal.csv", w.csv(&frames).as_bytes());
+
+    // Multi-animal, three index columns (labelled data: `labeled-data,VIDEO,IMAGE`).
+    let w = DlcWriter {
+        scorer: "DLC_dlcrnetms5_armsDec17shuffle1_50000".into(),
+        individuals: vec!["arm1".into(), "arm2".into()],
+        bodyparts: parts(6),
+    };
+    let frames: Vec<Vec<[f64; 3]>> = (0..2)
+        .map(|f| {
+            let mut v = arm(0.05 + 0.03 * f as f64, 30.0, 6, 21 + f as u64);
+            v.extend(arm(0.12 - 0.02 * f as f64, 45.0, 6, 31 + f as u64));
+            v
+        })
+        .collect();
+    let three = |csv: String| -> String {
+        let mut out = String::new();
+        for (i, line) in csv.lines().enumerate() {
+            let (head, rest) = line.split_once(',').expect("a CSV line");
+            if i < 4 && !head.chars().all(|c| c.is_ascii_digit()) {
+                out.push_str(&format!("{head},,,{rest}\n"));
+            } else {
+                out.push_str(&format!(
+                    "labeled-data,arms_0{head},img{head:0>4}.png,{rest}\n"
+                ));
+            }
+        }
+        out
+    };
+    let multi = three(w.csv(&frames));
+    put("dlc", "seed-multi-animal-3-index.csv", multi.as_bytes());
+    let chosen = format!(
+        "#dlc individual=arm2 bodyparts=base,p1,p2,p4,tip likelihood=0.5 min_points=4 fps=25\n{multi}"
+    );
+    put(
+        "dlc",
+        "seed-multi-animal-arm2-options.csv",
+        chosen.as_bytes(),
+    );
+
+    // Labelled data without likelihood columns, quoted cells, CRLF, BOM; one label missing.
+    let pts = arm(0.09, 40.0, 5, 41);
+    let mut t = String::from("\u{feff}scorer,,,\"annotator\"");
+    for _ in 0..2 * pts.len() - 1 {
+        t.push_str(",annotator");
+    }
+    t.push_str("\r\nbodyparts,,");
+    for b in parts(pts.len()) {
+        t.push_str(&format!(",{b},{b}"));
+    }
+    t.push_str("\r\ncoords,,");
+    for _ in &pts {
+        t.push_str(",x,y");
+    }
+    t.push_str("\r\n");
+    for (k, missing) in [(0, None), (1, Some(2))] {
+        t.push_str(&format!("labeled-data,\"arm, take 1\",img{k:03}.png"));
+        for (i, p) in pts.iter().enumerate() {
+            if Some(i) == missing {
+                t.push_str(",,");
+            } else {
+                t.push_str(&format!(",{},{}", p[0] + k as f64, p[1]));
+            }
+        }
+        t.push_str("\r\n");
+    }
+    put("dlc", "seed-labelled-no-likelihood.csv", t.as_bytes());
 }
