@@ -568,6 +568,36 @@ pub fn merge(dirs: &[PathBuf], eps_bend: f64) -> Result<Merged> {
     };
     let gv = grid("v0_over_L0")?;
     let gb = grid("beta0")?;
+    // The grids come from a file: bound them before allocating them (a summary.json with
+    // n = 2^32 aborted the merge on a 34 GB allocation).
+    use crate::schema::limits::MAX_SWEEP_CELLS;
+    for (field, g) in [("v0_over_L0", &gv), ("beta0", &gb)] {
+        if g.n > MAX_SWEEP_CELLS {
+            return Err(ScenarioError::input(
+                Some(&sp0),
+                None,
+                Some(field),
+                format!(
+                    "a grid of {} points is outside the valid range [1, {MAX_SWEEP_CELLS}] \
+                     (a sweep writes no larger grid)",
+                    g.n
+                ),
+            ));
+        }
+    }
+    if gv.n * gb.n > MAX_SWEEP_CELLS {
+        return Err(ScenarioError::input(
+            Some(&sp0),
+            None,
+            Some("v0_over_L0"),
+            format!(
+                "{} x {} = {} cells, more than {MAX_SWEEP_CELLS} (a sweep writes no larger map)",
+                gv.n,
+                gb.n,
+                gv.n * gb.n
+            ),
+        ));
+    }
     let v0 = gv.values();
     let beta0 = gb.values();
     let nb = beta0.len();
@@ -734,5 +764,63 @@ mod tests {
             assert!(bad.parse::<Grid>().is_err(), "{bad}");
         }
         assert_eq!(Grid::from_json(&g.to_json()), Some(g));
+    }
+
+    /// Fuzzing finding (`shard` target): a shard whose summary.json records a grid of 2^32
+    /// points made `merge` allocate the grid (34 GB) and abort the process; a grid beyond
+    /// [`crate::schema::limits::MAX_SWEEP_CELLS`] points or cells is refused, naming the field.
+    #[test]
+    fn merge_refuses_shard_grids_beyond_the_cell_limit() {
+        let sc = Scenario::builtin(crate::BUILTIN_NAMES[0]).unwrap();
+        let spec = SweepSpec {
+            v0: Grid {
+                a: 0.5,
+                b: 1.0,
+                n: 2,
+            },
+            beta0: Grid {
+                a: 0.2,
+                b: 0.4,
+                n: 1,
+            },
+            t_end: Some(0.002),
+            shard: (0, 1),
+            jobs: Some(1),
+        };
+        let map = sweep(&sc, &spec, &CancelToken::new(), &|_, _| {}).unwrap();
+        let dir = std::env::temp_dir().join(format!("bendprop-merge-grid-{}", std::process::id()));
+        map.write(&dir, 57.0, false, false).unwrap();
+        assert!(merge(std::slice::from_ref(&dir), 57.0).is_ok());
+        let sp = dir.join("summary.json");
+        let good = std::fs::read_to_string(&sp).unwrap();
+        let summary: serde_json::Value = serde_json::from_str(&good).unwrap();
+        // 1e15 points would need 8e15 bytes: beyond any address space, so the unfixed merge
+        // aborts at once instead of touching memory.
+        for (field, n) in [
+            ("v0_over_L0", 1e15),
+            ("beta0", 4294967296.0),
+            ("v0_over_L0", 1000001.0),
+        ] {
+            let mut bad = summary.clone();
+            bad[field]["n"] = serde_json::json!(n as u64);
+            std::fs::write(&sp, serde_json::to_string(&bad).unwrap()).unwrap();
+            let e = merge(std::slice::from_ref(&dir), 57.0)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(field) && e.contains("1000000"),
+                "{field} = {n}: {e}"
+            );
+        }
+        // 1001 x 1001 points: each axis within the limit, the cells beyond it.
+        let mut bad = summary.clone();
+        bad["v0_over_L0"]["n"] = serde_json::json!(1001);
+        bad["beta0"]["n"] = serde_json::json!(1001);
+        std::fs::write(&sp, serde_json::to_string(&bad).unwrap()).unwrap();
+        let e = merge(std::slice::from_ref(&dir), 57.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1002001") && e.contains("cells"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
