@@ -23,3 +23,16 @@ fn rules_are_never_empty_and_zero_sizes_are_refused() {
         assert!(!GaussLegendre::new(n).is_empty());
     }
 }
+
+/// Trapezoid weights of the smallest grids: none for no point, a zero weight for one point,
+/// half the spacing each for two points (the `n < 2` guard: `<=` would zero the two-point
+/// weights, `==` would underflow `n - 1` on an empty grid).
+#[test]
+fn trapezoid_weights_of_the_smallest_grids() {
+    assert!(rod_core::quadrature::trapezoid_weights(&[]).is_empty());
+    assert_eq!(rod_core::quadrature::trapezoid_weights(&[0.3]), [0.0]);
+    assert_eq!(
+        rod_core::quadrature::trapezoid_weights(&[0.5, 1.5]),
+        [0.5, 0.5]
+    );
+}
