@@ -22,6 +22,10 @@ pub enum ControlCmd {
     /// (projected Levenberg-Marquardt on exact forward-sensitivity Jacobians), then run the
     /// optimised controls in the ROM and the full rod.
     Track(TrackArgs),
+    /// Model-predictive control of the full rod: every --interval, estimate the ROM state from
+    /// the full rod, re-optimise the controls over --horizon with the ROM, apply the first
+    /// interval to the full rod.
+    Mpc(crate::control_mpc::MpcArgs),
 }
 
 /// Control families.
@@ -69,6 +73,7 @@ pub struct TrackArgs {
 pub fn run(cmd: &ControlCmd) -> CliResult<i32> {
     match cmd {
         ControlCmd::Track(a) => track_cmd(a),
+        ControlCmd::Mpc(a) => crate::control_mpc::mpc_cmd(a),
     }
 }
 
@@ -76,7 +81,7 @@ fn lib_err(e: ::control::ControlError) -> CliError {
     CliError::Lib(e.into())
 }
 
-fn outcome(run: &ModelRun, target: &Target) -> serde_json::Value {
+pub(crate) fn outcome(run: &ModelRun, target: &Target) -> serde_json::Value {
     let (mu, eps) = at_times(run, &target.t);
     let (rm, re) = tracking_rms(target, &mu, &eps);
     let last = run.samples.last();
@@ -93,7 +98,7 @@ fn outcome(run: &ModelRun, target: &Target) -> serde_json::Value {
 
 /// controls.csv: `t,alpha,beta` every output interval over [0, t_end] (beta as the wave
 /// applies it, clamped into [0, 1]).
-fn controls_csv(sc: &Scenario, c: &Controls) -> CliResult<String> {
+pub(crate) fn controls_csv(sc: &Scenario, c: &Controls) -> CliResult<String> {
     let w = c.wave().map_err(lib_err)?;
     let n = (sc.t_end / sc.output_interval).round() as usize;
     let mut s = String::from("t,alpha,beta\n");
@@ -109,7 +114,7 @@ fn controls_csv(sc: &Scenario, c: &Controls) -> CliResult<String> {
     Ok(s)
 }
 
-fn iterations_csv(hist: &[IterationRecord]) -> String {
+pub(crate) fn iterations_csv(hist: &[IterationRecord]) -> String {
     let mut s = String::from("iteration,objective,gradient_norm,constraint_violation,step\n");
     for h in hist {
         s.push_str(&format!(

@@ -9,6 +9,7 @@
 
 mod animate;
 mod control;
+mod control_mpc;
 mod demo;
 mod error;
 mod fit_cmd;
@@ -95,7 +96,8 @@ enum Cmd {
     /// Built-in scenarios.
     #[command(subcommand)]
     Scenario(ScenarioCmd),
-    /// Control of bend propagation with the ROM: `track` fits the activation to a target.
+    /// Control of bend propagation with the ROM: `track` fits the activation to a target, `mpc`
+    /// controls the full rod in closed loop.
     #[command(subcommand)]
     Control(control::ControlCmd),
     /// Integrator benchmark: error against cost for every stepper that suits the model.

@@ -184,3 +184,158 @@ fn bad_targets_exit_2_naming_line_and_field() {
         assert!(!s.join(name).exists(), "{name}: output folder left behind");
     }
 }
+
+/// The projection of a hidden full-rod run (alpha = (0.2 + 0.5 t) L0, beta = 0.8) every
+/// 10 ms over 0.1 s: a target the full rod can reach.
+fn full_rod_target_csv() -> String {
+    let mut sc = scenario::Scenario::builtin("bend-propagation").unwrap();
+    sc.set_t_end(T_END).unwrap();
+    let l0 = sc.rod.length;
+    sc.activation = Some(
+        drag_muscle::StiffeningWave::new(
+            drag_muscle::Schedule::Affine {
+                intercept: 0.2 * l0,
+                slope: 0.5 * l0,
+            },
+            drag_muscle::Schedule::Constant { value: 0.8 },
+            200.0,
+        )
+        .unwrap(),
+    );
+    let run = scenario::run_full(&sc, &scenario::RunOptions::default()).unwrap();
+    let mut o = String::from("t,mu,eps\n");
+    for s in run.samples.iter().skip(10).step_by(10) {
+        o.push_str(&format!("{},{},{}\n", s.t, s.mu, s.eps));
+    }
+    o
+}
+
+#[test]
+fn mpc_runs_the_closed_loop_and_writes_every_file() {
+    let s = Scratch::new("control-mpc");
+    let cfg = config(&s);
+    s.write("target.csv", &full_rod_target_csv());
+    let o = run_in(
+        &s.0,
+        &[
+            "control",
+            "mpc",
+            "--target",
+            "target.csv",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--interval",
+            "0.05",
+            "--horizon",
+            "0.1",
+            "--knots",
+            "3",
+            "--out",
+            "res",
+        ],
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(
+        err.matches("control mpc: t ").count(),
+        2,
+        "progress lines: {err}"
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.starts_with("[activation]\n"), "{out}");
+    let read = |p: &str| std::fs::read_to_string(s.join(p)).unwrap();
+    assert!(read("res/controls.csv").starts_with("t,alpha,beta\n"));
+    assert_eq!(read("res/iterations.csv").lines().count(), 3);
+    assert_eq!(read("res/mpc.csv").lines().count(), 3);
+    for f in ["rom/states.csv", "full/states.csv", "scenario.toml"] {
+        assert!(s.join(&format!("res/{f}")).exists(), "{f} missing");
+    }
+    let j: serde_json::Value = serde_json::from_str(&read("res/summary.json")).unwrap();
+    assert_eq!(j["problem"], "mpc");
+    assert_eq!(j["converged"], true);
+    for m in ["rom_outcome", "full_outcome"] {
+        for k in ["mu_final", "eps_min", "tracking_rms_mu", "tracking_rms_eps"] {
+            assert!(j[m][k].as_f64().is_some_and(f64::is_finite), "{m}.{k}: {j}");
+        }
+    }
+    // The closed loop's full/ is the applied history's run: simulate --config scenario.toml
+    // reproduces its states.csv.
+    let o2 = run_in(
+        &s.0,
+        &[
+            "simulate",
+            "--model",
+            "full",
+            "--config",
+            "res/scenario.toml",
+            "--out",
+            "again",
+        ],
+    );
+    assert_eq!(code(&o2), Some(0), "{}", stderr(&o2));
+    assert_eq!(read("again/states.csv"), read("res/full/states.csv"));
+}
+
+#[test]
+fn mpc_bad_input_exits_2_before_any_folder() {
+    let s = Scratch::new("control-mpc-bad");
+    let cfg = config(&s);
+    s.write("target.csv", "t,mu,eps\n0.05,0.05,90\n");
+    s.write("bad.csv", "t,mu,eps\n0.05,0.05,-3\n");
+    let cases: [(&str, &[&str], &str); 5] = [
+        (
+            "zero_interval",
+            &["--interval", "0", "--target", "target.csv"],
+            "--interval",
+        ),
+        (
+            "interval_gt_h",
+            &[
+                "--interval",
+                "0.08",
+                "--horizon",
+                "0.05",
+                "--target",
+                "target.csv",
+            ],
+            "--interval",
+        ),
+        (
+            "h_past_end",
+            &["--horizon", "0.5", "--target", "target.csv"],
+            "--horizon",
+        ),
+        (
+            "off_grid",
+            &["--interval", "0.0505", "--horizon", "0.1", "--target", "target.csv"],
+            "output interval",
+        ),
+        (
+            "bad_target",
+            &[
+                "--interval",
+                "0.05",
+                "--horizon",
+                "0.1",
+                "--target",
+                "bad.csv",
+            ],
+            "bad.csv",
+        ),
+    ];
+    for (name, extra, needle) in cases {
+        let mut args = vec![
+            "control",
+            "mpc",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            name,
+        ];
+        args.extend_from_slice(extra);
+        let o = run_in(&s.0, &args);
+        assert_eq!(code(&o), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{name}: {}", stderr(&o));
+        assert!(!s.join(name).exists(), "{name}: output folder left behind");
+    }
+}

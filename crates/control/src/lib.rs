@@ -10,7 +10,9 @@
 //!   exact Jacobian, including the det M stop time;
 //! - [`target`]: target trajectories (t, mu, eps) with weights, read and validated;
 //! - [`optim`]: a projected Levenberg-Marquardt method for bounded least squares;
-//! - [`track`]: fitting the controls to a target trajectory.
+//! - [`track`]: fitting the controls to a target trajectory;
+//! - [`mpc`]: model-predictive control of the full rod with the ROM (state estimate from the
+//!   full rod's projection, receding-horizon re-optimisation, the applied history).
 //!
 //! ```no_run
 //! use control::family::{Controls, Family};
@@ -28,6 +30,7 @@
 
 pub mod error;
 pub mod family;
+pub mod mpc;
 pub mod optim;
 pub mod report;
 pub mod sensitivity;
@@ -36,6 +39,7 @@ pub mod track;
 
 pub use error::{ControlError, Result};
 pub use family::{Controls, Family, FeasibleSet, Limits};
+pub use mpc::{mpc, MpcOptions, MpcResult};
 pub use sensitivity::{Evaluation, Integration, Method, RomProblem};
 pub use target::Target;
 pub use track::{track, TrackOptions, TrackResult};
