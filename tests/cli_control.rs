@@ -307,7 +307,14 @@ fn mpc_bad_input_exits_2_before_any_folder() {
         ),
         (
             "off_grid",
-            &["--interval", "0.0505", "--horizon", "0.1", "--target", "target.csv"],
+            &[
+                "--interval",
+                "0.0505",
+                "--horizon",
+                "0.1",
+                "--target",
+                "target.csv",
+            ],
             "output interval",
         ),
         (

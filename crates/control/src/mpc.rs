@@ -328,6 +328,23 @@ pub fn mpc(
     prob.set_cancel(Some(cancel.clone()));
     let ropts = RunOptions::with_cancel(cancel.clone());
     let n_int = ((t_end / dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+    let h_out = sc.output_interval;
+    let m = (dt / h_out).round() as usize;
+    // The full rod's step: a run ending at N dt (computed as the driver computes its step
+    // ends, 0 + N dt) takes exactly the steps the longer runs take up to there.
+    let dt_full = {
+        let mut s0 = sc.clone();
+        s0.activation = Some(initial.wave()?);
+        s0.full_config()?.dt
+    };
+    let on_steps = |t: f64| {
+        let n = (t / dt_full).round();
+        if (t - n * dt_full).abs() <= 1e-9 * dt_full {
+            n * dt_full
+        } else {
+            t
+        }
+    };
     let k = opts.knots;
     // The applied history (t, alpha, beta) and the last window (controls, start).
     let (mut ht, mut ha, mut hb) = (Vec::new(), Vec::new(), Vec::new());
@@ -341,11 +358,13 @@ pub fn mpc(
             (completed, reason) = (false, "interrupted".into());
             break;
         }
-        let t_i = i as f64 * dt;
+        // On the output grid exactly as the full-rod driver labels it (j x output interval),
+        // so that a run ending at t_next ends with the step the longer runs take there.
+        let t_i = (i * m) as f64 * h_out;
         let t_next = if i + 1 == n_int {
             t_end
         } else {
-            (i + 1) as f64 * dt
+            ((i + 1) * m) as f64 * h_out
         };
         let dt_i = t_next - t_i;
         // (a) the state estimate.
@@ -460,7 +479,12 @@ pub fn mpc(
         let predicted = [pred.y_at(0, 0), pred.y_at(0, 1)];
         let applied = applied_controls(&ht, &ha, &hb, initial.steepness)?;
         let t_full = Instant::now();
-        let run = run_full_with(sc, &applied, t_next, &ropts)?;
+        let t_run = if i + 1 == n_int {
+            t_end
+        } else {
+            on_steps(t_next)
+        };
+        let run = run_full_with(sc, &applied, t_run, &ropts)?;
         let full_seconds = t_full.elapsed().as_secs_f64();
         full_total += full_seconds;
         let actual = run.samples.last().map_or([f64::NAN; 2], |s| [s.mu, s.eps]);

@@ -4,6 +4,9 @@
 //! The cheap test runs a short horizon; the study (`cargo test --release -p control --test
 //! mpc -- --ignored --nocapture`) prints the numbers of docs/control.md.
 
+// Exact comparisons are intended: the re-runs reproduce the trajectory bit for bit.
+#![allow(clippy::float_cmp)]
+
 use control::family::{Controls, Family, Limits};
 use control::mpc::{estimate_state, mpc, open_loop, MpcOptions, MpcResult};
 use control::optim::LmOptions;
