@@ -1,13 +1,12 @@
 //! `bendprop control mpc`: model-predictive control of the full rod with the ROM
 //! (`control::mpc` does the work; see docs/control.md, "MPC").
 
-use crate::control::{controls_csv, iterations_csv, outcome};
 use crate::error::{CliError, CliResult, EXIT_OK, EXIT_RUN};
 use crate::simulate::{load_scenario, report, write_options};
 use crate::{signals, FigArgs, ScenarioArgs};
 use ::control::family::{Controls, Family, Limits};
 use ::control::mpc::{mpc, MpcOptions, MpcResult};
-use ::control::report::activation_block;
+use ::control::report::{activation_block, controls_csv, iterations_csv, outcome};
 use ::control::sensitivity::{Integration, Method};
 use ::control::target::Target;
 use clap::Args;
@@ -148,7 +147,9 @@ pub fn mpc_cmd(a: &MpcArgs) -> CliResult<i32> {
     write_atomic(&d.join("scenario.toml"), sc_app.to_toml().as_bytes())?;
     write_atomic(
         &d.join("controls.csv"),
-        controls_csv(&sc_app, &res.applied)?.as_bytes(),
+        controls_csv(&sc_app, &res.applied)
+            .map_err(lib_err)?
+            .as_bytes(),
     )?;
     let hist: Vec<_> = res.steps.iter().map(|s| s.record()).collect();
     write_atomic(&d.join("iterations.csv"), iterations_csv(&hist).as_bytes())?;
@@ -176,8 +177,8 @@ pub fn mpc_cmd(a: &MpcArgs) -> CliResult<i32> {
         "reopt_seconds_max": json_num(worst),
         "full_rod_seconds": json_num(res.full_seconds),
         "target_rows": target.t.len(),
-        "rom_outcome": outcome(&rom, &target),
-        "full_outcome": outcome(&res.full, &target),
+        "rom_outcome": outcome(&rom, Some(&target)),
+        "full_outcome": outcome(&res.full, Some(&target)),
     });
     write_atomic(&d.join("summary.json"), &json_bytes(&j))?;
     staging.commit()?;
