@@ -29,6 +29,10 @@ pub enum ControlCmd {
     /// at the least effort int int u^2 ds dt (augmented Lagrangian, projected BFGS on exact
     /// gradients), then run the optimised controls in the ROM and the full rod.
     Deliver(DeliverArgs),
+    /// Model-predictive control of the full rod: every --interval, estimate the ROM state from
+    /// the full rod, re-optimise the controls over --horizon with the ROM, apply the first
+    /// interval to the full rod.
+    Mpc(crate::control_mpc::MpcArgs),
 }
 
 /// Control families.
@@ -110,6 +114,7 @@ pub fn run(cmd: &ControlCmd) -> CliResult<i32> {
     match cmd {
         ControlCmd::Track(a) => track_cmd(a),
         ControlCmd::Deliver(a) => deliver_cmd(a),
+        ControlCmd::Mpc(a) => crate::control_mpc::mpc_cmd(a),
     }
 }
 

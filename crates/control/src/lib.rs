@@ -14,7 +14,9 @@
 //! - [`deliver`]: carrying the bend to a target position by a final time with a sharpness
 //!   floor at the least effort (augmented Lagrangian, projected BFGS), and the constant-speed
 //!   map it is compared with;
-//! - [`report`]: the files and `summary.json` objects of a control folder.
+//! - [`report`]: the files and `summary.json` objects of a control folder;
+//! - [`mpc`]: model-predictive control of the full rod with the ROM (state estimate from the
+//!   full rod's projection, receding-horizon re-optimisation, the applied history).
 //!
 //! ```no_run
 //! use control::family::{Controls, Family};
@@ -33,6 +35,7 @@
 pub mod deliver;
 pub mod error;
 pub mod family;
+pub mod mpc;
 pub mod optim;
 pub mod report;
 pub mod sensitivity;
@@ -42,6 +45,7 @@ pub mod track;
 pub use deliver::{deliver, DeliverOptions, DeliverResult, Delivery};
 pub use error::{ControlError, Result};
 pub use family::{Controls, Family, FeasibleSet, Limits};
+pub use mpc::{mpc, MpcOptions, MpcResult};
 pub use sensitivity::{Evaluation, Integration, Method, RomProblem};
 pub use target::Target;
 pub use track::{track, TrackOptions, TrackResult};
