@@ -89,3 +89,35 @@ fn tampered_cells_are_refused_with_line_and_field() {
     );
     assert!(s.join("m/scenario.toml").exists());
 }
+
+/// A shard whose summary.json records a grid of 2^32 points (both shards agreeing) is refused
+/// naming the file and the field, exit 2, no output folder. Before the fix `sweep-merge`
+/// allocated the grid's 2^32 values and aborted (exit 134; found by the `shard` fuzz target).
+#[test]
+fn shard_grids_beyond_the_cell_limit_are_refused() {
+    let s = Scratch::new("merge-grid");
+    shard(&s, 0, None);
+    shard(&s, 1, None);
+    for k in 0..2 {
+        let p = s.join(&format!("shard{k}/summary.json"));
+        let text = std::fs::read_to_string(&p).unwrap();
+        let at = text.find("\"beta0\"").expect("a beta0 grid in summary.json");
+        let n_at = at + text[at..].find("\"n\"").expect("its n");
+        let colon = n_at + text[n_at..].find(':').unwrap() + 1;
+        let end = colon
+            + text[colon..]
+                .find(|c: char| c == ',' || c == '}' || c == '\n')
+                .unwrap();
+        assert_eq!(text[colon..end].trim(), "1", "the beta0 grid has one point");
+        let bad = format!("{} 4294967296{}", &text[..colon], &text[end..]);
+        std::fs::write(&p, bad).unwrap();
+    }
+    let o = run_in(&s.0, &["sweep-merge", "shard0", "shard1", "--out", "m"]);
+    expect_code(&o, 2);
+    let e = stderr(&o);
+    assert!(
+        e.contains("summary.json") && e.contains("beta0") && e.contains("1000000"),
+        "{e}"
+    );
+    assert!(!s.join("m").exists());
+}

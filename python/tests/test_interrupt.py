@@ -9,7 +9,12 @@ import time
 
 import pytest
 
+# The child restores Python's own SIGINT handler first: a process started from a background
+# job (nohup, `cmd &` in a script, some CI runners) inherits SIGINT as ignored, and Python then
+# installs no KeyboardInterrupt handler at all, which is not the case this test is about.
 CHILD = r"""
+import signal
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import sys, time, bendprop
 what, out = sys.argv[1], sys.argv[2]
 print("ready", flush=True)
