@@ -1,21 +1,16 @@
 //! `bendprop control track` and `deliver`: fit the stiffening wave to a target trajectory, or
-//! carry the bend to a target at the least effort, with the ROM (`control::track`,
-//! `control::deliver` do the work; `control::report` writes the folder), then run the
-//! optimised controls in both models.
+//! carry the bend to a target at the least effort, with the ROM, then run the optimised
+//! controls in both models (`control::study` does the work, as for Python; `control::report`
+//! writes the folder). Here: the flags, the progress lines, the staging folder, exit codes.
 
 use crate::error::{CliError, CliResult, EXIT_OK, EXIT_RUN};
 use crate::simulate::{load_scenario, report, write_options};
 use crate::{signals, FigArgs, ScenarioArgs};
-use ::control::deliver::{deliver, DeliverOptions, Delivery};
-use ::control::family::{Controls, Family, Limits};
-use ::control::optim::LmOptions;
-use ::control::report::{activation_block, deliver_summary, run_both, track_summary, write_folder};
-use ::control::sensitivity::{Integration, RomProblem};
+use ::control::report::activation_block;
+use ::control::study::{deliver_scenario, track_scenario, DeliverRequest, TrackRequest};
 use ::control::target::Target;
-use ::control::track::{track, TrackOptions};
 use clap::{Args, Subcommand, ValueEnum};
 use scenario::write::Staging;
-use scenario::RunOptions;
 use std::path::PathBuf;
 
 /// `bendprop control ...`.
@@ -122,79 +117,53 @@ fn lib_err(e: ::control::ControlError) -> CliError {
     CliError::Lib(e.into())
 }
 
-fn fam_id(f: FamilyArg) -> &'static str {
+/// A request's own checks as the flag's usage error (`knots` -> `--knots`, exit 2).
+fn flag_err(e: ::control::ControlError) -> CliError {
+    match e {
+        ::control::ControlError::BadInput { field, msg } => {
+            CliError::usage(format!("--{}", field.replace('_', "-")), msg)
+        }
+        other => lib_err(other),
+    }
+}
+
+fn fam_id(f: FamilyArg) -> String {
     match f {
         FamilyArg::Pwl => "pwl",
         FamilyArg::Constant => "constant",
         FamilyArg::Bell => "bell",
     }
-}
-
-fn check_knots_rtol(knots: usize, rtol: f64) -> CliResult<()> {
-    if !(2..=40).contains(&knots) {
-        return Err(CliError::usage(
-            "--knots",
-            format!("need 2 to 40 knots, got {knots}"),
-        ));
-    }
-    if !(1e-14..=1e-2).contains(&rtol) {
-        return Err(CliError::usage(
-            "--rtol",
-            format!("must lie in [1e-14, 1e-2], got {rtol}"),
-        ));
-    }
-    Ok(())
+    .into()
 }
 
 fn track_cmd(a: &TrackArgs) -> CliResult<i32> {
     let wo = write_options(&a.fig)?;
     let sc = load_scenario(&a.src, None)?;
-    check_knots_rtol(a.knots, a.rtol)?;
-    if !(a.smoothness.is_finite() && a.smoothness >= 0.0) {
-        return Err(CliError::usage(
-            "--smoothness",
-            format!("must be finite and >= 0, got {}", a.smoothness),
-        ));
-    }
-    let t_end = sc.t_end;
-    let target = Target::read(&a.target, t_end)?;
+    let req = TrackRequest {
+        family: fam_id(a.family),
+        knots: a.knots,
+        smoothness: a.smoothness,
+        rtol: a.rtol,
+        max_iter: a.max_iter,
+    };
+    req.validate().map_err(flag_err)?;
+    let target = Target::read(&a.target, sc.t_end)?;
     let dir = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/control-track"));
     let staging = Staging::begin(&dir)?;
     signals::install();
-    let length = sc.rod.length;
-    let family = Family::from_id(fam_id(a.family), a.knots, t_end).map_err(lib_err)?;
-    let limits = Limits::defaults(length, t_end);
-    let initial =
-        Controls::from_wave(family, sc.activation.as_ref(), length, &limits).map_err(lib_err)?;
-    let mut prob = RomProblem::new(sc.ansatz()?, &sc.rom_config()?).map_err(lib_err)?;
-    prob.set_cancel(Some(signals::token().clone()));
-    let opts = TrackOptions {
-        smoothness: a.smoothness,
-        integration: Integration::at(a.rtol),
-        lm: LmOptions {
-            max_iter: a.max_iter,
-            ..LmOptions::default()
-        },
-        limits,
-        fixed: Vec::new(),
-    };
-    let res = track(&prob, &target, &initial, t_end, &opts, &mut |r| {
+    let st = track_scenario(&sc, &target, &req, Some(signals::token().clone()), &mut |r| {
         eprintln!(
             "bendprop: control track: iteration {:>3}  objective {:.6e}  projected gradient {:.3e}  step {:.3e}",
             r.iteration, r.objective, r.gradient_norm, r.step
         );
     })
     .map_err(lib_err)?;
-    // The optimised controls in both models.
-    let ropts = RunOptions::with_cancel(signals::token().clone());
-    let runs = run_both(&sc, &res.controls, &ropts).map_err(lib_err)?;
-    let j = track_summary(&sc, &res, &target, &runs);
-    let (c, h) = (&res.controls, &res.lm.history);
-    write_folder(staging.path(), &runs, c, h, &j, wo).map_err(lib_err)?;
-    finish(staging, &dir, &runs)?;
+    st.write(staging.path(), wo).map_err(lib_err)?;
+    finish(staging, &dir, &st.runs)?;
+    let res = &st.result;
     eprintln!(
         "bendprop: control track: {} after {} iterations ({}), objective {:.6e}, {:.2} s -> {}",
         if res.lm.converged {
@@ -226,44 +195,34 @@ fn finish(
 
 fn deliver_cmd(a: &DeliverArgs) -> CliResult<i32> {
     let wo = write_options(&a.fig)?;
-    let mut sc = load_scenario(&a.src, None)?;
-    check_knots_rtol(a.knots, a.rtol)?;
-    let (length, eps0) = (sc.rod.length, sc.initial.eps0);
-    let d = Delivery::new(a.s_target, a.t_final, a.eps_min, length, eps0).map_err(lib_err)?;
-    // The run's horizon is t_f, within the scenario layer's limits (samples, steps, memory).
-    sc.set_t_end(d.t_final)?;
-    sc.validate_full().map_err(|e| {
-        CliError::usage(
-            "--t-final",
-            format!("{} s is past the horizon limits: {e}", d.t_final),
-        )
-    })?;
+    let sc = load_scenario(&a.src, None)?;
+    let req = DeliverRequest {
+        family: fam_id(a.family),
+        knots: a.knots,
+        rtol: a.rtol,
+        max_iter: a.max_iter,
+        ..DeliverRequest::new(a.s_target, a.t_final, a.eps_min)
+    };
+    req.validate().map_err(flag_err)?;
+    // The delivery's values, then the run's horizon t_f within the scenario layer's limits.
+    req.delivery(&sc).map_err(lib_err)?;
+    req.horizon(&sc).map_err(flag_err)?;
     let dir = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/control-deliver"));
     let staging = Staging::begin(&dir)?;
     signals::install();
-    let family = Family::from_id(fam_id(a.family), a.knots, d.t_final).map_err(lib_err)?;
-    let mut opts = DeliverOptions::defaults(length, d.t_final, sc.output_interval);
-    opts.integration = Integration::at(a.rtol);
-    opts.max_iter = a.max_iter;
-    let initial = Controls::from_wave(family, sc.activation.as_ref(), length, &opts.limits)
-        .map_err(lib_err)?;
-    let mut prob = RomProblem::new(sc.ansatz()?, &sc.rom_config()?).map_err(lib_err)?;
-    prob.set_cancel(Some(signals::token().clone()));
-    let res = deliver(&prob, &d, &initial, &opts, &mut |r| {
+    let st = deliver_scenario(&sc, &req, Some(signals::token().clone()), &mut |r| {
         eprintln!(
             "bendprop: control deliver: iteration {:>3}  effort {:.6e} m s  projected gradient {:.3e}  violation {:.3e}  step {:.3e}",
             r.iteration, r.objective, r.gradient_norm, r.constraint_violation, r.step
         );
     })
     .map_err(lib_err)?;
-    let ropts = RunOptions::with_cancel(signals::token().clone());
-    let runs = run_both(&sc, &res.controls, &ropts).map_err(lib_err)?;
-    let j = deliver_summary(&sc, &d, &res, &runs);
-    write_folder(staging.path(), &runs, &res.controls, &res.history, &j, wo).map_err(lib_err)?;
-    finish(staging, &dir, &runs)?;
+    st.write(staging.path(), wo).map_err(lib_err)?;
+    finish(staging, &dir, &st.runs)?;
+    let res = &st.result;
     eprintln!(
         "bendprop: control deliver: {} after {} iterations, {} gradients ({}), effort {:.6e} m s, mu(t_f) {:.4} m, eps min {:.2} 1/m (ROM), {:.2} s -> {}",
         if res.converged { "converged" } else { "NOT converged" },

@@ -15,6 +15,9 @@
 //!   floor at the least effort (augmented Lagrangian, projected BFGS), and the constant-speed
 //!   map it is compared with;
 //! - [`report`]: the files and `summary.json` objects of a control folder;
+//! - [`study`]: one `track` or `deliver` request from a scenario to its folder's contents
+//!   (checks, starting point, optimisation, both models, `summary.json`), shared by the CLI
+//!   and the Python bindings;
 //! - [`mpc`]: model-predictive control of the full rod with the ROM (state estimate from the
 //!   full rod's projection, receding-horizon re-optimisation, the applied history).
 //!
@@ -39,6 +42,7 @@ pub mod mpc;
 pub mod optim;
 pub mod report;
 pub mod sensitivity;
+pub mod study;
 pub mod target;
 pub mod track;
 
@@ -47,5 +51,8 @@ pub use error::{ControlError, Result};
 pub use family::{Controls, Family, FeasibleSet, Limits};
 pub use mpc::{mpc, MpcOptions, MpcResult};
 pub use sensitivity::{Evaluation, Integration, Method, RomProblem};
+pub use study::{
+    deliver_scenario, track_scenario, DeliverRequest, DeliverStudy, TrackRequest, TrackStudy,
+};
 pub use target::Target;
 pub use track::{track, TrackOptions, TrackResult};

@@ -57,20 +57,24 @@ pub fn at_times(run: &ModelRun, t: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (mu, eps)
 }
 
-/// `controls.csv`: `t,alpha,beta` every output interval over [0, t_end] of `sc` (alpha [m],
-/// beta [-] as the wave applies it, clamped into [0, 1]).
-pub fn controls_csv(sc: &Scenario, c: &Controls) -> Result<String> {
+/// The rows (t [s], alpha [m], beta [-]) of `controls.csv`: every output interval over
+/// [0, t_end] of `sc`, beta as the wave applies it (clamped into [0, 1]).
+pub fn controls_rows(sc: &Scenario, c: &Controls) -> Result<Vec<[f64; 3]>> {
     let w = c.wave()?;
     let n = (sc.t_end / sc.output_interval).round() as usize;
+    Ok((0..=n)
+        .map(|k| {
+            let t = (k as f64 * sc.output_interval).min(sc.t_end);
+            [t, w.alpha.eval(t), w.beta.eval(t).clamp(0.0, 1.0)]
+        })
+        .collect())
+}
+
+/// `controls.csv`: `t,alpha,beta` ([`controls_rows`]: t [s], alpha [m], beta [-]).
+pub fn controls_csv(sc: &Scenario, c: &Controls) -> Result<String> {
     let mut s = String::from("t,alpha,beta\n");
-    for k in 0..=n {
-        let t = (k as f64 * sc.output_interval).min(sc.t_end);
-        s.push_str(&format!(
-            "{},{},{}\n",
-            num(t),
-            num(w.alpha.eval(t)),
-            num(w.beta.eval(t).clamp(0.0, 1.0))
-        ));
+    for [t, a, b] in controls_rows(sc, c)? {
+        s.push_str(&format!("{},{},{}\n", num(t), num(a), num(b)));
     }
     Ok(s)
 }

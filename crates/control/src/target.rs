@@ -36,7 +36,7 @@ impl Target {
     }
 
     /// Checks equal lengths, at least one row, finite values, t >= 0 strictly increasing,
-    /// t <= horizon, eps > 0, weights finite and >= 0 (not all zero).
+    /// t <= horizon, eps > 0, both weight columns or neither, weights finite and >= 0.
     pub fn validate(&self, horizon: f64) -> Result<()> {
         let n = self.t.len();
         if n == 0 {
@@ -77,6 +77,12 @@ impl Target {
                     format!("row {i}: eps = {eps} must be > 0"),
                 ));
             }
+        }
+        if self.w_mu.is_some() != self.w_eps.is_some() {
+            return Err(ControlError::bad(
+                "target",
+                "give both weight columns w_mu and w_eps, or neither",
+            ));
         }
         for (name, w) in [("w_mu", &self.w_mu), ("w_eps", &self.w_eps)] {
             if let Some(w) = w {
