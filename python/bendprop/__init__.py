@@ -15,6 +15,10 @@ All quantities are SI: s, m, 1/m, kg, N, J.
     >>> rom.stop_reason, rom.states["eps"].min()
     >>> full = bendprop.simulate(sc.replace(damping={"preset": "elastica-octopus"}), "full", t_end=0.5)
     >>> fit = bendprop.project(s, kappa_history, k=1.2)      # frames x len(s) -> mu, eps per frame
+    >>> r = bendprop.control.deliver(sc.with_t_end(0.1), s_target=0.045, t_final=0.08, eps_min=57.0)
+
+The control problems of `bendprop control track` and `control deliver` are the submodule
+`bendprop.control` (`track`, `deliver`).
 
 Every computation runs with the GIL released; Ctrl-C stops it within a fraction of a second
 with KeyboardInterrupt (nothing is returned or written). Bad input raises InputError (a
@@ -50,6 +54,7 @@ __all__ = [
     "sweep",
     "project",
     "fit_points",
+    "control",
     "to_pandas",
     "InputError",
     "SimulationError",
@@ -495,3 +500,7 @@ def fit_points(
         length=float(length),
         method=method,
     )
+
+
+# The control problems (imports Run and the helpers above).
+from . import control  # noqa: E402

@@ -120,3 +120,41 @@ def fit_points(
     length: float = 0.2,
     method: str = "model",
 ) -> Dict[str, Any]: ...
+def control_track(
+    scenario: Union[Scenario, str],
+    target: Union[
+        str,
+        Tuple[
+            npt.NDArray[np.float64],
+            npt.NDArray[np.float64],
+            npt.NDArray[np.float64],
+            Optional[npt.NDArray[np.float64]],
+            Optional[npt.NDArray[np.float64]],
+        ],
+    ],
+    family: str = "pwl",
+    knots: int = 8,
+    smoothness: float = 0.0,
+    rtol: float = 1e-8,
+    max_iter: int = 30,
+    out: Optional[str] = None,
+    figures: bool = False,
+) -> Dict[str, Any]:
+    """`bendprop control track`: a dict with converged, reason, iterations, objective,
+    wall_seconds [s], controls (t [s], alpha [m], beta [-]), parameters, history (the
+    iterations.csv columns), summary_json, rom and full (NativeRun)."""
+
+def control_deliver(
+    scenario: Union[Scenario, str],
+    s_target: float,
+    t_final: float,
+    eps_min: float,
+    family: str = "pwl",
+    knots: int = 8,
+    rtol: float = 1e-8,
+    max_iter: int = 100,
+    out: Optional[str] = None,
+    figures: bool = False,
+) -> Dict[str, Any]:
+    """`bendprop control deliver`: the keys of `control_track`, objective = effort [m s],
+    and effort [m s], mu_final [m], eps_min [1/m] (the ROM's)."""
