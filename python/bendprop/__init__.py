@@ -15,7 +15,7 @@ All quantities are SI: s, m, 1/m, kg, N, J.
     >>> rom.stop_reason, rom.states["eps"].min()
     >>> full = bendprop.simulate(sc.replace(damping={"preset": "elastica-octopus"}), "full", t_end=0.5)
     >>> fit = bendprop.project(s, kappa_history, k=1.2)      # frames x len(s) -> mu, eps per frame
-    >>> r = bendprop.control.deliver(sc.with_t_end(0.1), s_target=0.045, t_final=0.08, eps_min=57.0)
+    >>> r = bendprop.control.deliver(sc, s_target=0.045, t_final=0.08, eps_min=57.0, family="constant")
 
 The control problems of `bendprop control track` and `control deliver` are the submodule
 `bendprop.control` (`track`, `deliver`).
