@@ -221,7 +221,11 @@ def test_bad_deliveries_name_the_field(short, tmp_path, field, args, kw, needle)
     assert not (tmp_path / "o").exists()
 
 
+# As in test_interrupt.py: the child restores Python's own SIGINT handler first (a process
+# started from a background job inherits SIGINT as ignored, and Python then installs none).
 CHILD = r"""
+import signal
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import sys, time, bendprop
 out = sys.argv[1]
 sc = bendprop.Scenario.builtin("bend-propagation")
