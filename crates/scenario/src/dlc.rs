@@ -1011,7 +1011,9 @@ pub mod figure {
 
     /// Left: labelled points (circles), reconstructed centreline (solid) and the filmed arm
     /// (thin dashed) of a few frames; right: mu(t) and eps(t) reconstructed frame by frame
-    /// (crosses), the filmed arm's own projection (solid) and the model (dashed).
+    /// (crosses), the filmed arm's own projection (thick solid), the model (thick dashed) and,
+    /// when given, the model with the activation fitted to the reconstruction (thin solid,
+    /// green, with a dot at each of its points).
     #[derive(Debug, Clone)]
     pub struct FieldFig {
         /// Title.
@@ -1028,6 +1030,30 @@ pub mod figure {
         pub model: Vec<(f64, f64, f64)>,
         /// Label of the model.
         pub model_label: String,
+        /// (t, mu, eps) of the model with the fitted activation (e.g. `control::track` on
+        /// the reconstruction), at the frame times; empty: not drawn.
+        pub fitted: Vec<(f64, f64, f64)>,
+        /// Label of the fitted model.
+        pub fitted_label: String,
+    }
+
+    /// Colour of the fitted model's line.
+    pub const FITTED_COLOR: RGBColor = RGBColor(44, 160, 44);
+
+    /// Small diamonds of half-size (dx, dy) at `pts` (closed four-point series, unlabelled).
+    fn dots(pts: &[(f64, f64)], d: (f64, f64), c: RGBColor) -> Vec<Series> {
+        pts.iter()
+            .map(|&(x, y)| {
+                let ring = vec![
+                    (x - d.0, y),
+                    (x, y + d.1),
+                    (x + d.0, y),
+                    (x, y - d.1),
+                    (x - d.0, y),
+                ];
+                Series::solid("", ring, c)
+            })
+            .collect()
     }
 
     /// Crosses of half-size (dx, dy) at `pts` as two-point series, the first one labelled.
@@ -1135,8 +1161,17 @@ pub mod figure {
                 let rec = pick(&self.reconstructed);
                 let truth = pick(&self.truth);
                 let model = pick(&self.model);
+                let fitted = pick(&self.fitted);
                 let dx = 0.006 * span(truth.iter().chain(&rec).map(|q| q.0));
-                let dy = 0.018 * span(truth.iter().chain(&rec).chain(&model).map(|q| q.1));
+                let dy = 0.018
+                    * span(
+                        truth
+                            .iter()
+                            .chain(&rec)
+                            .chain(&model)
+                            .chain(&fitted)
+                            .map(|q| q.1),
+                    );
                 let mut series = vec![
                     Series {
                         width: 3,
@@ -1147,6 +1182,14 @@ pub mod figure {
                         ..Series::dashed(self.model_label.clone(), model, ROM_COLOR)
                     },
                 ];
+                if !fitted.is_empty() {
+                    series.extend(dots(&fitted, (0.6 * dx, 0.6 * dy), FITTED_COLOR));
+                    series.push(Series::solid(
+                        self.fitted_label.clone(),
+                        fitted,
+                        FITTED_COLOR,
+                    ));
+                }
                 series.extend(crosses(
                     &rec,
                     (dx, dy),
@@ -1159,6 +1202,18 @@ pub mod figure {
                 } else {
                     SeriesLabelPosition::UpperRight
                 });
+                // Room above the data for the legend (eps peaks mid-run, mu ends high).
+                let (lo, hi) = series
+                    .iter()
+                    .flat_map(|s| s.pts.iter().map(|q| q.1))
+                    .filter(|y| y.is_finite())
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+                        (a.min(y), b.max(y))
+                    });
+                if hi > lo {
+                    let d = hi - lo;
+                    p.yrange = Some((lo - 0.06 * d, hi + 0.6 * d));
+                }
                 draw_lines(&panels[k], &p, &series)?;
             }
             Ok(())
@@ -1519,6 +1574,50 @@ mod tests {
                 proptest::prop_assert_eq!(have, want);
             }
         }
+    }
+
+    #[cfg(feature = "figures")]
+    #[test]
+    fn field_figure_draws_the_fitted_model_only_when_given() {
+        use super::figure::{FieldFig, FieldFrame};
+        let line = |a: f64| -> Vec<(f64, f64, f64)> {
+            (0..10)
+                .map(|k| {
+                    let t = k as f64 / 30.0;
+                    (t, 0.05 + a * t, 40.0 + 30.0 * t)
+                })
+                .collect()
+        };
+        let mut fig = FieldFig {
+            title: "field".into(),
+            frames: vec![FieldFrame {
+                t: 0.0,
+                points: vec![(0.0, 0.0), (0.05, 0.01), (0.1, 0.03)],
+                reconstruction: vec![(0.0, 0.0), (0.05, 0.011), (0.1, 0.031)],
+                truth: vec![(0.0, 0.0), (0.05, 0.01), (0.1, 0.03)],
+            }],
+            reconstructed: line(0.10),
+            truth: line(0.11),
+            truth_label: "TRUTH-LABEL".into(),
+            model: line(0.09),
+            model_label: "MODEL-LABEL".into(),
+            fitted: vec![],
+            fitted_label: "FITTED-LABEL".into(),
+        };
+        let dir = std::env::temp_dir().join(format!("bendprop-fieldfig-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("f.svg");
+        crate::figures::write_figure(&path, &fig, false).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(svg.contains("TRUTH-LABEL") && svg.contains("MODEL-LABEL"));
+        assert!(!svg.contains("FITTED-LABEL"));
+        fig.fitted = line(0.105);
+        crate::figures::write_figure(&path, &fig, false).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        roxmltree::Document::parse(&svg).expect("valid XML");
+        // One legend entry in each of the two time panels.
+        assert_eq!(svg.matches("FITTED-LABEL").count(), 2, "{svg}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
