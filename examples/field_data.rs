@@ -7,15 +7,27 @@
 //! 3. the file read back (`scenario::dlc`, as `bendprop fit points --format dlc` does) and
 //!    (mu, eps) reconstructed frame by frame;
 //! 4. compared with the full rod's own projection (the truth: what the reconstruction should
-//!    find) and with the ROM run of the published case (the model; `control track` fitting the
-//!    activation to the reconstruction is the next step, its target file is written);
-//! 5. one figure of data, reconstruction and model.
+//!    find) and with the ROM run of the published case (the model);
+//! 5. the activation alpha(t), beta(t) fitted to the reconstruction with `control::track` on
+//!    the published case (pwl, [`KNOTS`] knots, at most [`MAX_ITER`] iterations; what
+//!    `bendprop control track --target target.csv --scenario experiment-case-2 --knots 5 --max-iter 20`
+//!    does), the fitted controls run in the ROM and the full rod, compared with the
+//!    reconstruction and the truth;
+//! 6. one figure of data, reconstruction, model and fitted model.
 //!
 //! `cargo run --release --example field_data [OUT_DIR]` (default `out/field-data`) prints the
-//! error per frame and its summary and writes `arm_dlc.csv`, `fit/` (fit.csv, curvature.csv,
-//! shape.csv), `full/` and `rom/` run folders, `reconstruction.csv`, `target.csv` and
-//! `field_data.svg`.
+//! error per frame, its summary, the fit and its tracking errors, and writes `arm_dlc.csv`,
+//! `fit/` (fit.csv, curvature.csv, shape.csv), `full/` and `rom/` run folders,
+//! `reconstruction.csv`, `target.csv`, `track/` (the `control track` folder: controls.csv,
+//! iterations.csv, scenario.toml, rom/, full/, summary.json), `track.csv` (fitted, hidden and
+//! published controls and the fitted runs' (mu, eps) at the frame times) and `field_data.svg`.
 
+use bendprop::control::family::{Controls, Family, Limits};
+use bendprop::control::optim::LmOptions;
+use bendprop::control::report::{at_times, run_both, track_summary, write_folder};
+use bendprop::control::sensitivity::{Integration, RomProblem};
+use bendprop::control::target::Target;
+use bendprop::control::track::{track, tracking_rms, TrackOptions};
 use bendprop::drag_muscle::Schedule;
 use bendprop::fit;
 use bendprop::scenario::dlc::figure::{FieldFig, FieldFrame};
@@ -43,6 +55,19 @@ const NOISE_PX: f64 = 0.7;
 const P_MISS: f64 = 0.04;
 /// Rod nodes filmed (of 101): 10 points, base and tip included.
 const NODES: [usize; 10] = [0, 11, 22, 33, 44, 56, 67, 78, 89, 100];
+
+/// Knots of the fitted pwl activation (uniform over [0, t_end]): 5 knots, 10 parameters. The
+/// filmed wave (alpha affine in t, beta constant) is exactly representable with 2; 5 leave
+/// room for a front that speeds up or slows down. The CLI's default 8 (16 parameters) costs
+/// about 1.6x per iteration (one sensitivity per parameter) and fits 35 frames of (mu, eps)
+/// that carry millimetres of definition error with more freedom than the film supports.
+const KNOTS: usize = 5;
+/// Largest number of Levenberg-Marquardt iterations (the CLI's default is 30). 30 iterations
+/// of the 5-knot fit cost 39 s CPU (59 s wall on the shared machine); 20 keep the step within
+/// about 40 s wall (see docs/field-data.md for what the last 10 would change).
+const MAX_ITER: usize = 20;
+/// Relative tolerance of the ROM runs inside the fit (the CLI's default).
+const TRACK_RTOL: f64 = 1e-8;
 
 /// SplitMix64 with Box-Muller normals (seeded: the same film every run).
 struct Rng(u64);
@@ -366,6 +391,11 @@ fn run(out: &Path) -> Result<(), Box<dyn Error>> {
         max_abs(&reps)
     );
 
+    // Fitting the activation to the reconstruction, as `bendprop control track --target
+    // target.csv --scenario experiment-case-2 --knots 5 --max-iter 20` does, on the published case (the
+    // model a researcher has; the hidden parameters are what the film came from).
+    let fitted_rom = track_step(out, &truth, &model, &full, &rom, &rom_hidden, &rec)?;
+
     // The figure: four kept frames spread over the film.
     let n = data.frames.len();
     let shown: Vec<usize> = (0..4).map(|i| (i * (n - 1)) / 3).collect();
@@ -397,16 +427,218 @@ fn run(out: &Path) -> Result<(), Box<dyn Error>> {
         truth_label: "the filmed arm's own projection (full rod, hidden parameters)".into(),
         model: mdl,
         model_label: format!("model: ROM of {} (published parameters)", model.name),
+        fitted: fitted_rom,
+        fitted_label: format!(
+            "fitted: ROM of {} with the activation fitted to the crosses (pwl, {KNOTS} knots)",
+            model.name
+        ),
     };
     write_figure(&out.join("field_data.svg"), &fig, false)?;
-    println!(
-        "next step: bendprop control track --target {} --scenario {} (fits the activation to \
-         the reconstruction)",
-        out.join("target.csv").display(),
-        model.name
-    );
     println!("written to {}", out.display());
     Ok(())
+}
+
+/// (t [s], mu [m], eps [1/m]).
+type Row = (f64, f64, f64);
+
+/// RMS of (run - reference) of mu [m] and eps [1/m] at the reference rows (t, mu, eps).
+fn rms_against(run: &ModelRun, reference: &[Row]) -> (f64, f64, f64, f64) {
+    let t: Vec<f64> = reference.iter().map(|q| q.0).collect();
+    let (mu, eps) = at_times(run, &t);
+    let dmu: Vec<f64> = mu.iter().zip(reference).map(|(m, q)| m - q.1).collect();
+    let deps: Vec<f64> = eps.iter().zip(reference).map(|(e, q)| e - q.2).collect();
+    (rms(&dmu), max_abs(&dmu), rms(&deps), max_abs(&deps))
+}
+
+/// Step 5: `control::track` on the published case against `target.csv`, the fitted controls
+/// in both models, the comparison table, `track/` and `track.csv`. Returns the fitted ROM's
+/// (t, mu, eps) at the frame times, for the figure.
+fn track_step(
+    out: &Path,
+    truth: &Scenario,
+    model: &Scenario,
+    full: &ModelRun,
+    rom: &ModelRun,
+    rom_hidden: &ModelRun,
+    rec: &[Row],
+) -> Result<Vec<Row>, Box<dyn Error>> {
+    let (t_end, length) = (model.t_end, model.rod.length);
+    let target = Target::read(&out.join("target.csv"), t_end)?;
+    let family = Family::from_id("pwl", KNOTS, t_end)?;
+    let limits = Limits::defaults(length, t_end);
+    let initial = Controls::from_wave(family, model.activation.as_ref(), length, &limits)?;
+    let prob = RomProblem::new(model.ansatz()?, &model.rom_config()?)?;
+    let opts = TrackOptions {
+        smoothness: 0.0,
+        integration: Integration::at(TRACK_RTOL),
+        lm: LmOptions {
+            max_iter: MAX_ITER,
+            ..LmOptions::default()
+        },
+        limits,
+        fixed: Vec::new(),
+    };
+    println!(
+        "control track on {} (published parameters): pwl, {KNOTS} knots, at most {MAX_ITER} \
+         iterations, rtol {TRACK_RTOL:e}, {} target rows, starting from the published wave",
+        model.name,
+        target.t.len()
+    );
+    let res = track(&prob, &target, &initial, t_end, &opts, &mut |r| {
+        println!(
+            "  iteration {:>3}  objective {:.6e}  projected gradient {:.3e}  step {:.3e}",
+            r.iteration, r.objective, r.gradient_norm, r.step
+        );
+    })?;
+    println!(
+        "control track: {} after {} iterations ({}), objective {:.6e}, {:.1} s",
+        if res.lm.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
+        res.lm.iterations,
+        res.lm.reason,
+        res.lm.objective,
+        res.wall_seconds
+    );
+    let t2 = std::time::Instant::now();
+    let runs = run_both(model, &res.controls, &RunOptions::default())?;
+    println!(
+        "fitted controls in the ROM ({} to t = {:.3} s) and the full rod ({} to t = {:.3} s): \
+         {:.1} s",
+        runs.rom.stop.id(),
+        runs.rom.t_reached,
+        runs.full.stop.id(),
+        runs.full.t_reached,
+        t2.elapsed().as_secs_f64()
+    );
+    let dir = out.join("track");
+    std::fs::create_dir_all(&dir)?;
+    let summary = track_summary(model, &res, &target, &runs);
+    write_folder(
+        &dir,
+        &runs,
+        &res.controls,
+        &res.lm.history,
+        &summary,
+        WriteOptions::default(),
+    )?;
+
+    // The controls: fitted, hidden (the film's), published (the model's starting point).
+    let wave = |sc: &Scenario| sc.activation.clone().ok_or("a scenario without activation");
+    let (fit_w, hid_w, pub_w) = (res.controls.wave()?, wave(truth)?, wave(model)?);
+    let ab = |w: &bendprop::drag_muscle::StiffeningWave, t: f64| {
+        (w.alpha.eval(t), w.beta.eval(t).clamp(0.0, 1.0))
+    };
+    println!(
+        "{:>8} {:>12} {:>12} {:>12} {:>9} {:>9} {:>9}",
+        "knot t", "alpha fit", "hidden", "published", "beta fit", "hidden", "published"
+    );
+    for &t in &res.controls.breakpoints() {
+        let (af, bf) = ab(&fit_w, t);
+        let (ah, bh) = ab(&hid_w, t);
+        let (ap, bp) = ab(&pub_w, t);
+        println!("{t:>8.4} {af:>12.4} {ah:>12.4} {ap:>12.4} {bf:>9.3} {bh:>9.3} {bp:>9.3}");
+    }
+    let knots = res.controls.breakpoints();
+    let speeds: Vec<String> = knots
+        .windows(2)
+        .map(|w| {
+            let v = (ab(&fit_w, w[1]).0 - ab(&fit_w, w[0]).0) / (w[1] - w[0]);
+            format!("{v:.4}")
+        })
+        .collect();
+    println!(
+        "fitted front speed per knot interval [m/s]: {} (hidden 0.18, published 0.16); mean \
+         over [0, {t_end}] s: {:.4} m/s",
+        speeds.join(", "),
+        (ab(&fit_w, t_end).0 - ab(&fit_w, 0.0).0) / t_end
+    );
+
+    // The fitted runs at every frame time, and the controls there.
+    let frame_t: Vec<f64> = truth.snapshot_times.clone();
+    let (mu_r, eps_r) = at_times(&runs.rom, &frame_t);
+    let (mu_f, eps_f) = at_times(&runs.full, &frame_t);
+    let mut csv = String::from(
+        "t,alpha,beta,alpha_hidden,beta_hidden,alpha_published,beta_published,mu_rom_fit,eps_rom_fit,mu_full_fit,eps_full_fit\n",
+    );
+    for (k, &t) in frame_t.iter().enumerate() {
+        let (af, bf) = ab(&fit_w, t);
+        let (ah, bh) = ab(&hid_w, t);
+        let (ap, bp) = ab(&pub_w, t);
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            num(t),
+            num(af),
+            num(bf),
+            num(ah),
+            num(bh),
+            num(ap),
+            num(bp),
+            num(mu_r[k]),
+            num(eps_r[k]),
+            num(mu_f[k]),
+            num(eps_f[k])
+        );
+    }
+    std::fs::write(out.join("track.csv"), csv)?;
+
+    // Tracking errors over the kept frames: against the reconstruction (the target) and
+    // against the filmed arm's own projection (the truth).
+    let truth_rows: Vec<Row> = rec
+        .iter()
+        .map(|q| {
+            let (m, e, _) = state_at(full, q.0);
+            (q.0, m, e)
+        })
+        .collect();
+    let col = |i: usize| -> Vec<f64> { (0..target.t.len()).map(|k| res.eval.y_at(k, i)).collect() };
+    let (rm, re) = tracking_rms(&target, &col(0), &col(1));
+    println!(
+        "fitted ROM inside the optimiser (rtol {TRACK_RTOL:e}) - reconstruction: mu RMS {:.3} \
+         mm, eps RMS {:.3} 1/m",
+        1e3 * rm,
+        re
+    );
+    println!(
+        "{:<58} {:>21} {:>43}",
+        "tracking error over the kept frames", "- reconstruction", "- filmed arm's projection"
+    );
+    println!(
+        "{:<58} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "", "mu [mm]", "eps [1/m]", "mu [mm]", "max", "eps [1/m]", "max"
+    );
+    let full_pub = run_full(model, &RunOptions::default())?;
+    let rows: [(&str, &ModelRun); 5] = [
+        ("ROM, published case (0.16 t, 1.0)", rom),
+        ("full rod, published case (0.16 t, 1.0)", &full_pub),
+        ("ROM, hidden parameters and wave (0.18 t, 1.0)", rom_hidden),
+        ("ROM, published parameters, fitted activation", &runs.rom),
+        (
+            "full rod, published parameters, fitted activation",
+            &runs.full,
+        ),
+    ];
+    for (name, run) in rows {
+        let (a, _, b, _) = rms_against(run, rec);
+        let (c, cm, d, dm) = rms_against(run, &truth_rows);
+        println!(
+            "{name:<58} {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>10.3}",
+            1e3 * a,
+            b,
+            1e3 * c,
+            1e3 * cm,
+            d,
+            dm
+        );
+    }
+    Ok(frame_t
+        .iter()
+        .zip(mu_r.iter().zip(&eps_r))
+        .map(|(&t, (&m, &e))| (t, m, e))
+        .collect())
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
