@@ -101,13 +101,12 @@ fn shard_grids_beyond_the_cell_limit_are_refused() {
     for k in 0..2 {
         let p = s.join(&format!("shard{k}/summary.json"));
         let text = std::fs::read_to_string(&p).unwrap();
-        let at = text.find("\"beta0\"").expect("a beta0 grid in summary.json");
+        let at = text
+            .find("\"beta0\"")
+            .expect("a beta0 grid in summary.json");
         let n_at = at + text[at..].find("\"n\"").expect("its n");
         let colon = n_at + text[n_at..].find(':').unwrap() + 1;
-        let end = colon
-            + text[colon..]
-                .find(|c: char| c == ',' || c == '}' || c == '\n')
-                .unwrap();
+        let end = colon + text[colon..].find([',', '}', '\n']).unwrap();
         assert_eq!(text[colon..end].trim(), "1", "the beta0 grid has one point");
         let bad = format!("{} 4294967296{}", &text[..colon], &text[end..]);
         std::fs::write(&p, bad).unwrap();
