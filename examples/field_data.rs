@@ -22,12 +22,10 @@
 //! iterations.csv, scenario.toml, rom/, full/, summary.json), `track.csv` (fitted, hidden and
 //! published controls and the fitted runs' (mu, eps) at the frame times) and `field_data.svg`.
 
-use bendprop::control::family::{Controls, Family, Limits};
-use bendprop::control::optim::LmOptions;
-use bendprop::control::report::{at_times, run_both, track_summary, write_folder};
-use bendprop::control::sensitivity::{Integration, RomProblem};
+use bendprop::control::report::at_times;
+use bendprop::control::study::{track_scenario, TrackRequest};
 use bendprop::control::target::Target;
-use bendprop::control::track::{track, tracking_rms, TrackOptions};
+use bendprop::control::track::tracking_rms;
 use bendprop::drag_muscle::Schedule;
 use bendprop::fit;
 use bendprop::scenario::dlc::figure::{FieldFig, FieldFrame};
@@ -462,21 +460,16 @@ fn track_step(
     rom_hidden: &ModelRun,
     rec: &[Row],
 ) -> Result<Vec<Row>, Box<dyn Error>> {
-    let (t_end, length) = (model.t_end, model.rod.length);
+    let t_end = model.t_end;
     let target = Target::read(&out.join("target.csv"), t_end)?;
-    let family = Family::from_id("pwl", KNOTS, t_end)?;
-    let limits = Limits::defaults(length, t_end);
-    let initial = Controls::from_wave(family, model.activation.as_ref(), length, &limits)?;
-    let prob = RomProblem::new(model.ansatz()?, &model.rom_config()?)?;
-    let opts = TrackOptions {
-        smoothness: 0.0,
-        integration: Integration::at(TRACK_RTOL),
-        lm: LmOptions {
-            max_iter: MAX_ITER,
-            ..LmOptions::default()
-        },
-        limits,
-        fixed: Vec::new(),
+    // The same request path as `bendprop control track --knots KNOTS --max-iter MAX_ITER`
+    // (and `bendprop.control.track`): start from the scenario's wave, fit with the ROM, run
+    // the result in both models, build summary.json.
+    let req = TrackRequest {
+        knots: KNOTS,
+        rtol: TRACK_RTOL,
+        max_iter: MAX_ITER,
+        ..TrackRequest::default()
     };
     println!(
         "control track on {} (published parameters): pwl, {KNOTS} knots, at most {MAX_ITER} \
@@ -484,14 +477,16 @@ fn track_step(
         model.name,
         target.t.len()
     );
-    let res = track(&prob, &target, &initial, t_end, &opts, &mut |r| {
+    let st = track_scenario(model, &target, &req, None, &mut |r| {
         println!(
             "  iteration {:>3}  objective {:.6e}  projected gradient {:.3e}  step {:.3e}",
             r.iteration, r.objective, r.gradient_norm, r.step
         );
     })?;
+    let (res, runs) = (&st.result, &st.runs);
     println!(
-        "control track: {} after {} iterations ({}), objective {:.6e}, {:.1} s",
+        "control track: {} after {} iterations ({}), objective {:.6e}, {:.1} s; fitted controls \
+         in the ROM ({} to t = {:.3} s) and the full rod ({} to t = {:.3} s)",
         if res.lm.converged {
             "converged"
         } else {
@@ -500,30 +495,15 @@ fn track_step(
         res.lm.iterations,
         res.lm.reason,
         res.lm.objective,
-        res.wall_seconds
-    );
-    let t2 = std::time::Instant::now();
-    let runs = run_both(model, &res.controls, &RunOptions::default())?;
-    println!(
-        "fitted controls in the ROM ({} to t = {:.3} s) and the full rod ({} to t = {:.3} s): \
-         {:.1} s",
+        res.wall_seconds,
         runs.rom.stop.id(),
         runs.rom.t_reached,
         runs.full.stop.id(),
         runs.full.t_reached,
-        t2.elapsed().as_secs_f64()
     );
     let dir = out.join("track");
     std::fs::create_dir_all(&dir)?;
-    let summary = track_summary(model, &res, &target, &runs);
-    write_folder(
-        &dir,
-        &runs,
-        &res.controls,
-        &res.lm.history,
-        &summary,
-        WriteOptions::default(),
-    )?;
+    st.write(&dir, WriteOptions::default())?;
 
     // The controls: fitted, hidden (the film's), published (the model's starting point).
     let wave = |sc: &Scenario| sc.activation.clone().ok_or("a scenario without activation");
