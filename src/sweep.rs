@@ -89,43 +89,16 @@ fn check_eps_bend(e: f64) -> CliResult<()> {
     Ok(())
 }
 
-/// Refuses grids beyond [`scenario::schema::limits::MAX_SWEEP_CELLS`] cells (before any
-/// allocation) and beta0 values outside [0, 1].
+/// The library's grid check ([`SweepSpec::check_grids`]) as a usage error of its flag.
 fn check_grid(spec: &SweepSpec) -> CliResult<()> {
-    use scenario::schema::limits::MAX_SWEEP_CELLS;
-    for (flag, g) in [("--v0", &spec.v0), ("--beta0", &spec.beta0)] {
-        if g.n > MAX_SWEEP_CELLS {
-            return Err(CliError::usage(
-                flag,
-                format!(
-                    "N = {} is outside the valid range [1, {MAX_SWEEP_CELLS}] (a cell is one ROM run)",
-                    g.n
-                ),
-            ));
-        }
+    match spec.check_grids() {
+        Err(scenario::ScenarioError::Input {
+            field: Some(flag),
+            msg,
+            ..
+        }) => Err(CliError::usage(flag, msg)),
+        r => Ok(r?),
     }
-    let cells = spec.v0.n.saturating_mul(spec.beta0.n);
-    if cells > MAX_SWEEP_CELLS {
-        return Err(CliError::usage(
-            "--v0/--beta0",
-            format!(
-                "{} x {} = {cells} cells, more than {MAX_SWEEP_CELLS} (a cell is one ROM run of \
-                 10 ms to 1 s: split the map into several sweeps)",
-                spec.v0.n, spec.beta0.n
-            ),
-        ));
-    }
-    let g = &spec.beta0;
-    if !(g.a >= 0.0 && g.b <= 1.0 && g.a <= 1.0 && g.b >= 0.0) {
-        return Err(CliError::usage(
-            "--beta0",
-            format!(
-                "`{}`: beta0 must lie within [0, 1] (the activation magnitude; nothing is clamped)",
-                g.text()
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// `bendprop sweep`.

@@ -119,6 +119,48 @@ pub struct SweepSpec {
     pub jobs: Option<usize>,
 }
 
+impl SweepSpec {
+    /// Refuses grids of more than [`crate::schema::limits::MAX_SWEEP_CELLS`] points per axis
+    /// or cells in all, and beta0 values outside [0, 1], before anything is allocated; errors
+    /// name the flag (`--v0`, `--beta0`, `--v0/--beta0`). [`sweep`] calls it first.
+    pub fn check_grids(&self) -> Result<()> {
+        use crate::schema::limits::MAX_SWEEP_CELLS;
+        for (flag, g) in [("--v0", &self.v0), ("--beta0", &self.beta0)] {
+            if g.n > MAX_SWEEP_CELLS {
+                return Err(ScenarioError::field(
+                    flag,
+                    format!(
+                        "N = {} is outside the valid range [1, {MAX_SWEEP_CELLS}] (a cell is one ROM run)",
+                        g.n
+                    ),
+                ));
+            }
+        }
+        let cells = self.v0.n.saturating_mul(self.beta0.n);
+        if cells > MAX_SWEEP_CELLS {
+            return Err(ScenarioError::field(
+                "--v0/--beta0",
+                format!(
+                    "{} x {} = {cells} cells, more than {MAX_SWEEP_CELLS} (a cell is one ROM run of \
+                     10 ms to 1 s: split the map into several sweeps)",
+                    self.v0.n, self.beta0.n
+                ),
+            ));
+        }
+        let g = &self.beta0;
+        if !(g.a >= 0.0 && g.b <= 1.0 && g.a <= 1.0 && g.b >= 0.0) {
+            return Err(ScenarioError::field(
+                "--beta0",
+                format!(
+                    "`{}`: beta0 must lie within [0, 1] (the activation magnitude; nothing is clamped)",
+                    g.text()
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A computed map (or shard of one).
 #[derive(Debug, Clone)]
 pub struct SweepMap {
@@ -142,6 +184,7 @@ pub fn sweep(
     cancel: &CancelToken,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<SweepMap> {
+    spec.check_grids()?;
     let base = sc.rom_config()?;
     let v0 = spec.v0.values();
     let beta0 = spec.beta0.values();
@@ -769,6 +812,30 @@ mod tests {
     /// Fuzzing finding (`shard` target): a shard whose summary.json records a grid of 2^32
     /// points made `merge` allocate the grid (34 GB) and abort the process; a grid beyond
     /// [`crate::schema::limits::MAX_SWEEP_CELLS`] points or cells is refused, naming the field.
+    #[test]
+    fn sweep_refuses_grids_beyond_the_cell_limit_before_allocating() {
+        let sc = Scenario::builtin(crate::BUILTIN_NAMES[0]).unwrap();
+        let g = |a: f64, b: f64, n: usize| Grid { a, b, n };
+        for (v0, beta0, flag) in [
+            (g(0.1, 2.0, 100_000_000_000), g(0.0, 1.0, 2), "--v0"),
+            (g(0.1, 2.0, 2), g(0.0, 1.0, 1_000_001), "--beta0"),
+            (g(0.1, 2.0, 1001), g(0.0, 1.0, 1001), "--v0/--beta0"),
+            (g(0.1, 2.0, 2), g(0.0, 1.5, 2), "--beta0"),
+        ] {
+            let spec = SweepSpec {
+                v0,
+                beta0,
+                t_end: Some(0.002),
+                shard: (0, 1),
+                jobs: Some(1),
+            };
+            match sweep(&sc, &spec, &CancelToken::new(), &|_, _| {}) {
+                Err(ScenarioError::Input { field: Some(f), .. }) => assert_eq!(f, flag),
+                other => panic!("{flag}: {:?}", other.map(|m| m.cells.len())),
+            }
+        }
+    }
+
     #[test]
     fn merge_refuses_shard_grids_beyond_the_cell_limit() {
         let sc = Scenario::builtin(crate::BUILTIN_NAMES[0]).unwrap();
