@@ -49,6 +49,15 @@
 //! kink — no one-sided error, only a kink in the Jacobian itself (which a Newton iteration
 //! tolerates).
 //!
+//! **The fast path.** [`RomJacobian::state_and_inputs`] gives df/dy and df/dw together from
+//! one f64 reference evaluation and a hand-written tangent of it (the product rule through
+//! the node quantities, the same panel cumulator for the differentiated integrands): about
+//! 28 us against 58 + 30 us for the two dual evaluations on the paper's 64 x 10 rule (one
+//! quiet core). It is what the forward sensitivities of `control` and the implicit methods
+//! ([`RomWithJacobian`]) call; the dual passes stay the reference, and
+//! `tests/jacobian.rs` checks the two agree to rounding on every built-in family and a user
+//! ansatz (worst seen 4e-14 of the column-scaled row).
+//!
 //! Only the Euler-Lagrange form is covered ([`JacobianError::Form`] for the Hamiltonian one).
 
 use crate::config::EquationForm;
@@ -377,6 +386,8 @@ pub struct RomJacobian<const N: usize> {
     duq: Vec<DualSVec64<N>>,
     uw: Vec<DualSVec64<4>>,
     duw: Vec<DualSVec64<4>>,
+    /// Scratch of the hand-written tangent pass ([`RomJacobian::state_and_inputs`]).
+    tan: Tangent<N>,
     evals: usize,
 }
 
@@ -403,6 +414,7 @@ impl<const N: usize> RomJacobian<N> {
             duq: vec![z; n],
             uw: vec![zw; n],
             duw: vec![zw; n],
+            tan: Tangent::new(n),
             evals: 0,
         }
     }
@@ -490,16 +502,15 @@ impl<const N: usize> RomJacobian<N> {
         let (ansatz, phys, k, cum, act, jets, curv, sw) = model.parts();
         let n = k.s.len();
         // Third derivatives at the nodes: Theta_qqq (closed form) or int_0^s phi_qqq.
-        if closed {
-            for (tj, &s) in self.third.iter_mut().zip(&k.s) {
-                *tj = ansatz.angle_third(s, &r.q);
-            }
-        } else {
-            for (tj, &s) in self.third_phi.iter_mut().zip(&k.s) {
-                *tj = ansatz.curvature_third(s, &r.q);
-            }
-            cum.cumulate(&self.third_phi, &mut self.third);
-        }
+        node_thirds(
+            ansatz,
+            closed,
+            &k.s,
+            cum,
+            &r.q,
+            &mut self.third,
+            &mut self.third_phi,
+        );
         // Lift the f64 node data to duals in the q directions.
         let (u, du) = act.sample(t);
         for j in 0..n {
@@ -630,13 +641,7 @@ impl<const N: usize> RomJacobian<N> {
         let zeta2 = phys.zeta2;
         let n = k.s.len();
         // The wave's inputs at t and the clamp of beta.
-        let a = wave.steepness;
-        let alpha_rate = wave.alpha.rate(t);
-        let braw = wave.beta.eval(t);
-        let inside = (0.0..=1.0).contains(&braw);
-        let beta = braw.clamp(0.0, 1.0);
-        let beta_rate = if inside { wave.beta.rate(t) } else { 0.0 };
-        let ib = if inside { 1.0 } else { 0.0 };
+        let wi = WaveInputs::at(&wave, t);
         let (u_ref, du_ref) = {
             let (u, du) = act.sample(t);
             (u.to_vec(), du.to_vec())
@@ -645,22 +650,9 @@ impl<const N: usize> RomJacobian<N> {
             activation: "custom",
         })?;
         for j in 0..n {
-            let f = 1.0 / (1.0 + nodes.exp_at(j));
-            let slope = f * (1.0 - f);
-            // df/dalpha = a f (1 - f); d(f (1 - f))/dalpha = a (1 - 2 f) f (1 - f).
-            let du_dalpha = beta * a * slope;
-            let ddu_dalpha =
-                beta_rate * a * slope + beta * a * alpha_rate * a * (1.0 - 2.0 * f) * slope;
-            self.uw[j] = dual(u_ref[j], [du_dalpha, 0.0, ib * f, 0.0]);
-            self.duw[j] = dual(
-                du_ref[j],
-                [
-                    ddu_dalpha,
-                    beta * a * slope,
-                    ib * a * alpha_rate * slope,
-                    ib * f,
-                ],
-            );
+            let (d_u, d_du) = wi.node(nodes.exp_at(j));
+            self.uw[j] = dual(u_ref[j], d_u);
+            self.duw[j] = dual(du_ref[j], d_du);
         }
         // The configuration as constants.
         for j in 0..n {
@@ -705,7 +697,455 @@ impl<const N: usize> RomJacobian<N> {
     }
 }
 
-/// The ROM as an [`OdeSystem`] with its exact Jacobian ([`OdeSystem::jacobian`], dense
+/// The stiffening wave's time inputs at one t, as the node derivatives need them: steepness a
+/// [1/m], alpha'(t) [m/s], beta(t) clamped into [0, 1], beta'(t) (0 where the clamp is active)
+/// and the clamp's indicator (1 inside [0, 1], 0 outside).
+#[derive(Debug, Clone, Copy)]
+struct WaveInputs {
+    a: f64,
+    alpha_rate: f64,
+    beta: f64,
+    beta_rate: f64,
+    inside: f64,
+}
+
+impl WaveInputs {
+    fn at(wave: &StiffeningWave, t: f64) -> Self {
+        let braw = wave.beta.eval(t);
+        let inside = (0.0..=1.0).contains(&braw);
+        Self {
+            a: wave.steepness,
+            alpha_rate: wave.alpha.rate(t),
+            beta: braw.clamp(0.0, 1.0),
+            beta_rate: if inside { wave.beta.rate(t) } else { 0.0 },
+            inside: if inside { 1.0 } else { 0.0 },
+        }
+    }
+
+    /// (du/dw, d(du/dt)/dw) at a node with e = exp(a (s - alpha(t))), w = (alpha, alpha',
+    /// beta, beta'): with f = 1 / (1 + e), u = beta f, du/dt = beta' f + beta a alpha' f (1 - f),
+    /// df/dalpha = a f (1 - f) and d(f (1 - f))/dalpha = a (1 - 2 f) f (1 - f).
+    #[inline(always)]
+    fn node(&self, e: f64) -> ([f64; 4], [f64; 4]) {
+        let Self {
+            a,
+            alpha_rate,
+            beta,
+            beta_rate,
+            inside,
+        } = *self;
+        let f = 1.0 / (1.0 + e);
+        let slope = f * (1.0 - f);
+        let du_dalpha = beta * a * slope;
+        let ddu_dalpha =
+            beta_rate * a * slope + beta * a * alpha_rate * a * (1.0 - 2.0 * f) * slope;
+        (
+            [du_dalpha, 0.0, inside * f, 0.0],
+            [
+                ddu_dalpha,
+                beta * a * slope,
+                inside * a * alpha_rate * slope,
+                inside * f,
+            ],
+        )
+    }
+}
+
+/// Theta_qqq at the nodes `s`: the closed form of the angle, or int_0^s phi_qqq by the panel
+/// cumulator on the quadrature-Theta path.
+fn node_thirds<A: ThirdOrderAnsatz<N>, const N: usize>(
+    ansatz: &A,
+    closed: bool,
+    s: &[f64],
+    cum: &PanelCumulator,
+    q: &[f64; N],
+    third: &mut [Third<N>],
+    third_phi: &mut [Third<N>],
+) {
+    if closed {
+        for (tj, &x) in third.iter_mut().zip(s) {
+            *tj = ansatz.angle_third(x, q);
+        }
+    } else {
+        for (tj, &x) in third_phi.iter_mut().zip(s) {
+            *tj = ansatz.curvature_third(x, q);
+        }
+        cum.cumulate(third_phi, third);
+    }
+}
+
+/// Per-node scratch of the hand-written tangent pass ([`RomJacobian::state_and_inputs`]).
+#[derive(Debug, Clone)]
+struct Tangent<const N: usize> {
+    /// d/dq_c of P_q's integrand Q (-Theta_qi, ...) = (-sin Theta_qi, cos Theta_qi), at [c][i].
+    dchan: Vec<[[[f64; 2]; N]; N]>,
+    /// Its cumulative integral P_qi,qc, at [c][i].
+    dpq: Vec<[[[f64; 2]; N]; N]>,
+    /// The integrand of A = P_qq[qdot, qdot], Q (-Theta_t^2, Theta_qq[qdot, qdot]),
+    /// differentiated in q_c (at [0][c]) and in qdot_c (at [1][c]).
+    dach: Vec<[[[f64; 2]; N]; 2]>,
+    /// Its cumulative integral dA.
+    da: Vec<[[[f64; 2]; N]; 2]>,
+    /// phi_qq at the nodes.
+    phi_qq: Vec<[[f64; N]; N]>,
+    /// u, du/dt at the nodes.
+    u: Vec<f64>,
+    du: Vec<f64>,
+}
+
+impl<const N: usize> Tangent<N> {
+    fn new(n: usize) -> Self {
+        Self {
+            dchan: vec![[[[0.0; 2]; N]; N]; n],
+            dpq: vec![[[[0.0; 2]; N]; N]; n],
+            dach: vec![[[[0.0; 2]; N]; 2]; n],
+            da: vec![[[[0.0; 2]; N]; 2]; n],
+            phi_qq: vec![[[0.0; N]; N]; n],
+            u: vec![0.0; n],
+            du: vec![0.0; n],
+        }
+    }
+}
+
+#[inline(always)]
+fn dot2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+impl<const N: usize> RomJacobian<N> {
+    /// df/dy at (t, y) into `jac` and, with `inputs`, df/dw for the stiffening wave's inputs
+    /// w = (alpha, alpha', beta, beta') into it (the same quantities as
+    /// [`RomJacobian::state`] and [`RomJacobian::wave_inputs`], to round-off), by a
+    /// hand-written tangent of the reference passes in f64 — the **fast path** that forward
+    /// sensitivities use; the dual-number passes stay the reference it is tested against
+    /// (`tests/jacobian.rs`).
+    ///
+    /// One f64 reference evaluation at (t, q, qdot) gives the node cache (frames, Theta_q,
+    /// Theta_qq, P_q, A); the tangent differentiates each node quantity in the 2N directions
+    /// x in {q_c, qdot_c} by the product rule, with
+    ///
+    /// ```text
+    /// d(cos, sin)/dq_c = (-sin, cos) Theta_qc,   P_qi,qc = int_0^s Q (-Theta_qi Theta_qc, Theta_qi,qc)
+    /// d Theta_t/dq_c = Theta_qa,qc qdot_a,       d Theta_t/dqdot_c = Theta_qc
+    /// d Theta_qq[qdot, qdot]/dq_c = Theta_abc qdot_a qdot_b,   .../dqdot_c = 2 Theta_cb qdot_b
+    /// d(|v| v) = 2 |v| dv                         (the drag; 0 at v = 0)
+    /// ```
+    ///
+    /// the cumulative integrals of the differentiated integrands (P_q's and A's) by the same
+    /// panel cumulator, and d qddot/dx = M^{-1} (dQ/dx - (dM/dx) qddot) (dM/dqdot = 0). For
+    /// the wave inputs only the rigidity force and the muscle power depend on u:
+    /// dQ_i/dw = -int zeta2 EI (du/dw) phi phi_qi, d P_musc/dw = 1/2 int zeta2 EI
+    /// (d(du/dt)/dw) phi^2.
+    ///
+    /// Errors as [`RomJacobian::state`] and, with `inputs`, as [`RomJacobian::wave_inputs`].
+    pub fn state_and_inputs<A: ThirdOrderAnsatz<N>>(
+        &mut self,
+        sys: &mut RomSystem<A, N>,
+        t: f64,
+        y: &[f64],
+        jac: &mut JacobianMatrix,
+        inputs: Option<&mut [[f64; 4]]>,
+    ) -> Result<(), JacobianError> {
+        let dim = RomSystem::<A, N>::DIM;
+        if jac.dim() != dim {
+            return Err(JacobianError::Length {
+                field: "jac",
+                got: jac.dim(),
+                expected: dim,
+            });
+        }
+        if let Some(o) = &inputs {
+            if o.len() != dim {
+                return Err(JacobianError::Length {
+                    field: "out",
+                    got: o.len(),
+                    expected: dim,
+                });
+            }
+        }
+        let wave_in = match (&inputs, &sys.model().physics().activation) {
+            (None, _) => None,
+            (Some(_), ActivationLaw::Wave(w)) => Some(WaveInputs::at(w, t)),
+            (Some(_), ActivationLaw::None) => {
+                return Err(JacobianError::NotAWave { activation: "none" })
+            }
+            (Some(_), _) => {
+                return Err(JacobianError::NotAWave {
+                    activation: "custom",
+                })
+            }
+        };
+        let r = Self::reference(sys, t, y)?;
+        let inv_e = 1.0 / sys.energy_scale();
+        let model = sys.model_mut();
+        let closed = model.closed_form_angle();
+        let (ansatz, phys, k, cum, act, _, curv, sw) = model.parts();
+        let n = k.s.len();
+        let zeta2 = phys.zeta2;
+        let q = r.q;
+        let qd = r.qd;
+        node_thirds(
+            ansatz,
+            closed,
+            &k.s,
+            cum,
+            &q,
+            &mut self.third,
+            &mut self.third_phi,
+        );
+        let tan = &mut self.tan;
+        let active = !act.is_none();
+        {
+            let (u, du) = act.sample(t);
+            tan.u.copy_from_slice(u);
+            tan.du.copy_from_slice(du);
+        }
+        // Pass 1: the differentiated integrands of the two cumulative integrals.
+        for j in 0..n {
+            let nd = &sw.nodes[j];
+            let (c, s) = (nd.c, nd.s);
+            let th3 = &self.third[j];
+            tan.phi_qq[j] = ansatz.curvature_jet(k.s[j], &q).hess;
+            let mut tt = 0.0;
+            let mut q2 = 0.0;
+            for a in 0..N {
+                tt += nd.th_q[a] * qd[a];
+                let mut x = 0.0;
+                for b in 0..N {
+                    x += nd.th_qq[a][b] * qd[b];
+                }
+                q2 += x * qd[a];
+            }
+            for cc in 0..N {
+                let (dc, ds) = (-s * nd.th_q[cc], c * nd.th_q[cc]);
+                for i in 0..N {
+                    tan.dchan[j][cc][i] = [
+                        -ds * nd.th_q[i] - s * nd.th_qq[i][cc],
+                        dc * nd.th_q[i] + c * nd.th_qq[i][cc],
+                    ];
+                }
+                // q_c: Theta_t and Theta_qq[qdot, qdot] through Theta_qq and Theta_qqq.
+                let mut dtt = 0.0;
+                let mut dq2 = 0.0;
+                for a in 0..N {
+                    dtt += nd.th_qq[a][cc] * qd[a];
+                    for b in 0..N {
+                        dq2 += th3[a][b][cc] * qd[a] * qd[b];
+                    }
+                }
+                tan.dach[j][0][cc] = [
+                    -dc * tt * tt - 2.0 * c * tt * dtt - ds * q2 - s * dq2,
+                    -ds * tt * tt - 2.0 * s * tt * dtt + dc * q2 + c * dq2,
+                ];
+                // qdot_c.
+                let dtt = nd.th_q[cc];
+                let mut dq2 = 0.0;
+                for b in 0..N {
+                    dq2 += 2.0 * nd.th_qq[cc][b] * qd[b];
+                }
+                tan.dach[j][1][cc] = [-2.0 * c * tt * dtt - s * dq2, -2.0 * s * tt * dtt + c * dq2];
+            }
+        }
+        cum.cumulate(&tan.dchan, &mut tan.dpq);
+        cum.cumulate(&tan.dach, &mut tan.da);
+        // Pass 2: the differentiated integrals. dfm[kind][c][i] = d(-Q_i)/dx, kind 0: x = q_c,
+        // 1: x = qdot_c; ddis[kind][c][i] = d(drag + damping force)_i/dx.
+        let mut dfm = [[[0.0; N]; N]; 2];
+        let mut ddis = [[[0.0; N]; N]; 2];
+        let mut dmass = [[[0.0; N]; N]; N];
+        let mut dmp = [0.0; N];
+        let mut dgm_w = [[0.0; 4]; N];
+        let mut dmp_w = [0.0; 4];
+        let nodes = match wave_in {
+            Some(_) => Some(act.wave_nodes(t).ok_or(JacobianError::NotAWave {
+                activation: "custom",
+            })?),
+            None => None,
+        };
+        for j in 0..n {
+            let nd = &sw.nodes[j];
+            let (c, s) = (nd.c, nd.s);
+            let pq = &sw.pq[j];
+            let a_acc = sw.cum_1[j][0];
+            let (phi, phi_q) = curv[j];
+            let phq = &tan.phi_qq[j];
+            let th3 = &self.third[j];
+            let dpq = &tan.dpq[j];
+            let (wa, wi, wei) = (k.wa[j], k.wi[j], k.wei[j]);
+            let (wc1, wc2, c3, c4) = (k.wc1[j], k.wc2[j], k.wc3[j], k.wc4[j]);
+            let (u, ut) = if active {
+                (tan.u[j], tan.du[j])
+            } else {
+                (0.0, 0.0)
+            };
+            let mut tt = 0.0;
+            let mut q2 = 0.0;
+            let mut pt = [0.0; 2];
+            for a in 0..N {
+                tt += nd.th_q[a] * qd[a];
+                let mut x = 0.0;
+                for b in 0..N {
+                    x += nd.th_qq[a][b] * qd[b];
+                }
+                q2 += x * qd[a];
+                pt[0] += pq[a][0] * qd[a];
+                pt[1] += pq[a][1] * qd[a];
+            }
+            let v1 = c * pt[0] + s * pt[1];
+            let v2 = -s * pt[0] + c * pt[1];
+            let f1 = v1.abs() * wc1 * v1;
+            let f2 = v2.abs() * wc2 * v2;
+            let ff = [c * f1 - s * f2, s * f1 + c * f2];
+            // The configuration terms (q directions): elastic and rigidity gradients, muscle
+            // power, mass matrix.
+            for cc in 0..N {
+                for i in 0..N {
+                    dfm[0][cc][i] +=
+                        (phi_q[cc] * phi_q[i] + phi * phq[i][cc]) * wei * (1.0 + u * zeta2);
+                }
+                dmp[cc] += ut * zeta2 * wei * phi * phi_q[cc];
+                for a in 0..N {
+                    for b in 0..N {
+                        dmass[cc][a][b] += (dot2(&dpq[cc][a], &pq[b]) + dot2(&pq[a], &dpq[cc][b]))
+                            * wa
+                            + (nd.th_qq[a][cc] * nd.th_q[b] + nd.th_q[a] * nd.th_qq[b][cc]) * wi;
+                    }
+                }
+            }
+            // The velocity terms in every direction.
+            for kind in 0..2 {
+                for cc in 0..N {
+                    let q_dir = kind == 0;
+                    let (dc, ds) = if q_dir {
+                        (-s * nd.th_q[cc], c * nd.th_q[cc])
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    let (dtt, dq2) = if q_dir {
+                        let mut dtt = 0.0;
+                        let mut dq2 = 0.0;
+                        for a in 0..N {
+                            dtt += nd.th_qq[a][cc] * qd[a];
+                            for b in 0..N {
+                                dq2 += th3[a][b][cc] * qd[a] * qd[b];
+                            }
+                        }
+                        (dtt, dq2)
+                    } else {
+                        let mut dq2 = 0.0;
+                        for b in 0..N {
+                            dq2 += 2.0 * nd.th_qq[cc][b] * qd[b];
+                        }
+                        (nd.th_q[cc], dq2)
+                    };
+                    let mut dpt = if q_dir { [0.0; 2] } else { pq[cc] };
+                    if q_dir {
+                        for i in 0..N {
+                            dpt[0] += dpq[cc][i][0] * qd[i];
+                            dpt[1] += dpq[cc][i][1] * qd[i];
+                        }
+                    }
+                    let dv1 = dc * pt[0] + c * dpt[0] + ds * pt[1] + s * dpt[1];
+                    let dv2 = -ds * pt[0] - s * dpt[0] + dc * pt[1] + c * dpt[1];
+                    let df1 = 2.0 * v1.abs() * wc1 * dv1;
+                    let df2 = 2.0 * v2.abs() * wc2 * dv2;
+                    let dff = [
+                        dc * f1 + c * df1 - ds * f2 - s * df2,
+                        ds * f1 + s * df1 + dc * f2 + c * df2,
+                    ];
+                    let da = &tan.da[j][kind][cc];
+                    for i in 0..N {
+                        let (dpqi, dthq) = if q_dir {
+                            (dpq[cc][i], nd.th_qq[i][cc])
+                        } else {
+                            ([0.0; 2], 0.0)
+                        };
+                        let dcor = (dot2(&dpqi, &a_acc) + dot2(&pq[i], da)) * wa
+                            + (dthq * q2 + nd.th_q[i] * dq2) * wi;
+                        let ddrag = dot2(&dpqi, &ff) + dot2(&pq[i], &dff);
+                        let ddamp = (dot2(&dpqi, &pt) + dot2(&pq[i], &dpt)) * c3
+                            + (dthq * tt + nd.th_q[i] * dtt) * c4;
+                        dfm[kind][cc][i] += dcor + ddrag + ddamp;
+                        ddis[kind][cc][i] += ddrag + ddamp;
+                    }
+                }
+            }
+            // The wave's inputs: the rigidity force and the muscle power.
+            if let (Some(wv), Some(nodes)) = (&wave_in, &nodes) {
+                let (d_u, d_du) = wv.node(nodes.exp_at(j));
+                let e2 = phi * (0.5 * wei) * phi;
+                for col in 0..4 {
+                    for i in 0..N {
+                        dgm_w[i][col] += d_u[col] * zeta2 * (phi * wei * phi_q[i]);
+                    }
+                    dmp_w[col] += d_du[col] * zeta2 * e2;
+                }
+            }
+        }
+        // Solve M d qddot = dQ - (dM) qddot.
+        let m = nalgebra::SMatrix::<f64, N, N>::from_fn(|a, b| r.cfg.mass[a][b]);
+        let force: [f64; N] = std::array::from_fn(|i| {
+            -(r.vel.coriolis[i]
+                + r.cfg.grad_elastic[i]
+                + r.cfg.grad_muscle[i]
+                + r.vel.drag_force[i]
+                + r.vel.damping_force[i])
+        });
+        let singular = JacobianError::Fault(Fault::SingularSolve { t });
+        let qdd = crate::linalg::solve(&m, &force).ok_or(singular.clone())?;
+        jac.fill_zero();
+        for i in 0..N {
+            jac.set(i, N + i, 1.0);
+        }
+        for kind in 0..2 {
+            for cc in 0..N {
+                let b: [f64; N] = std::array::from_fn(|i| {
+                    let mut v = -dfm[kind][cc][i];
+                    if kind == 0 {
+                        for a in 0..N {
+                            v -= dmass[cc][i][a] * qdd[a];
+                        }
+                    }
+                    v
+                });
+                let x = crate::linalg::solve(&m, &b).ok_or(singular.clone())?;
+                let col = kind * N + cc;
+                for i in 0..N {
+                    jac.set(N + i, col, x[i]);
+                }
+                let mut dp = 0.0;
+                for i in 0..N {
+                    dp += ddis[kind][cc][i] * qd[i];
+                }
+                if kind == 1 {
+                    dp += r.vel.drag_force[cc] + r.vel.damping_force[cc];
+                }
+                jac.set(2 * N, col, dp * inv_e);
+            }
+        }
+        for cc in 0..N {
+            jac.set(2 * N + 1, cc, dmp[cc] * inv_e);
+        }
+        if let Some(out) = inputs {
+            for row in out.iter_mut() {
+                *row = [0.0; 4];
+            }
+            for col in 0..4 {
+                let b: [f64; N] = std::array::from_fn(|i| -dgm_w[i][col]);
+                let x = crate::linalg::solve(&m, &b).ok_or(singular.clone())?;
+                for i in 0..N {
+                    out[N + i][col] = x[i];
+                }
+                out[2 * N + 1][col] = dmp_w[col] * inv_e;
+            }
+        }
+        self.evals += 1;
+        Ok(())
+    }
+}
+
+/// The ROM as an [`OdeSystem`] with its exact Jacobian ([`OdeSystem::jacobian`] by the fast
+/// path [`RomJacobian::state_and_inputs`], dense
 /// storage), for the implicit methods (`radau5`): a [`RomSystem`] and the [`RomJacobian`]
 /// buffers. Everything else (right-hand side, events, tolerance scales, cancellation)
 /// is the system's own. Euler-Lagrange form only ([`RomWithJacobian::new`] refuses the
@@ -785,7 +1225,7 @@ impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for RomWithJacobian<A, N>
         self.sys.interrupted()
     }
     fn jacobian(&mut self, t: f64, y: &[f64], jac: &mut JacobianMatrix) -> bool {
-        match self.jac.state(&mut self.sys, t, y, jac) {
+        match self.jac.state_and_inputs(&mut self.sys, t, y, jac, None) {
             Ok(()) => true,
             Err(_) => {
                 self.failed += 1;

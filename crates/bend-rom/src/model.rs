@@ -163,7 +163,7 @@ pub(crate) struct Sweeps<T, const N: usize> {
     chan_n: Vec<[[T; 2]; N]>,
     cum_n: Vec<[[T; 2]; N]>,
     chan_1: Vec<[[T; 2]; 1]>,
-    cum_1: Vec<[[T; 2]; 1]>,
+    pub(crate) cum_1: Vec<[[T; 2]; 1]>,
     /// f64 scratch of the dual cumulative integrals (N channels, one channel).
     scr_n: [Vec<[[f64; 2]; N]>; 2],
     scr_1: [Vec<[[f64; 2]; 1]>; 2],

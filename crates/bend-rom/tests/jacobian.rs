@@ -371,3 +371,102 @@ fn state_jacobian_at_the_paper_state() {
     println!("paper state: row-relative {row:e}, norm-relative {norm:e}");
     assert!(row > 0.0 && row <= 1e-6 && norm <= 1e-6, "{row} {norm}");
 }
+
+/// The fast path `state_and_inputs` (hand-written tangent) against the dual-number reference
+/// (`state`, `wave_inputs`) at the same (t, y): worst row-relative error of the column-scaled
+/// matrices. Both are exact derivatives of the same discrete model, so they agree to rounding
+/// (1e-10 leaves ~1e5 ulps for the sums over the nodes; the worst seen is ~1e-13).
+fn fast_path_check<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
+    ansatz: A,
+    cfg: &RomConfig,
+    q: [f64; N],
+    qd: [f64; N],
+    t: f64,
+    size: [f64; N],
+) -> Result<f64, TestCaseError> {
+    let Ok((mut sys, _)) = build_system(ansatz, cfg) else {
+        return Ok(0.0); // det M below the threshold there: not a state of a run
+    };
+    let dim = 2 * N + 2;
+    let mut y = vec![0.0; dim];
+    y[..N].copy_from_slice(&q);
+    y[N..2 * N].copy_from_slice(&qd);
+    let mut rj = RomJacobian::new(sys.model());
+    let (mut jd, mut jf) = (JacobianMatrix::dense(dim), JacobianMatrix::dense(dim));
+    let fail = |e: bend_rom::JacobianError| TestCaseError::fail(e.to_string());
+    rj.state(&mut sys, t, &y, &mut jd).map_err(fail)?;
+    let wave = sys.model().physics().activation.as_wave().is_some();
+    let (mut wd, mut wf) = (vec![[0.0; 4]; dim], vec![[0.0; 4]; dim]);
+    if wave {
+        rj.wave_inputs(&mut sys, t, &y, &mut wd).map_err(fail)?;
+        rj.state_and_inputs(&mut sys, t, &y, &mut jf, Some(&mut wf))
+            .map_err(fail)?;
+    } else {
+        rj.state_and_inputs(&mut sys, t, &y, &mut jf, None)
+            .map_err(fail)?;
+        let e = rj
+            .state_and_inputs(&mut sys, t, &y, &mut jf, Some(&mut wf))
+            .unwrap_err();
+        prop_assert!(e.to_string().contains("stiffening-wave"), "{e}");
+    }
+    let mut s = vec![1.0; dim];
+    for i in 0..N {
+        s[i] = q[i].abs().max(size[i]);
+        s[N + i] = qd[i].abs().max(10.0 * size[i]);
+    }
+    let rows = |j: &JacobianMatrix| -> Vec<Vec<f64>> {
+        (0..dim)
+            .map(|i| (0..dim).map(|k| j.get(i, k)).collect())
+            .collect()
+    };
+    let (row, _) = compare(&rows(&jd), &rows(&jf), &s);
+    let wrows = |w: &[[f64; 4]]| -> Vec<Vec<f64>> { w.iter().map(|r| r.to_vec()).collect() };
+    let (wrow, _) = compare(&wrows(&wd), &wrows(&wf), &[0.05, 0.2, 0.5, 0.5]);
+    Ok(row.max(wrow))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Every family (closed-form angle: Lorentzian, gain, affine; quadrature-Theta: the user
+    /// ansatz), random states and waves, beta inside and outside the clamp.
+    #[test]
+    fn fast_path_jacobian_equals_the_dual_reference(
+        (q, qd, t) in lorentz_state(),
+        (kq, kd) in (0.5f64..2.0, -5.0f64..5.0),
+        a0 in 0.0f64..0.15, a1 in -0.1f64..0.4, b0 in -0.3f64..1.3, b1 in -0.5f64..0.5,
+        steep in 50.0f64..400.0,
+    ) {
+        let mut cfg = config(&q, &qd);
+        cfg.activation = StiffeningWave {
+            alpha: Schedule::Affine { intercept: a0, slope: a1 },
+            beta: Schedule::Affine { intercept: b0, slope: b1 },
+            steepness: steep,
+        }
+        .into();
+        let l = fast_path_check(Lorentzian::new(1.2).unwrap(), &cfg, q, qd, t, [0.05, 50.0])?;
+        let u = fast_path_check(UserLorentzian, &cfg, q, qd, t, [0.05, 50.0])?;
+        let mut c3 = cfg.clone();
+        c3.q0.push(kq);
+        c3.qdot0.push(kd);
+        let g = fast_path_check(LorentzianGain, &c3, [q[0], q[1], kq], [qd[0], qd[1], kd], t, [0.05, 50.0, 1.0])?;
+        let (a, b) = (q[0] * 100.0 - 10.0, q[1] - 150.0);
+        let mut ca = config(&[a, b], &[qd[0] * 50.0, qd[1] * 0.6]);
+        ca.activation = cfg.activation.clone();
+        let f = fast_path_check(AffineCurvature, &ca, [a, b], [qd[0] * 50.0, qd[1] * 0.6], t, [5.0, 20.0])?;
+        for (name, e) in [("lorentzian", l), ("user", u), ("gain", g), ("affine", f)] {
+            prop_assert!(e <= 1e-10, "{name}: {e:e} at {q:?} {qd:?} {t}");
+        }
+    }
+
+    /// Without an activation (passive unfolding): the state Jacobian agrees and the wave
+    /// inputs are refused.
+    #[test]
+    fn fast_path_without_activation((q, qd, t) in lorentz_state()) {
+        let mut cfg = RomConfig::paper_unfolding();
+        cfg.q0 = q.to_vec();
+        cfg.qdot0 = qd.to_vec();
+        let e = fast_path_check(Lorentzian::new(1.2).unwrap(), &cfg, q, qd, t, [0.05, 50.0])?;
+        prop_assert!(e <= 1e-10, "{e:e}");
+    }
+}

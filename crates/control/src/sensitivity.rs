@@ -8,8 +8,10 @@
 //! S_j' = (df/dy) S_j + (df/dw) dw/dp_j,    S_j(0) = 0     (y0 does not depend on p)
 //! ```
 //!
-//! df/dy and df/dw are bend-rom's exact Jacobians ([`bend_rom::RomJacobian::state`],
-//! [`bend_rom::RomJacobian::wave_inputs`], dual numbers through the reference passes), dw/dp
+//! df/dy and df/dw are bend-rom's exact Jacobians, evaluated together by its fast path
+//! [`bend_rom::RomJacobian::state_and_inputs`] (a hand-written tangent of the reference passes,
+//! tested against the dual-number [`bend_rom::RomJacobian::state`] and
+//! [`bend_rom::RomJacobian::wave_inputs`]), dw/dp
 //! the family's [`Controls::input_derivative`]. The augmented system (dimension
 //! (2N + 2)(1 + P)) is integrated by an adaptive explicit pair (`dopri5` or `dop853`) with
 //! error control on every component (the sensitivities' absolute tolerance scaled by each
@@ -480,11 +482,7 @@ impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
         let ok = dy[..d].iter().all(|v| v.is_finite())
             && self
                 .jac
-                .state(&mut self.sys, t, &y[..d], &mut self.jm)
-                .is_ok()
-            && self
-                .jac
-                .wave_inputs(&mut self.sys, t, &y[..d], &mut self.w)
+                .state_and_inputs(&mut self.sys, t, &y[..d], &mut self.jm, Some(&mut self.w))
                 .is_ok();
         if !ok {
             dy.iter_mut().for_each(|v| *v = f64::NAN);
