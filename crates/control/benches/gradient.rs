@@ -1,6 +1,7 @@
 //! One gradient of a ROM run: pwl alpha and beta on 10 knots each (20 parameters), the
 //! bend-propagation scenario's 1.25 s horizon, rtol = atol = 1e-8, samples every 10 ms;
-//! dopri5 and dop853. And the plain run (no sensitivities) for comparison.
+//! dopri5 and dop853, with the sensitivities in the step control (the default) and out of it
+//! (`sensitivity_error_control = false`). And the plain run (no sensitivities) for comparison.
 //!
 //! `cargo bench -p control --bench gradient`
 
@@ -37,6 +38,17 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function(format!("{m:?}/plain"), |b| {
             b.iter(|| prob.run(&ctl, &times, t_end, false, &integ).unwrap())
+        });
+        // The sensitivities out of the step control (the state's steps).
+        let mut free = integ;
+        free.sensitivity_error_control = false;
+        let ev = prob.run(&ctl, &times, t_end, true, &free).unwrap();
+        eprintln!(
+            "{m:?} without sensitivity error control: {} steps, {} augmented rhs",
+            ev.steps, ev.rhs_evals
+        );
+        g.bench_function(format!("{m:?}/sensitivities_state_steps"), |b| {
+            b.iter(|| prob.run(&ctl, &times, t_end, true, &free).unwrap())
         });
     }
     g.finish();

@@ -72,6 +72,14 @@ pub struct Integration {
     /// about the local error where the accepted steps change with p, so differences of step
     /// h_p carry errors of about rtol / h_p; see docs/control.md).
     pub fixed_step: Option<f64>,
+    /// Whether the sensitivities enter the step-size control (default `true`): `true` holds
+    /// every component of the augmented system to `rtol`, `atol` (the sensitivities' absolute
+    /// tolerance scaled by each parameter's size); `false` lets the steps be chosen by the
+    /// state alone (`OdeSystem::error_components`, CVODES's `errconS = false`), and the
+    /// sensitivities follow that step sequence — fewer steps (on the gradient bench 523
+    /// instead of 912 with dopri5), with the sensitivities' accuracy no longer controlled
+    /// directly (measured in docs/control.md).
+    pub sensitivity_error_control: bool,
 }
 
 impl Default for Integration {
@@ -83,6 +91,7 @@ impl Default for Integration {
             atol: 1e-8,
             max_steps: 1_000_000,
             fixed_step: None,
+            sensitivity_error_control: true,
         }
     }
 }
@@ -334,6 +343,11 @@ impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> RomProblem<A, N> {
             controls: c.clone(),
             np,
             pscale,
+            error_components: if integ.sensitivity_error_control {
+                d * (1 + np)
+            } else {
+                d
+            },
         };
         aug.sys.set_cancel(self.cancel.clone());
         let mut y0 = vec![0.0; d * (1 + np)];
@@ -466,6 +480,8 @@ struct Augmented<A: ThirdOrderAnsatz<N>, const N: usize> {
     controls: Controls,
     np: usize,
     pscale: Vec<f64>,
+    /// Components in the error norm: all, or the state's D.
+    error_components: usize,
 }
 
 impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
@@ -528,6 +544,10 @@ impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
             let j = (i - d) / d;
             self.sys.abs_tol_scale((i - d) % d) / self.pscale[j]
         }
+    }
+
+    fn error_components(&self) -> usize {
+        self.error_components
     }
 
     fn interrupted(&self) -> bool {

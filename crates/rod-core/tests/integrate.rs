@@ -463,3 +463,81 @@ fn dopri5_absolute_tolerance_follows_the_component_scale() {
     let large = go(1e6, false);
     assert_ne!(small.steps, large.steps);
 }
+
+/// The damped oscillator x'' = -x - 0.3 x' (state (x, v)) augmented, with `extra`, by a fast
+/// passenger z' = -2 (z - sin 5t) that does not feed back (faster than the oscillator, not stiff); `error_components` counts the
+/// components in the error norm.
+struct WithPassenger {
+    extra: bool,
+    error_components: usize,
+}
+
+impl rod_core::integrate::OdeSystem for WithPassenger {
+    fn dim(&self) -> usize {
+        if self.extra {
+            3
+        } else {
+            2
+        }
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = y[1];
+        dy[1] = -y[0] - 0.3 * y[1];
+        if self.extra {
+            dy[2] = -2.0 * (y[2] - (5.0 * t).sin());
+        }
+    }
+    fn error_components(&self) -> usize {
+        self.error_components
+    }
+}
+
+/// `OdeSystem::error_components`: with the passenger left out of the error norm, every
+/// explicit pair takes exactly the steps of the 2-component system and gives its state to the
+/// bit; with it in the norm (the default), the passenger changes the step sequence.
+#[test]
+fn error_components_leave_trailing_components_out_of_the_step_control() {
+    use rod_core::integrate::{Bs3, Dop853, SolverMethod, StepOutcome, Tsit5};
+    fn go<M: SolverMethod>(m: M, extra: bool, ec: usize) -> (usize, Vec<f64>) {
+        let mut sys = WithPassenger {
+            extra,
+            error_components: ec,
+        };
+        let y0: Vec<f64> = if extra {
+            vec![1.0, 0.0, 2.0]
+        } else {
+            vec![1.0, 0.0]
+        };
+        let mut s = m.solver(&mut sys, 0.0, &y0).unwrap();
+        s.set_stop_time(10.0).unwrap();
+        let mut steps = 0;
+        loop {
+            match s.step() {
+                StepOutcome::StopTime { .. } => break,
+                StepOutcome::Failed(e) => panic!("{e:?}"),
+                _ => steps += 1,
+            }
+        }
+        (steps, s.state().to_vec())
+    }
+    fn check<M: SolverMethod>(m: M) {
+        let (n2, y2) = go(m.clone(), false, 2);
+        let (n3, y3) = go(m.clone(), true, 2);
+        assert_eq!(n2, n3);
+        assert_eq!(y2[..2], y3[..2]);
+        // The passenger followed the steps: on its forced oscillation (amplitude
+        // 2 / sqrt(29) = 0.37) once the start has decayed.
+        assert!(y3[2].abs() < 0.4, "{y3:?}");
+        // Default (all components; also any count above dim): the passenger's faster
+        // oscillation forces smaller steps.
+        let (all, _) = go(m.clone(), true, 3);
+        let (above, y_above) = go(m, true, 99);
+        assert!(all > n2, "{all} vs {n2}");
+        assert_eq!(all, above);
+        assert!(y_above.iter().all(|v| v.is_finite()));
+    }
+    check(Dopri5::new(1e-8, 1e-8).unwrap());
+    check(Dop853::new(1e-8, 1e-8).unwrap());
+    check(Tsit5::new(1e-8, 1e-8).unwrap());
+    check(Bs3::new(1e-6, 1e-6).unwrap());
+}

@@ -255,8 +255,10 @@ fn initial_step<S: OdeSystem + ?Sized>(
     f1: &mut [f64],
 ) -> f64 {
     let n = y0.len();
+    // Norms over the error components (OdeSystem::error_components).
+    let m = sys.error_components().min(n);
     let (mut dnf, mut dny) = (0.0, 0.0);
-    for i in 0..n {
+    for i in 0..m {
         let sk = atol[i] + opts.rtol * y0[i].abs();
         dnf += (f0[i] / sk).powi(2);
         dny += (y0[i] / sk).powi(2);
@@ -272,7 +274,7 @@ fn initial_step<S: OdeSystem + ?Sized>(
     }
     sys.rhs(t0 + h, y1, f1);
     let mut der2 = 0.0;
-    for i in 0..n {
+    for i in 0..m {
         let sk = atol[i] + opts.rtol * y0[i].abs();
         der2 += ((f1[i] - f0[i]) / sk).powi(2);
     }

@@ -382,8 +382,10 @@ impl EmbeddedPair for Dop853 {
         }
         let (mut err5, mut err3) = (0.0, 0.0);
         let k: [&[f64]; STAGES] = std::array::from_fn(|j| &w.k[j][..n]);
+        // The error norm over the leading m components (OdeSystem::error_components).
+        let m = sys.error_components().min(n);
         let (y, y_new, atol, bsum) = (&y[..n], &mut y_new[..n], &atol[..n], &mut w.bsum[..n]);
-        for i in 0..n {
+        for i in 0..m {
             let mut bs = 0.0;
             for j in 0..12 {
                 bs += B[j] * k[j][i];
@@ -399,11 +401,19 @@ impl EmbeddedPair for Dop853 {
             }
             err5 += (e5 / sk).powi(2);
         }
+        for i in m..n {
+            let mut bs = 0.0;
+            for j in 0..12 {
+                bs += B[j] * k[j][i];
+            }
+            bsum[i] = bs;
+            y_new[i] = y[i] + h * bs;
+        }
         let mut deno = err5 + 0.01 * err3;
         if deno <= 0.0 {
             deno = 1.0;
         }
-        let err = h.abs() * err5 * (1.0 / (n.max(1) as f64 * deno)).sqrt();
+        let err = h.abs() * err5 * (1.0 / (m.max(1) as f64 * deno)).sqrt();
         (err, 11)
     }
 

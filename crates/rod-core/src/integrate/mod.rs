@@ -293,6 +293,17 @@ pub trait OdeSystem {
     fn abs_tol_scale(&self, _i: usize) -> f64 {
         1.0
     }
+    /// How many leading components enter the adaptive error norm (default: all,
+    /// [`OdeSystem::dim`]; values above it are read as it). A system augmented with quantities
+    /// that should follow the step sequence chosen for the others — forward sensitivities, as
+    /// CVODES does with its `errconS = false`, or quadratures — puts them last and returns the
+    /// count of the leading ones; the error norm is then the RMS over those m components:
+    /// err = sqrt((1/m) sum_{i < m} (est_i / sk_i)^2). Honoured by the explicit embedded pairs
+    /// (`bs3`, `dopri5`, `tsit5`, `dop853`) and their initial-step guess; `radau5` controls
+    /// every component.
+    fn error_components(&self) -> usize {
+        self.dim()
+    }
     /// Polled once per step by every stepper; `true` stops the run with
     /// [`OdeStop::Interrupted`] (at the last accepted state). Default `false`.
     fn interrupted(&self) -> bool {

@@ -72,7 +72,7 @@ impl<const S: usize, const R: usize> FsalWork<S, R> {
 
 /// One attempt of the FSAL pair `tab`: stages 2..S from k_1 = f(t, y), y_new (the argument of
 /// the last stage), and the error norm sqrt(mean_i (est_i / (atol_i + rtol max(|y_i|,
-/// |y_new_i|)))^2). Returns (err, rhs calls = S - 1).
+/// |y_new_i|)))^2) over the system's error components. Returns (err, rhs calls = S - 1).
 #[inline]
 pub(crate) fn fsal_attempt<const S: usize, const R: usize, Sys: OdeSystem + ?Sized>(
     tab: &Tableau<S>,
@@ -113,9 +113,11 @@ pub(crate) fn fsal_attempt<const S: usize, const R: usize, Sys: OdeSystem + ?Siz
     // The propagated solution is the argument of the last stage (b = a_s).
     y_new.copy_from_slice(&w.tmp[..n]);
     let k: [&[f64]; S] = std::array::from_fn(|j| &w.k[j][..n]);
-    let atol = &atol[..n];
+    // The error norm over the leading m components (OdeSystem::error_components).
+    let m = sys.error_components().min(n);
+    let atol = &atol[..m];
     let mut err_sum = 0.0;
-    for i in 0..n {
+    for i in 0..m {
         let mut e = 0.0;
         for j in 0..S {
             e += tab.e[j] * k[j][i];
@@ -123,7 +125,7 @@ pub(crate) fn fsal_attempt<const S: usize, const R: usize, Sys: OdeSystem + ?Siz
         let sk = atol[i] + rtol * y[i].abs().max(y_new[i].abs());
         err_sum += (h * e / sk).powi(2);
     }
-    ((err_sum / n.max(1) as f64).sqrt(), S - 1)
+    ((err_sum / m.max(1) as f64).sqrt(), S - 1)
 }
 
 /// The last stage (the derivative at the step end, reused as the next k_1) is finite.
