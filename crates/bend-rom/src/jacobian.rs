@@ -788,6 +788,9 @@ struct Tangent<const N: usize> {
     da: Vec<[[[f64; 2]; N]; 2]>,
     /// phi_qq at the nodes.
     phi_qq: Vec<[[f64; N]; N]>,
+    /// (Theta_t, Theta_qq[qdot, qdot]) at the nodes and their q_c derivatives ([c]).
+    tq: Vec<[f64; 2]>,
+    dtq: Vec<[[f64; 2]; N]>,
     /// u, du/dt at the nodes.
     u: Vec<f64>,
     du: Vec<f64>,
@@ -801,6 +804,8 @@ impl<const N: usize> Tangent<N> {
             dach: vec![[[[0.0; 2]; N]; 2]; n],
             da: vec![[[[0.0; 2]; N]; 2]; n],
             phi_qq: vec![[[0.0; N]; N]; n],
+            tq: vec![[0.0; 2]; n],
+            dtq: vec![[[0.0; 2]; N]; n],
             u: vec![0.0; n],
             du: vec![0.0; n],
         }
@@ -916,6 +921,7 @@ impl<const N: usize> RomJacobian<N> {
                 }
                 q2 += x * qd[a];
             }
+            tan.tq[j] = [tt, q2];
             for cc in 0..N {
                 let (dc, ds) = (-s * nd.th_q[cc], c * nd.th_q[cc]);
                 for i in 0..N {
@@ -937,6 +943,7 @@ impl<const N: usize> RomJacobian<N> {
                     -dc * tt * tt - 2.0 * c * tt * dtt - ds * q2 - s * dq2,
                     -ds * tt * tt - 2.0 * s * tt * dtt + dc * q2 + c * dq2,
                 ];
+                tan.dtq[j][cc] = [dtt, dq2];
                 // qdot_c.
                 let dtt = nd.th_q[cc];
                 let mut dq2 = 0.0;
@@ -969,7 +976,6 @@ impl<const N: usize> RomJacobian<N> {
             let a_acc = sw.cum_1[j][0];
             let (phi, phi_q) = curv[j];
             let phq = &tan.phi_qq[j];
-            let th3 = &self.third[j];
             let dpq = &tan.dpq[j];
             let (wa, wi, wei) = (k.wa[j], k.wi[j], k.wei[j]);
             let (wc1, wc2, c3, c4) = (k.wc1[j], k.wc2[j], k.wc3[j], k.wc4[j]);
@@ -978,16 +984,9 @@ impl<const N: usize> RomJacobian<N> {
             } else {
                 (0.0, 0.0)
             };
-            let mut tt = 0.0;
-            let mut q2 = 0.0;
+            let [tt, q2] = tan.tq[j];
             let mut pt = [0.0; 2];
             for a in 0..N {
-                tt += nd.th_q[a] * qd[a];
-                let mut x = 0.0;
-                for b in 0..N {
-                    x += nd.th_qq[a][b] * qd[b];
-                }
-                q2 += x * qd[a];
                 pt[0] += pq[a][0] * qd[a];
                 pt[1] += pq[a][1] * qd[a];
             }
@@ -1012,62 +1011,55 @@ impl<const N: usize> RomJacobian<N> {
                     }
                 }
             }
-            // The velocity terms in every direction.
-            for kind in 0..2 {
-                for cc in 0..N {
-                    let q_dir = kind == 0;
-                    let (dc, ds) = if q_dir {
-                        (-s * nd.th_q[cc], c * nd.th_q[cc])
-                    } else {
-                        (0.0, 0.0)
-                    };
-                    let (dtt, dq2) = if q_dir {
-                        let mut dtt = 0.0;
-                        let mut dq2 = 0.0;
-                        for a in 0..N {
-                            dtt += nd.th_qq[a][cc] * qd[a];
-                            for b in 0..N {
-                                dq2 += th3[a][b][cc] * qd[a] * qd[b];
-                            }
-                        }
-                        (dtt, dq2)
-                    } else {
-                        let mut dq2 = 0.0;
-                        for b in 0..N {
-                            dq2 += 2.0 * nd.th_qq[cc][b] * qd[b];
-                        }
-                        (nd.th_q[cc], dq2)
-                    };
-                    let mut dpt = if q_dir { [0.0; 2] } else { pq[cc] };
-                    if q_dir {
-                        for i in 0..N {
-                            dpt[0] += dpq[cc][i][0] * qd[i];
-                            dpt[1] += dpq[cc][i][1] * qd[i];
-                        }
-                    }
-                    let dv1 = dc * pt[0] + c * dpt[0] + ds * pt[1] + s * dpt[1];
-                    let dv2 = -ds * pt[0] - s * dpt[0] + dc * pt[1] + c * dpt[1];
-                    let df1 = 2.0 * v1.abs() * wc1 * dv1;
-                    let df2 = 2.0 * v2.abs() * wc2 * dv2;
-                    let dff = [
-                        dc * f1 + c * df1 - ds * f2 - s * df2,
-                        ds * f1 + s * df1 + dc * f2 + c * df2,
-                    ];
-                    let da = &tan.da[j][kind][cc];
-                    for i in 0..N {
-                        let (dpqi, dthq) = if q_dir {
-                            (dpq[cc][i], nd.th_qq[i][cc])
-                        } else {
-                            ([0.0; 2], 0.0)
-                        };
-                        let dcor = (dot2(&dpqi, &a_acc) + dot2(&pq[i], da)) * wa
-                            + (dthq * q2 + nd.th_q[i] * dq2) * wi;
-                        let ddrag = dot2(&dpqi, &ff) + dot2(&pq[i], &dff);
-                        let ddamp = (dot2(&dpqi, &pt) + dot2(&pq[i], &dpt)) * c3
-                            + (dthq * tt + nd.th_q[i] * dtt) * c4;
-                        dfm[kind][cc][i] += dcor + ddrag + ddamp;
-                        ddis[kind][cc][i] += ddrag + ddamp;
-                    }
+            // The velocity terms, q directions (frames, Theta_q, P_q and Theta_qq move).
+            for cc in 0..N {
+                let (dc, ds) = (-s * nd.th_q[cc], c * nd.th_q[cc]);
+                let [dtt, dq2] = tan.dtq[j][cc];
+                let mut dpt = [0.0; 2];
+                for i in 0..N {
+                    dpt[0] += dpq[cc][i][0] * qd[i];
+                    dpt[1] += dpq[cc][i][1] * qd[i];
+                }
+                let dv1 = dc * pt[0] + c * dpt[0] + ds * pt[1] + s * dpt[1];
+                let dv2 = -ds * pt[0] - s * dpt[0] + dc * pt[1] + c * dpt[1];
+                let df1 = 2.0 * v1.abs() * wc1 * dv1;
+                let df2 = 2.0 * v2.abs() * wc2 * dv2;
+                let dff = [
+                    dc * f1 + c * df1 - ds * f2 - s * df2,
+                    ds * f1 + s * df1 + dc * f2 + c * df2,
+                ];
+                let da = &tan.da[j][0][cc];
+                for i in 0..N {
+                    let (dpqi, dthq) = (dpq[cc][i], nd.th_qq[i][cc]);
+                    let dcor = (dot2(&dpqi, &a_acc) + dot2(&pq[i], da)) * wa
+                        + (dthq * q2 + nd.th_q[i] * dq2) * wi;
+                    let ddrag = dot2(&dpqi, &ff) + dot2(&pq[i], &dff);
+                    let ddamp = (dot2(&dpqi, &pt) + dot2(&pq[i], &dpt)) * c3
+                        + (dthq * tt + nd.th_q[i] * dtt) * c4;
+                    dfm[0][cc][i] += dcor + ddrag + ddamp;
+                    ddis[0][cc][i] += ddrag + ddamp;
+                }
+            }
+            // qdot directions (only Theta_t, Theta_qq[qdot, qdot], P_t and A move).
+            for cc in 0..N {
+                let dtt = nd.th_q[cc];
+                let mut dq2 = 0.0;
+                for b in 0..N {
+                    dq2 += 2.0 * nd.th_qq[cc][b] * qd[b];
+                }
+                let dpt = pq[cc];
+                let dv1 = c * dpt[0] + s * dpt[1];
+                let dv2 = -s * dpt[0] + c * dpt[1];
+                let df1 = 2.0 * v1.abs() * wc1 * dv1;
+                let df2 = 2.0 * v2.abs() * wc2 * dv2;
+                let dff = [c * df1 - s * df2, s * df1 + c * df2];
+                let da = &tan.da[j][1][cc];
+                for i in 0..N {
+                    let dcor = dot2(&pq[i], da) * wa + nd.th_q[i] * dq2 * wi;
+                    let ddrag = dot2(&pq[i], &dff);
+                    let ddamp = dot2(&pq[i], &dpt) * c3 + nd.th_q[i] * dtt * c4;
+                    dfm[1][cc][i] += dcor + ddrag + ddamp;
+                    ddis[1][cc][i] += ddrag + ddamp;
                 }
             }
             // The wave's inputs: the rigidity force and the muscle power.
