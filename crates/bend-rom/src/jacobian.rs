@@ -84,9 +84,13 @@ pub type Third<const N: usize> = [[[f64; N]; N]; N];
 ///
 /// Both methods have a **finite-difference default**: central differences of the analytic
 /// Hessians ([`CurvatureAnsatz::angle_jet`], [`CurvatureAnsatz::curvature_jet`]), fourth order
-/// with steps h and 2h, h = 1e-4 max(|q_c|, 1e-3) in coordinate c: accurate to ~1e-9
-/// relative for smooth families whose features are wider than ~100 h (enough for Newton
-/// iterations and for the tests' 1e-6), not exact. A user ansatz opts in with an empty
+/// with steps h and 2h, h = 1e-5 max(|q_c|, 1e-3) in coordinate c: accurate to ~1e-9
+/// relative for smooth families whose features are wider than ~1000 h (enough for Newton
+/// iterations and for the tests' 1e-6), not exact. (The step was 1e-4 until the Jacobian
+/// test found a sharp bend — the Lorentzian at eps = 235 1/m, eps' = -364 1/(m s), where the
+/// Coriolis term's Theta_qqq[qdot, qdot] dominates — at which the stencil's truncation
+/// reached 1e-6 of the Jacobian's norm; at 1e-5 the rounding, ~1e-16 / h relative, is still
+/// far below it.) A user ansatz opts in with an empty
 /// `impl ThirdOrderAnsatz<N> for MyAnsatz {}` and gets the differences; the built-in families
 /// override them with closed forms (exact).
 pub trait ThirdOrderAnsatz<const N: usize>: CurvatureAnsatz<N> {
@@ -110,7 +114,7 @@ fn third_by_differences<const N: usize>(
 ) -> Third<N> {
     let mut t = [[[0.0; N]; N]; N];
     for c in 0..N {
-        let h = 1e-4 * q[c].abs().max(1e-3);
+        let h = 1e-5 * q[c].abs().max(1e-3);
         let at = |x: f64| {
             let mut qq = *q;
             qq[c] += x;
