@@ -7,7 +7,7 @@ use crate::{signals, FigArgs, ScenarioArgs};
 use ::control::family::{Controls, Family, Limits};
 use ::control::mpc::{mpc, MpcOptions, MpcResult};
 use ::control::report::{activation_block, controls_csv, iterations_csv, outcome};
-use ::control::sensitivity::{Integration, Method};
+use ::control::sensitivity::Integration;
 use ::control::target::Target;
 use clap::Args;
 use scenario::write::{json_bytes, json_num, num, write_atomic, write_run_dir, Staging};
@@ -110,8 +110,9 @@ pub fn mpc_cmd(a: &MpcArgs) -> CliResult<i32> {
     opts.knots = a.knots;
     opts.iterations = a.iterations;
     opts.integration = Integration {
-        method: Method::Dopri5,
-        ..Integration::at(a.rtol)
+        rtol: a.rtol,
+        atol: a.rtol,
+        ..opts.integration
     };
     opts.validate(&sc).map_err(|e| match e {
         ::control::ControlError::BadInput { field, msg } => {

@@ -261,6 +261,9 @@ fn mpc_study() {
     let mut opts = MpcOptions::new(&sc, dt, h);
     opts.iterations = iters;
     opts.knots = knots;
+    if let Ok(v) = std::env::var("MPC_SENS_ERRCON") {
+        opts.integration.sensitivity_error_control = v.parse().unwrap();
+    }
     for (name, init) in [
         ("scenario wave", &start),
         ("open-loop controls", &ol.controls),
