@@ -66,6 +66,7 @@ use crate::model::{
     configuration_sweep, velocity_sweep, ConfigTerms, RomModel, RomScalar, Sweep, Sweeps,
     VelocityTerms,
 };
+use crate::tangent::WaveInputs;
 use drag_muscle::{ActivationLaw, StiffeningWave};
 use nalgebra::SVector;
 use num_dual::{Derivative, DualNum, DualSVec64};
@@ -701,60 +702,6 @@ impl<const N: usize> RomJacobian<N> {
     }
 }
 
-/// The stiffening wave's time inputs at one t, as the node derivatives need them: steepness a
-/// [1/m], alpha'(t) [m/s], beta(t) clamped into [0, 1], beta'(t) (0 where the clamp is active)
-/// and the clamp's indicator (1 inside [0, 1], 0 outside).
-#[derive(Debug, Clone, Copy)]
-struct WaveInputs {
-    a: f64,
-    alpha_rate: f64,
-    beta: f64,
-    beta_rate: f64,
-    inside: f64,
-}
-
-impl WaveInputs {
-    fn at(wave: &StiffeningWave, t: f64) -> Self {
-        let braw = wave.beta.eval(t);
-        let inside = (0.0..=1.0).contains(&braw);
-        Self {
-            a: wave.steepness,
-            alpha_rate: wave.alpha.rate(t),
-            beta: braw.clamp(0.0, 1.0),
-            beta_rate: if inside { wave.beta.rate(t) } else { 0.0 },
-            inside: if inside { 1.0 } else { 0.0 },
-        }
-    }
-
-    /// (du/dw, d(du/dt)/dw) at a node with e = exp(a (s - alpha(t))), w = (alpha, alpha',
-    /// beta, beta'): with f = 1 / (1 + e), u = beta f, du/dt = beta' f + beta a alpha' f (1 - f),
-    /// df/dalpha = a f (1 - f) and d(f (1 - f))/dalpha = a (1 - 2 f) f (1 - f).
-    #[inline(always)]
-    fn node(&self, e: f64) -> ([f64; 4], [f64; 4]) {
-        let Self {
-            a,
-            alpha_rate,
-            beta,
-            beta_rate,
-            inside,
-        } = *self;
-        let f = 1.0 / (1.0 + e);
-        let slope = f * (1.0 - f);
-        let du_dalpha = beta * a * slope;
-        let ddu_dalpha =
-            beta_rate * a * slope + beta * a * alpha_rate * a * (1.0 - 2.0 * f) * slope;
-        (
-            [du_dalpha, 0.0, inside * f, 0.0],
-            [
-                ddu_dalpha,
-                beta * a * slope,
-                inside * a * alpha_rate * slope,
-                inside * f,
-            ],
-        )
-    }
-}
-
 /// Theta_qqq at the nodes `s`: the closed form of the angle, or int_0^s phi_qqq by the panel
 /// cumulator on the quadrature-Theta path.
 fn node_thirds<A: ThirdOrderAnsatz<N>, const N: usize>(
@@ -798,6 +745,8 @@ struct Tangent<const N: usize> {
     /// u, du/dt at the nodes.
     u: Vec<f64>,
     du: Vec<f64>,
+    /// exp(a (s_j - alpha(t))) at the nodes (the wave inputs).
+    e: Vec<f64>,
 }
 
 impl<const N: usize> Tangent<N> {
@@ -812,13 +761,9 @@ impl<const N: usize> Tangent<N> {
             dtq: vec![[[0.0; 2]; N]; n],
             u: vec![0.0; n],
             du: vec![0.0; n],
+            e: vec![0.0; n],
         }
     }
-}
-
-#[inline(always)]
-fn dot2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
 }
 
 impl<const N: usize> RomJacobian<N> {
@@ -959,125 +904,50 @@ impl<const N: usize> RomJacobian<N> {
         }
         cum.cumulate(&tan.dchan, &mut tan.dpq);
         cum.cumulate(&tan.dach, &mut tan.da);
-        // Pass 2: the differentiated integrals. dfm[kind][c][i] = d(-Q_i)/dx, kind 0: x = q_c,
-        // 1: x = qdot_c; ddis[kind][c][i] = d(drag + damping force)_i/dx.
-        let mut dfm = [[[0.0; N]; N]; 2];
-        let mut ddis = [[[0.0; N]; N]; 2];
-        let mut dmass = [[[0.0; N]; N]; N];
-        let mut dmp = [0.0; N];
-        let mut dgm_w = [[0.0; 4]; N];
-        let mut dmp_w = [0.0; 4];
-        let nodes = match wave_in {
-            Some(_) => Some(act.wave_nodes(t).ok_or(JacobianError::NotAWave {
-                activation: "custom",
-            })?),
+        // Pass 2: the differentiated integrals (crate::tangent, blocked and dispatched).
+        // dfm[kind][c][i] = d(-Q_i)/dx, kind 0: x = q_c, 1: x = qdot_c; ddis[kind][c][i] =
+        // d(drag + damping force)_i/dx.
+        let wave = match &wave_in {
+            Some(wv) => {
+                let nodes = act.wave_nodes(t).ok_or(JacobianError::NotAWave {
+                    activation: "custom",
+                })?;
+                for (j, e) in tan.e.iter_mut().enumerate() {
+                    *e = nodes.exp_at(j);
+                }
+                Some(crate::tangent::WaveLanes {
+                    inputs: *wv,
+                    e: &tan.e,
+                })
+            }
             None => None,
         };
-        for j in 0..n {
-            let nd = &sw.nodes[j];
-            let (c, s) = (nd.c, nd.s);
-            let pq = &sw.pq[j];
-            let a_acc = sw.cum_1[j][0];
-            let (phi, phi_q) = curv[j];
-            let phq = &tan.phi_qq[j];
-            let dpq = &tan.dpq[j];
-            let (wa, wi, wei) = (k.wa[j], k.wi[j], k.wei[j]);
-            let (wc1, wc2, c3, c4) = (k.wc1[j], k.wc2[j], k.wc3[j], k.wc4[j]);
-            let (u, ut) = if active {
-                (tan.u[j], tan.du[j])
-            } else {
-                (0.0, 0.0)
-            };
-            let [tt, q2] = tan.tq[j];
-            let mut pt = [0.0; 2];
-            for a in 0..N {
-                pt[0] += pq[a][0] * qd[a];
-                pt[1] += pq[a][1] * qd[a];
-            }
-            let v1 = c * pt[0] + s * pt[1];
-            let v2 = -s * pt[0] + c * pt[1];
-            let f1 = v1.abs() * wc1 * v1;
-            let f2 = v2.abs() * wc2 * v2;
-            let ff = [c * f1 - s * f2, s * f1 + c * f2];
-            // The configuration terms (q directions): elastic and rigidity gradients, muscle
-            // power, mass matrix.
-            for cc in 0..N {
-                for i in 0..N {
-                    dfm[0][cc][i] +=
-                        (phi_q[cc] * phi_q[i] + phi * phq[i][cc]) * wei * (1.0 + u * zeta2);
-                }
-                dmp[cc] += ut * zeta2 * wei * phi * phi_q[cc];
-                for a in 0..N {
-                    for b in 0..N {
-                        dmass[cc][a][b] += (dot2(&dpq[cc][a], &pq[b]) + dot2(&pq[a], &dpq[cc][b]))
-                            * wa
-                            + (nd.th_qq[a][cc] * nd.th_q[b] + nd.th_q[a] * nd.th_qq[b][cc]) * wi;
-                    }
-                }
-            }
-            // The velocity terms, q directions (frames, Theta_q, P_q and Theta_qq move).
-            for cc in 0..N {
-                let (dc, ds) = (-s * nd.th_q[cc], c * nd.th_q[cc]);
-                let [dtt, dq2] = tan.dtq[j][cc];
-                let mut dpt = [0.0; 2];
-                for i in 0..N {
-                    dpt[0] += dpq[cc][i][0] * qd[i];
-                    dpt[1] += dpq[cc][i][1] * qd[i];
-                }
-                let dv1 = dc * pt[0] + c * dpt[0] + ds * pt[1] + s * dpt[1];
-                let dv2 = -ds * pt[0] - s * dpt[0] + dc * pt[1] + c * dpt[1];
-                let df1 = 2.0 * v1.abs() * wc1 * dv1;
-                let df2 = 2.0 * v2.abs() * wc2 * dv2;
-                let dff = [
-                    dc * f1 + c * df1 - ds * f2 - s * df2,
-                    ds * f1 + s * df1 + dc * f2 + c * df2,
-                ];
-                let da = &tan.da[j][0][cc];
-                for i in 0..N {
-                    let (dpqi, dthq) = (dpq[cc][i], nd.th_qq[i][cc]);
-                    let dcor = (dot2(&dpqi, &a_acc) + dot2(&pq[i], da)) * wa
-                        + (dthq * q2 + nd.th_q[i] * dq2) * wi;
-                    let ddrag = dot2(&dpqi, &ff) + dot2(&pq[i], &dff);
-                    let ddamp = (dot2(&dpqi, &pt) + dot2(&pq[i], &dpt)) * c3
-                        + (dthq * tt + nd.th_q[i] * dtt) * c4;
-                    dfm[0][cc][i] += dcor + ddrag + ddamp;
-                    ddis[0][cc][i] += ddrag + ddamp;
-                }
-            }
-            // qdot directions (only Theta_t, Theta_qq[qdot, qdot], P_t and A move).
-            for cc in 0..N {
-                let dtt = nd.th_q[cc];
-                let mut dq2 = 0.0;
-                for b in 0..N {
-                    dq2 += 2.0 * nd.th_qq[cc][b] * qd[b];
-                }
-                let dpt = pq[cc];
-                let dv1 = c * dpt[0] + s * dpt[1];
-                let dv2 = -s * dpt[0] + c * dpt[1];
-                let df1 = 2.0 * v1.abs() * wc1 * dv1;
-                let df2 = 2.0 * v2.abs() * wc2 * dv2;
-                let dff = [c * df1 - s * df2, s * df1 + c * df2];
-                let da = &tan.da[j][1][cc];
-                for i in 0..N {
-                    let dcor = dot2(&pq[i], da) * wa + nd.th_q[i] * dq2 * wi;
-                    let ddrag = dot2(&pq[i], &dff);
-                    let ddamp = dot2(&pq[i], &dpt) * c3 + nd.th_q[i] * dtt * c4;
-                    dfm[1][cc][i] += dcor + ddrag + ddamp;
-                    ddis[1][cc][i] += ddrag + ddamp;
-                }
-            }
-            // The wave's inputs: the rigidity force and the muscle power.
-            if let (Some(wv), Some(nodes)) = (&wave_in, &nodes) {
-                let (d_u, d_du) = wv.node(nodes.exp_at(j));
-                let e2 = phi * (0.5 * wei) * phi;
-                for col in 0..4 {
-                    for i in 0..N {
-                        dgm_w[i][col] += d_u[col] * zeta2 * (phi * wei * phi_q[i]);
-                    }
-                    dmp_w[col] += d_du[col] * zeta2 * e2;
-                }
-            }
+        let crate::tangent::Sums {
+            dfm,
+            ddis,
+            dmass,
+            dmp,
+            dgm_w,
+            dmp_w,
+        } = crate::tangent::Pass2 {
+            nodes: &sw.nodes,
+            pq: &sw.pq,
+            acc_a: &sw.cum_1,
+            curv,
+            phi_qq: &tan.phi_qq,
+            dpq: &tan.dpq,
+            da: &tan.da,
+            tq: &tan.tq,
+            dtq: &tan.dtq,
+            u: &tan.u,
+            du: &tan.du,
+            k,
+            wave,
+            active,
+            zeta2,
+            qd,
         }
+        .run();
         // Solve M d qddot = dQ - (dM) qddot.
         let m = nalgebra::SMatrix::<f64, N, N>::from_fn(|a, b| r.cfg.mass[a][b]);
         let force: [f64; N] = std::array::from_fn(|i| {
