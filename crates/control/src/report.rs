@@ -6,6 +6,7 @@
 use crate::deliver::{DeliverResult, Delivery};
 use crate::error::Result;
 use crate::family::{Controls, Family};
+use crate::mpc::MpcResult;
 use crate::optim::IterationRecord;
 use crate::target::Target;
 use crate::track::{tracking_rms, TrackResult};
@@ -262,5 +263,87 @@ pub fn deliver_summary(
         "wall_seconds": json_num(res.wall_seconds),
         "rom_outcome": delivery_outcome(&runs.rom, d),
         "full_outcome": delivery_outcome(&runs.full, d),
+    })
+}
+
+/// `mpc.csv`: one row per interval — t, t_next [s]; the state estimate mu_est [m], eps_est
+/// [1/m], mu_rate [m/s], eps_rate [1/(m s)]; target_rows in the window, the window's
+/// objective, lm_iterations, reopt_seconds, full_seconds [s]; the applied alpha [m], beta [-]
+/// at t_next; the ROM's one-step prediction mu_predicted, eps_predicted and the full rod's
+/// outcome mu_full, eps_full at t_next.
+pub fn mpc_csv(res: &MpcResult) -> String {
+    let mut s = String::from(
+        "t,t_next,mu_est,eps_est,mu_rate,eps_rate,target_rows,objective,lm_iterations,reopt_seconds,full_seconds,alpha,beta,mu_predicted,eps_predicted,mu_full,eps_full\n",
+    );
+    for st in &res.steps {
+        let f = [
+            st.t,
+            st.t_next,
+            st.estimate.q[0],
+            st.estimate.q[1],
+            st.estimate.qd[0],
+            st.estimate.qd[1],
+        ];
+        let g = [
+            st.objective,
+            st.lm_iterations as f64,
+            st.reopt_seconds,
+            st.full_seconds,
+            st.applied_end[0],
+            st.applied_end[1],
+            st.predicted[0],
+            st.predicted[1],
+            st.actual[0],
+            st.actual[1],
+        ];
+        let row: Vec<String> = f
+            .iter()
+            .map(|v| num(*v))
+            .chain([st.target_rows.to_string()])
+            .chain(g.iter().map(|v| num(*v)))
+            .collect();
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// `summary.json` of `control mpc`: interface.md's fields (`objective` the last window's,
+/// `iterations` the intervals, `converged` the loop completed), the request, the timing
+/// (`reopt_seconds_mean`, `reopt_seconds_max` against `interval`, `full_rod_seconds`), and the
+/// outcomes against the target: `full_outcome` the closed loop, `rom_outcome` the ROM run
+/// from t = 0 with the applied history.
+pub fn mpc_summary(
+    sc: &Scenario,
+    req: &crate::study::MpcRequest,
+    res: &MpcResult,
+    target: &Target,
+    rom: &ModelRun,
+) -> serde_json::Value {
+    let n = res.steps.len().max(1) as f64;
+    let worst = res
+        .steps
+        .iter()
+        .map(|s| s.reopt_seconds)
+        .fold(0.0, f64::max);
+    serde_json::json!({
+        "problem": "mpc",
+        "scenario": sc.name,
+        "family": "pwl",
+        "knots": req.knots,
+        "interval": json_num(req.interval),
+        "horizon": json_num(req.horizon),
+        "iterations_per_interval": req.iterations,
+        "objective": json_num(res.steps.last().map_or(f64::NAN, |s| s.objective)),
+        "iterations": res.steps.len(),
+        "converged": res.completed,
+        "reason": res.reason,
+        "wall_seconds": json_num(res.wall_seconds),
+        "reopt_seconds_mean": json_num(res.reopt_seconds / n),
+        "reopt_seconds_max": json_num(worst),
+        "full_rod_seconds": json_num(res.full_seconds),
+        "target_rows": target.t.len(),
+        "rom_outcome": outcome(rom, Some(target)),
+        "full_outcome": outcome(&res.full, Some(target)),
     })
 }

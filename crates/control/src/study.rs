@@ -1,6 +1,7 @@
-//! One `control track` or `control deliver` request from a scenario to the contents of its
-//! folder, written once for the CLI (`bendprop control track`, `control deliver`) and the
-//! Python bindings (`bendprop.control.track`, `deliver`): the request's checks, the family,
+//! One `control track`, `control deliver` or `control mpc` request from a scenario to the
+//! contents of its folder, written once for the CLI (`bendprop control track`, `control
+//! deliver`, `control mpc`) and the Python bindings (`bendprop.control.track`, `deliver`,
+//! `mpc`): the request's checks, the family,
 //! bounds and starting point, the ROM problem, the optimisation, the optimised controls run in
 //! both models and `summary.json`. The callers only read their arguments, report progress and
 //! write the folder ([`TrackStudy::write`], [`DeliverStudy::write`] into a staging folder).
@@ -17,14 +18,17 @@
 use crate::deliver::{deliver, DeliverOptions, DeliverResult, Delivery};
 use crate::error::{ControlError, Result};
 use crate::family::{Controls, Family, Limits};
+use crate::mpc::{mpc, MpcOptions, MpcResult, MpcStep};
 use crate::optim::{IterationRecord, LmOptions};
-use crate::report::{deliver_summary, run_both, track_summary, write_folder, ControlRuns};
+use crate::report::{
+    deliver_summary, mpc_csv, mpc_summary, run_both, track_summary, write_folder, ControlRuns,
+};
 use crate::sensitivity::{Integration, RomProblem};
 use crate::target::Target;
 use crate::track::{track, TrackOptions, TrackResult};
 use rod_core::run::CancelToken;
 use scenario::write::WriteOptions;
-use scenario::{RunOptions, Scenario};
+use scenario::{ModelRun, RunOptions, Scenario};
 use std::path::Path;
 
 /// Smallest number of pwl knots of a request.
@@ -324,6 +328,122 @@ pub fn deliver_scenario(
         delivery: d,
         result,
         runs,
+        summary,
+    })
+}
+
+/// A `control mpc` request: everything but the scenario and the target (the CLI's flags, the
+/// Python keywords of `bendprop.control.mpc`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcRequest {
+    /// Control interval DT [s]: a multiple of the output interval, 0 < DT <= H.
+    pub interval: f64,
+    /// Receding horizon H [s], <= the scenario's t_end.
+    pub horizon: f64,
+    /// Knots of each window's pwl controls ([`MIN_KNOTS`] to [`MAX_KNOTS`]).
+    pub knots: usize,
+    /// Levenberg-Marquardt iterations per interval (1 = real-time iteration).
+    pub iterations: usize,
+    /// Relative (and absolute) tolerance [-] of the ROM runs (dopri5), [`MIN_RTOL`] to
+    /// [`MAX_RTOL`].
+    pub rtol: f64,
+}
+
+impl MpcRequest {
+    /// The interval DT [s] and horizon H [s] with the CLI's defaults: 4 knots, 1 iteration,
+    /// rtol 1e-6.
+    pub fn new(interval: f64, horizon: f64) -> Self {
+        Self {
+            interval,
+            horizon,
+            knots: 4,
+            iterations: 1,
+            rtol: 1e-6,
+        }
+    }
+
+    /// The closed loop's options on `sc` ([`MpcOptions::new`], then this request's knots,
+    /// iterations and tolerance), checked before anything runs: rtol, then
+    /// [`MpcOptions::validate`] (errors name `rtol`, `interval`, `horizon`, `knots`,
+    /// `iterations`).
+    pub fn options(&self, sc: &Scenario) -> Result<MpcOptions> {
+        if !(MIN_RTOL..=MAX_RTOL).contains(&self.rtol) {
+            return Err(ControlError::bad(
+                "rtol",
+                format!("must lie in [1e-14, 1e-2], got {}", self.rtol),
+            ));
+        }
+        let mut opts = MpcOptions::new(sc, self.interval, self.horizon);
+        opts.knots = self.knots;
+        opts.iterations = self.iterations;
+        opts.integration = Integration {
+            rtol: self.rtol,
+            atol: self.rtol,
+            ..opts.integration
+        };
+        opts.validate(sc)?;
+        Ok(opts)
+    }
+}
+
+/// A solved `control mpc` request: what its folder holds.
+#[derive(Debug, Clone)]
+pub struct MpcStudy {
+    /// The closed loop: the applied controls, one record per interval, the full rod's run.
+    pub result: MpcResult,
+    /// The input scenario with the applied history as its activation (`scenario.toml`).
+    pub scenario: Scenario,
+    /// The ROM run from t = 0 with the applied history (no feedback), `rom/`.
+    pub rom: ModelRun,
+    /// `summary.json` ([`mpc_summary`]).
+    pub summary: serde_json::Value,
+}
+
+impl MpcStudy {
+    /// Writes the control folder into `dir`, a staging folder: `rom/`, `full/` (the closed
+    /// loop), `scenario.toml`, `controls.csv` (the applied history), `iterations.csv` (one
+    /// row per interval), `mpc.csv` ([`mpc_csv`]) and `summary.json`.
+    pub fn write(&self, dir: &Path, wo: WriteOptions) -> Result<()> {
+        let runs = ControlRuns {
+            scenario: self.scenario.clone(),
+            rom: self.rom.clone(),
+            full: self.result.full.clone(),
+        };
+        let hist: Vec<_> = self.result.steps.iter().map(|s| s.record()).collect();
+        write_folder(dir, &runs, &self.result.applied, &hist, &self.summary, wo)?;
+        scenario::write::write_atomic(&dir.join("mpc.csv"), mpc_csv(&self.result).as_bytes())?;
+        Ok(())
+    }
+}
+
+/// Solves a `control mpc` request on `sc` over [0, sc.t_end]: checks `req`
+/// ([`MpcRequest::options`]) and the target, starts from the scenario's wave sampled onto a
+/// pwl family of `req.knots` knots (interface.md's bounds), runs the closed loop ([`mpc`]),
+/// then the ROM from t = 0 with the applied history, and builds `summary.json`. `on_step`
+/// sees every interval; `cancel` stops the loop and the runs at their next step.
+pub fn mpc_scenario(
+    sc: &Scenario,
+    target: &Target,
+    req: &MpcRequest,
+    cancel: Option<CancelToken>,
+    on_step: &mut dyn FnMut(&MpcStep),
+) -> Result<MpcStudy> {
+    let opts = req.options(sc)?;
+    target.validate(sc.t_end)?;
+    let length = sc.rod.length;
+    let limits = Limits::defaults(length, sc.t_end);
+    let family = Family::pwl_uniform(req.knots, sc.t_end)?;
+    let initial = Controls::from_wave(family, sc.activation.as_ref(), length, &limits)?;
+    let token = cancel.clone().unwrap_or_default();
+    let result = mpc(sc, target, &initial, &opts, &token, on_step)?;
+    let mut applied = sc.clone();
+    applied.activation = Some(result.applied.wave()?);
+    let rom = scenario::run_rom(&applied, &run_options(cancel))?;
+    let summary = mpc_summary(sc, req, &result, target, &rom);
+    Ok(MpcStudy {
+        result,
+        scenario: applied,
+        rom,
         summary,
     })
 }
