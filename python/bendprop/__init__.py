@@ -17,8 +17,8 @@ All quantities are SI: s, m, 1/m, kg, N, J.
     >>> fit = bendprop.project(s, kappa_history, k=1.2)      # frames x len(s) -> mu, eps per frame
     >>> r = bendprop.control.deliver(sc, s_target=0.045, t_final=0.08, eps_min=57.0, family="constant")
 
-The control problems of `bendprop control track` and `control deliver` are the submodule
-`bendprop.control` (`track`, `deliver`).
+The control problems of `bendprop control track`, `control deliver` and `control mpc` are the
+submodule `bendprop.control` (`track`, `deliver`, `mpc`).
 
 Every computation runs with the GIL released; Ctrl-C stops it within a fraction of a second
 with KeyboardInterrupt (nothing is returned or written). Bad input raises InputError (a

@@ -158,3 +158,27 @@ def control_deliver(
 ) -> Dict[str, Any]:
     """`bendprop control deliver`: the keys of `control_track`, objective = effort [m s],
     and effort [m s], mu_final [m], eps_min [1/m] (the ROM's)."""
+
+def control_mpc(
+    scenario: Union[Scenario, str],
+    target: Union[
+        str,
+        Tuple[
+            npt.NDArray[np.float64],
+            npt.NDArray[np.float64],
+            npt.NDArray[np.float64],
+            Optional[npt.NDArray[np.float64]],
+            Optional[npt.NDArray[np.float64]],
+        ],
+    ],
+    interval: float = 0.05,
+    horizon: float = 0.2,
+    knots: int = 4,
+    iterations: int = 1,
+    rtol: float = 1e-6,
+    out: Optional[str] = None,
+    figures: bool = False,
+) -> Dict[str, Any]:
+    """`bendprop control mpc`: the keys of `control_track` (controls = the applied history,
+    full = the closed loop, rom = the ROM run of the applied history) and steps (the mpc.csv
+    columns)."""

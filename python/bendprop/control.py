@@ -1,8 +1,9 @@
 """The control problems of `bendprop control`, from Python: `track` (fit the stiffening wave
-alpha(t), beta(t) to a target trajectory (t, mu, eps)) and `deliver` (carry the bend to
-s_target by t_final with eps >= eps_min at the least effort). Both optimise with the ROM
-(exact forward-sensitivity gradients), then run the optimised controls in the ROM and the full
-rod. They run the code the CLI runs (`control::study`), so the numbers are the CLI's, and
+alpha(t), beta(t) to a target trajectory (t, mu, eps)), `deliver` (carry the bend to
+s_target by t_final with eps >= eps_min at the least effort) and `mpc` (model-predictive
+control of the full rod on a target, re-optimised with the ROM every interval). Track and
+deliver optimise with the ROM (exact forward-sensitivity gradients), then run the optimised
+controls in the ROM and the full rod. They run the code the CLI runs (`control::study`), so the numbers are the CLI's, and
 `out=` writes the CLI's folder.
 
     >>> import bendprop
@@ -28,7 +29,17 @@ import numpy as np
 
 from . import Run, ScenarioLike, PathLike, _input_error, _native
 
-__all__ = ["track", "deliver", "ControlResult", "TrackResult", "DeliverResult", "TARGET_COLUMNS"]
+__all__ = [
+    "track",
+    "deliver",
+    "mpc",
+    "ControlResult",
+    "TrackResult",
+    "DeliverResult",
+    "MpcResult",
+    "TARGET_COLUMNS",
+    "MPC_COLUMNS",
+]
 
 #: Columns of a target: t [s], mu [m], eps [1/m] and the optional weights w_mu [1/m^2],
 #: w_eps [m^2] (both or neither).
@@ -39,6 +50,31 @@ CONTROLS_COLUMNS = ("t", "alpha", "beta")
 
 #: Columns of `history` (iterations.csv).
 HISTORY_COLUMNS = ("iteration", "objective", "gradient_norm", "constraint_violation", "step")
+
+#: Columns of `MpcResult.steps` (mpc.csv), one entry per control interval: t, t_next [s]; the
+#: state estimate mu_est [m], eps_est [1/m], mu_rate [m/s], eps_rate [1/(m s)]; target_rows
+#: in the window; the window's objective; lm_iterations; reopt_seconds, full_seconds [s]; the
+#: applied alpha [m], beta [-] at t_next; the ROM's one-step prediction mu_predicted,
+#: eps_predicted and the full rod's mu_full, eps_full at t_next.
+MPC_COLUMNS = (
+    "t",
+    "t_next",
+    "mu_est",
+    "eps_est",
+    "mu_rate",
+    "eps_rate",
+    "target_rows",
+    "objective",
+    "lm_iterations",
+    "reopt_seconds",
+    "full_seconds",
+    "alpha",
+    "beta",
+    "mu_predicted",
+    "eps_predicted",
+    "mu_full",
+    "eps_full",
+)
 
 TargetLike = Union[PathLike, Mapping[str, Any]]
 """A target CSV path (header `t,mu,eps`, optional `w_mu,w_eps`), or a mapping (dict, pandas
@@ -118,6 +154,27 @@ class DeliverResult(ControlResult):
         self.mu_final: float = float(d["mu_final"])
         self.eps_min: float = float(d["eps_min"])
         self.delivery: Dict[str, float] = self.summary["delivery"]
+
+
+class MpcResult(ControlResult):
+    """The result of `mpc` (see `ControlResult`; here `full` is the closed loop, `rom` the ROM
+    run from t = 0 with the applied history and no feedback, `controls` the applied history,
+    `history` one row per interval), and:
+
+      steps: dict of float64 arrays, the columns of mpc.csv (`MPC_COLUMNS`), one entry per
+        control interval.
+      converged: the closed loop covered the horizon; iterations: the intervals; objective:
+        the last window's.
+      summary["reopt_seconds_mean"], ["reopt_seconds_max"]: the re-optimisation's wall time
+        against the interval (real time when below it); summary["full_outcome"] and
+        ["rom_outcome"]: tracking_rms_mu [m], tracking_rms_eps [1/m] against the target.
+    """
+
+    problem = "mpc"
+
+    def __init__(self, d: Dict[str, Any]):
+        super().__init__(d)
+        self.steps: Dict[str, np.ndarray] = d["steps"]
 
 
 def _count(name: str, v: Any) -> int:
@@ -276,3 +333,51 @@ def deliver(
         figures=bool(figures),
     )
     return DeliverResult(d)
+
+
+def mpc(
+    scenario: ScenarioLike,
+    target: TargetLike,
+    interval: float = 0.05,
+    horizon: float = 0.2,
+    knots: int = 4,
+    iterations: int = 1,
+    rtol: float = 1e-6,
+    out: Optional[PathLike] = None,
+    figures: bool = False,
+) -> MpcResult:
+    """Model-predictive control of the full rod on a target trajectory: `bendprop control
+    mpc` in memory (the same computation and numbers).
+
+    Every `interval` DT: the ROM state (mu, eps and their rates) is estimated from the full
+    rod (the projection, and a 3-point backward difference over the output samples), the
+    controls over the receding window [t, t + H] (pwl on `knots` knots) are re-fitted to the
+    target rows inside it with the ROM (`iterations` Levenberg-Marquardt steps from the
+    previous window, shifted: 1 = real-time iteration), and their first interval is applied
+    to the full rod. Starts from the scenario's own wave. See docs/control.md, "MPC".
+
+    Args:
+      scenario: a `Scenario` or a built-in name; its t_end [s] is the horizon of the loop.
+      target: as for `track`.
+      interval: DT [s], a multiple of the output interval, 0 < DT <= horizon.
+      horizon: H [s], <= the scenario's t_end.
+      knots: knots of each window's pwl controls, 2 to 40.
+      iterations: Levenberg-Marquardt iterations per interval, 1 to 50.
+      rtol: relative (and absolute) tolerance of the ROM runs (dopri5), in [1e-14, 1e-2].
+      out, figures: as for `track` (the folder also holds mpc.csv).
+
+    Returns an `MpcResult`. Raises InputError naming `interval`, `horizon`, `knots`,
+    `iterations`, `rtol` or the target's field; KeyboardInterrupt on Ctrl-C.
+    """
+    d = _native.control_mpc(
+        scenario,
+        _target(target),
+        interval=_number("interval", interval),
+        horizon=_number("horizon", horizon),
+        knots=_count("knots", knots),
+        iterations=_count("iterations", iterations),
+        rtol=_number("rtol", rtol),
+        out=_out(out),
+        figures=bool(figures),
+    )
+    return MpcResult(d)

@@ -1,15 +1,16 @@
-//! `control_track` and `control_deliver`: the control problems of `bendprop control track`
-//! and `control deliver` (`bendprop::control::study`, the code the CLI runs), with the
-//! result's arrays as numpy arrays and both runs as `NativeRun`s.
+//! `control_track`, `control_deliver` and `control_mpc`: the control problems of `bendprop
+//! control track`, `control deliver` and `control mpc` (`bendprop::control::study`, the code
+//! the CLI runs), with the result's arrays as numpy arrays and both runs as `NativeRun`s.
 
 use crate::errors::{input_error, scenario_err};
 use crate::interrupt::run_interruptible;
 use crate::run::NativeRun;
 use crate::scenario::scenario_arg;
 use bendprop::control::optim::IterationRecord;
-use bendprop::control::report::{controls_rows, ControlRuns};
+use bendprop::control::report::{controls_rows, mpc_rows, ControlRuns, MPC_COLUMNS};
 use bendprop::control::study::{
-    deliver_scenario, track_scenario, DeliverRequest, DeliverStudy, TrackRequest, TrackStudy,
+    deliver_scenario, mpc_scenario, track_scenario, DeliverRequest, DeliverStudy, MpcRequest,
+    MpcStudy, TrackRequest, TrackStudy,
 };
 use bendprop::control::{ControlError, Controls, Target};
 use bendprop::rod_core::run::CancelToken;
@@ -222,5 +223,62 @@ pub fn control_deliver<'py>(
     d.set_item("mu_final", res.mu_final)?;
     d.set_item("eps_min", res.eps_min)?;
     d.set_item("wall_seconds", res.wall_seconds)?;
+    Ok(d)
+}
+
+/// `control mpc`; see `bendprop.control.mpc`.
+#[pyfunction]
+#[pyo3(signature = (scenario, target, interval = 0.05, horizon = 0.2, knots = 4, iterations = 1, rtol = 1e-6, out = None, figures = false))]
+pub fn control_mpc<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    target: &Bound<'py, PyAny>,
+    interval: f64,
+    horizon: f64,
+    knots: usize,
+    iterations: usize,
+    rtol: f64,
+    out: Option<PathBuf>,
+    figures: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let sc = scenario_arg(py, scenario)?;
+    let req = MpcRequest {
+        knots,
+        iterations,
+        rtol,
+        ..MpcRequest::new(interval, horizon)
+    };
+    // The checks before the computation (as the CLI, which makes no folder on bad input).
+    req.options(&sc).map_err(|e| control_err(py, e))?;
+    let target = target_arg(py, target, sc.t_end)?;
+    let st: MpcStudy = solve(py, |cancel| {
+        mpc_scenario(&sc, &target, &req, Some(cancel), &mut |_| {})
+    })?;
+    if let Some(dir) = out {
+        write_dir(py, &dir, figures, |p, wo| st.write(p, wo))?;
+    }
+    let res = &st.result;
+    let hist: Vec<IterationRecord> = res.steps.iter().map(|s| s.record()).collect();
+    let runs = ControlRuns {
+        scenario: st.scenario.clone(),
+        rom: st.rom.clone(),
+        full: res.full.clone(),
+    };
+    let d = common(py, &res.applied, &hist, &runs, &st.summary)?;
+    d.set_item("converged", res.completed)?;
+    d.set_item("reason", res.reason.clone())?;
+    d.set_item("iterations", res.steps.len())?;
+    d.set_item(
+        "objective",
+        res.steps.last().map_or(f64::NAN, |s| s.objective),
+    )?;
+    d.set_item("wall_seconds", res.wall_seconds)?;
+    let rows = mpc_rows(res);
+    let steps = PyDict::new(py);
+    for (k, name) in MPC_COLUMNS.into_iter().enumerate() {
+        let v: Vec<f64> = rows.iter().map(|r| r[k]).collect();
+        steps.set_item(name, PyArray1::from_vec(py, v))?;
+    }
+    d.set_item("steps", steps)?;
     Ok(d)
 }

@@ -3,7 +3,7 @@
 //! The native half of the Python package `bendprop` (PyO3, abi3): thin wrappers over the
 //! library API of the scenario layer (`Scenario`, `run`, `compare`, `sweep`), the fit
 //! (`project`, `fit_points`) and the control problems (`control::study`: `control_track`,
-//! `control_deliver`), returning numpy arrays. The pure-Python package around it
+//! `control_deliver`, `control_mpc`), returning numpy arrays. The pure-Python package around it
 //! (`python/bendprop/__init__.py`) adds the result classes, `to_pandas` and the docstrings
 //! users read; this crate's rules:
 //!
@@ -40,6 +40,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::fit_points, m)?)?;
     m.add_function(wrap_pyfunction!(control::control_track, m)?)?;
     m.add_function(wrap_pyfunction!(control::control_deliver, m)?)?;
+    m.add_function(wrap_pyfunction!(control::control_mpc, m)?)?;
     m.add("InputError", py.get_type::<errors::InputError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     m.add("STATES_COLUMNS", run::STATES_COLUMNS.to_vec())?;

@@ -1,5 +1,5 @@
-"""bendprop.control.track / deliver: the results equal the files of `bendprop control track`
-and `control deliver` for the same request, `out=` writes the CLI's folder, bad input raises
+"""bendprop.control.track / deliver / mpc: the results equal the files of `bendprop control
+track`, `control deliver` and `control mpc` for the same request, `out=` writes the CLI's folder, bad input raises
 InputError naming the field, Ctrl-C raises KeyboardInterrupt.
 
 The cases are the small ones of tests/cli_control.rs (bend-propagation cut to 0.1 s, the
@@ -17,7 +17,7 @@ import pytest
 
 import bendprop
 from bendprop import InputError, Scenario
-from bendprop.control import CONTROLS_COLUMNS, HISTORY_COLUMNS
+from bendprop.control import CONTROLS_COLUMNS, HISTORY_COLUMNS, MPC_COLUMNS
 from conftest import assert_close, read_csv
 
 T_END = 0.1
@@ -54,12 +54,12 @@ def files(short, tmp_path_factory):
 
 
 def _summary_equal(got, want, what):
-    """Equal JSON objects, numbers to 1e-12 relative, wall times (keys ending in `seconds`)
-    skipped."""
+    """Equal JSON objects, numbers to 1e-12 relative, wall times (keys with `seconds` in them:
+    wall_seconds, reopt_seconds_mean, ...) skipped."""
     if isinstance(want, dict):
         assert isinstance(got, dict) and set(got) == set(want), f"{what}: keys {sorted(got)} vs {sorted(want)}"
         for k in want:
-            if not k.endswith("seconds"):
+            if "seconds" not in k:
                 _summary_equal(got[k], want[k], f"{what}.{k}")
     elif isinstance(want, (int, float)) and not isinstance(want, bool):
         assert got == pytest.approx(want, rel=1e-12, abs=0.0), f"{what}: {got} vs {want}"
@@ -69,7 +69,8 @@ def _summary_equal(got, want, what):
 
 def _same_as_cli(r, cli_dir, py_dir):
     """r's arrays equal the CLI folder's files; the Python folder has the CLI's files and bytes
-    (summary.json files: equal but for the wall times)."""
+    (summary.json files: equal but for the wall times; mpc.csv: equal but for its two timing
+    columns)."""
     ctl = read_csv(cli_dir / "controls.csv")
     assert list(ctl) == list(CONTROLS_COLUMNS) == list(r.controls)
     for c in CONTROLS_COLUMNS:
@@ -96,6 +97,12 @@ def _same_as_cli(r, cli_dir, py_dir):
         a, b = (py_dir / f).read_bytes(), (cli_dir / f).read_bytes()
         if f.name == "summary.json":
             _summary_equal(json.loads(a), json.loads(b), str(f))
+        elif f.name == "mpc.csv":
+            x, y = read_csv(py_dir / f), read_csv(cli_dir / f)
+            assert list(x) == list(y) == list(MPC_COLUMNS)
+            for c in MPC_COLUMNS:
+                if not c.endswith("seconds"):
+                    assert (x[c] == y[c]).all(), f"mpc.csv {c} differs"
         else:
             assert a == b, f"{f} differs"
     _summary_equal(json.loads((py_dir / "summary.json").read_text()), r.summary, "written summary")
@@ -144,6 +151,53 @@ def test_deliver_equals_the_cli(cli, files, short, tmp_path):
     # The delivery met by the ROM to the optimiser's tolerance (1e-4 of L0 and of eps_min).
     assert r.mu_final >= 0.045 - 1e-4 * 0.2 and r.eps_min >= 57.0 * (1 - 1e-4)
     assert r.rom.t_end == pytest.approx(0.08) and r.scenario.t_end == pytest.approx(0.08)
+
+
+def test_mpc_equals_the_cli(cli, files, short, tmp_path):
+    """A short closed loop (0.1 s, DT 0.025 s, H 0.05 s, 3 knots per window, 4 intervals) on the
+    ROM-generated target: the result equals `bendprop control mpc`'s folder."""
+    cfg, csv, target = files
+    args = ("--interval", 0.025, "--horizon", 0.05, "--knots", 3)
+    cli("control", "mpc", "--target", csv, "--config", cfg, *args, "--out", tmp_path / "cli")
+    t0 = time.time()
+    r = bendprop.control.mpc(short, csv, interval=0.025, horizon=0.05, knots=3, out=tmp_path / "py", figures=True)
+    print(f"mpc: {time.time() - t0:.2f} s, {r.iterations} intervals")
+    assert isinstance(r, bendprop.control.MpcResult) and r.problem == "mpc"
+    assert r.converged and r.reason == "completed" and r.iterations == 4
+    _same_as_cli(r, tmp_path / "cli", tmp_path / "py")
+    m = read_csv(tmp_path / "cli" / "mpc.csv")
+    assert tuple(r.steps) == MPC_COLUMNS == tuple(m)
+    for c in MPC_COLUMNS:
+        if not c.endswith("seconds"):
+            assert_close(r.steps[c], m[c], 0.0, f"steps.{c}")
+    assert (r.steps["reopt_seconds"] >= 0).all() and r.steps["reopt_seconds"].shape == (4,)
+    # The intervals tile the horizon; the estimate at t = 0 is the rest state of the scenario.
+    assert_close(r.steps["t"], [0.0, 0.025, 0.05, 0.075], 1e-12, "t")
+    assert_close(r.steps["t_next"], [0.025, 0.05, 0.075, 0.1], 1e-12, "t_next")
+    assert r.steps["mu_rate"][0] == 0.0 and r.steps["eps_rate"][0] == 0.0
+    # full is the closed loop: its projected mu, eps at the interval ends are mu_full, eps_full.
+    k = [int(round(t / short.output_interval)) for t in r.steps["t_next"]]
+    assert_close(r.full.states["mu"][k], r.steps["mu_full"], 1e-12, "mu_full")
+    assert_close(r.full.states["eps"][k], r.steps["eps_full"], 1e-12, "eps_full")
+
+
+MPC_BAD = [
+    ("interval", dict(interval=0.0), "> 0"),
+    ("interval", dict(interval=0.06, horizon=0.05), "horizon"),
+    ("horizon", dict(horizon=0.5), "t_end"),
+    ("knots", dict(knots=1), "knots"),
+    ("iterations", dict(iterations=0), "iterations"),
+    ("rtol", dict(rtol=0.0), "1e-14"),
+]
+
+
+@pytest.mark.parametrize("field, kw, needle", MPC_BAD, ids=[f"{c[0]}-{i}" for i, c in enumerate(MPC_BAD)])
+def test_bad_mpc_settings_name_the_field(files, short, tmp_path, field, kw, needle):
+    _, csv, _ = files
+    with pytest.raises(InputError) as e:
+        bendprop.control.mpc(short, csv, out=tmp_path / "o", **{"interval": 0.025, "horizon": 0.05, **kw})
+    assert e.value.field == field and needle in str(e.value), str(e.value)
+    assert not (tmp_path / "o").exists()
 
 
 TRACK_BAD = [

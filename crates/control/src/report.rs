@@ -266,50 +266,84 @@ pub fn deliver_summary(
     })
 }
 
-/// `mpc.csv`: one row per interval — t, t_next [s]; the state estimate mu_est [m], eps_est
-/// [1/m], mu_rate [m/s], eps_rate [1/(m s)]; target_rows in the window, the window's
-/// objective, lm_iterations, reopt_seconds, full_seconds [s]; the applied alpha [m], beta [-]
-/// at t_next; the ROM's one-step prediction mu_predicted, eps_predicted and the full rod's
-/// outcome mu_full, eps_full at t_next.
+/// The columns of `mpc.csv`, one row per interval: t, t_next [s]; the state estimate mu_est
+/// [m], eps_est [1/m], mu_rate [m/s], eps_rate [1/(m s)]; target_rows in the window, the
+/// window's objective, lm_iterations, reopt_seconds, full_seconds [s]; the applied alpha [m],
+/// beta [-] at t_next; the ROM's one-step prediction mu_predicted, eps_predicted and the full
+/// rod's outcome mu_full, eps_full at t_next.
+pub const MPC_COLUMNS: [&str; 17] = [
+    "t",
+    "t_next",
+    "mu_est",
+    "eps_est",
+    "mu_rate",
+    "eps_rate",
+    "target_rows",
+    "objective",
+    "lm_iterations",
+    "reopt_seconds",
+    "full_seconds",
+    "alpha",
+    "beta",
+    "mu_predicted",
+    "eps_predicted",
+    "mu_full",
+    "eps_full",
+];
+
+/// The rows of `mpc.csv` ([`MPC_COLUMNS`]; the counts as f64).
+pub fn mpc_rows(res: &MpcResult) -> Vec<[f64; 17]> {
+    res.steps
+        .iter()
+        .map(|st| {
+            [
+                st.t,
+                st.t_next,
+                st.estimate.q[0],
+                st.estimate.q[1],
+                st.estimate.qd[0],
+                st.estimate.qd[1],
+                st.target_rows as f64,
+                st.objective,
+                st.lm_iterations as f64,
+                st.reopt_seconds,
+                st.full_seconds,
+                st.applied_end[0],
+                st.applied_end[1],
+                st.predicted[0],
+                st.predicted[1],
+                st.actual[0],
+                st.actual[1],
+            ]
+        })
+        .collect()
+}
+
+/// `mpc.csv` ([`MPC_COLUMNS`], [`mpc_rows`]; target_rows as an integer).
 pub fn mpc_csv(res: &MpcResult) -> String {
-    let mut s = String::from(
-        "t,t_next,mu_est,eps_est,mu_rate,eps_rate,target_rows,objective,lm_iterations,reopt_seconds,full_seconds,alpha,beta,mu_predicted,eps_predicted,mu_full,eps_full\n",
-    );
-    for st in &res.steps {
-        let f = [
-            st.t,
-            st.t_next,
-            st.estimate.q[0],
-            st.estimate.q[1],
-            st.estimate.qd[0],
-            st.estimate.qd[1],
-        ];
-        let g = [
-            st.objective,
-            st.lm_iterations as f64,
-            st.reopt_seconds,
-            st.full_seconds,
-            st.applied_end[0],
-            st.applied_end[1],
-            st.predicted[0],
-            st.predicted[1],
-            st.actual[0],
-            st.actual[1],
-        ];
-        let row: Vec<String> = f
+    let mut s = MPC_COLUMNS.join(",");
+    s.push('\n');
+    for row in mpc_rows(res) {
+        let cells: Vec<String> = row
             .iter()
-            .map(|v| num(*v))
-            .chain([st.target_rows.to_string()])
-            .chain(g.iter().map(|v| num(*v)))
+            .enumerate()
+            .map(|(k, v)| {
+                if k == 6 {
+                    (*v as usize).to_string()
+                } else {
+                    num(*v)
+                }
+            })
             .collect();
-        s.push_str(&row.join(","));
+        s.push_str(&cells.join(","));
         s.push('\n');
     }
     s
 }
 
 /// `summary.json` of `control mpc`: interface.md's fields (`objective` the last window's,
-/// `iterations` the intervals, `converged` the loop completed), the request, the timing
+/// `iterations` the intervals, `converged` the loop completed, `knots` per window,
+/// `parameters` the applied history's knots), the request, the timing
 /// (`reopt_seconds_mean`, `reopt_seconds_max` against `interval`, `full_rod_seconds`), and the
 /// outcomes against the target: `full_outcome` the closed loop, `rom_outcome` the ROM run
 /// from t = 0 with the applied history.
@@ -331,6 +365,7 @@ pub fn mpc_summary(
         "scenario": sc.name,
         "family": "pwl",
         "knots": req.knots,
+        "parameters": parameters(&res.applied),
         "interval": json_num(req.interval),
         "horizon": json_num(req.horizon),
         "iterations_per_interval": req.iterations,
