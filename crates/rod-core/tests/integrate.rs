@@ -525,9 +525,11 @@ fn error_components_leave_trailing_components_out_of_the_step_control() {
         let (n3, y3) = go(m.clone(), true, 2);
         assert_eq!(n2, n3);
         assert_eq!(y2[..2], y3[..2]);
-        // The passenger followed the steps: on its forced oscillation (amplitude
-        // 2 / sqrt(29) = 0.37) once the start has decayed.
-        assert!(y3[2].abs() < 0.4, "{y3:?}");
+        // The passenger followed the steps, integrated by the method: against its closed form
+        // z = C e^{-2t} + A sin 5t + B cos 5t (A = 2/14.5, B = -2.5 A, C = 2 - B).
+        let (a, b) = (2.0 / 14.5, -5.0 / 14.5);
+        let exact = (2.0 - b) * (-20f64).exp() + a * 50f64.sin() + b * 50f64.cos();
+        assert!((y3[2] - exact).abs() < 1e-3, "{} vs {exact}", y3[2]);
         // Default (all components; also any count above dim): the passenger's faster
         // oscillation forces smaller steps.
         let (all, _) = go(m.clone(), true, 3);
@@ -540,4 +542,63 @@ fn error_components_leave_trailing_components_out_of_the_step_control() {
     check(Dop853::new(1e-8, 1e-8).unwrap());
     check(Tsit5::new(1e-8, 1e-8).unwrap());
     check(Bs3::new(1e-6, 1e-6).unwrap());
+}
+
+/// The oscillator of `WithPassenger` in `copies` identical copies (state (x, v) repeated).
+struct Copies {
+    copies: usize,
+}
+
+impl rod_core::integrate::OdeSystem for Copies {
+    fn dim(&self) -> usize {
+        2 * self.copies
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        for c in 0..self.copies {
+            dy[2 * c] = y[2 * c + 1];
+            dy[2 * c + 1] = -y[2 * c] - 0.3 * y[2 * c + 1];
+        }
+    }
+}
+
+/// The error norm is a root mean square over the controlled components: two or three
+/// identical copies of a system take the steps of one copy, with every pair.
+#[test]
+fn the_error_norm_is_an_rms_over_the_components() {
+    use rod_core::integrate::{Bs3, Dop853, SolverMethod, StepOutcome, Tsit5};
+    fn steps<M: SolverMethod>(m: M, copies: usize) -> (usize, usize, f64) {
+        let mut sys = Copies { copies };
+        let y0: Vec<f64> = (0..copies).flat_map(|_| [1.0, 0.0]).collect();
+        let mut s = m.solver(&mut sys, 0.0, &y0).unwrap();
+        s.set_stop_time(10.0).unwrap();
+        let mut n = 0;
+        loop {
+            match s.step() {
+                StepOutcome::StopTime { .. } => break,
+                StepOutcome::Failed(e) => panic!("{e:?}"),
+                _ => n += 1,
+            }
+        }
+        let x = s.state()[0];
+        (n, s.stats().rhs_evals, x)
+    }
+    fn check<M: SolverMethod>(m: M, rtol: f64) {
+        let one = steps(m.clone(), 1);
+        for c in [2, 3] {
+            // The same steps and evaluations; the state within the tolerance (the norm's sum
+            // runs in a different order, so the step sizes differ in their last bits).
+            let more = steps(m.clone(), c);
+            assert_eq!((more.0, more.1), (one.0, one.1), "{c} copies");
+            assert!(
+                (more.2 - one.2).abs() <= 10.0 * rtol,
+                "{c} copies: {} vs {}",
+                more.2,
+                one.2
+            );
+        }
+    }
+    check(Dopri5::new(1e-8, 1e-8).unwrap(), 1e-8);
+    check(Dop853::new(1e-8, 1e-8).unwrap(), 1e-8);
+    check(Tsit5::new(1e-8, 1e-8).unwrap(), 1e-8);
+    check(Bs3::new(1e-6, 1e-6).unwrap(), 1e-6);
 }
