@@ -343,11 +343,7 @@ impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> RomProblem<A, N> {
             controls: c.clone(),
             np,
             pscale,
-            error_components: if integ.sensitivity_error_control {
-                d * (1 + np)
-            } else {
-                d
-            },
+            all_controlled: integ.sensitivity_error_control,
         };
         aug.sys.set_cancel(self.cancel.clone());
         let mut y0 = vec![0.0; d * (1 + np)];
@@ -480,8 +476,8 @@ struct Augmented<A: ThirdOrderAnsatz<N>, const N: usize> {
     controls: Controls,
     np: usize,
     pscale: Vec<f64>,
-    /// Components in the error norm: all, or the state's D.
-    error_components: usize,
+    /// Whether every component enters the error norm (else the state's D only).
+    all_controlled: bool,
 }
 
 impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
@@ -547,7 +543,11 @@ impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
     }
 
     fn error_components(&self) -> usize {
-        self.error_components
+        if self.all_controlled {
+            self.dim()
+        } else {
+            RomSystem::<A, N>::DIM
+        }
     }
 
     fn interrupted(&self) -> bool {
