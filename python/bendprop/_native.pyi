@@ -159,6 +159,9 @@ def control_deliver(
     """`bendprop control deliver`: the keys of `control_track`, objective = effort [m s],
     and effort [m s], mu_final [m], eps_min [1/m] (the ROM's)."""
 
+#: mpc.csv's columns (control::report::MPC_COLUMNS).
+MPC_COLUMNS: List[str]
+
 def control_mpc(
     scenario: Union[Scenario, str],
     target: Union[

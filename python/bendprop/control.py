@@ -56,25 +56,7 @@ HISTORY_COLUMNS = ("iteration", "objective", "gradient_norm", "constraint_violat
 #: in the window; the window's objective; lm_iterations; reopt_seconds, full_seconds [s]; the
 #: applied alpha [m], beta [-] at t_next; the ROM's one-step prediction mu_predicted,
 #: eps_predicted and the full rod's mu_full, eps_full at t_next.
-MPC_COLUMNS = (
-    "t",
-    "t_next",
-    "mu_est",
-    "eps_est",
-    "mu_rate",
-    "eps_rate",
-    "target_rows",
-    "objective",
-    "lm_iterations",
-    "reopt_seconds",
-    "full_seconds",
-    "alpha",
-    "beta",
-    "mu_predicted",
-    "eps_predicted",
-    "mu_full",
-    "eps_full",
-)
+MPC_COLUMNS = tuple(_native.MPC_COLUMNS)
 
 TargetLike = Union[PathLike, Mapping[str, Any]]
 """A target CSV path (header `t,mu,eps`, optional `w_mu,w_eps`), or a mapping (dict, pandas

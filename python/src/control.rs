@@ -7,7 +7,7 @@ use crate::interrupt::run_interruptible;
 use crate::run::NativeRun;
 use crate::scenario::scenario_arg;
 use bendprop::control::optim::IterationRecord;
-use bendprop::control::report::{controls_rows, mpc_rows, ControlRuns, MPC_COLUMNS};
+use bendprop::control::report::{controls_rows, mpc_rows, MPC_COLUMNS};
 use bendprop::control::study::{
     deliver_scenario, mpc_scenario, track_scenario, DeliverRequest, DeliverStudy, MpcRequest,
     MpcStudy, TrackRequest, TrackStudy,
@@ -15,7 +15,7 @@ use bendprop::control::study::{
 use bendprop::control::{ControlError, Controls, Target};
 use bendprop::rod_core::run::CancelToken;
 use bendprop::scenario::write::{Staging, WriteOptions};
-use bendprop::scenario::ScenarioError;
+use bendprop::scenario::{ModelRun, Scenario, ScenarioError};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -88,11 +88,11 @@ fn common<'py>(
     py: Python<'py>,
     controls: &Controls,
     history: &[IterationRecord],
-    runs: &ControlRuns,
+    (scenario, rom, full): (&Scenario, &ModelRun, &ModelRun),
     summary: &serde_json::Value,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let rows = controls_rows(&runs.scenario, controls).map_err(|e| control_err(py, e))?;
+    let rows = controls_rows(scenario, controls).map_err(|e| control_err(py, e))?;
     let c = PyDict::new(py);
     for (j, name) in ["t", "alpha", "beta"].into_iter().enumerate() {
         let v: Vec<f64> = rows.iter().map(|r| r[j]).collect();
@@ -115,10 +115,10 @@ fn common<'py>(
     h.set_item("step", col(|r| r.step))?;
     d.set_item("history", h)?;
     d.set_item("summary_json", summary.to_string())?;
-    for (key, run) in [("rom", &runs.rom), ("full", &runs.full)] {
+    for (key, run) in [("rom", rom), ("full", full)] {
         let native = NativeRun {
             run: run.clone(),
-            scenario: runs.scenario.clone(),
+            scenario: scenario.clone(),
             custom: false,
             activation_calls: 0,
         };
@@ -169,7 +169,13 @@ pub fn control_track<'py>(
         write_dir(py, &dir, figures, |p, wo| st.write(p, wo))?;
     }
     let res = &st.result;
-    let d = common(py, &res.controls, &res.lm.history, &st.runs, &st.summary)?;
+    let d = common(
+        py,
+        &res.controls,
+        &res.lm.history,
+        st.runs.parts(),
+        &st.summary,
+    )?;
     d.set_item("converged", res.lm.converged)?;
     d.set_item("reason", res.lm.reason.clone())?;
     d.set_item("iterations", res.lm.iterations)?;
@@ -214,7 +220,13 @@ pub fn control_deliver<'py>(
         write_dir(py, &dir, figures, |p, wo| st.write(p, wo))?;
     }
     let res = &st.result;
-    let d = common(py, &res.controls, &res.history, &st.runs, &st.summary)?;
+    let d = common(
+        py,
+        &res.controls,
+        &res.history,
+        st.runs.parts(),
+        &st.summary,
+    )?;
     d.set_item("converged", res.converged)?;
     d.set_item("reason", res.reason.clone())?;
     d.set_item("iterations", res.iterations)?;
@@ -259,12 +271,8 @@ pub fn control_mpc<'py>(
     }
     let res = &st.result;
     let hist: Vec<IterationRecord> = res.steps.iter().map(|s| s.record()).collect();
-    let runs = ControlRuns {
-        scenario: st.scenario.clone(),
-        rom: st.rom.clone(),
-        full: res.full.clone(),
-    };
-    let d = common(py, &res.applied, &hist, &runs, &st.summary)?;
+    let runs = (&st.scenario, &st.rom, &res.full);
+    let d = common(py, &res.applied, &hist, runs, &st.summary)?;
     d.set_item("converged", res.completed)?;
     d.set_item("reason", res.reason.clone())?;
     d.set_item("iterations", res.steps.len())?;

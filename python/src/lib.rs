@@ -41,6 +41,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::control_track, m)?)?;
     m.add_function(wrap_pyfunction!(control::control_deliver, m)?)?;
     m.add_function(wrap_pyfunction!(control::control_mpc, m)?)?;
+    // mpc.csv's columns, written once (bendprop.control.MPC_COLUMNS reads them).
+    m.add(
+        "MPC_COLUMNS",
+        bendprop::control::report::MPC_COLUMNS.to_vec(),
+    )?;
     m.add("InputError", py.get_type::<errors::InputError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     m.add("STATES_COLUMNS", run::STATES_COLUMNS.to_vec())?;

@@ -440,13 +440,7 @@ impl<const N: usize> RomJacobian<N> {
             return Err(JacobianError::Form { form: sys.form() });
         }
         let dim = RomSystem::<A, N>::DIM;
-        if y.len() != dim {
-            return Err(JacobianError::Length {
-                field: "y",
-                got: y.len(),
-                expected: dim,
-            });
-        }
+        check_len("y", y.len(), dim)?;
         if !y.iter().all(|v| v.is_finite()) {
             return Err(JacobianError::Fault(Fault::NonFinite { t }));
         }
@@ -494,13 +488,7 @@ impl<const N: usize> RomJacobian<N> {
         jac: &mut JacobianMatrix,
     ) -> Result<(), JacobianError> {
         let dim = RomSystem::<A, N>::DIM;
-        if jac.dim() != dim {
-            return Err(JacobianError::Length {
-                field: "jac",
-                got: jac.dim(),
-                expected: dim,
-            });
-        }
+        check_len("jac", jac.dim(), dim)?;
         let r = Self::reference(sys, t, y)?;
         let inv_e = 1.0 / sys.energy_scale();
         let model = sys.model_mut();
@@ -625,22 +613,8 @@ impl<const N: usize> RomJacobian<N> {
         out: &mut [[f64; 4]],
     ) -> Result<(), JacobianError> {
         let dim = RomSystem::<A, N>::DIM;
-        if out.len() != dim {
-            return Err(JacobianError::Length {
-                field: "out",
-                got: out.len(),
-                expected: dim,
-            });
-        }
-        let wave: StiffeningWave = match &sys.model().physics().activation {
-            ActivationLaw::Wave(w) => w.clone(),
-            ActivationLaw::None => return Err(JacobianError::NotAWave { activation: "none" }),
-            _ => {
-                return Err(JacobianError::NotAWave {
-                    activation: "custom",
-                })
-            }
-        };
+        check_len("out", out.len(), dim)?;
+        let wave: StiffeningWave = wave_of(&sys.model().physics().activation)?.clone();
         let r = Self::reference(sys, t, y)?;
         let inv_e = 1.0 / sys.energy_scale();
         let (_, phys, k, cum, act, _, curv, sw) = sys.model_mut().parts();
@@ -700,6 +674,30 @@ impl<const N: usize> RomJacobian<N> {
         out[2 * N + 1] = std::array::from_fn(|c| eps_of(&cw.muscle_power, c) * inv_e);
         self.evals += 1;
         Ok(())
+    }
+}
+
+/// `Ok` if `got == expected`, else [`JacobianError::Length`] naming `field`.
+fn check_len(field: &'static str, got: usize, expected: usize) -> Result<(), JacobianError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(JacobianError::Length {
+            field,
+            got,
+            expected,
+        })
+    }
+}
+
+/// The stiffening wave of an activation law ([`JacobianError::NotAWave`] for the others).
+fn wave_of(law: &ActivationLaw) -> Result<&StiffeningWave, JacobianError> {
+    match law {
+        ActivationLaw::Wave(w) => Ok(w),
+        ActivationLaw::None => Err(JacobianError::NotAWave { activation: "none" }),
+        _ => Err(JacobianError::NotAWave {
+            activation: "custom",
+        }),
     }
 }
 
@@ -802,33 +800,16 @@ impl<const N: usize> RomJacobian<N> {
         inputs: Option<&mut [[f64; 4]]>,
     ) -> Result<(), JacobianError> {
         let dim = RomSystem::<A, N>::DIM;
-        if jac.dim() != dim {
-            return Err(JacobianError::Length {
-                field: "jac",
-                got: jac.dim(),
-                expected: dim,
-            });
-        }
-        if let Some(o) = &inputs {
-            if o.len() != dim {
-                return Err(JacobianError::Length {
-                    field: "out",
-                    got: o.len(),
-                    expected: dim,
-                });
+        check_len("jac", jac.dim(), dim)?;
+        let wave_in = match &inputs {
+            Some(o) => {
+                check_len("out", o.len(), dim)?;
+                Some(WaveInputs::at(
+                    wave_of(&sys.model().physics().activation)?,
+                    t,
+                ))
             }
-        }
-        let wave_in = match (&inputs, &sys.model().physics().activation) {
-            (None, _) => None,
-            (Some(_), ActivationLaw::Wave(w)) => Some(WaveInputs::at(w, t)),
-            (Some(_), ActivationLaw::None) => {
-                return Err(JacobianError::NotAWave { activation: "none" })
-            }
-            (Some(_), _) => {
-                return Err(JacobianError::NotAWave {
-                    activation: "custom",
-                })
-            }
+            None => None,
         };
         let r = Self::reference(sys, t, y)?;
         let inv_e = 1.0 / sys.energy_scale();
@@ -861,16 +842,8 @@ impl<const N: usize> RomJacobian<N> {
             let (c, s) = (nd.c, nd.s);
             let th3 = &self.third[j];
             tan.phi_qq[j] = ansatz.curvature_jet(k.s[j], &q).hess;
-            let mut tt = 0.0;
-            let mut q2 = 0.0;
-            for a in 0..N {
-                tt += nd.th_q[a] * qd[a];
-                let mut x = 0.0;
-                for b in 0..N {
-                    x += nd.th_qq[a][b] * qd[b];
-                }
-                q2 += x * qd[a];
-            }
+            // Theta_t and Theta_qq[qdot, qdot] from the reference's velocity sweep.
+            let (tt, q2) = (sw.th_t[j], sw.qq[j]);
             tan.tq[j] = [tt, q2];
             for cc in 0..N {
                 let (dc, ds) = (-s * nd.th_q[cc], c * nd.th_q[cc]);

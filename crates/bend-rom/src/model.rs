@@ -154,8 +154,8 @@ pub(crate) struct Sweeps<T, const N: usize> {
     pub(crate) pq: Vec<[[T; 2]; N]>,
     /// Velocity sweep caches: Theta_t, Theta_qq[qdot, qdot] (Lagrange), Theta_qq qdot
     /// (Hamilton).
-    th_t: Vec<T>,
-    qq: Vec<T>,
+    pub(crate) th_t: Vec<T>,
+    pub(crate) qq: Vec<T>,
     g: Vec<[T; N]>,
     /// Per-node terms of the Euler-Lagrange sweep's second pass.
     lag: Vec<LagTerms<T, N>>,

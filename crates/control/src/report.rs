@@ -159,6 +159,13 @@ pub struct ControlRuns {
     pub full: ModelRun,
 }
 
+impl ControlRuns {
+    /// (scenario, ROM run, full rod's run) by reference.
+    pub fn parts(&self) -> (&Scenario, &ModelRun, &ModelRun) {
+        (&self.scenario, &self.rom, &self.full)
+    }
+}
+
 /// Runs control `c` over `sc`'s horizon in the ROM and the full rod.
 pub fn run_both(sc: &Scenario, c: &Controls, opts: &RunOptions) -> Result<ControlRuns> {
     let mut sc_opt = sc.clone();
@@ -182,9 +189,21 @@ pub fn write_folder(
     summary: &serde_json::Value,
     wo: WriteOptions,
 ) -> Result<()> {
-    let sc = &runs.scenario;
-    write_run_dir(&dir.join("rom"), sc, &runs.rom, wo)?;
-    write_run_dir(&dir.join("full"), sc, &runs.full, wo)?;
+    write_folder_parts(dir, runs.parts(), c, history, summary, wo)
+}
+
+/// [`write_folder`] with the scenario, the ROM run and the full rod's run given apart (a
+/// caller that holds them in other structures need not assemble a [`ControlRuns`]).
+pub fn write_folder_parts(
+    dir: &Path,
+    (sc, rom, full): (&Scenario, &ModelRun, &ModelRun),
+    c: &Controls,
+    history: &[IterationRecord],
+    summary: &serde_json::Value,
+    wo: WriteOptions,
+) -> Result<()> {
+    write_run_dir(&dir.join("rom"), sc, rom, wo)?;
+    write_run_dir(&dir.join("full"), sc, full, wo)?;
     write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
     write_atomic(&dir.join("controls.csv"), controls_csv(sc, c)?.as_bytes())?;
     write_atomic(

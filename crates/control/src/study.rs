@@ -21,7 +21,8 @@ use crate::family::{Controls, Family, Limits};
 use crate::mpc::{mpc, MpcOptions, MpcResult, MpcStep};
 use crate::optim::{IterationRecord, LmOptions};
 use crate::report::{
-    deliver_summary, mpc_csv, mpc_summary, run_both, track_summary, write_folder, ControlRuns,
+    deliver_summary, mpc_csv, mpc_summary, run_both, track_summary, write_folder,
+    write_folder_parts, ControlRuns,
 };
 use crate::sensitivity::{Integration, RomProblem};
 use crate::target::Target;
@@ -404,13 +405,9 @@ impl MpcStudy {
     /// loop), `scenario.toml`, `controls.csv` (the applied history), `iterations.csv` (one
     /// row per interval), `mpc.csv` ([`mpc_csv`]) and `summary.json`.
     pub fn write(&self, dir: &Path, wo: WriteOptions) -> Result<()> {
-        let runs = ControlRuns {
-            scenario: self.scenario.clone(),
-            rom: self.rom.clone(),
-            full: self.result.full.clone(),
-        };
         let hist: Vec<_> = self.result.steps.iter().map(|s| s.record()).collect();
-        write_folder(dir, &runs, &self.result.applied, &hist, &self.summary, wo)?;
+        let runs = (&self.scenario, &self.rom, &self.result.full);
+        write_folder_parts(dir, runs, &self.result.applied, &hist, &self.summary, wo)?;
         scenario::write::write_atomic(&dir.join("mpc.csv"), mpc_csv(&self.result).as_bytes())?;
         Ok(())
     }

@@ -34,6 +34,6 @@ pub use lorentz::{project_lorentz, project_lorentz_series, LorentzFit};
 pub use points::{fit_points, points_misfit, Gain, Method, PointsFit, PointsOptions};
 pub use project::{
     lorentz_guess, parameter_covariance, project, project_batch, project_series, project_warm,
-    project_with_bounds, FitAnsatz, FitResult, LorentzGuess, ProjectOptions,
+    project_with_bounds, FitAnsatz, FitResult, LorentzGuess, ProjectOptions, WarmStart,
 };
 pub use samples::Samples;

@@ -638,23 +638,64 @@ pub fn project_with_bounds<A: FitAnsatz<N>, const N: usize>(
     })
 }
 
-/// Projects a time series of profiles in order, warm-starting each frame from the previous
-/// frame's result (the full model is projected at every output sample, where consecutive
-/// profiles differ little). A frame whose warm-started fit does not converge or ends on a bound
-/// is refitted from the automatic guess and the lower cost kept; a frame that fails (e.g. not a
-/// bend) does not break the chain: the next frame warm-starts from the last good result.
+/// The warm start of the next frame of a time series of projections: the linear
+/// extrapolation to the frame's time t of the last two converged frames (t1, q1), (t2, q2),
+/// q2 + (t - t2) / (t2 - t1) (q2 - q1) — consecutive frames move along a smooth path, so the
+/// start is closer and Levenberg-Marquardt needs fewer iterations; the minimum it converges
+/// to does not depend on the start — or the last converged frame alone at the start of the
+/// series and after a gap longer than 1.5 times the last spacing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WarmStart<const N: usize> {
+    last: Option<(f64, [f64; N])>,
+    before: Option<(f64, [f64; N])>,
+}
+
+impl<const N: usize> Default for WarmStart<N> {
+    fn default() -> Self {
+        Self {
+            last: None,
+            before: None,
+        }
+    }
+}
+
+impl<const N: usize> WarmStart<N> {
+    /// The start of the frame at time `t` (None before any frame converged).
+    pub fn guess(&self, t: f64) -> Option<[f64; N]> {
+        match (self.before, self.last) {
+            (Some((t1, q1)), Some((t2, q2))) if t2 > t1 && t - t2 <= 1.5 * (t2 - t1) => {
+                let r = (t - t2) / (t2 - t1);
+                Some(std::array::from_fn(|k| q2[k] + r * (q2[k] - q1[k])))
+            }
+            (_, l) => l.map(|(_, q)| q),
+        }
+    }
+
+    /// Records the converged frame (t, q) (frames in increasing time).
+    pub fn converged(&mut self, t: f64, q: [f64; N]) {
+        self.before = self.last;
+        self.last = Some((t, q));
+    }
+}
+
+/// Projects a time series of equally spaced profiles in order, warm-starting each frame from
+/// the previous frames' results ([`WarmStart`], the frame index as time; the full model is
+/// projected at every output sample, where consecutive profiles differ little). A frame whose
+/// warm-started fit does not converge or ends on a bound is refitted from the automatic guess
+/// and the lower cost kept; a frame that fails (e.g. not a bend) does not break the chain: the
+/// next frame warm-starts from the last good results.
 pub fn project_series<A: FitAnsatz<N>, const N: usize>(
     ansatz: &A,
     frames: &[Samples],
     opts: &ProjectOptions,
 ) -> Vec<Result<FitResult<N>, FitError>> {
-    let mut prev: Option<[f64; N]> = None;
+    let mut warm = WarmStart::default();
     let mut out = Vec::with_capacity(frames.len());
-    for f in frames {
-        let r = project_warm(ansatz, f, opts, prev);
+    for (i, f) in frames.iter().enumerate() {
+        let r = project_warm(ansatz, f, opts, warm.guess(i as f64));
         if let Ok(fr) = &r {
             if fr.converged {
-                prev = Some(fr.params);
+                warm.converged(i as f64, fr.params);
             }
         }
         out.push(r);
@@ -885,5 +926,34 @@ mod tests {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod warm_start_tests {
+    use super::WarmStart;
+
+    fn close(a: Option<[f64; 2]>, b: [f64; 2]) -> bool {
+        a.is_some_and(|a| (0..2).all(|k| (a[k] - b[k]).abs() <= 1e-12 * b[k].abs().max(1.0)))
+    }
+
+    #[test]
+    fn warm_start_extrapolates_the_last_two_frames() {
+        let mut w = WarmStart::<2>::default();
+        assert_eq!(w.guess(0.0), None);
+        w.converged(1.0, [0.1, 10.0]);
+        // One frame: itself.
+        assert_eq!(w.guess(2.0), Some([0.1, 10.0]));
+        w.converged(2.0, [0.3, 16.0]);
+        // Spacing 1: at t = 3, q2 + (q2 - q1); at t = 2.5, half of that step (by hand).
+        assert!(close(w.guess(3.0), [0.5, 22.0]));
+        assert!(close(w.guess(2.5), [0.4, 19.0]));
+        // r = 1.5 at the edge of the window.
+        assert!(close(w.guess(3.5), [0.6, 25.0]));
+        // A gap beyond 1.5 spacings: the last frame alone.
+        assert_eq!(w.guess(3.6), Some([0.3, 16.0]));
+        // Unequal spacing: the next frame at t = 4 after frames at 2 and 3.5 (r = 1/3).
+        w.converged(3.5, [0.6, 25.0]);
+        assert!(close(w.guess(4.0), [0.7, 28.0]));
     }
 }

@@ -66,36 +66,24 @@ pub fn project_full_run_cancel<A: FitAnsatz<N>, const N: usize>(
     let mut failures = 0;
     let mut first_failure = None;
     // One profile on the rod's grid, its curvature column replaced frame by frame (the grid
-    // and weights are validated once); frames in time order, each warm-started from the last
-    // converged one, exactly as fit::project_series does.
+    // and weights are validated once).
     let zeros = vec![0.0; run.s_internal.len()];
     let mut profile =
         Samples::with_weights(run.s_internal.clone(), zeros, run.weights.clone()).ok();
-    // The last two converged frames (time, parameters): the warm start is their linear
-    // extrapolation to this sample's time (consecutive samples move along a smooth path, so
-    // the start is closer and Levenberg-Marquardt needs fewer iterations; the minimum it
-    // converges to is the same), or the last one alone after a gap or at the start.
-    let mut last: Option<(f64, [f64; N])> = None;
-    let mut before: Option<(f64, [f64; N])> = None;
+    // Frames in time order, each warm-started from the last converged ones (fit::WarmStart,
+    // as fit::project_series does, here with the sample times).
+    let mut warm = fit::WarmStart::default();
     for (i, s) in run.samples.iter().enumerate() {
         if cancel.is_cancelled() {
             cancelled_at = Some(i);
             break;
         }
-        let warm = match (before, last) {
-            (Some((t1, q1)), Some((t2, q2))) if t2 > t1 && s.t - t2 <= 1.5 * (t2 - t1) => {
-                let r = (s.t - t2) / (t2 - t1);
-                Some(std::array::from_fn(|k| q2[k] + r * (q2[k] - q1[k])))
-            }
-            (_, l) => l.map(|(_, q)| q),
-        };
         let fit = profile.as_mut().and_then(|p| {
             p.set_kappa(&s.kappa).ok()?;
-            let r = fit::project_warm(ansatz, p, opts, warm);
+            let r = fit::project_warm(ansatz, p, opts, warm.guess(s.t));
             match r {
                 Ok(fr) if fr.converged => {
-                    before = last;
-                    last = Some((s.t, fr.params));
+                    warm.converged(s.t, fr.params);
                     Some((fr.params, fr.residual_rms))
                 }
                 _ => None,
