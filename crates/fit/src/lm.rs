@@ -375,3 +375,181 @@ pub(crate) fn solve<const N: usize, P: Problem<N>>(
         jtj: a_q,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    //! The damping rule, observed through the points the solver evaluates. A one-parameter
+    //! problem whose model curvature `a` differs from the true one (F(q) = q^2 / 2, so
+    //! g = q, while the problem reports J^T W J = a): each trial point is
+    //! q - q / (a (1 + lambda)) in closed form, so the damping behind every evaluated point
+    //! can be read off it ([`damping_of`]), and the gain ratio of each step is known in
+    //! closed form ([`gain`]).
+
+    use super::*;
+
+    /// F(q) = q^2 / 2 with the model curvature `a` (`near` instead where |q| < 0.3);
+    /// records every evaluated q.
+    struct Skewed {
+        a: f64,
+        near: f64,
+        seen: Vec<f64>,
+    }
+
+    impl Skewed {
+        fn curvature(a: f64, near: f64, q: f64) -> f64 {
+            if q.abs() < 0.3 {
+                near
+            } else {
+                a
+            }
+        }
+    }
+
+    impl Problem<1> for Skewed {
+        fn eval(
+            &mut self,
+            q: &[f64; 1],
+            jtj: &mut SMatrix<f64, 1, 1>,
+            g: &mut SVector<f64, 1>,
+        ) -> Option<f64> {
+            self.seen.push(q[0]);
+            jtj[(0, 0)] = Self::curvature(self.a, self.near, q[0]);
+            g[0] = q[0];
+            Some(0.5 * q[0] * q[0])
+        }
+    }
+
+    fn run(a: f64, max_iter: usize) -> Vec<f64> {
+        run_switching(a, a, max_iter)
+    }
+
+    fn run_switching(a: f64, near: f64, max_iter: usize) -> Vec<f64> {
+        let mut p = Skewed {
+            a,
+            near,
+            seen: Vec::new(),
+        };
+        let opts = LmOptions {
+            max_iter,
+            ..LmOptions::default()
+        };
+        solve(&mut p, &[1.0], &Bounds::unbounded(), &opts).unwrap();
+        p.seen
+    }
+
+    /// The damping lambda that produced the trial point q_new from q: q_new = q (1 - 1/(a (1 +
+    /// lambda))).
+    fn damping_of(a: f64, q: f64, q_new: f64) -> f64 {
+        1.0 / (a * (1.0 - q_new / q)) - 1.0
+    }
+
+    /// The gain ratio of the step q -> q_new on F = q^2 / 2 with model curvature a.
+    fn gain(a: f64, q: f64, q_new: f64) -> f64 {
+        let h = q_new - q;
+        let pred = -h * q - 0.5 * a * h * h;
+        let actual = 0.5 * q * q - 0.5 * q_new * q_new;
+        actual / pred
+    }
+
+    #[test]
+    fn an_accepted_step_with_a_small_gain_ratio_grows_the_damping_by_nielsens_factor() {
+        // a = 0.55: the model under-estimates the curvature, the step overshoots, rho ~ 0.18.
+        let a = 0.55;
+        let seen = run(a, 2);
+        assert_eq!(seen.len(), 3, "start, first and second trial points");
+        let l0 = damping_of(a, seen[0], seen[1]);
+        assert!((l0 - 1e-3).abs() < 1e-12, "initial damping {l0}");
+        let rho = gain(a, seen[0], seen[1]);
+        assert!(rho > 0.1 && rho < 0.3, "rho = {rho}");
+        let l1 = damping_of(a, seen[1], seen[2]);
+        let nielsen = 1e-3 * (1.0 - (2.0 * rho - 1.0).powi(3));
+        assert!(nielsen > 1.2e-3, "the factor is above 1 here: {nielsen}");
+        assert!(
+            (l1 - nielsen).abs() < 1e-9 * nielsen.max(1.0),
+            "lambda after the step {l1}, Nielsen's {nielsen}"
+        );
+    }
+
+    #[test]
+    fn a_very_good_step_divides_the_damping_by_three() {
+        // a = 4: the model over-estimates the curvature, rho = 1.75 > 1: factor 1/3.
+        let a = 4.0;
+        let seen = run(a, 2);
+        let rho = gain(a, seen[0], seen[1]);
+        assert!(rho > 1.5, "rho = {rho}");
+        let l1 = damping_of(a, seen[1], seen[2]);
+        assert!((l1 - 1e-3 / 3.0).abs() < 1e-12, "lambda {l1}");
+    }
+
+    #[test]
+    fn rejected_steps_multiply_the_damping_by_a_doubling_nu_which_a_success_resets() {
+        // a = 0.1: the step -q/(a (1 + lambda)) increases F until a (1 + lambda) > 1/2, i.e.
+        // lambda > 4. lambda: 1e-3, 2e-3, 8e-3, 6.4e-2, 1.024 rejected (nu = 2, 4, 8, 16,
+        // 32), accepted at 32.768.
+        let a = 0.1;
+        let seen = run(a, 8);
+        let lambdas: Vec<f64> = (1..7).map(|i| damping_of(a, seen[0], seen[i])).collect();
+        let expected = [1e-3, 2e-3, 8e-3, 6.4e-2, 1.024, 32.768];
+        for (got, want) in lambdas.iter().zip(expected) {
+            assert!(
+                (got - want).abs() < 1e-9 * want,
+                "lambda {got}, expected {want}"
+            );
+        }
+        // The sixth trial point is accepted; after it nu = 2 again. Accepted steps from there
+        // on: every later trial point starts from the last accepted one.
+        let q1 = seen[6];
+        assert!(q1.abs() < 1.0, "accepted: {q1}");
+        let rho = gain(a, 1.0, q1);
+        let l_next = 32.768 * (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+        let l7 = damping_of(a, q1, seen[7]);
+        assert!(
+            (l7 - l_next).abs() < 1e-9 * l_next,
+            "lambda {l7}, expected {l_next}"
+        );
+    }
+
+    #[test]
+    fn every_transition_follows_the_documented_rule() {
+        // The rule of the module's doc, checked on every pair of consecutive trial points:
+        // success (F decreases): lambda *= max(1/3, 1 - (2 rho - 1)^3), nu = 2; failure:
+        // lambda *= nu, nu *= 2. (a, near) = (4, 0.1): four-times over-estimated curvature
+        // far from 0 (successes, lambda / 3 each), then a ten-times under-estimated one near
+        // 0, where the small damping left by the successes gives rejections: their first
+        // factor is 2 (nu reset by the successes), not the 2^k of an unreset nu.
+        for (a, near) in [(4.0, 0.1), (0.1, 0.1), (0.3, 0.3), (0.55, 0.55), (4.0, 4.0)] {
+            let seen = run_switching(a, near, 30);
+            let mut q = seen[0];
+            let mut lambda = 1e-3;
+            let mut nu = 2.0;
+            let mut rejections_after_success = 0;
+            let mut last_accepted = false;
+            for &trial in &seen[1..] {
+                let m = Skewed::curvature(a, near, q);
+                assert!(
+                    (damping_of(m, q, trial) - lambda).abs() < 1e-8 * lambda.max(1e-3),
+                    "(a, near) = ({a}, {near}): trial {trial} from {q} with lambda {}, \
+                     expected {lambda}",
+                    damping_of(m, q, trial)
+                );
+                if trial.abs() < q.abs() {
+                    let rho = gain(m, q, trial);
+                    lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+                    nu = 2.0;
+                    q = trial;
+                    last_accepted = true;
+                } else {
+                    if last_accepted {
+                        rejections_after_success += 1;
+                    }
+                    lambda *= nu;
+                    nu *= 2.0;
+                    last_accepted = false;
+                }
+            }
+            if (a - near).abs() > 0.0 {
+                assert!(rejections_after_success > 0, "no rejection after a success");
+            }
+        }
+    }
+}
