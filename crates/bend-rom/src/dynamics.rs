@@ -124,8 +124,9 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
         self.window = (lo, hi);
     }
 
+    /// t clamped into the activation window (where the right-hand side samples u).
     #[inline(always)]
-    fn activation_time(&self, t: f64) -> f64 {
+    pub(crate) fn activation_time(&self, t: f64) -> f64 {
         if t < self.window.0 {
             self.window.0
         } else if t > self.window.1 {
@@ -292,6 +293,35 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomSystem<A, N> {
         }
     }
 
+    /// The Euler-Lagrange right-hand side dy from the fused kernel's terms `r` at (t, q, v):
+    /// (v, M^{-1} Q, P_diss / E_ref, P_musc / E_ref), caching det M for the event; false (a
+    /// singular-solve fault, dy NaN) if M cannot be solved.
+    pub(crate) fn finish_lagrange(
+        &mut self,
+        t: f64,
+        q: &[f64; N],
+        v: &[f64; N],
+        r: &crate::kernel::LagrangeRhs<N>,
+        dy: &mut [f64],
+    ) -> bool {
+        self.det_cache = Some((*q, determinant(&r.mass)));
+        let Some(qdd) = solve(&r.mass, &r.force) else {
+            self.fail(Fault::SingularSolve { t }, dy);
+            return false;
+        };
+        let inv = 1.0 / self.energy_scale;
+        dy[..N].copy_from_slice(v);
+        dy[N..2 * N].copy_from_slice(&qdd);
+        dy[2 * N] = r.dissipated_power * inv;
+        dy[2 * N + 1] = r.muscle_power * inv;
+        true
+    }
+
+    /// Counts one right-hand side evaluation (the Jacobian's combined path).
+    pub(crate) fn count_rhs(&mut self) {
+        self.rhs_evals += 1;
+    }
+
     fn fail(&mut self, f: Fault, dy: &mut [f64]) {
         if self.fault.is_none() {
             self.fault = Some(f);
@@ -329,15 +359,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> OdeSystem for RomSystem<A, N> {
         if self.form == EquationForm::EulerLagrange {
             // The fused kernel (crate::kernel): the same integrals as the two passes below.
             let r = self.model.lagrange_rhs(self.activation_time(t), &q, &v);
-            self.det_cache = Some((q, determinant(&r.mass)));
-            let Some(qdd) = solve(&r.mass, &r.force) else {
-                self.fail(Fault::SingularSolve { t }, dy);
-                return;
-            };
-            dy[..N].copy_from_slice(&v);
-            dy[N..2 * N].copy_from_slice(&qdd);
-            dy[2 * N] = r.dissipated_power * inv;
-            dy[2 * N + 1] = r.muscle_power * inv;
+            self.finish_lagrange(t, &q, &v, &r, dy);
             return;
         }
         let cfg = self.model.configuration_pass(self.activation_time(t), &q);

@@ -50,12 +50,16 @@
 //! tolerates).
 //!
 //! **The fast path.** [`RomJacobian::state_and_inputs`] gives df/dy and df/dw together from
-//! one f64 reference evaluation and a hand-written tangent of it (the product rule through
-//! the node quantities, the same panel cumulator for the differentiated integrands; its second
-//! pass in blocks of 8 nodes with runtime instruction-set dispatch, `crate::tangent`): about
-//! 25 us against 58 + 30 us for the two dual evaluations on the bend-propagation scenario's
-//! 16 x 8 rule (one quiet core). It is what the forward sensitivities of `control` and the implicit methods
-//! ([`RomWithJacobian`]) call; the dual passes stay the reference, and
+//! one fused-kernel evaluation and a hand-written tangent of it, in the kernel's own
+//! structure-of-arrays buffers (the product rule through the node quantities, the kernel's
+//! cumulative map for the differentiated integrands, sums factored through the kernel's
+//! per-node force vectors; vectorised with runtime instruction-set dispatch,
+//! `kernel::tangent`): about 17 us, the right-hand side included
+//! ([`RomJacobian::rhs_state_and_inputs`]), against 58 + 30 us for the two dual evaluations
+//! on the bend-propagation scenario's 16 x 8 rule (one core; the first, f64-reference
+//! tangent took about 25 us without the right-hand side). It is what the forward
+//! sensitivities of `control` and the implicit methods ([`RomWithJacobian`]) call; the dual
+//! passes stay the reference, and
 //! `tests/jacobian.rs` checks the two agree to rounding on every built-in family and a user
 //! ansatz (worst seen 4e-14 of the column-scaled row).
 //!
@@ -63,11 +67,11 @@
 
 use crate::config::EquationForm;
 use crate::dynamics::{Fault, RomSystem};
+use crate::kernel::tangent::WaveInputs;
 use crate::model::{
     configuration_sweep, velocity_sweep, ConfigTerms, RomModel, RomScalar, Sweep, Sweeps,
     VelocityTerms,
 };
-use crate::tangent::WaveInputs;
 use drag_muscle::{ActivationLaw, StiffeningWave};
 use nalgebra::SVector;
 use num_dual::{Derivative, DualNum, DualSVec64};
@@ -105,6 +109,54 @@ pub trait ThirdOrderAnsatz<const N: usize>: CurvatureAnsatz<N> {
     /// Hessian; used only on the quadrature-Theta path).
     fn curvature_third(&self, s: f64, q: &[f64; N]) -> Third<N> {
         third_by_differences(q, |qq| self.curvature_jet(s, qq).hess)
+    }
+    /// phi_qq and, with `closed`, Theta_qqq (else phi_qqq) at all the nodes `s` [m] at once,
+    /// in structure-of-arrays layout (n = s.len()): `phqq[(a N + b) n + j]` and
+    /// `third[((a N + b) N + c) n + j]` — the batch the Jacobian's fast path reads. Default:
+    /// [`CurvatureAnsatz::curvature_jet`]'s Hessian and [`ThirdOrderAnsatz::angle_third`] /
+    /// [`ThirdOrderAnsatz::curvature_third`] node by node; the Lorentzian overrides it with a
+    /// branch-free loop (the same closed forms). Buffers shorter than N^2 n / N^3 n are left
+    /// as they are.
+    fn node_hessians_and_thirds(
+        &self,
+        s: &[f64],
+        q: &[f64; N],
+        closed: bool,
+        phqq: &mut [f64],
+        third: &mut [f64],
+    ) {
+        hessians_and_thirds_by_node(self, s, q, closed, phqq, third);
+    }
+}
+
+/// [`ThirdOrderAnsatz::node_hessians_and_thirds`] node by node through the scalar methods.
+fn hessians_and_thirds_by_node<A: ThirdOrderAnsatz<N> + ?Sized, const N: usize>(
+    ansatz: &A,
+    s: &[f64],
+    q: &[f64; N],
+    closed: bool,
+    phqq: &mut [f64],
+    third: &mut [f64],
+) {
+    let n = s.len();
+    if phqq.len() < N * N * n || third.len() < N * N * N * n {
+        return;
+    }
+    for (j, &x) in s.iter().enumerate() {
+        let h = ansatz.curvature_jet(x, q).hess;
+        let t3 = if closed {
+            ansatz.angle_third(x, q)
+        } else {
+            ansatz.curvature_third(x, q)
+        };
+        for a in 0..N {
+            for b in 0..N {
+                phqq[(a * N + b) * n + j] = h[a][b];
+                for c in 0..N {
+                    third[((a * N + b) * N + c) * n + j] = t3[a][b][c];
+                }
+            }
+        }
     }
 }
 
@@ -182,6 +234,52 @@ impl ThirdOrderAnsatz<2> for Lorentzian {
             }
         }
         t
+    }
+
+    /// The closed forms of [`Lorentzian::angle_third`] and the curvature Hessian node by
+    /// node in one branch-free loop (phi_qq at s = 0 and d^3F/deps^3 at s = 0 once); the
+    /// quadrature-Theta path (`closed` false) is the default's.
+    fn node_hessians_and_thirds(
+        &self,
+        s: &[f64],
+        q: &[f64; 2],
+        closed: bool,
+        phqq: &mut [f64],
+        third: &mut [f64],
+    ) {
+        let n = s.len();
+        if !closed || phqq.len() < 4 * n || third.len() < 8 * n {
+            hessians_and_thirds_by_node(self, s, q, closed, phqq, third);
+            return;
+        }
+        let (k, mu, eps) = (self.k, q[0], q[1]);
+        let h0 = self.curvature_jet(0.0, q).hess;
+        let e0 = lorentz_eps3(k, -mu, eps);
+        let (p00, rest) = phqq[..4 * n].split_at_mut(n);
+        let (p01, rest) = rest.split_at_mut(n);
+        let (p10, p11) = rest.split_at_mut(n);
+        let t = &mut third[..8 * n];
+        for j in 0..n {
+            let h = self.curvature_jet(s[j], q).hess;
+            p00[j] = h[0][0];
+            p01[j] = h[0][1];
+            p10[j] = h[1][0];
+            p11[j] = h[1][1];
+            let m00 = -(h[0][0] - h0[0][0]);
+            let m01 = -(h[0][1] - h0[0][1]);
+            let m11 = -(h[1][1] - h0[1][1]);
+            let e3 = lorentz_eps3(k, s[j] - mu, eps) - e0;
+            // [a][b][c] at ((a 2 + b) 2 + c) n: an index that is mu gives the Hessian of
+            // -phi in the other two (angle_third's rule), all eps d^3F/deps^3.
+            t[j] = m00;
+            t[n + j] = m01;
+            t[2 * n + j] = m01;
+            t[3 * n + j] = m11;
+            t[4 * n + j] = m01;
+            t[5 * n + j] = m11;
+            t[6 * n + j] = m11;
+            t[7 * n + j] = e3;
+        }
     }
 }
 
@@ -392,8 +490,6 @@ pub struct RomJacobian<const N: usize> {
     duq: Vec<DualSVec64<N>>,
     uw: Vec<DualSVec64<4>>,
     duw: Vec<DualSVec64<4>>,
-    /// Scratch of the hand-written tangent pass ([`RomJacobian::state_and_inputs`]).
-    tan: Tangent<N>,
     evals: usize,
 }
 
@@ -420,7 +516,6 @@ impl<const N: usize> RomJacobian<N> {
             duq: vec![z; n],
             uw: vec![zw; n],
             duw: vec![zw; n],
-            tan: Tangent::new(n),
             evals: 0,
         }
     }
@@ -430,12 +525,13 @@ impl<const N: usize> RomJacobian<N> {
         self.evals
     }
 
-    /// Checks the state and runs the reference passes at (t, y).
-    fn reference<A: ThirdOrderAnsatz<N>>(
+    /// Checks the form, the state's length, finiteness and the ansatz's domain at (t, y);
+    /// returns (q, qdot).
+    fn checked_state<A: ThirdOrderAnsatz<N>>(
         sys: &mut RomSystem<A, N>,
         t: f64,
         y: &[f64],
-    ) -> Result<Reference<N>, JacobianError> {
+    ) -> Result<([f64; N], [f64; N]), JacobianError> {
         if sys.form() != EquationForm::EulerLagrange {
             return Err(JacobianError::Form { form: sys.form() });
         }
@@ -446,13 +542,23 @@ impl<const N: usize> RomJacobian<N> {
         }
         let q: [f64; N] = std::array::from_fn(|i| y[i]);
         let qd: [f64; N] = std::array::from_fn(|i| y[N + i]);
-        let model = sys.model_mut();
-        if let Err(e) = model.ansatz().check(&q) {
+        if let Err(e) = sys.model().ansatz().check(&q) {
             return Err(JacobianError::Fault(Fault::Domain {
                 t,
                 reason: e.to_string(),
             }));
         }
+        Ok((q, qd))
+    }
+
+    /// Checks the state and runs the reference passes at (t, y).
+    fn reference<A: ThirdOrderAnsatz<N>>(
+        sys: &mut RomSystem<A, N>,
+        t: f64,
+        y: &[f64],
+    ) -> Result<Reference<N>, JacobianError> {
+        let (q, qd) = Self::checked_state(sys, t, y)?;
+        let model = sys.model_mut();
         let c = model.configuration_pass(t, &q);
         let v = model.velocity_pass(&qd);
         let cfg = ConfigTerms {
@@ -724,58 +830,19 @@ fn node_thirds<A: ThirdOrderAnsatz<N>, const N: usize>(
     }
 }
 
-/// Per-node scratch of the hand-written tangent pass ([`RomJacobian::state_and_inputs`]).
-#[derive(Debug, Clone)]
-struct Tangent<const N: usize> {
-    /// d/dq_c of P_q's integrand Q (-Theta_qi, ...) = (-sin Theta_qi, cos Theta_qi), at [c][i].
-    dchan: Vec<[[[f64; 2]; N]; N]>,
-    /// Its cumulative integral P_qi,qc, at [c][i].
-    dpq: Vec<[[[f64; 2]; N]; N]>,
-    /// The integrand of A = P_qq[qdot, qdot], Q (-Theta_t^2, Theta_qq[qdot, qdot]),
-    /// differentiated in q_c (at [0][c]) and in qdot_c (at [1][c]).
-    dach: Vec<[[[f64; 2]; N]; 2]>,
-    /// Its cumulative integral dA.
-    da: Vec<[[[f64; 2]; N]; 2]>,
-    /// phi_qq at the nodes.
-    phi_qq: Vec<[[f64; N]; N]>,
-    /// (Theta_t, Theta_qq[qdot, qdot]) at the nodes and their q_c derivatives ([c]).
-    tq: Vec<[f64; 2]>,
-    dtq: Vec<[[f64; 2]; N]>,
-    /// u, du/dt at the nodes.
-    u: Vec<f64>,
-    du: Vec<f64>,
-    /// exp(a (s_j - alpha(t))) at the nodes (the wave inputs).
-    e: Vec<f64>,
-}
-
-impl<const N: usize> Tangent<N> {
-    fn new(n: usize) -> Self {
-        Self {
-            dchan: vec![[[[0.0; 2]; N]; N]; n],
-            dpq: vec![[[[0.0; 2]; N]; N]; n],
-            dach: vec![[[[0.0; 2]; N]; 2]; n],
-            da: vec![[[[0.0; 2]; N]; 2]; n],
-            phi_qq: vec![[[0.0; N]; N]; n],
-            tq: vec![[0.0; 2]; n],
-            dtq: vec![[[0.0; 2]; N]; n],
-            u: vec![0.0; n],
-            du: vec![0.0; n],
-            e: vec![0.0; n],
-        }
-    }
-}
-
 impl<const N: usize> RomJacobian<N> {
     /// df/dy at (t, y) into `jac` and, with `inputs`, df/dw for the stiffening wave's inputs
     /// w = (alpha, alpha', beta, beta') into it (the same quantities as
     /// [`RomJacobian::state`] and [`RomJacobian::wave_inputs`], to round-off), by a
-    /// hand-written tangent of the reference passes in f64 — the **fast path** that forward
-    /// sensitivities use; the dual-number passes stay the reference it is tested against
-    /// (`tests/jacobian.rs`).
+    /// hand-written tangent of the fused kernel's sweep in f64 — the **fast path** that
+    /// forward sensitivities and the implicit methods use; the dual-number passes through the
+    /// reference path stay the reference it is tested against (`tests/jacobian.rs`).
     ///
-    /// One f64 reference evaluation at (t, q, qdot) gives the node cache (frames, Theta_q,
-    /// Theta_qq, P_q, A); the tangent differentiates each node quantity in the 2N directions
-    /// x in {q_c, qdot_c} by the product rule, with
+    /// One fused-kernel evaluation at (t, q, qdot) leaves the node quantities in its buffers
+    /// (frames, Theta_q, Theta_qq, phi, phi_q, Theta_t, Theta_qq[qdot, qdot], the cumulative
+    /// P_q and A; structure of arrays); the tangent (`kernel::tangent`, vectorised and
+    /// dispatched like the kernel) reads them in place and differentiates each in the 2N
+    /// directions x in {q_c, qdot_c} by the product rule, with
     ///
     /// ```text
     /// d(cos, sin)/dq_c = (-sin, cos) Theta_qc,   P_qi,qc = int_0^s Q (-Theta_qi Theta_qc, Theta_qi,qc)
@@ -799,6 +866,59 @@ impl<const N: usize> RomJacobian<N> {
         jac: &mut JacobianMatrix,
         inputs: Option<&mut [[f64; 4]]>,
     ) -> Result<(), JacobianError> {
+        self.tangent_at(sys, t, t, y, jac, inputs).map(|_| ())
+    }
+
+    /// The right-hand side f(t, y) into `dy` (`dy.len()` = [`RomSystem::DIM`]) together with
+    /// [`RomJacobian::state_and_inputs`]'s df/dy and df/dw, from **one** fused evaluation:
+    /// f is the system's own Euler-Lagrange right-hand side (the terms of
+    /// [`OdeSystem::rhs`] on [`RomSystem`], counted as one evaluation there, det M cached for
+    /// its event), and both f and the Jacobian are taken at the activation time the system's
+    /// right-hand side uses (t clamped into its activation window). On an error `dy` is the
+    /// system's own `rhs` (NaN where it fails, its fault recorded). This is what forward
+    /// sensitivities call per stage: the separate `rhs` + `state_and_inputs` pair evaluates
+    /// the kernel twice.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rhs_state_and_inputs<A: ThirdOrderAnsatz<N>>(
+        &mut self,
+        sys: &mut RomSystem<A, N>,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        jac: &mut JacobianMatrix,
+        inputs: Option<&mut [[f64; 4]]>,
+    ) -> Result<(), JacobianError> {
+        let dim = RomSystem::<A, N>::DIM;
+        check_len("dy", dy.len(), dim)?;
+        let ta = sys.activation_time(t);
+        match self.tangent_at(sys, t, ta, y, jac, inputs) {
+            Ok((q, qd, r)) => {
+                sys.count_rhs();
+                if sys.finish_lagrange(t, &q, &qd, &r, dy) {
+                    Ok(())
+                } else {
+                    Err(JacobianError::Fault(Fault::SingularSolve { t }))
+                }
+            }
+            Err(e) => {
+                sys.rhs(t, y, dy);
+                Err(e)
+            }
+        }
+    }
+
+    /// [`RomJacobian::state_and_inputs`] with the activation sampled at `ta` (errors name t);
+    /// returns (q, qdot) and the fused kernel's terms.
+    #[allow(clippy::type_complexity)]
+    fn tangent_at<A: ThirdOrderAnsatz<N>>(
+        &mut self,
+        sys: &mut RomSystem<A, N>,
+        t: f64,
+        ta: f64,
+        y: &[f64],
+        jac: &mut JacobianMatrix,
+        inputs: Option<&mut [[f64; 4]]>,
+    ) -> Result<([f64; N], [f64; N], crate::kernel::LagrangeRhs<N>), JacobianError> {
         let dim = RomSystem::<A, N>::DIM;
         check_len("jac", jac.dim(), dim)?;
         let wave_in = match &inputs {
@@ -806,133 +926,31 @@ impl<const N: usize> RomJacobian<N> {
                 check_len("out", o.len(), dim)?;
                 Some(WaveInputs::at(
                     wave_of(&sys.model().physics().activation)?,
-                    t,
+                    ta,
                 ))
             }
             None => None,
         };
-        let r = Self::reference(sys, t, y)?;
+        let (q, qd) = Self::checked_state(sys, t, y)?;
         let inv_e = 1.0 / sys.energy_scale();
-        let model = sys.model_mut();
-        let closed = model.closed_form_angle();
-        let (ansatz, phys, k, cum, act, _, curv, sw) = model.parts();
-        let n = k.s.len();
-        let zeta2 = phys.zeta2;
-        let q = r.q;
-        let qd = r.qd;
-        node_thirds(
-            ansatz,
-            closed,
-            &k.s,
-            cum,
-            &q,
-            &mut self.third,
-            &mut self.third_phi,
-        );
-        let tan = &mut self.tan;
-        let active = !act.is_none();
-        {
-            let (u, du) = act.sample(t);
-            tan.u.copy_from_slice(u);
-            tan.du.copy_from_slice(du);
-        }
-        // Pass 1: the differentiated integrands of the two cumulative integrals.
-        for j in 0..n {
-            let nd = &sw.nodes[j];
-            let (c, s) = (nd.c, nd.s);
-            let th3 = &self.third[j];
-            tan.phi_qq[j] = ansatz.curvature_jet(k.s[j], &q).hess;
-            // Theta_t and Theta_qq[qdot, qdot] from the reference's velocity sweep.
-            let (tt, q2) = (sw.th_t[j], sw.qq[j]);
-            tan.tq[j] = [tt, q2];
-            for cc in 0..N {
-                let (dc, ds) = (-s * nd.th_q[cc], c * nd.th_q[cc]);
-                for i in 0..N {
-                    tan.dchan[j][cc][i] = [
-                        -ds * nd.th_q[i] - s * nd.th_qq[i][cc],
-                        dc * nd.th_q[i] + c * nd.th_qq[i][cc],
-                    ];
-                }
-                // q_c: Theta_t and Theta_qq[qdot, qdot] through Theta_qq and Theta_qqq.
-                let mut dtt = 0.0;
-                let mut dq2 = 0.0;
-                for a in 0..N {
-                    dtt += nd.th_qq[a][cc] * qd[a];
-                    for b in 0..N {
-                        dq2 += th3[a][b][cc] * qd[a] * qd[b];
-                    }
-                }
-                tan.dach[j][0][cc] = [
-                    -dc * tt * tt - 2.0 * c * tt * dtt - ds * q2 - s * dq2,
-                    -ds * tt * tt - 2.0 * s * tt * dtt + dc * q2 + c * dq2,
-                ];
-                tan.dtq[j][cc] = [dtt, dq2];
-                // qdot_c.
-                let dtt = nd.th_q[cc];
-                let mut dq2 = 0.0;
-                for b in 0..N {
-                    dq2 += 2.0 * nd.th_qq[cc][b] * qd[b];
-                }
-                tan.dach[j][1][cc] = [-2.0 * c * tt * dtt - s * dq2, -2.0 * s * tt * dtt + c * dq2];
-            }
-        }
-        cum.cumulate(&tan.dchan, &mut tan.dpq);
-        cum.cumulate(&tan.dach, &mut tan.da);
-        // Pass 2: the differentiated integrals (crate::tangent, blocked and dispatched).
-        // dfm[kind][c][i] = d(-Q_i)/dx, kind 0: x = q_c, 1: x = qdot_c; ddis[kind][c][i] =
-        // d(drag + damping force)_i/dx.
-        let wave = match &wave_in {
-            Some(wv) => {
-                let nodes = act.wave_nodes(t).ok_or(JacobianError::NotAWave {
-                    activation: "custom",
-                })?;
-                for (j, e) in tan.e.iter_mut().enumerate() {
-                    *e = nodes.exp_at(j);
-                }
-                Some(crate::tangent::WaveLanes {
-                    inputs: *wv,
-                    e: &tan.e,
-                })
-            }
-            None => None,
-        };
-        let crate::tangent::Sums {
+        let (ansatz, phys, fused) = sys.model_mut().fused_parts();
+        let (rhs, sums) = fused
+            .tangent(ansatz, ta, phys.theta0, phys.zeta2, &q, &qd, wave_in)
+            .ok_or(JacobianError::NotAWave {
+                activation: "custom",
+            })?;
+        let crate::kernel::tangent::Sums {
             dfm,
-            ddis,
+            dpd,
             dmass,
             dmp,
             dgm_w,
             dmp_w,
-        } = crate::tangent::Pass2 {
-            nodes: &sw.nodes,
-            pq: &sw.pq,
-            acc_a: &sw.cum_1,
-            curv,
-            phi_qq: &tan.phi_qq,
-            dpq: &tan.dpq,
-            da: &tan.da,
-            tq: &tan.tq,
-            dtq: &tan.dtq,
-            u: &tan.u,
-            du: &tan.du,
-            k,
-            wave,
-            active,
-            zeta2,
-            qd,
-        }
-        .run();
+        } = sums;
         // Solve M d qddot = dQ - (dM) qddot.
-        let m = nalgebra::SMatrix::<f64, N, N>::from_fn(|a, b| r.cfg.mass[a][b]);
-        let force: [f64; N] = std::array::from_fn(|i| {
-            -(r.vel.coriolis[i]
-                + r.cfg.grad_elastic[i]
-                + r.cfg.grad_muscle[i]
-                + r.vel.drag_force[i]
-                + r.vel.damping_force[i])
-        });
+        let m = rhs.mass;
         let singular = JacobianError::Fault(Fault::SingularSolve { t });
-        let qdd = crate::linalg::solve(&m, &force).ok_or(singular.clone())?;
+        let qdd = crate::linalg::solve(&m, &rhs.force).ok_or(singular.clone())?;
         jac.fill_zero();
         for i in 0..N {
             jac.set(i, N + i, 1.0);
@@ -953,14 +971,7 @@ impl<const N: usize> RomJacobian<N> {
                 for i in 0..N {
                     jac.set(N + i, col, x[i]);
                 }
-                let mut dp = 0.0;
-                for i in 0..N {
-                    dp += ddis[kind][cc][i] * qd[i];
-                }
-                if kind == 1 {
-                    dp += r.vel.drag_force[cc] + r.vel.damping_force[cc];
-                }
-                jac.set(2 * N, col, dp * inv_e);
+                jac.set(2 * N, col, dpd[kind][cc] * inv_e);
             }
         }
         for cc in 0..N {
@@ -980,7 +991,7 @@ impl<const N: usize> RomJacobian<N> {
             }
         }
         self.evals += 1;
-        Ok(())
+        Ok((q, qd, rhs))
     }
 }
 

@@ -42,6 +42,8 @@
 //! is used, so every variant gives the same bits. It agrees with the reference path to
 //! round-off (tested in `tests/fused.rs`).
 
+pub(crate) mod tangent;
+
 use crate::fastmath::{sin_cos_reduced, FAST_LIMIT};
 use drag_muscle::{ActivationLaw, NodeActivation, WaveSnapshot};
 use nalgebra::SMatrix;
@@ -170,6 +172,8 @@ pub(crate) struct Fused<const N: usize> {
     /// Theta from `eval_nodes_soa` (true) or by quadrature of the curvature jets (false).
     closed_form: bool,
     work: Work<N>,
+    /// Scratch of the Jacobian's tangent ([`tangent`]).
+    tan: tangent::TanWork,
 }
 
 /// Per-node inputs of [`Fused::new`], in the rule's own (panel-major) order.
@@ -360,6 +364,7 @@ impl<const N: usize> Fused<N> {
             consts,
             closed_form,
             work,
+            tan: tangent::TanWork::new::<N>(slots, pp, closed_form),
         }
     }
 
@@ -400,6 +405,7 @@ impl<const N: usize> Fused<N> {
             e_buf,
             closed_form,
             work,
+            ..
         } = self;
         let arch = *arch;
         // The activation's per-time factors (schedules, one exp) outside the dispatched body.

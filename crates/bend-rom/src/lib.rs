@@ -44,7 +44,6 @@ pub mod linalg;
 pub mod model;
 pub mod simulate;
 pub mod sweep;
-mod tangent;
 
 pub use config::{AnsatzChoice, EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
 pub use dynamics::{Fault, RomSystem};

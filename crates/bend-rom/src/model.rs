@@ -631,6 +631,11 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         &mut self.fused
     }
 
+    /// The ansatz, the physics and the fused kernel (the Jacobian's fast path).
+    pub(crate) fn fused_parts(&mut self) -> (&A, &RomPhysics, &mut crate::kernel::Fused<N>) {
+        (&self.ansatz, &self.phys, &mut self.fused)
+    }
+
     /// Velocity terms of the Euler-Lagrange form (see [`Velocity::coriolis`]) at qdot, after a
     /// configuration pass.
     pub fn velocity_pass(&mut self, qd: &[f64; N]) -> Velocity<N> {

@@ -99,13 +99,18 @@ fn state_check<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
     for j in 0..dim {
         // The drag |v| v has a kink at v = 0, where central differences err by O(h): small
         // steps (rounding stays below 1e-9 relative).
+        // Fourth order (steps h and 2h): at sharp bends (eps ~ 300 1/m) the second-order
+        // stencil's truncation reached 2.5e-6 of the matrix's largest entry.
         let h = if j < N { 1e-6 } else { 1e-7 } * s[j];
-        let (mut yp, mut ym) = (y.clone(), y.clone());
-        yp[j] += h;
-        ym[j] -= h;
-        let (fp, fm) = (rhs_at(&mut sys, t, &yp), rhs_at(&mut sys, t, &ym));
+        let at = |sys: &mut RomSystem<A, N>, x: f64| {
+            let mut yy = y.clone();
+            yy[j] += x;
+            rhs_at(sys, t, &yy)
+        };
+        let (fp, fm) = (at(&mut sys, h), at(&mut sys, -h));
+        let (fp2, fm2) = (at(&mut sys, 2.0 * h), at(&mut sys, -2.0 * h));
         for i in 0..dim {
-            fd[i][j] = (fp[i] - fm[i]) / (yp[j] - ym[j]);
+            fd[i][j] = (8.0 * (fp[i] - fm[i]) - (fp2[i] - fm2[i])) / (12.0 * h);
         }
     }
     // The accumulators do not feed back: their columns are exactly zero.
@@ -304,6 +309,31 @@ fn closed_form_third_derivatives_match_differences() {
 }
 
 #[test]
+fn the_combined_path_on_a_bad_state_is_the_systems_own_failure() {
+    let cfg = RomConfig::paper_bend_propagation();
+    let (mut sys, y0) = build_system(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
+    let mut rj = RomJacobian::new(sys.model());
+    let dim = y0.len();
+    let mut jac = JacobianMatrix::dense(dim);
+    let mut w = vec![[0.0; 4]; dim];
+    let mut dy = vec![0.0; dim];
+    let mut y = y0.clone();
+    y[1] = f64::NAN;
+    let e = rj
+        .rhs_state_and_inputs(&mut sys, 0.1, &y, &mut dy, &mut jac, Some(&mut w))
+        .unwrap_err();
+    assert!(e.to_string().contains("NonFinite"), "{e}");
+    assert!(dy.iter().all(|v| v.is_nan()), "{dy:?}");
+    assert!(sys.fault().is_some(), "the system's fault is recorded");
+    // A wrong dy length is refused before anything runs.
+    let mut short = vec![0.0; dim - 1];
+    let e = rj
+        .rhs_state_and_inputs(&mut sys, 0.1, &y0, &mut short, &mut jac, None)
+        .unwrap_err();
+    assert!(e.to_string().contains("dy"), "{e}");
+}
+
+#[test]
 fn hamiltonian_form_and_missing_wave_are_refused() {
     let mut c = RomConfig::paper_bend_propagation();
     c.form = bend_rom::EquationForm::Hamiltonian;
@@ -409,6 +439,32 @@ fn fast_path_check<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
             .unwrap_err();
         prop_assert!(e.to_string().contains("stiffening-wave"), "{e}");
     }
+    // The combined right-hand side and Jacobian: f is the system's own (same bits), the
+    // Jacobian the same as the separate call's.
+    let mut jc = JacobianMatrix::dense(dim);
+    let mut wc = vec![[0.0; 4]; dim];
+    let mut dy = vec![0.0; dim];
+    let evals = sys.rhs_evals();
+    rj.rhs_state_and_inputs(
+        &mut sys,
+        t,
+        &y,
+        &mut dy,
+        &mut jc,
+        wave.then_some(&mut wc[..]),
+    )
+    .map_err(fail)?;
+    prop_assert_eq!(sys.rhs_evals(), evals + 1, "one right-hand side counted");
+    let f = rhs_at(&mut sys, t, &y);
+    for (a, b) in dy.iter().zip(&f) {
+        prop_assert_eq!(
+            a.to_bits(),
+            b.to_bits(),
+            "combined f {:?} vs rhs {:?}",
+            dy,
+            f
+        );
+    }
     let mut s = vec![1.0; dim];
     for i in 0..N {
         s[i] = q[i].abs().max(size[i]);
@@ -419,6 +475,13 @@ fn fast_path_check<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
             .map(|i| (0..dim).map(|k| j.get(i, k)).collect())
             .collect()
     };
+    let (crow, _) = compare(&rows(&jf), &rows(&jc), &s);
+    prop_assert!(crow <= 1e-13, "combined Jacobian differs: {crow:e}");
+    if wave {
+        let wrows = |w: &[[f64; 4]]| -> Vec<Vec<f64>> { w.iter().map(|r| r.to_vec()).collect() };
+        let (cw, _) = compare(&wrows(&wf), &wrows(&wc), &[0.05, 0.2, 0.5, 0.5]);
+        prop_assert!(cw <= 1e-13, "combined wave inputs differ: {cw:e}");
+    }
     let (row, _) = compare(&rows(&jd), &rows(&jf), &s);
     let wrows = |w: &[[f64; 4]]| -> Vec<Vec<f64>> { w.iter().map(|r| r.to_vec()).collect() };
     let (wrow, _) = compare(&wrows(&wd), &wrows(&wf), &[0.05, 0.2, 0.5, 0.5]);

@@ -487,15 +487,23 @@ impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let d = RomSystem::<A, N>::DIM;
-        self.sys.rhs(t, &y[..d], &mut dy[..d]);
         if self.np == 0 {
+            self.sys.rhs(t, &y[..d], &mut dy[..d]);
             return;
         }
-        let ok = dy[..d].iter().all(|v| v.is_finite())
-            && self
-                .jac
-                .state_and_inputs(&mut self.sys, t, &y[..d], &mut self.jm, Some(&mut self.w))
-                .is_ok();
+        // f and its Jacobian from one fused evaluation.
+        let ok = self
+            .jac
+            .rhs_state_and_inputs(
+                &mut self.sys,
+                t,
+                &y[..d],
+                &mut dy[..d],
+                &mut self.jm,
+                Some(&mut self.w),
+            )
+            .is_ok()
+            && dy[..d].iter().all(|v| v.is_finite());
         if !ok {
             dy.iter_mut().for_each(|v| *v = f64::NAN);
             return;
