@@ -377,6 +377,8 @@ pub(crate) fn solve<const N: usize, P: Problem<N>>(
 }
 
 #[cfg(test)]
+// Exact comparisons are intended where a value is an input or exactly representable.
+#[allow(clippy::float_cmp)]
 mod tests {
     //! The damping rule, observed through the points the solver evaluates. A one-parameter
     //! problem whose model curvature `a` differs from the true one (F(q) = q^2 / 2, so
@@ -551,5 +553,214 @@ mod tests {
                 assert!(rejections_after_success > 0, "no rejection after a success");
             }
         }
+    }
+
+    /// A problem given by a closure q -> (F, J^T W J, g) (None: not finite); records the
+    /// evaluated points.
+    struct Fun<F, const N: usize> {
+        f: F,
+        seen: Vec<[f64; N]>,
+    }
+
+    type Eval<const N: usize> = Option<(f64, [[f64; N]; N], [f64; N])>;
+
+    impl<F: FnMut(&[f64; N]) -> Eval<N>, const N: usize> Problem<N> for Fun<F, N> {
+        fn eval(
+            &mut self,
+            q: &[f64; N],
+            jtj: &mut SMatrix<f64, N, N>,
+            g: &mut SVector<f64, N>,
+        ) -> Option<f64> {
+            self.seen.push(*q);
+            let (f, a, gr) = (self.f)(q)?;
+            for i in 0..N {
+                g[i] = gr[i];
+                for j in 0..N {
+                    jtj[(i, j)] = a[i][j];
+                }
+            }
+            Some(f)
+        }
+    }
+
+    fn solve_fun<F: FnMut(&[f64; N]) -> Eval<N>, const N: usize>(
+        f: F,
+        q0: [f64; N],
+        b: &Bounds<N>,
+        opts: LmOptions,
+    ) -> (Result<LmOutcome<N>, FitError>, Vec<[f64; N]>) {
+        let mut p = Fun {
+            f,
+            seen: Vec::new(),
+        };
+        let r = solve(&mut p, &q0, b, &opts);
+        (r, p.seen)
+    }
+
+    fn opts(max_iter: usize) -> LmOptions {
+        LmOptions {
+            max_iter,
+            ..LmOptions::default()
+        }
+    }
+
+    #[test]
+    fn a_finite_cost_with_a_non_finite_gradient_or_matrix_is_not_finite() {
+        let nan_g = |_: &[f64; 1]| Some((1.0, [[1.0]], [f64::NAN]));
+        let (r, _) = solve_fun(nan_g, [1.0], &Bounds::unbounded(), opts(5));
+        assert!(matches!(r, Err(FitError::NonFiniteModel { .. })), "{r:?}");
+        let nan_a = |_: &[f64; 1]| Some((1.0, [[f64::INFINITY]], [1.0]));
+        let (r, _) = solve_fun(nan_a, [1.0], &Bounds::unbounded(), opts(5));
+        assert!(matches!(r, Err(FitError::NonFiniteModel { .. })), "{r:?}");
+        // At a trial point: the step is refused (the cost stays the start's).
+        let trial_nan = |q: &[f64; 1]| {
+            let g = if q[0] == 1.0 { q[0] } else { f64::NAN };
+            Some((0.5 * q[0] * q[0], [[1.0]], [g]))
+        };
+        let (r, seen) = solve_fun(trial_nan, [1.0], &Bounds::unbounded(), opts(1));
+        let out = r.unwrap();
+        assert_eq!(seen.len(), 2);
+        assert_eq!(
+            (out.q, out.cost, out.stop),
+            ([1.0], 0.5, StopReason::MaxIterations)
+        );
+    }
+
+    #[test]
+    fn the_gradient_test_is_the_largest_cosine_against_gtol() {
+        // F = 8, (J^T W J)_00 = 4, g = 8e-12: the cosine g / sqrt(2 F a) = 8e-12 / 8 = 1e-12.
+        let p = |_: &[f64; 1]| Some((8.0, [[4.0]], [8e-12]));
+        for (gtol, small) in [(1.1e-12, true), (0.9e-12, false)] {
+            let o = LmOptions {
+                max_iter: 1,
+                gtol,
+                ..LmOptions::default()
+            };
+            let (r, seen) = solve_fun(p, [1.0], &Bounds::unbounded(), o);
+            let out = r.unwrap();
+            assert_eq!(
+                out.stop == StopReason::SmallGradient,
+                small,
+                "gtol {gtol}: {out:?}"
+            );
+            // Otherwise the next test stops it: the step 2e-12 is below xtol.
+            if !small {
+                assert_eq!(out.stop, StopReason::SmallStep);
+            }
+            assert_eq!(seen.len(), 1);
+        }
+    }
+
+    #[test]
+    fn a_weakly_determined_parameter_is_damped_by_the_floor_of_the_largest_diagonal() {
+        // F = 2 q0^2 + 0.5e-18 (q1 - 1)^2 from (1, 0): (J^T W J)_11 = 1e-18 is below the floor
+        // 1e-15 max_i (J^T W J)_ii = 4e-15, so q1's step is 1e-18 / (1e-18 + lambda 4e-15)
+        // = 1/5 at lambda = 1e-3.
+        let p = |q: &[f64; 2]| {
+            Some((
+                2.0 * q[0] * q[0] + 0.5e-18 * (q[1] - 1.0) * (q[1] - 1.0),
+                [[4.0, 0.0], [0.0, 1e-18]],
+                [4.0 * q[0], 1e-18 * (q[1] - 1.0)],
+            ))
+        };
+        let (_, seen) = solve_fun(p, [1.0, 0.0], &Bounds::unbounded(), opts(1));
+        assert!(
+            (seen[1][1] - 0.2).abs() < 1e-12,
+            "q1 after one step: {}",
+            seen[1][1]
+        );
+        assert!(
+            (seen[1][0] - (1.0 - 1.0 / 1.001)).abs() < 1e-12,
+            "{:?}",
+            seen[1]
+        );
+    }
+
+    #[test]
+    fn the_step_test_is_relative_to_the_parameters_plus_xtol() {
+        // F = (q - 1)^2 / 2 from q = 3: the first step is -2 / 1.001, |u| = 3; xtol (3 + xtol)
+        // is 2.16 for xtol = 0.6 (a small step) and 1.75 for 0.5 (not).
+        let p = |q: &[f64; 1]| Some((0.5 * (q[0] - 1.0) * (q[0] - 1.0), [[1.0]], [q[0] - 1.0]));
+        for (xtol, small) in [(0.6, true), (0.5, false)] {
+            let o = LmOptions {
+                max_iter: 1,
+                xtol,
+                ..LmOptions::default()
+            };
+            let (r, seen) = solve_fun(p, [3.0], &Bounds::unbounded(), o);
+            let out = r.unwrap();
+            assert_eq!(
+                out.stop == StopReason::SmallStep,
+                small,
+                "xtol {xtol}: {out:?}"
+            );
+            assert_eq!(seen.len(), if small { 1 } else { 2 });
+        }
+    }
+
+    #[test]
+    fn the_reduction_test_needs_both_the_actual_and_the_predicted_reduction_small() {
+        // Exact quadratic F = (q - 1)^2 / 2 from q = 3 (F = 2): actual and predicted
+        // reductions are both ~2 = 1.0 F: small for ftol = 1, not for 0.9.
+        let p = |q: &[f64; 1]| Some((0.5 * (q[0] - 1.0) * (q[0] - 1.0), [[1.0]], [q[0] - 1.0]));
+        for (ftol, small) in [(1.0, true), (0.9, false)] {
+            let o = LmOptions {
+                max_iter: 1,
+                ftol,
+                ..LmOptions::default()
+            };
+            let (r, _) = solve_fun(p, [3.0], &Bounds::unbounded(), o);
+            let out = r.unwrap();
+            assert_eq!(
+                out.stop == StopReason::SmallReduction,
+                small,
+                "ftol {ftol}: {out:?}"
+            );
+        }
+        // F = q^2 / 2 with model curvature 0.55 from q = 1: actual = F / 3, predicted 1.8 F.
+        // ftol = 0.5 passes the actual test only: not small.
+        let p = |q: &[f64; 1]| Some((0.5 * q[0] * q[0], [[0.55]], [q[0]]));
+        let o = LmOptions {
+            max_iter: 1,
+            ftol: 0.5,
+            ..LmOptions::default()
+        };
+        let (r, _) = solve_fun(p, [1.0], &Bounds::unbounded(), o);
+        assert_eq!(r.unwrap().stop, StopReason::MaxIterations);
+    }
+
+    /// F = 0.5 ((q0 + 1)^2 + c (q1 - b)^2) with a coupled model matrix [[1, 0.9], [0.9, 1]],
+    /// from (0, 0) with q0 >= 0: the step's q0 part is clamped away, leaving (0, ~10) along
+    /// which the model predicts an increase (pred = 10 - 50 < 0).
+    fn projected(c: f64, b: f64) -> (LmOutcome<2>, Vec<[f64; 2]>) {
+        let p = move |q: &[f64; 2]| {
+            Some((
+                0.5 * ((q[0] + 1.0).powi(2) + c * (q[1] - b).powi(2)),
+                [[1.0, 0.9], [0.9, 1.0]],
+                [q[0] + 1.0, c * (q[1] - b)],
+            ))
+        };
+        let bounds = Bounds {
+            lower: [0.0, -1e3],
+            upper: [1e3, 1e3],
+            log: [false; 2],
+        };
+        let (r, seen) = solve_fun(p, [0.0, 0.0], &bounds, opts(1));
+        (r.unwrap(), seen)
+    }
+
+    #[test]
+    fn a_projected_step_predicted_uphill_is_judged_by_the_actual_change() {
+        // c = 0.1, b = 10: g1 = -1, the trial (0, ~10) lowers F from 5.5 to ~0.5: accepted.
+        let (out, seen) = projected(0.1, 10.0);
+        assert_eq!(seen[1][0], 0.0, "clamped: {:?}", seen[1]);
+        assert!(seen[1][1] > 9.0, "{:?}", seen[1]);
+        assert_eq!(out.q, seen[1], "accepted");
+        assert!(out.cost < 1.0, "{out:?}");
+        // c = 10, b = 0.1: g1 = -1 again, the trial raises F from 0.55 to ~490: refused.
+        let (out, seen) = projected(10.0, 0.1);
+        assert!(seen[1][1] > 9.0, "{:?}", seen[1]);
+        assert_eq!(out.q, [0.0, 0.0], "refused");
+        assert_eq!(out.cost, 0.55);
     }
 }
