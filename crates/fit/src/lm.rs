@@ -727,6 +727,16 @@ mod tests {
         };
         let (r, _) = solve_fun(p, [1.0], &Bounds::unbounded(), o);
         assert_eq!(r.unwrap().stop, StopReason::MaxIterations);
+        // Model curvature 4: predicted ~F / 4, actual ~0.44 F; ftol = 0.3 passes the
+        // predicted test only: not small either.
+        let p = |q: &[f64; 1]| Some((0.5 * q[0] * q[0], [[4.0]], [q[0]]));
+        let o = LmOptions {
+            max_iter: 1,
+            ftol: 0.3,
+            ..LmOptions::default()
+        };
+        let (r, _) = solve_fun(p, [1.0], &Bounds::unbounded(), o);
+        assert_eq!(r.unwrap().stop, StopReason::MaxIterations);
     }
 
     /// F = 0.5 ((q0 + 1)^2 + c (q1 - b)^2) with a coupled model matrix [[1, 0.9], [0.9, 1]],
