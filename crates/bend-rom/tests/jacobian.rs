@@ -533,3 +533,89 @@ proptest! {
         prop_assert!(e <= 1e-10, "{e:e}");
     }
 }
+
+/// The batched Hessians and third derivatives: equal to the scalar methods node by node, on
+/// the default (a user ansatz, both paths) and the Lorentzian's own loop; buffers that are
+/// too short are left as they are (no panic).
+#[test]
+#[allow(clippy::float_cmp)] // the same formulas, and untouched buffers: exact
+fn batched_hessians_and_thirds_equal_the_scalar_methods() {
+    let s = [0.0, 0.013, 0.05, 0.11, 0.2];
+    let q = [0.07, 130.0];
+    let n = s.len();
+    let check = |name: &str, a: &dyn Fn(&mut [f64], &mut [f64]), closed: bool, lor: bool| {
+        let (mut h, mut t) = (vec![f64::NAN; 4 * n], vec![f64::NAN; 8 * n]);
+        a(&mut h, &mut t);
+        for (j, &x) in s.iter().enumerate() {
+            let (hs, ts) = if lor {
+                let l = Lorentzian::new(1.2).unwrap();
+                (
+                    l.curvature_jet(x, &q).hess,
+                    if closed {
+                        l.angle_third(x, &q)
+                    } else {
+                        l.curvature_third(x, &q)
+                    },
+                )
+            } else {
+                let u = UserLorentzian;
+                (
+                    u.curvature_jet(x, &q).hess,
+                    if closed {
+                        u.angle_third(x, &q)
+                    } else {
+                        u.curvature_third(x, &q)
+                    },
+                )
+            };
+            for a in 0..2 {
+                for b in 0..2 {
+                    assert_eq!(
+                        h[(a * 2 + b) * n + j],
+                        hs[a][b],
+                        "{name}: phi_qq[{a}][{b}] at {x}"
+                    );
+                    for c in 0..2 {
+                        let (got, want) = (t[((a * 2 + b) * 2 + c) * n + j], ts[a][b][c]);
+                        assert!(
+                            (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+                            "{name}: third[{a}][{b}][{c}] at {x}: {got} vs {want}"
+                        );
+                    }
+                }
+            }
+        }
+    };
+    let lor = Lorentzian::new(1.2).unwrap();
+    for closed in [true, false] {
+        check(
+            "lorentzian",
+            &|h, t| lor.node_hessians_and_thirds(&s, &q, closed, h, t),
+            closed,
+            true,
+        );
+        check(
+            "user",
+            &|h, t| UserLorentzian.node_hessians_and_thirds(&s, &q, closed, h, t),
+            closed,
+            false,
+        );
+    }
+    // Too short: untouched.
+    for (hl, tl) in [(4 * n - 1, 8 * n), (4 * n, 8 * n - 1), (0, 0)] {
+        for closed in [true, false] {
+            let (mut h, mut t) = (vec![7.0; hl], vec![7.0; tl]);
+            lor.node_hessians_and_thirds(&s, &q, closed, &mut h, &mut t);
+            assert!(
+                h.iter().chain(&t).all(|&v| v == 7.0),
+                "lorentzian {hl} {tl} {closed}"
+            );
+            let (mut h, mut t) = (vec![7.0; hl], vec![7.0; tl]);
+            UserLorentzian.node_hessians_and_thirds(&s, &q, closed, &mut h, &mut t);
+            assert!(
+                h.iter().chain(&t).all(|&v| v == 7.0),
+                "user {hl} {tl} {closed}"
+            );
+        }
+    }
+}
