@@ -150,3 +150,28 @@ fn check_columns(s: &[f64], kappa: &[f64]) -> Result<(), FitError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A zero weight is a valid weight (only all-zero is refused); the accessors report the
+    /// validated columns (cargo-mutants survivors: `w < 0` -> `<=`, `is_empty -> true`,
+    /// `span -> 1.0`).
+    #[test]
+    fn zero_weights_are_allowed_and_the_span_is_last_minus_first() {
+        let s = Samples::with_weights(
+            vec![0.05, 0.1, 0.25],
+            vec![1.0, 2.0, 3.0],
+            vec![0.0, 0.1, 0.05],
+        )
+        .unwrap();
+        assert!(!s.is_empty());
+        assert_eq!(s.len(), 3);
+        assert!((s.span() - 0.2).abs() < 1e-15, "{}", s.span());
+        assert!((s.total_weight() - 0.15).abs() < 1e-15);
+        let e =
+            Samples::with_weights(vec![0.0, 0.1], vec![1.0, 2.0], vec![0.0, -1e-300]).unwrap_err();
+        assert!(matches!(e, FitError::BadWeight { index: 1, .. }), "{e:?}");
+    }
+}

@@ -80,3 +80,56 @@ impl SplitMix {
         (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SplitMix64 against the reference code's output (Vigna's splitmix64.c) for the seed
+    /// 0x1a2b3c4d5e6f7531, as published with Apache Commons RNG's `SplitMix64Test`.
+    #[test]
+    fn splitmix_is_the_reference_generator() {
+        let mut r = SplitMix(0x1a2b_3c4d_5e6f_7531);
+        let want: [u64; 4] = [
+            0x4141_3027_68c9_e9d0,
+            0x64df_48c4_eab5_1b1a,
+            0x4e72_3b53_dbd9_01b3,
+            0xead8_3944_09dd_6454,
+        ];
+        for w in want {
+            assert_eq!(r.next_u64(), w);
+        }
+    }
+
+    /// The documented spacing: arc lengths jittered by +-17.5 % of L / (n - 1), so consecutive
+    /// noise-free points are at most 1.35 spacings apart along the arm (a chord is at most
+    /// its arc) and the last point is the tip.
+    #[test]
+    fn points_are_jittered_within_the_documented_band() {
+        let (l, n) = (0.2, 24);
+        let h = l / (n - 1) as f64;
+        for seed in 0..20 {
+            let p = labeled_points(0.1, 5.0, 1.0, 0.3, l, n, 0.0, seed).unwrap();
+            assert_eq!(p.len(), n);
+            assert_eq!(p[0], (0.0, 0.0));
+            let mut arc_max: f64 = 0.0;
+            for w in p.windows(2) {
+                let d = ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt();
+                assert!(
+                    d > 0.0 && d <= 1.35 * h * (1.0 + 1e-12),
+                    "seed {seed}: {d} vs {h}"
+                );
+                arc_max = arc_max.max(d);
+            }
+            assert!(
+                arc_max > 1.05 * h,
+                "seed {seed}: no jitter seen ({arc_max} vs {h})"
+            );
+            // The tip at arc length L: the centreline of a gentle bend ends within L of the base
+            // and further than 0.9 L.
+            let (x, y) = p[n - 1];
+            let r = (x * x + y * y).sqrt();
+            assert!(r <= l && r > 0.9 * l, "seed {seed}: tip at {r}");
+        }
+    }
+}

@@ -82,3 +82,24 @@ fn straight_arm_is_flagged() {
     let r = fit_points(&pts, &PointsOptions::default()).unwrap();
     assert!(r.at_bound, "{:?}", (r.mu, r.eps, r.theta0, r.residual_rms));
 }
+
+/// One result per frame, in order, each warm-started from the last converged frame: equal to
+/// the chained single-frame calls (cargo-mutants: `-> vec![]` survived).
+#[test]
+fn the_series_is_the_chained_single_frame_projections() {
+    let frames: Vec<Samples> = [(0.05, 80.0), (0.06, 75.0), (0.07, 70.0)]
+        .iter()
+        .map(|&(m, e)| samples(m, e, 1.2))
+        .collect();
+    let o = ProjectOptions::default();
+    let series = project_lorentz_series(&frames, Gain::Fit, &o);
+    assert_eq!(series.len(), frames.len());
+    let mut prev = None;
+    for (f, r) in frames.iter().zip(&series) {
+        let want = project_lorentz(f, Gain::Fit, &o, prev).unwrap();
+        let got = r.as_ref().unwrap();
+        assert_eq!(got, &want);
+        prev = Some([want.mu, want.eps, want.k]);
+    }
+    assert!(project_lorentz_series(&[], Gain::Fit, &o).is_empty());
+}
