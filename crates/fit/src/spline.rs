@@ -222,6 +222,47 @@ mod tests {
             .collect()
     }
 
+    /// The GCV score against its definition computed from fits: RSS from the fitted values
+    /// at the knots, tr A from the fits of the unit vectors (A's diagonal), and the knots
+    /// reported as given (cargo-mutants: the trace's `1 + lambda d` -> `1 - lambda d` and
+    /// `knots -> [..]` survived).
+    #[test]
+    fn gcv_is_its_definition_and_the_knots_are_the_given_ones() {
+        let t = knots();
+        let n = t.len();
+        let sm = SmoothingSpline::new(&t).unwrap();
+        let y1: Vec<f64> = t
+            .iter()
+            .map(|x| (30.0 * x).sin() + 0.1 * (97.0 * x).cos())
+            .collect();
+        let y2: Vec<f64> = t.iter().map(|x| x * x - 0.05 * (61.0 * x).sin()).collect();
+        for lambda in [1e-8, 1e-6, 1e-4] {
+            let mut tr = 0.0;
+            for k in 0..n {
+                let mut e = vec![0.0; n];
+                e[k] = 1.0;
+                tr += sm.fit(&e, lambda).unwrap().values()[k];
+            }
+            let mut rss = 0.0;
+            for y in [&y1, &y2] {
+                let f = sm.fit(y, lambda).unwrap();
+                assert_eq!(f.knots(), &t[..]);
+                rss += y
+                    .iter()
+                    .zip(f.values())
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>();
+            }
+            let den = 1.0 - tr / n as f64;
+            let want = (rss / n as f64) / (den * den);
+            let got = sm.gcv(&[&y1, &y2], lambda);
+            assert!(
+                (got - want).abs() <= 1e-8 * want,
+                "lambda {lambda}: {got} vs {want}"
+            );
+        }
+    }
+
     /// Straight lines are in the null space of the penalty: reproduced for every lambda, with
     /// g'' = 0.
     #[test]
