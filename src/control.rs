@@ -95,7 +95,7 @@ pub struct DeliverArgs {
     #[arg(long, default_value_t = 1e-8, allow_hyphen_values = true)]
     pub rtol: f64,
     /// Largest number of inner iterations in all (each one gradient).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 200)]
     pub max_iter: usize,
     /// Output folder (default out/control-deliver).
     #[arg(long)]

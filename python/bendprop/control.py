@@ -275,7 +275,7 @@ def deliver(
     family: str = "pwl",
     knots: int = 8,
     rtol: float = 1e-8,
-    max_iter: int = 100,
+    max_iter: int = 200,
     out: Optional[PathLike] = None,
     figures: bool = False,
 ) -> DeliverResult:

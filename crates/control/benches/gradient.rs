@@ -1,7 +1,9 @@
 //! One gradient of a ROM run: pwl alpha and beta on 10 knots each (20 parameters), the
-//! bend-propagation scenario's 1.25 s horizon, rtol = atol = 1e-8, samples every 10 ms;
-//! dopri5 and dop853, with the sensitivities in the step control (the default) and out of it
-//! (`sensitivity_error_control = false`). And the plain run (no sensitivities) for comparison.
+//! bend-propagation scenario's 1.25 s horizon, rtol = atol = 1e-8, samples every 10 ms.
+//! `default`: `Integration::default()` (dopri5, the state's steps); then dopri5 and dop853
+//! with the sensitivities in the step control (`Integration::controlled`) and out of it
+//! (`sensitivity_error_control = false`), and the plain run (no sensitivities) for
+//! comparison.
 //!
 //! `cargo bench -p control --bench gradient`
 
@@ -23,9 +25,17 @@ fn bench(c: &mut Criterion) {
     let times: Vec<f64> = (0..=125).map(|k| 0.01 * k as f64).collect();
     let mut g = c.benchmark_group("gradient_pwl_2x10_rtol1e-8");
     g.sample_size(10);
+    let default = Integration::default();
+    let ev = prob.run(&ctl, &times, t_end, true, &default).unwrap();
+    eprintln!(
+        "default ({:?}, sensitivities in the step control: {}): {} steps, {} augmented rhs",
+        default.method, default.sensitivity_error_control, ev.steps, ev.rhs_evals
+    );
+    g.bench_function("default", |b| {
+        b.iter(|| prob.run(&ctl, &times, t_end, true, &default).unwrap())
+    });
     for m in [Method::Dopri5, Method::Dop853] {
-        let mut integ = Integration::at(1e-8);
-        integ.method = m;
+        let integ = Integration::controlled(m, 1e-8);
         let ev = prob.run(&ctl, &times, t_end, true, &integ).unwrap();
         eprintln!(
             "{m:?}: {} steps, {} augmented rhs, stop {}",

@@ -276,15 +276,16 @@ pub struct DeliverOptions {
 
 impl DeliverOptions {
     /// Defaults for an arm of length `length` [m] delivering by `t_final` [s] with samples every
-    /// `sample_interval` [s]: rtol = atol = 1e-8 (dop853), interface.md's bounds, 12 outer and
-    /// 100 inner iterations, kkt_tol = feas_tol = 1e-4, rho_0 = 100.
+    /// `sample_interval` [s]: [`Integration::at`]`(1e-8)` (dopri5, the state's steps),
+    /// interface.md's bounds, 12 outer and 200 inner iterations, kkt_tol = feas_tol = 1e-4,
+    /// rho_0 = 100.
     pub fn defaults(length: f64, t_final: f64, sample_interval: f64) -> Self {
         Self {
             integration: Integration::at(1e-8),
             limits: Limits::defaults(length, t_final),
             sample_interval,
             max_outer: 12,
-            max_iter: 100,
+            max_iter: 200,
             kkt_tol: 1e-4,
             feas_tol: 1e-4,
             rho0: 100.0,

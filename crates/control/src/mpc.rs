@@ -73,11 +73,11 @@ pub struct MpcOptions {
 
 impl MpcOptions {
     /// Defaults for `sc`: K = 4 knots per window, 1 iteration per interval, no smoothness,
-    /// dopri5 at rtol = atol = 1e-6 with the sensitivities out of the step control
-    /// ([`Integration::sensitivity_error_control`] = false: a real-time Gauss-Newton step needs
-    /// a Jacobian, not one to the state's tolerance; on the docs/control.md study this halves
-    /// the re-optimisation time and leaves the tracking errors unchanged to the printed
-    /// digits), interface.md's bounds.
+    /// [`Integration::at`]`(1e-6)` (dopri5 with the state's steps, the sensitivities out of
+    /// the step control: a real-time Gauss-Newton step needs a Jacobian, not one held to the
+    /// state's tolerance; on the docs/control.md study this halves the re-optimisation time
+    /// and leaves the tracking errors unchanged to the printed digits), interface.md's
+    /// bounds.
     pub fn new(sc: &Scenario, interval: f64, horizon: f64) -> Self {
         Self {
             interval,
@@ -85,11 +85,7 @@ impl MpcOptions {
             knots: 4,
             iterations: 1,
             smoothness: 0.0,
-            integration: Integration {
-                method: crate::sensitivity::Method::Dopri5,
-                sensitivity_error_control: false,
-                ..Integration::at(1e-6)
-            },
+            integration: Integration::at(1e-6),
             limits: Limits::defaults(sc.rod.length, horizon),
         }
     }

@@ -8,17 +8,24 @@
 //! S_j' = (df/dy) S_j + (df/dw) dw/dp_j,    S_j(0) = 0     (y0 does not depend on p)
 //! ```
 //!
-//! df/dy and df/dw are bend-rom's exact Jacobians, evaluated together by its fast path
-//! [`bend_rom::RomJacobian::state_and_inputs`] (a hand-written tangent of the reference passes,
-//! tested against the dual-number [`bend_rom::RomJacobian::state`] and
-//! [`bend_rom::RomJacobian::wave_inputs`]), dw/dp
-//! the family's [`Controls::input_derivative`]. The augmented system (dimension
-//! (2N + 2)(1 + P)) is integrated by an adaptive explicit pair (`dopri5` or `dop853`) with
-//! error control on every component (the sensitivities' absolute tolerance scaled by each
-//! parameter's size), landing exactly on the pwl knots (where alpha', beta' jump), and the
-//! samples come from the method's dense output. This is the derivative of the exact flow,
-//! computed to the integrator's tolerance — not the derivative of the discrete step
-//! sequence; the tests compare it with central differences of whole runs at rtol 1e-12.
+//! df/dy and df/dw are bend-rom's exact Jacobians, evaluated together with f by its fast path
+//! [`bend_rom::RomJacobian::rhs_state_and_inputs`] (a hand-written tangent of the fused
+//! kernel's sweep, tested against the dual-number [`bend_rom::RomJacobian::state`] and
+//! [`bend_rom::RomJacobian::wave_inputs`]), dw/dp the family's
+//! [`Controls::input_derivative`]. The augmented system (dimension (2N + 2)(1 + P)) is
+//! integrated by an adaptive explicit pair (`dopri5` or `dop853`), landing exactly on the pwl
+//! knots (where alpha', beta' jump), and the samples come from the method's dense output.
+//!
+//! **Which steps** ([`Integration::sensitivity_error_control`]). By default the steps are
+//! the state's (CVODES's default `errconS = false`): the augmented run takes exactly the
+//! plain run's steps, and the sensitivities, integrated by the same Runge-Kutta stages, are
+//! the exact derivatives of that discrete map with its step sequence held fixed (an explicit
+//! Runge-Kutta method commutes with differentiation) — consistent with the plain trial runs
+//! an optimiser compares. With the sensitivities in the step control every component is held
+//! to the tolerance (their absolute tolerance scaled by each parameter's size), which makes
+//! the gradient a closer approximation of the exact flow's derivative at about twice the
+//! steps. Either way the tests compare the gradient with central differences of whole runs
+//! at rtol 1e-12.
 //!
 //! **The det M stop.** Where det M(q(t*)) = threshold the run ends; t* depends on p:
 //!
@@ -72,37 +79,57 @@ pub struct Integration {
     /// about the local error where the accepted steps change with p, so differences of step
     /// h_p carry errors of about rtol / h_p; see docs/control.md).
     pub fixed_step: Option<f64>,
-    /// Whether the sensitivities enter the step-size control (default `true`): `true` holds
-    /// every component of the augmented system to `rtol`, `atol` (the sensitivities' absolute
-    /// tolerance scaled by each parameter's size); `false` lets the steps be chosen by the
-    /// state alone (`OdeSystem::error_components`, CVODES's `errconS = false`), and the
-    /// sensitivities follow that step sequence — fewer steps (on the gradient bench 523
-    /// instead of 912 with dopri5), with the sensitivities' accuracy no longer controlled
-    /// directly (measured in docs/control.md).
+    /// Whether the sensitivities enter the step-size control (default `false`): `false` lets
+    /// the steps be chosen by the state alone (`OdeSystem::error_components`, CVODES's
+    /// default `errconS = false`) and the sensitivities follow that step sequence: the
+    /// augmented run takes the plain run's steps and its state equals the plain run's bit for
+    /// bit, so the gradient is the exact derivative of the discrete map that the optimiser's
+    /// plain trial runs evaluate (on the gradient bench 523 steps with dopri5, against 920
+    /// with `true`). `true` holds every component of the augmented system to `rtol`, `atol`
+    /// (the sensitivities' absolute tolerance scaled by each parameter's size): a gradient
+    /// closer to the continuous derivative (worst 3e-6 against 1e-5 relative at rtol 1e-8 on
+    /// the bench case) from a step sequence that differs from the plain runs' (measured in
+    /// docs/control.md, section 2).
     pub sensitivity_error_control: bool,
 }
 
 impl Default for Integration {
-    /// dop853 at rtol = atol = 1e-8 (the gradient benchmark's setting).
+    /// dopri5 at rtol = atol = 1e-8 with the state's steps (the sensitivities out of the
+    /// step control): the gradient benchmark's setting and the one `track`, `deliver` and
+    /// `mpc` use. Chosen by measurement (docs/control.md, section 2): on the bench gradient
+    /// (pwl 2 x 10, 1.25 s) 37.5 ms against 69.9 ms (dopri5) and 124 ms (dop853) with the
+    /// sensitivities in the step control, the same optima of track and deliver to 6 digits,
+    /// and the elastica-octopus delivery converges (its line search failed with dop853 and
+    /// the sensitivities controlled, whose gradient is not the plain runs' derivative).
     fn default() -> Self {
         Self {
-            method: Method::Dop853,
+            method: Method::Dopri5,
             rtol: 1e-8,
             atol: 1e-8,
             max_steps: 1_000_000,
             fixed_step: None,
-            sensitivity_error_control: true,
+            sensitivity_error_control: false,
         }
     }
 }
 
 impl Integration {
-    /// These settings at tolerance `tol` (rtol = atol).
+    /// The default settings ([`Integration::default`]) at tolerance `tol` (rtol = atol).
     pub fn at(tol: f64) -> Self {
         Self {
             rtol: tol,
             atol: tol,
             ..Self::default()
+        }
+    }
+
+    /// `method` at tolerance `tol` (rtol = atol) with every component of the augmented
+    /// system in the step control ([`Integration::sensitivity_error_control`] = true).
+    pub fn controlled(method: Method, tol: f64) -> Self {
+        Self {
+            method,
+            sensitivity_error_control: true,
+            ..Self::at(tol)
         }
     }
 

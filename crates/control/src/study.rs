@@ -224,7 +224,7 @@ pub struct DeliverRequest {
 
 impl DeliverRequest {
     /// The delivery (s_target [m], t_final [s], eps_min [1/m]) with the CLI's defaults: pwl,
-    /// 8 knots, rtol 1e-8, 100 iterations.
+    /// 8 knots, rtol 1e-8, 200 iterations.
     pub fn new(s_target: f64, t_final: f64, eps_min: f64) -> Self {
         Self {
             s_target,
@@ -233,7 +233,7 @@ impl DeliverRequest {
             family: "pwl".into(),
             knots: 8,
             rtol: 1e-8,
-            max_iter: 100,
+            max_iter: 200,
         }
     }
 

@@ -6,7 +6,7 @@ use control::deliver::{
     Delivery,
 };
 use control::family::{Controls, Family, Limits};
-use control::sensitivity::{Integration, RomProblem};
+use control::sensitivity::{Integration, Method, RomProblem};
 use rod_core::ansatz::Lorentzian;
 
 const T_F: f64 = 0.08;
@@ -30,7 +30,7 @@ fn lagrangian_gradient_matches_central_differences() {
     let (prob, l0) = problem();
     let d = Delivery::new(0.05, T_F, 57.0, l0, 100.0).unwrap();
     let n = sample_times(T_F, DT).len() + 1;
-    let fine = Integration::at(1e-12);
+    let fine = Integration::controlled(Method::Dop853, 1e-12);
     let cases = [
         Controls::new(
             Family::pwl_uniform(3, T_F).unwrap(),

@@ -94,7 +94,7 @@ fn check_step(
     drag: bool,
     rel_step: f64,
 ) -> (f64, StopReason) {
-    let integ = Integration::at(1e-12);
+    let integ = Integration::controlled(Method::Dop853, 1e-12);
     check_integ(c, times, t_end, elastica, drag, rel_step, &integ)
 }
 
@@ -208,21 +208,28 @@ fn pwl_family() {
     assert!(err < 1e-6, "worst relative error {err:e}");
 }
 
-/// The sensitivities left out of the step control (`sensitivity_error_control = false`):
-/// the augmented run takes exactly the plain run's steps (fewer than with them in the
-/// norm), and at rtol 1e-12 the gradient still agrees with the differences to 1e-6.
+/// The default settings (dopri5, the sensitivities out of the step control,
+/// `sensitivity_error_control = false`): the augmented run takes exactly the plain run's
+/// steps (fewer than with them in the norm), and at rtol 1e-12 the gradient agrees with the
+/// differences to 1e-6.
 #[test]
 fn pwl_family_without_sensitivity_error_control() {
     let fam = Family::pwl_uniform(4, 0.3).unwrap();
     let c = Controls::new(fam, vec![0.03, 0.06, 0.1, 0.13, 0.4, 0.7, 0.5, 0.8]).unwrap();
     let times = [0.05, 0.1, 0.22, 0.3];
-    let mut integ = Integration::at(1e-12);
-    integ.sensitivity_error_control = false;
+    let integ = Integration::at(1e-12);
+    assert!(!integ.sensitivity_error_control && integ.method == Method::Dopri5);
     let (prob, _) = problem(0.3, false, false);
     let plain = prob.run(&c, &times, 0.3, false, &integ).unwrap();
     let free = prob.run(&c, &times, 0.3, true, &integ).unwrap();
     let controlled = prob
-        .run(&c, &times, 0.3, true, &Integration::at(1e-12))
+        .run(
+            &c,
+            &times,
+            0.3,
+            true,
+            &Integration::controlled(Method::Dopri5, 1e-12),
+        )
         .unwrap();
     assert_eq!(free.steps, plain.steps);
     assert!(
