@@ -262,6 +262,34 @@ proptest! {
         prop_assert!(err < 1e-6, "worst relative error {:e}", err);
     }
 
+    /// Random pwl controls with the default settings (dopri5, the state's steps): the
+    /// gradient and the differenced runs both at `Integration::at(1e-12)`.
+    #[test]
+    fn random_pwl_controls_default_settings(
+        a0 in 0.0..0.06f64,
+        inc in proptest::collection::vec(0.0..0.06f64, 2),
+        b in proptest::collection::vec(0.2..1.0f64, 3),
+    ) {
+        let fam = Family::pwl_uniform(3, 0.2).unwrap();
+        let p = vec![a0, a0 + inc[0], a0 + inc[0] + inc[1], b[0], b[1], b[2]];
+        let c = Controls::new(fam, p).unwrap();
+        let integ = Integration::at(1e-12);
+        let (err, _) = check_integ(&c, &[0.07, 0.2], 0.2, false, false, 1e-4, &integ);
+        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
+    }
+
+    /// Random bell controls with the default settings.
+    #[test]
+    fn random_bell_controls_default_settings(
+        a0 in 0.0..0.05f64, vp in 0.05..0.5f64, tp in 0.0..0.2f64, w in 0.03..0.2f64,
+        b0 in 0.2..1.0f64,
+    ) {
+        let c = Controls::new(Family::Bell, vec![a0, vp, tp, w, b0]).unwrap();
+        let integ = Integration::at(1e-12);
+        let (err, _) = check_integ(&c, &[0.1, 0.2], 0.2, false, false, 1e-4, &integ);
+        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
+    }
+
     /// Random bell controls.
     #[test]
     fn random_bell_controls(
