@@ -63,7 +63,10 @@
 //! every trial point is feasible) and tau is halved from 1 until the Armijo condition
 //! L_A(trial) <= L_A(z) + 1e-4 grad L_A . (trial - z) holds (at most 30 halvings; a failed
 //! BFGS search is retried once along steepest descent). Trial points are plain runs; an
-//! accepted point gets one sensitivity run.
+//! accepted point gets one sensitivity run. When both searches fail, the runs' tolerance is
+//! tightened by 100 (rtol and atol, down to 1e-12; [`DeliverResult::final_rtol`]) and the
+//! iteration is retried from the same point: an objective from adaptive runs is noisy at
+//! about rtol, which a line search at a large rho cannot see through near the optimum.
 //!
 //! **Convergence test** (what `converged = true` means), with lambda^+ = max(0, lambda +
 //! rho c) the updated multipliers: the scaled projected gradient of the Lagrangian
@@ -369,6 +372,9 @@ pub struct DeliverResult {
     pub history: Vec<IterationRecord>,
     /// Wall time [s].
     pub wall_seconds: f64,
+    /// The relative tolerance of the runs at the end [-]: the options' rtol, or tighter
+    /// where failed line searches refined it (by 100 each time, down to 1e-12).
+    pub final_rtol: f64,
 }
 
 /// One evaluated point: f, c and, from a sensitivity run, their gradients in z.
@@ -404,7 +410,25 @@ struct Problem<'a, A: ThirdOrderAnsatz<N> + Clone, const N: usize> {
     runs: usize,
 }
 
+/// The tightest tolerance a failed line search refines the runs to.
+const MIN_REFINED_RTOL: f64 = 1e-12;
+
+/// `integ` with rtol and atol 100 times tighter, not below [`MIN_REFINED_RTOL`] (a tolerance
+/// already tighter is kept); None if rtol is already at or below the floor.
+fn refined(integ: &Integration) -> Option<Integration> {
+    (integ.rtol > MIN_REFINED_RTOL).then(|| Integration {
+        rtol: (integ.rtol * 1e-2).max(MIN_REFINED_RTOL),
+        atol: (integ.atol * 1e-2).max(MIN_REFINED_RTOL.min(integ.atol)),
+        ..*integ
+    })
+}
+
 impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> Problem<'_, A, N> {
+    /// Tightens the runs' tolerances ([`refined`]); false if rtol is already at the floor.
+    fn refine(&mut self) -> bool {
+        refined(&self.integ).map(|i| self.integ = i).is_some()
+    }
+
     fn eval(&mut self, z: &[f64], grad: bool) -> Option<Point> {
         let c = self.base.with_z(z);
         let ev = self
@@ -669,6 +693,7 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
             runs: pb.runs,
             history,
             wall_seconds: start.elapsed().as_secs_f64(),
+            final_rtol: pb.integ.rtol,
         }
     };
     let (Some(mut pt), Some(mut plain)) = (pb.eval(&z0, true), pb.eval(&z0, false)) else {
@@ -780,6 +805,18 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
                 }
             }
             let Some((zt, tp)) = accepted else {
+                // The objective of adaptive runs is noisy at about rtol (docs/control.md,
+                // section 2), which a line search near the optimum, with a large rho, cannot
+                // see through: evaluate again at a tolerance 100 times tighter (down to
+                // MIN_REFINED_RTOL) and retry from the same point.
+                if pb.refine() {
+                    if let (Some(np), Some(npl)) = (pb.eval(&pt.z, true), pb.eval(&pt.z, false)) {
+                        g = lagrangian_gradient(&np, &shifted(&np, &lam, rho));
+                        pt = np;
+                        plain = npl;
+                        continue;
+                    }
+                }
                 break Some("line search failed");
             };
             let Some(np) = pb.eval(&zt, true) else {
@@ -1091,5 +1128,33 @@ mod tests {
         assert_eq!(t.len(), 5);
         assert!((t.last().unwrap() - 0.0035).abs() < 1e-18);
         assert!(t.windows(2).all(|w| w[1] > w[0]));
+    }
+
+    #[test]
+    fn refinement_tightens_by_100_down_to_the_floor() {
+        let mut integ = crate::sensitivity::Integration::at(1e-8);
+        integ.atol = 1e-9;
+        integ.max_steps = 1234;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * b;
+        let r1 = refined(&integ).unwrap();
+        assert!(close(r1.rtol, 1e-10) && close(r1.atol, 1e-11), "{r1:?}");
+        assert_eq!(r1.max_steps, 1234);
+        assert_eq!(r1.method, integ.method);
+        assert_eq!(
+            r1.sensitivity_error_control,
+            integ.sensitivity_error_control
+        );
+        let r2 = refined(&r1).unwrap();
+        assert!(
+            (r2.rtol, r2.atol) == (MIN_REFINED_RTOL, MIN_REFINED_RTOL),
+            "{r2:?}"
+        );
+        assert!(refined(&r2).is_none());
+        // Tolerances already tighter than the floor: rtol refuses, atol is never loosened.
+        assert!(refined(&crate::sensitivity::Integration::at(1e-13)).is_none());
+        let mut tight_atol = crate::sensitivity::Integration::at(1e-9);
+        tight_atol.atol = 1e-14;
+        let r = refined(&tight_atol).unwrap();
+        assert!(close(r.rtol, 1e-11) && r.atol == 1e-14, "{r:?}");
     }
 }

@@ -272,6 +272,7 @@ pub fn deliver_summary(
         "outer_iterations": res.outer_iterations,
         "gradients": res.gradients,
         "plain_runs": res.runs,
+        "final_rtol": json_num(res.final_rtol),
         "converged": res.converged,
         "reason": res.reason,
         "kkt": json_num(res.kkt),
