@@ -1155,6 +1155,9 @@ mod tests {
         let mut tight_atol = crate::sensitivity::Integration::at(1e-9);
         tight_atol.atol = 1e-14;
         let r = refined(&tight_atol).unwrap();
-        assert!(close(r.rtol, 1e-11) && r.atol == 1e-14, "{r:?}");
+        assert!(
+            close(r.rtol, 1e-11) && r.atol.to_bits() == 1e-14f64.to_bits(),
+            "{r:?}"
+        );
     }
 }
