@@ -117,8 +117,9 @@ pub struct LorentzGuess {
 /// exceeds half of it (at least 3 samples) gives, exactly for exact data,
 /// mu = vertex, eps = sqrt(C / a), k = 1 / sqrt(a C) with a the vertex value. The weights
 /// kappa^4 undo the noise amplification of 1/kappa (var 1/kappa ~ sigma^2 / kappa^4).
-/// If the parabola is not convex with a positive vertex, falls back to the peak sample for mu,
-/// the half width at half maximum (linear interpolation) for 1/eps and peak / eps for k.
+/// If the parabola is not convex with a positive vertex, falls back to the peak sample (the
+/// first of equal maxima) for mu, the half width at half maximum (linear interpolation) for
+/// 1/eps and peak / eps for k.
 pub fn lorentz_guess(samples: &Samples) -> LorentzGuess {
     let s = samples.s();
     let kap = samples.kappa();
