@@ -94,9 +94,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )
     })?;
     println!(
-        "deliver pwl {knots}: {} ({}), {} iterations, {} outer, {} gradients, {} plain runs, {:.1} s wall; kkt {:.2e} violation {:.2e}",
+        "deliver pwl {knots}: {} ({}), {} iterations, {} outer, {} gradients, {} plain runs, {:.1} s wall; kkt {:.2e} violation {:.2e}, final rtol {:.0e}",
         if res.converged { "converged" } else { "NOT converged" },
-        res.reason, res.iterations, res.outer_iterations, res.gradients, res.runs, res.wall_seconds, res.kkt, res.violation
+        res.reason, res.iterations, res.outer_iterations, res.gradients, res.runs, res.wall_seconds, res.kkt, res.violation, res.final_rtol
     );
     println!(
         "optimum: effort {:.6e} m s, saving {:.1} % against the best cell; ROM mu(t_f) {:.5} m, eps_min {:.3} 1/m; terminal multiplier {:.3e}, active path samples {}",
