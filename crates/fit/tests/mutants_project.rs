@@ -1,6 +1,8 @@
 //! Tests written against cargo-mutants survivors in `src/project.rs`
 //! (docs/reliability-testing.md): the defaults of `FitAnsatz`, the Lorentzian's bounds, and
-//! the initial guess on a profile with two equal maxima.
+//! the initial guess (equal maxima, no positive maximum, the half-maximum window).
+// The defaults are exact values (0.0 and the bounds' infinities): compared exactly.
+#![allow(clippy::float_cmp)]
 
 mod common;
 
