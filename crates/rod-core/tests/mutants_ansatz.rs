@@ -1,0 +1,126 @@
+//! Tests written against cargo-mutants survivors in `src/ansatz.rs` (a round-robin shard,
+//! docs/reliability-testing.md): `Jet`'s `Channels` arithmetic and the adaptive jet quadrature
+//! `integrate_jet_adaptive` (accuracy on an interval not starting at 0, the tolerance it is
+//! given, the bisection depth cap), which the crate's other tests reach only through the
+//! closed-form angle.
+
+// Exact comparisons are intended: the jets below hold exactly representable numbers.
+#![allow(clippy::float_cmp)]
+
+use rod_core::ansatz::{integrate_jet_adaptive, CurvatureAnsatz, Jet, Lorentzian};
+use rod_core::quadrature::Channels;
+use std::cell::Cell;
+
+fn jet(v: f64, g: [f64; 2], h: [[f64; 2]; 2]) -> Jet<2> {
+    Jet {
+        value: v,
+        grad: g,
+        hess: h,
+    }
+}
+
+#[test]
+fn jet_channels_add_and_scale_every_component() {
+    let a = jet(1.0, [2.0, 3.0], [[4.0, 5.0], [6.0, 7.0]]);
+    let b = jet(0.5, [0.25, -1.0], [[2.0, -3.0], [0.5, 8.0]]);
+    let s = Channels::add(a, b);
+    assert_eq!(s.value, 1.5);
+    assert_eq!(s.grad, [2.25, 2.0]);
+    assert_eq!(s.hess, [[6.0, 2.0], [6.5, 15.0]]);
+    let c = Channels::scale(a, 0.5);
+    assert_eq!(c.value, 0.5);
+    assert_eq!(c.grad, [1.0, 1.5]);
+    assert_eq!(c.hess, [[2.0, 2.5], [3.0, 3.5]]);
+    let d = Channels::sub(a, b);
+    assert_eq!(d.grad, [1.75, 4.0]);
+    let e = Channels::add_scaled(a, 2.0, b);
+    assert_eq!(e.grad, [2.5, 1.0]);
+    assert_eq!(e.hess, [[8.0, -1.0], [7.0, 23.0]]);
+}
+
+/// The Lorentzian's curvature jet integrated from `a` to `b` against the difference of its
+/// closed-form angle jets, relative to the size of each component.
+fn lorentz_error(a: f64, b: f64, q: [f64; 2], tol: f64) -> (f64, usize) {
+    let l = Lorentzian { k: 1.2 };
+    let calls = Cell::new(0usize);
+    let got = integrate_jet_adaptive(
+        |s| {
+            calls.set(calls.get() + 1);
+            l.curvature_jet(s, &q)
+        },
+        a,
+        b,
+        tol,
+    );
+    let want = Jet::sub(&l.angle_jet(b, &q), &l.angle_jet(a, &q));
+    let mut worst = (got.value - want.value).abs() / want.value.abs();
+    for i in 0..2 {
+        let sg = want.grad[i].abs().max(1e-300);
+        worst = worst.max((got.grad[i] - want.grad[i]).abs() / sg);
+        for k in 0..2 {
+            let sh = want.hess[i][k].abs().max(1e-300);
+            worst = worst.max((got.hess[i][k] - want.hess[i][k]).abs() / sh);
+        }
+    }
+    (worst, calls.get())
+}
+
+#[test]
+fn adaptive_jet_quadrature_matches_the_closed_form_off_zero() {
+    // A sharp bend (half-width 0.5 mm) inside [0.03, 0.2]: the 16 initial panels must be
+    // bisected where the peak is.
+    let (err, calls) = lorentz_error(0.03, 0.2, [0.1137, 2000.0], 1e-12);
+    assert!(err < 1e-9, "worst relative error {err:e}");
+    assert!(
+        calls > 16 * 8 * 3,
+        "{calls} evaluations: no refinement happened"
+    );
+    // The reversed interval gives minus the integral.
+    let (err, _) = lorentz_error(0.2, 0.03, [0.1137, 2000.0], 1e-12);
+    assert!(err < 1e-9, "reversed: worst relative error {err:e}");
+}
+
+#[test]
+fn a_looser_tolerance_takes_fewer_evaluations_and_stays_within_it() {
+    let q = [0.0837, 800.0];
+    let (err_loose, calls_loose) = lorentz_error(0.02, 0.19, q, 1e-4);
+    let (err_tight, calls_tight) = lorentz_error(0.02, 0.19, q, 1e-12);
+    assert!(calls_loose < calls_tight, "{calls_loose} vs {calls_tight}");
+    assert!(err_loose < 1e-3, "{err_loose:e}");
+    assert!(err_tight < 1e-9, "{err_tight:e}");
+    // A non-positive or non-finite tolerance means the default (the tight one).
+    for bad in [0.0, -1.0, f64::NAN] {
+        let (_, calls) = lorentz_error(0.02, 0.19, q, bad);
+        assert_eq!(calls, calls_tight, "tol {bad}");
+    }
+}
+
+#[test]
+fn bisection_stops_at_its_depth_cap() {
+    // An integrable singularity 1/sqrt|s - x0| at an irrational point: the panel holding x0
+    // never meets a tolerance of 1e-300 (its error falls like sqrt(h)), so it is bisected
+    // until the depth cap of 30 levels.
+    let calls = Cell::new(0usize);
+    let x0 = std::f64::consts::FRAC_1_SQRT_2 / 10.0;
+    let got = integrate_jet_adaptive(
+        |s| {
+            calls.set(calls.get() + 1);
+            let v = 1.0 / (s - x0).abs().sqrt();
+            jet(v, [0.0, 0.0], [[0.0, 0.0], [0.0, 0.0]])
+        },
+        0.0,
+        0.2,
+        1e-300,
+    );
+    let n = calls.get();
+    let want = 2.0 * (x0.sqrt() + (0.2 - x0).sqrt());
+    // 2976 evaluations here (16 panels, then a few panels per level around x0 for 30
+    // levels); without the cap the bisection runs to the floating-point resolution of s,
+    // lands on x0 (an infinite value) and costs ~25,000.
+    assert!(n > 1_000 && n < 6_000, "{n} evaluations");
+    assert!(
+        got.value.is_finite() && (got.value - want).abs() < 1e-5 * want,
+        "{} vs {want}",
+        got.value
+    );
+}
