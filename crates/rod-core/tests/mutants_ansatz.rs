@@ -8,7 +8,7 @@
 #![allow(clippy::float_cmp)]
 
 use rod_core::ansatz::{integrate_jet_adaptive, CurvatureAnsatz, Jet, Lorentzian};
-use rod_core::quadrature::Channels;
+use rod_core::quadrature::{Channels, CompositeGauss};
 use std::cell::Cell;
 
 fn jet(v: f64, g: [f64; 2], h: [[f64; 2]; 2]) -> Jet<2> {
@@ -123,4 +123,48 @@ fn bisection_stops_at_its_depth_cap() {
         "{} vs {want}",
         got.value
     );
+}
+
+/// int_a^b |f_c| for every component of the Lorentzian's curvature jet, by a fixed composite
+/// Gauss rule of 20,000 panels (independent of the adaptive scheme).
+fn abs_integrals(a: f64, b: f64, q: [f64; 2]) -> Jet<2> {
+    let l = Lorentzian { k: 1.2 };
+    let rule = CompositeGauss::new(a, b, 20_000, 8).unwrap();
+    let mut out = Jet::<2>::ZERO;
+    for (&s, &w) in rule.nodes().iter().zip(rule.weights()) {
+        let j = l.curvature_jet(s, &q);
+        out.value += w * j.value.abs();
+        for i in 0..2 {
+            out.grad[i] += w * j.grad[i].abs();
+            for k in 0..2 {
+                out.hess[i][k] += w * j.hess[i][k].abs();
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_component_is_within_the_tolerance_of_its_absolute_integral() {
+    // The documented criterion: each component's error below tol times int |f_c| (the
+    // bisection's per-panel shares sum to that).
+    let l = Lorentzian { k: 1.2 };
+    for (a, b, q) in [(0.02, 0.19, [0.0837, 800.0]), (0.03, 0.2, [0.1137, 2000.0])] {
+        let scale = abs_integrals(a, b, q);
+        let want = Jet::sub(&l.angle_jet(b, &q), &l.angle_jet(a, &q));
+        for tol in [1e-4, 1e-7, 1e-10] {
+            let got = integrate_jet_adaptive(|s| l.curvature_jet(s, &q), a, b, tol);
+            let mut worst = (got.value - want.value).abs() / scale.value;
+            for i in 0..2 {
+                worst = worst.max((got.grad[i] - want.grad[i]).abs() / scale.grad[i]);
+                for k in 0..2 {
+                    worst = worst.max((got.hess[i][k] - want.hess[i][k]).abs() / scale.hess[i][k]);
+                }
+            }
+            assert!(
+                worst <= tol,
+                "[{a}, {b}], tol {tol:e}: error / int|f| = {worst:e}"
+            );
+        }
+    }
 }
