@@ -152,7 +152,7 @@ def control_deliver(
     family: str = "pwl",
     knots: int = 8,
     rtol: float = 1e-8,
-    max_iter: int = 100,
+    max_iter: int = 200,
     out: Optional[str] = None,
     figures: bool = False,
 ) -> Dict[str, Any]:

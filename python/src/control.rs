@@ -186,7 +186,7 @@ pub fn control_track<'py>(
 
 /// `control deliver`; see `bendprop.control.deliver`.
 #[pyfunction]
-#[pyo3(signature = (scenario, s_target, t_final, eps_min, family = "pwl", knots = 8, rtol = 1e-8, max_iter = 100, out = None, figures = false))]
+#[pyo3(signature = (scenario, s_target, t_final, eps_min, family = "pwl", knots = 8, rtol = 1e-8, max_iter = 200, out = None, figures = false))]
 pub fn control_deliver<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
