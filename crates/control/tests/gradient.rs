@@ -208,6 +208,24 @@ fn pwl_family() {
     assert!(err < 1e-6, "worst relative error {err:e}");
 }
 
+/// The two constructors name what they set: `at` the defaults, `controlled` the given method
+/// with every component in the step control, both at the given tolerance.
+#[test]
+fn integration_constructors_set_method_mode_and_tolerance() {
+    let d = Integration::at(1e-9);
+    assert_eq!(d.method, Integration::default().method);
+    assert_eq!(d.method, Method::Dopri5);
+    assert!(!d.sensitivity_error_control);
+    assert!(d.rtol.to_bits() == 1e-9f64.to_bits() && d.atol.to_bits() == 1e-9f64.to_bits());
+    for m in [Method::Dopri5, Method::Dop853] {
+        let c = Integration::controlled(m, 1e-7);
+        assert_eq!(c.method, m);
+        assert!(c.sensitivity_error_control);
+        assert!(c.rtol.to_bits() == 1e-7f64.to_bits() && c.atol.to_bits() == 1e-7f64.to_bits());
+        assert_eq!(c.fixed_step, None);
+    }
+}
+
 /// The default settings (dopri5, the sensitivities out of the step control,
 /// `sensitivity_error_control = false`): the augmented run takes exactly the plain run's
 /// steps (fewer than with them in the norm), and at rtol 1e-12 the gradient agrees with the
