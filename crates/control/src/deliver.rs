@@ -416,9 +416,16 @@ const MIN_REFINED_RTOL: f64 = 1e-12;
 /// `integ` with rtol and atol 100 times tighter, not below [`MIN_REFINED_RTOL`] (a tolerance
 /// already tighter is kept); None if rtol is already at or below the floor.
 fn refined(integ: &Integration) -> Option<Integration> {
+    let tighter = |tol: f64| {
+        if tol > MIN_REFINED_RTOL {
+            (tol * 1e-2).max(MIN_REFINED_RTOL)
+        } else {
+            tol
+        }
+    };
     (integ.rtol > MIN_REFINED_RTOL).then(|| Integration {
-        rtol: (integ.rtol * 1e-2).max(MIN_REFINED_RTOL),
-        atol: (integ.atol * 1e-2).max(MIN_REFINED_RTOL.min(integ.atol)),
+        rtol: tighter(integ.rtol),
+        atol: tighter(integ.atol),
         ..*integ
     })
 }

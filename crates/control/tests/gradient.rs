@@ -263,10 +263,31 @@ fn pwl_family_without_sensitivity_error_control() {
     assert!(err < 1e-6, "worst relative error {err:e}");
 }
 
+/// The gradient against the differences with the sensitivities in the step control (dop853,
+/// [`check`]) and with the default settings (dopri5, the state's steps, gradient and
+/// differenced runs both at `Integration::at(1e-12)`): each within 1e-6 of the norm.
+fn check_both_settings(
+    c: &Controls,
+    times: &[f64],
+    t_end: f64,
+) -> Result<(), proptest::test_runner::TestCaseError> {
+    let (err, _) = check(c, times, t_end);
+    prop_assert!(err < 1e-6, "controlled: worst relative error {:e}", err);
+    let default = Integration::at(1e-12);
+    let (err, _) = check_integ(c, times, t_end, false, false, 1e-4, &default);
+    prop_assert!(
+        err < 1e-6,
+        "default settings: worst relative error {:e}",
+        err
+    );
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 4, .. ProptestConfig::default() })]
 
-    /// Random pwl controls (monotone front, beta in [0.2, 1]) on a short horizon.
+    /// Random pwl controls (monotone front, beta in [0.2, 1]) on a short horizon, in both
+    /// step-control settings.
     #[test]
     fn random_pwl_controls(
         a0 in 0.0..0.06f64,
@@ -276,47 +297,17 @@ proptest! {
         let fam = Family::pwl_uniform(3, 0.2).unwrap();
         let p = vec![a0, a0 + inc[0], a0 + inc[0] + inc[1], b[0], b[1], b[2]];
         let c = Controls::new(fam, p).unwrap();
-        let (err, _) = check(&c, &[0.07, 0.2], 0.2);
-        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
+        check_both_settings(&c, &[0.07, 0.2], 0.2)?;
     }
 
-    /// Random pwl controls with the default settings (dopri5, the state's steps): the
-    /// gradient and the differenced runs both at `Integration::at(1e-12)`.
-    #[test]
-    fn random_pwl_controls_default_settings(
-        a0 in 0.0..0.06f64,
-        inc in proptest::collection::vec(0.0..0.06f64, 2),
-        b in proptest::collection::vec(0.2..1.0f64, 3),
-    ) {
-        let fam = Family::pwl_uniform(3, 0.2).unwrap();
-        let p = vec![a0, a0 + inc[0], a0 + inc[0] + inc[1], b[0], b[1], b[2]];
-        let c = Controls::new(fam, p).unwrap();
-        let integ = Integration::at(1e-12);
-        let (err, _) = check_integ(&c, &[0.07, 0.2], 0.2, false, false, 1e-4, &integ);
-        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
-    }
-
-    /// Random bell controls with the default settings.
-    #[test]
-    fn random_bell_controls_default_settings(
-        a0 in 0.0..0.05f64, vp in 0.05..0.5f64, tp in 0.0..0.2f64, w in 0.03..0.2f64,
-        b0 in 0.2..1.0f64,
-    ) {
-        let c = Controls::new(Family::Bell, vec![a0, vp, tp, w, b0]).unwrap();
-        let integ = Integration::at(1e-12);
-        let (err, _) = check_integ(&c, &[0.1, 0.2], 0.2, false, false, 1e-4, &integ);
-        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
-    }
-
-    /// Random bell controls.
+    /// Random bell controls, in both step-control settings.
     #[test]
     fn random_bell_controls(
         a0 in 0.0..0.05f64, vp in 0.05..0.5f64, tp in 0.0..0.2f64, w in 0.03..0.2f64,
         b0 in 0.2..1.0f64,
     ) {
         let c = Controls::new(Family::Bell, vec![a0, vp, tp, w, b0]).unwrap();
-        let (err, _) = check(&c, &[0.1, 0.2], 0.2);
-        prop_assert!(err < 1e-6, "worst relative error {:e}", err);
+        check_both_settings(&c, &[0.1, 0.2], 0.2)?;
     }
 
     /// Random constant-speed controls.
