@@ -97,6 +97,10 @@ pub struct DeliverArgs {
     /// Largest number of inner iterations in all (each one gradient).
     #[arg(long, default_value_t = 200)]
     pub max_iter: usize,
+    /// Optimisation method: sqp (sequential quadratic programming) or al (augmented
+    /// Lagrangian with projected BFGS).
+    #[arg(long, value_parser = ["sqp", "al"], default_value = "sqp")]
+    pub method: String,
     /// Output folder (default out/control-deliver).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -201,6 +205,7 @@ fn deliver_cmd(a: &DeliverArgs) -> CliResult<i32> {
         knots: a.knots,
         rtol: a.rtol,
         max_iter: a.max_iter,
+        method: a.method.clone(),
         ..DeliverRequest::new(a.s_target, a.t_final, a.eps_min)
     };
     req.validate().map_err(flag_err)?;

@@ -247,6 +247,7 @@ fn deliver_meets_a_small_delivery_and_writes_every_file() {
     }
     assert_eq!(j["problem"], "deliver");
     assert_eq!(j["converged"], true);
+    assert_eq!(j["method"], "sqp");
     assert!(j["gradients"].as_u64().unwrap() > 0);
     // The scenario run to t_f = 0.08 s: the ROM's final mu within the 1e-4 L0 tolerance.
     let mu = j["rom_outcome"]["mu_final"].as_f64().unwrap();
@@ -327,6 +328,40 @@ fn deliver_refuses_infeasible_requests_with_exit_2() {
         assert!(stderr(&o).contains(needle), "{name}: {}", stderr(&o));
         assert!(!s.join(name).exists(), "{name}: output folder left behind");
     }
+}
+
+/// An unknown `--method` is refused by the flag parser (exit 2, naming the flag and the
+/// methods), before any folder exists.
+#[test]
+fn deliver_refuses_an_unknown_method() {
+    let s = Scratch::new("control-deliver-method");
+    let cfg = config(&s);
+    let o = run_in(
+        &s.0,
+        &[
+            "control",
+            "deliver",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--s-target",
+            "0.045",
+            "--t-final",
+            "0.05",
+            "--eps-min",
+            "57",
+            "--method",
+            "newton",
+            "--out",
+            "res",
+        ],
+    );
+    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--method") && e.contains("sqp") && e.contains("al"),
+        "{e}"
+    );
+    assert!(!s.join("res").exists());
 }
 
 /// The projection of a hidden full-rod run (alpha = (0.2 + 0.5 t) L0, beta = 0.8) every

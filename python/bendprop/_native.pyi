@@ -155,6 +155,7 @@ def control_deliver(
     max_iter: int = 200,
     out: Optional[str] = None,
     figures: bool = False,
+    method: str = "sqp",
 ) -> Dict[str, Any]:
     """`bendprop control deliver`: the keys of `control_track`, objective = effort [m s],
     and effort [m s], mu_final [m], eps_min [1/m] (the ROM's)."""

@@ -278,13 +278,16 @@ def deliver(
     max_iter: int = 200,
     out: Optional[PathLike] = None,
     figures: bool = False,
+    method: str = "sqp",
 ) -> DeliverResult:
     """Carries the bend to `s_target` by `t_final` with eps >= `eps_min` at every output
     sample at the least effort int_0^t_f int_0^L0 u^2 ds dt, with the ROM, then runs the
     optimised controls in the ROM and the full rod: `bendprop control deliver` in memory (the
     same computation and numbers).
 
-    Augmented Lagrangian with projected BFGS on exact gradients; the constraints are
+    SQP (`method="sqp"`, the default: one QP over every constraint's linearisation per
+    iteration) or an augmented Lagrangian with projected BFGS (`method="al"`), on exact
+    gradients; the constraints are
     mu(t_f) >= s_target and eps(t_k) >= eps_min at the output samples of [0, t_f]. Starts from
     the scenario's own wave sampled onto the family; the runs' horizon is t_final.
 
@@ -297,10 +300,11 @@ def deliver(
       family, knots, rtol: as for `track` (knots uniform over [0, t_final]).
       max_iter: largest number of inner iterations in all (each one gradient).
       out, figures: as for `track`.
+      method: "sqp" or "al" (summary.json's `method`).
 
     Returns a `DeliverResult` (effort [m s], mu_final [m], eps_min [1/m], ...). Raises
     InputError naming `s_target`, `t_final`, `eps_min`, `knots`, `rtol`, `family`,
-    `max_iter`; KeyboardInterrupt on Ctrl-C.
+    `max_iter`, `method`; KeyboardInterrupt on Ctrl-C.
     """
     d = _native.control_deliver(
         scenario,
@@ -313,6 +317,7 @@ def deliver(
         max_iter=_count("max_iter", max_iter),
         out=_out(out),
         figures=bool(figures),
+        method=str(method),
     )
     return DeliverResult(d)
 

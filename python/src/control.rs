@@ -186,7 +186,7 @@ pub fn control_track<'py>(
 
 /// `control deliver`; see `bendprop.control.deliver`.
 #[pyfunction]
-#[pyo3(signature = (scenario, s_target, t_final, eps_min, family = "pwl", knots = 8, rtol = 1e-8, max_iter = 200, out = None, figures = false))]
+#[pyo3(signature = (scenario, s_target, t_final, eps_min, family = "pwl", knots = 8, rtol = 1e-8, max_iter = 200, out = None, figures = false, method = "sqp"))]
 pub fn control_deliver<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
@@ -199,6 +199,7 @@ pub fn control_deliver<'py>(
     max_iter: usize,
     out: Option<PathBuf>,
     figures: bool,
+    method: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sc = scenario_arg(py, scenario)?;
     let req = DeliverRequest {
@@ -206,6 +207,7 @@ pub fn control_deliver<'py>(
         knots,
         rtol,
         max_iter,
+        method: method.into(),
         ..DeliverRequest::new(s_target, t_final, eps_min)
     };
     // The checks before the computation (as the CLI, which makes no folder on bad input).

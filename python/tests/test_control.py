@@ -151,6 +151,16 @@ def test_deliver_equals_the_cli(cli, files, short, tmp_path):
     # The delivery met by the ROM to the optimiser's tolerance (1e-4 of L0 and of eps_min).
     assert r.mu_final >= 0.045 - 1e-4 * 0.2 and r.eps_min >= 57.0 * (1 - 1e-4)
     assert r.rom.t_end == pytest.approx(0.08) and r.scenario.t_end == pytest.approx(0.08)
+    assert r.summary["method"] == "sqp"
+    # The augmented Lagrangian: the CLI's `--method al`, the same optimum to the KKT test.
+    cli("control", "deliver", "--config", cfg, *args, "--method", "al", "--out", tmp_path / "cli-al")
+    a = bendprop.control.deliver(short, 0.045, 0.08, 57.0, family="constant", method="al", out=tmp_path / "py-al", figures=True)
+    assert a.converged and a.summary["method"] == "al"
+    _same_as_cli(a, tmp_path / "cli-al", tmp_path / "py-al")
+    print(f"deliver: sqp effort {r.effort:.9e}, al {a.effort:.9e} m s")
+    # Measured 2.0e-3 relative: the KKT test bounds f = E / E(start), and E(start) is about
+    # 230 times the optimum here (crates/control/tests/deliver.rs checks the scaled difference).
+    assert a.effort == pytest.approx(r.effort, rel=5e-3)
 
 
 def test_mpc_equals_the_cli(cli, files, short, tmp_path):
@@ -264,6 +274,7 @@ DELIVER_BAD = [
     ("eps_min", (0.045, 0.08, -1.0), {}, ">= 0"),
     ("family", (0.045, 0.08, 57.0), dict(family="spline"), "unknown family"),
     ("max_iter", (0.045, 0.08, 57.0), dict(max_iter=-1), ">= 0"),
+    ("method", (0.045, 0.08, 57.0), dict(method="newton"), "unknown method"),
 ]
 
 

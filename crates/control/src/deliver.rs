@@ -32,8 +32,36 @@
 //! dE/dp_j = int [2 beta G dbeta/dp_j + beta^2 G' dalpha/dp_j] dt with the family's
 //! [`Controls::input_derivative`] — the exact derivative of the computed E.
 //!
-//! **Method: augmented Lagrangian** (Powell-Hestenes-Rockafellar for inequalities), on the
-//! scaled quantities f = E / E_ref (E_ref the start's effort, or L0 t_f if that is zero), c_0 = (s_target - mu(t_f)) / L0,
+//! **Scaled problem** (both methods): f = E / E_ref, c <= 0 as below, in the optimiser's
+//! variables z (for pwl: alpha's first knot and its increments, then beta's knots) scaled by
+//! their sizes s_j. The feasible set is a box and, for pwl, one half-space (the front's end
+//! A_{K-1} <= alpha_max; [`FeasibleSet`]).
+//!
+//! **Method 1 (the default): SQP** ([`DeliverMethod::Sqp`]). At the current point z (one
+//! sensitivity run: f, c, grad f, the Jacobian J of all n + 1 constraints), the quadratic
+//! program over the scaled step d of the free variables
+//!
+//! ```text
+//! min_d 1/2 d^T B d + g^T d   s.t.   c + J d <= 0,   z + S d in the feasible set
+//! ```
+//!
+//! is solved by an interior-point method ([`crate::qp`]); its multipliers lambda (those below
+//! 1e-7 (1 + max lambda) set to zero) are the iteration's Lagrange multipliers. When the
+//! linearised constraints have no common point the QP is solved in elastic mode (c + J d <= t,
+//! t >= 0 priced at 1e3 max(1, sum lambda)). The step is accepted by an Armijo search on the
+//! l1 merit function phi = f + nu sum_i max(0, c_i), nu = max(nu, 1.5 max lambda + 1e-3)
+//! (never decreasing), along z + tau S d with tau halved from 1 (at most 30 times); when the
+//! full step is rejected, one second-order correction (the QP again with c(z + S d) - J d in
+//! place of c, against the Maratos effect) is tried first. B starts as the effort's Hessian
+//! (differences of the exact effort gradient, no ROM run) with its eigenvalues floored at
+//! 1e-4 of the largest, and is updated by damped BFGS (Powell: y replaced by theta y +
+//! (1 - theta) B s when s.y < 0.2 s.B s) with the Lagrangian gradients grad f + J^T lambda at
+//! the two points. Trial points are plain runs, an accepted point gets one sensitivity run;
+//! a failed search refines the runs' tolerance as below. The KKT test is made at every point
+//! with the QP's multipliers, so `converged` means the same as for method 2.
+//!
+//! **Method 2: augmented Lagrangian** ([`DeliverMethod::AugmentedLagrangian`];
+//! Powell-Hestenes-Rockafellar for inequalities), on the scaled quantities f = E / E_ref (E_ref the start's effort, or L0 t_f if that is zero), c_0 = (s_target - mu(t_f)) / L0,
 //! c_k = (eps_min - eps(t_k)) / eps_ref (eps_ref = eps_min, or eps(0) when eps_min = 0),
 //! c <= 0:
 //!
@@ -69,7 +97,7 @@
 //! about rtol, which a line search at a large rho cannot see through near the optimum.
 //!
 //! **Convergence test** (what `converged = true` means), with lambda^+ = max(0, lambda +
-//! rho c) the updated multipliers: the scaled projected gradient of the Lagrangian
+//! rho c) the updated multipliers (SQP: the QP's multipliers at the point): the scaled projected gradient of the Lagrangian
 //! max_j |z_j - P(z - s^2 (grad f + sum_i lambda^+_i grad c_i))_j| / s_j <= `kkt_tol`
 //! (default 1e-4), the largest violation max_i max(0, c_i) <= `feas_tol` (default 1e-4: 0.02 mm
 //! of mu on a 0.2 m arm, 0.006 1/m of eps at eps_min = 57 1/m), and the complementarity
@@ -81,6 +109,7 @@
 use crate::error::{ControlError, Result};
 use crate::family::{Controls, Family, FeasibleSet, Limits};
 use crate::optim::{projected_gradient, IterationRecord};
+use crate::qp::{self, QpFailure};
 use crate::sensitivity::{Integration, RomProblem};
 use bend_rom::ThirdOrderAnsatz;
 use nalgebra::{DMatrix, DVector};
@@ -256,9 +285,48 @@ pub fn effort(c: &Controls, t_final: f64, length: f64) -> Result<(f64, Vec<f64>)
     Ok((e, grad))
 }
 
+/// The optimisation method of [`deliver`] (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DeliverMethod {
+    /// Sequential quadratic programming: one QP over every constraint's linearisation per
+    /// iteration ([`crate::qp`]), damped BFGS of the Lagrangian, l1 merit line search.
+    #[default]
+    Sqp,
+    /// Augmented Lagrangian with a projected-BFGS inner solver.
+    AugmentedLagrangian,
+}
+
+impl DeliverMethod {
+    /// The ids of the methods, as the CLI's `--method` and `summary.json` spell them.
+    pub const IDS: [&'static str; 2] = ["sqp", "al"];
+
+    /// The method's id: `sqp` or `al`.
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::Sqp => "sqp",
+            Self::AugmentedLagrangian => "al",
+        }
+    }
+
+    /// The method of an id of [`DeliverMethod::IDS`]; an unknown id is
+    /// [`ControlError::BadInput`] naming `method`.
+    pub fn from_id(id: &str) -> Result<Self> {
+        match id {
+            "sqp" => Ok(Self::Sqp),
+            "al" => Ok(Self::AugmentedLagrangian),
+            _ => Err(ControlError::bad(
+                "method",
+                format!("unknown method `{id}` (sqp, al)"),
+            )),
+        }
+    }
+}
+
 /// Options of [`deliver`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeliverOptions {
+    /// The optimisation method.
+    pub method: DeliverMethod,
     /// Integrator of the ROM runs.
     pub integration: Integration,
     /// Bounds of the controls (`horizon` = t_final).
@@ -279,11 +347,12 @@ pub struct DeliverOptions {
 
 impl DeliverOptions {
     /// Defaults for an arm of length `length` [m] delivering by `t_final` [s] with samples every
-    /// `sample_interval` [s]: [`Integration::at`]`(1e-8)` (dopri5, the state's steps),
+    /// `sample_interval` [s]: the SQP method, [`Integration::at`]`(1e-8)` (dopri5, the state's steps),
     /// interface.md's bounds, 12 outer and 200 inner iterations, kkt_tol = feas_tol = 1e-4,
     /// rho_0 = 100.
     pub fn defaults(length: f64, t_final: f64, sample_interval: f64) -> Self {
         Self {
+            method: DeliverMethod::Sqp,
             integration: Integration::at(1e-8),
             limits: Limits::defaults(length, t_final),
             sample_interval,
@@ -335,6 +404,8 @@ impl DeliverOptions {
 /// The result of [`deliver`].
 #[derive(Debug, Clone)]
 pub struct DeliverResult {
+    /// The method that produced it.
+    pub method: DeliverMethod,
     /// The best controls found (the optimum when converged).
     pub controls: Controls,
     /// Their effort E [m s].
@@ -358,7 +429,7 @@ pub struct DeliverResult {
     /// `kkt` (converged), or `max outer iterations`, `max iterations`, `line search failed`,
     /// `model failed at the start`.
     pub reason: String,
-    /// Outer iterations done.
+    /// Outer iterations done (augmented Lagrangian; 0 for SQP, which has none).
     pub outer_iterations: usize,
     /// Inner iterations done (rows of the history after the start).
     pub iterations: usize,
@@ -409,6 +480,12 @@ struct Problem<'a, A: ThirdOrderAnsatz<N> + Clone, const N: usize> {
     gradients: usize,
     runs: usize,
 }
+
+/// Floor of the SQP's first Hessian model's eigenvalues, relative to the largest.
+const SQP_HESSIAN_FLOOR: f64 = 1e-4;
+
+/// Multipliers of the SQP's QP below this fraction of (1 + the largest) count as zero.
+const SQP_MULTIPLIER_FLOOR: f64 = 1e-7;
 
 /// The tightest tolerance a failed line search refines the runs to.
 const MIN_REFINED_RTOL: f64 = 1e-12;
@@ -683,6 +760,7 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
             )
         });
         DeliverResult {
+            method: opts.method,
             controls,
             effort: effort_v,
             mu_final: best.map_or(f64::NAN, |p| p.mu_final),
@@ -703,7 +781,7 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
             final_rtol: pb.integ.rtol,
         }
     };
-    let (Some(mut pt), Some(mut plain)) = (pb.eval(&z0, true), pb.eval(&z0, false)) else {
+    let (Some(pt), Some(plain)) = (pb.eval(&z0, true), pb.eval(&z0, false)) else {
         let lam = vec![0.0; nc];
         return Ok(finish(
             &pb,
@@ -716,6 +794,316 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
             history,
         ));
     };
+    let out = match opts.method {
+        DeliverMethod::Sqp => sqp(
+            &mut pb,
+            &set,
+            &scales,
+            opts,
+            pt,
+            plain,
+            on_iter,
+            &mut history,
+        ),
+        DeliverMethod::AugmentedLagrangian => augmented(
+            &mut pb,
+            &set,
+            &scales,
+            opts,
+            pt,
+            plain,
+            on_iter,
+            &mut history,
+        ),
+    };
+    Ok(finish(
+        &pb,
+        Some(&out.best),
+        &out.lam,
+        out.kkt,
+        out.converged,
+        &out.reason,
+        out.outer,
+        history,
+    ))
+}
+
+/// Where an optimisation method ended.
+struct Outcome {
+    best: Point,
+    lam: Vec<f64>,
+    kkt: f64,
+    converged: bool,
+    reason: String,
+    outer: usize,
+}
+
+/// The QP's multipliers of the first m rows (the constraints), with those below
+/// [`SQP_MULTIPLIER_FLOOR`] (1 + the largest) set to zero: an interior-point method leaves
+/// every inactive constraint a multiplier of about its barrier parameter, not an exact zero.
+fn multipliers(l: &DVector<f64>, m: usize) -> Vec<f64> {
+    let top = l.rows(0, m).iter().fold(0.0_f64, |a, &v| a.max(v));
+    let floor = SQP_MULTIPLIER_FLOOR * (1.0 + top);
+    l.rows(0, m)
+        .iter()
+        .map(|&v| if v > floor { v } else { 0.0 })
+        .collect()
+}
+
+/// l1 merit function f + nu sum_i max(0, c_i) of the SQP line search.
+fn merit(p: &Point, nu: f64) -> f64 {
+    p.f + nu * p.c.iter().map(|c| c.max(0.0)).sum::<f64>()
+}
+
+/// The SQP method (module docs): at each point the QP
+/// min 1/2 d^T B d + g^T d s.t. c + J d <= 0 and the feasible set, over the scaled free
+/// variables; its multipliers are the iteration's Lagrange multipliers.
+fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
+    pb: &mut Problem<'_, A, N>,
+    set: &FeasibleSet,
+    scales: &[f64],
+    opts: &DeliverOptions,
+    mut pt: Point,
+    mut plain: Point,
+    on_iter: &mut dyn FnMut(&IterationRecord),
+    history: &mut Vec<IterationRecord>,
+) -> Outcome {
+    let n = pt.z.len();
+    let m = pt.c.len();
+    // The free variables (a fixed one has lower = upper) and the model Hessian over them in
+    // the scaled variables x = z / s: hess f of the exact effort, eigenvalues floored.
+    let free: Vec<usize> = (0..n).filter(|&j| set.upper[j] > set.lower[j]).collect();
+    let nf = free.len();
+    let full = pb.model_hessian(&pt, &vec![0.0; m], 0.0, scales);
+    let mut b = DMatrix::from_fn(nf, nf, |p, q| full[(free[p], free[q])]);
+    {
+        let eig = b.clone().symmetric_eigen();
+        let top = eig.eigenvalues.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let floor = (SQP_HESSIAN_FLOOR * top).max(1e-12);
+        let ev = eig.eigenvalues.map(|v| v.max(floor));
+        b = &eig.eigenvectors * DMatrix::from_diagonal(&ev) * eig.eigenvectors.transpose();
+    }
+    let mut lam = vec![0.0; m];
+    let mut nu = 1.0_f64;
+    let mut best = pt.clone();
+    let mut last_step = 0.0;
+    let mut iters = 0usize;
+    // The QP at a point, with the constraint values `cv` (c for the step, c(z + d) - J d for a
+    // second-order correction): (dx over the free variables, multipliers of c).
+    let qp_at = |pt: &Point, cv: &[f64], b: &DMatrix<f64>, lam: &[f64]| {
+        let gc = pt.gc.as_ref().expect("a point with gradients");
+        let gx = DVector::from_iterator(nf, free.iter().map(|&j| pt.gf[j] * scales[j]));
+        let cap_row = set.sum_cap.filter(|&(mc, _)| free.iter().any(|&j| j < mc));
+        let rows = m + usize::from(cap_row.is_some());
+        let mut g = DMatrix::from_fn(rows, nf, |i, p| {
+            if i < m {
+                gc[(i, free[p])] * scales[free[p]]
+            } else {
+                0.0
+            }
+        });
+        let mut h = DVector::from_iterator(rows, cv.iter().map(|c| -c).chain([0.0]).take(rows));
+        if let Some((mc, cap)) = cap_row {
+            for (p, &j) in free.iter().enumerate() {
+                if j < mc {
+                    g[(m, p)] = scales[j];
+                }
+            }
+            h[m] = (cap - pt.z[..mc].iter().sum::<f64>()).max(0.0);
+        }
+        let lo: Vec<f64> = free
+            .iter()
+            .map(|&j| ((set.lower[j] - pt.z[j]) / scales[j]).min(0.0))
+            .collect();
+        let hi: Vec<f64> = free
+            .iter()
+            .map(|&j| ((set.upper[j] - pt.z[j]) / scales[j]).max(0.0))
+            .collect();
+        match qp::solve(b, &gx, &g, &h, &lo, &hi) {
+            Ok(s) => Some((s.x, multipliers(&s.lambda, m))),
+            Err(QpFailure::Infeasible) => {
+                // Elastic mode: c + J d <= t over the constraint rows, t >= 0 at the price
+                // M t, M above the multipliers' l1 norm (an exact penalty).
+                let big = 1e3 * lam.iter().sum::<f64>().max(1.0);
+                let mut pe = DMatrix::zeros(nf + 1, nf + 1);
+                pe.view_mut((0, 0), (nf, nf)).copy_from(b);
+                let mut ge = g.clone().insert_column(nf, 0.0);
+                for i in 0..m {
+                    ge[(i, nf)] = -1.0;
+                }
+                let mut qe = gx.clone().insert_row(nf, big);
+                qe[nf] = big;
+                let (mut loe, mut hie) = (lo.clone(), hi.clone());
+                loe.push(0.0);
+                hie.push(f64::INFINITY);
+                let s = qp::solve(&pe, &qe, &ge, &h, &loe, &hie).ok()?;
+                Some((s.x.rows(0, nf).into_owned(), multipliers(&s.lambda, m)))
+            }
+            Err(QpFailure::Other(_)) => None,
+        }
+    };
+    let to_z = |pt: &Point, dx: &DVector<f64>, tau: f64| -> Vec<f64> {
+        let mut z = pt.z.clone();
+        for (p, &j) in free.iter().enumerate() {
+            z[j] += tau * dx[p] * scales[j];
+        }
+        set.project(&z)
+    };
+    let (converged, reason, kkt) = loop {
+        let Some((dx, lq)) = qp_at(&pt, &pt.c, &b, &lam) else {
+            break (false, "QP failed", f64::NAN);
+        };
+        let gl = lagrangian_gradient(&pt, &lq);
+        let kkt = projected_gradient(set, &pt.z, &gl, scales);
+        let viol = pt.violation();
+        let compl =
+            pt.c.iter()
+                .zip(&lq)
+                .map(|(c, l)| l * c.abs())
+                .fold(0.0, f64::max);
+        let rec = IterationRecord {
+            iteration: history.len(),
+            objective: pt.f * pb.e_ref,
+            gradient_norm: kkt,
+            constraint_violation: viol,
+            step: last_step,
+        };
+        on_iter(&rec);
+        history.push(rec);
+        if kkt <= opts.kkt_tol && viol <= opts.feas_tol && compl <= opts.feas_tol {
+            lam = lq;
+            best = pt.clone();
+            break (true, "kkt", kkt);
+        }
+        if iters >= opts.max_iter {
+            lam = lq;
+            break (false, "max iterations", kkt);
+        }
+        iters += 1;
+        // l1 merit: its penalty above every multiplier; D its directional derivative along d.
+        let lmax = lq.iter().fold(0.0_f64, |a, &l| a.max(l));
+        nu = nu.max(1.5 * lmax + 1e-3);
+        let gd: f64 = free
+            .iter()
+            .enumerate()
+            .map(|(p, &j)| pt.gf[j] * scales[j] * dx[p])
+            .sum();
+        let gc = pt.gc.as_ref().expect("a point with gradients");
+        let lin_viol: f64 = (0..m)
+            .map(|i| {
+                let jd: f64 = free
+                    .iter()
+                    .enumerate()
+                    .map(|(p, &j)| gc[(i, j)] * scales[j] * dx[p])
+                    .sum();
+                (pt.c[i] + jd).max(0.0)
+            })
+            .sum();
+        let viol_sum: f64 = pt.c.iter().map(|c| c.max(0.0)).sum();
+        let dmerit = gd - nu * (viol_sum - lin_viol);
+        let phi0 = merit(&plain, nu);
+        let mut accepted = None;
+        let mut tau = 1.0;
+        for k in 0..30 {
+            let zt = to_z(&pt, &dx, tau);
+            if let Some(tp) = pb.eval(&zt, false) {
+                if merit(&tp, nu) <= phi0 + 1e-4 * tau * dmerit {
+                    accepted = Some((zt, tp));
+                    break;
+                }
+                if k == 0 {
+                    // Second-order correction (Maratos): the QP again with c(z + d) - J d.
+                    let jd: Vec<f64> = (0..m)
+                        .map(|i| {
+                            tp.c[i]
+                                - free
+                                    .iter()
+                                    .enumerate()
+                                    .map(|(p, &j)| gc[(i, j)] * scales[j] * dx[p])
+                                    .sum::<f64>()
+                        })
+                        .collect();
+                    if let Some((dc, _)) = qp_at(&pt, &jd, &b, &lam) {
+                        let zc = to_z(&pt, &dc, 1.0);
+                        if let Some(cp) = pb.eval(&zc, false) {
+                            if merit(&cp, nu) <= phi0 + 1e-4 * dmerit {
+                                accepted = Some((zc, cp));
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+            tau *= 0.5;
+        }
+        let Some((zt, tp)) = accepted else {
+            // As in the augmented-Lagrangian method: evaluate again at a tolerance 100 times
+            // tighter and retry from the same point (the merit is noisy at about rtol).
+            if pb.refine() {
+                if let (Some(np), Some(npl)) = (pb.eval(&pt.z, true), pb.eval(&pt.z, false)) {
+                    pt = np;
+                    plain = npl;
+                    continue;
+                }
+            }
+            lam = lq;
+            break (false, "line search failed", kkt);
+        };
+        let Some(np) = pb.eval(&zt, true) else {
+            lam = lq;
+            break (false, "line search failed", kkt);
+        };
+        // Damped BFGS (Powell) of the Lagrangian's Hessian with the QP's multipliers.
+        let gn = lagrangian_gradient(&np, &lq);
+        let sx = DVector::from_iterator(nf, free.iter().map(|&j| (np.z[j] - pt.z[j]) / scales[j]));
+        let yx = DVector::from_iterator(nf, free.iter().map(|&j| (gn[j] - gl[j]) * scales[j]));
+        let bs = &b * &sx;
+        let sbs = sx.dot(&bs);
+        if sbs > 0.0 {
+            let sy = sx.dot(&yx);
+            let theta = if sy >= 0.2 * sbs {
+                1.0
+            } else {
+                0.8 * sbs / (sbs - sy)
+            };
+            let r = &yx * theta + &bs * (1.0 - theta);
+            let sr = sx.dot(&r);
+            if sr > 0.0 {
+                b = &b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
+                b = (&b + b.transpose()) * 0.5;
+            }
+        }
+        last_step = sx.norm();
+        lam = lq;
+        pt = np;
+        plain = tp;
+        if better(&pt, &best, opts.feas_tol) {
+            best = pt.clone();
+        }
+    };
+    Outcome {
+        best,
+        lam,
+        kkt,
+        converged,
+        reason: reason.to_string(),
+        outer: 0,
+    }
+}
+
+/// The augmented-Lagrangian method of the module docs.
+fn augmented<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
+    pb: &mut Problem<'_, A, N>,
+    set: &FeasibleSet,
+    scales: &[f64],
+    opts: &DeliverOptions,
+    mut pt: Point,
+    mut plain: Point,
+    on_iter: &mut dyn FnMut(&IterationRecord),
+    history: &mut Vec<IterationRecord>,
+) -> Outcome {
+    let scales = scales.to_vec();
+    let nc = pt.c.len();
     let mut lam = vec![0.0; nc];
     let mut rho = opts.rho0;
     let mut best = pt.clone();
@@ -742,7 +1130,7 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         let mut h = Some(bm);
         let mut g = lagrangian_gradient(&pt, &shifted(&pt, &lam, rho));
         let inner_end = loop {
-            let pg = projected_gradient(&set, &pt.z, &g, &scales);
+            let pg = projected_gradient(set, &pt.z, &g, &scales);
             kkt = pg;
             let rec = IterationRecord {
                 iteration: history.len(),
@@ -890,16 +1278,14 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         prev_viol = v;
         lam = mult;
     };
-    Ok(finish(
-        &pb,
-        Some(&best),
-        &lam,
+    Outcome {
+        best,
+        lam,
         kkt,
         converged,
-        &reason,
+        reason,
         outer,
-        history,
-    ))
+    }
 }
 
 /// The augmented Lagrangian L_A(z; lambda, rho) of a delivery at control `c` and its
@@ -1135,6 +1521,40 @@ mod tests {
         assert_eq!(t.len(), 5);
         assert!((t.last().unwrap() - 0.0035).abs() < 1e-18);
         assert!(t.windows(2).all(|w| w[1] > w[0]));
+    }
+
+    #[test]
+    fn sqp_multipliers_below_the_floor_are_zero_and_the_merit_is_l1() {
+        // Largest 2: the floor is 1e-7 (1 + 2) = 3e-7; only the rows beyond m are ignored.
+        let l = DVector::from_column_slice(&[2.0, 3.1e-7, 2.9e-7, 0.0, -1e-9, 5.0]);
+        assert_eq!(multipliers(&l, 5), vec![2.0, 3.1e-7, 0.0, 0.0, 0.0]);
+        let p = Point {
+            z: vec![0.0],
+            f: 0.5,
+            c: vec![0.25, -1.0, 0.125],
+            gf: vec![0.0],
+            gc: None,
+            mu_final: 0.0,
+            eps_min: 0.0,
+        };
+        assert_eq!(merit(&p, 2.0), 0.5 + 2.0 * (0.25 + 0.125));
+        assert_eq!(merit(&p, 0.0), 0.5);
+    }
+
+    #[test]
+    fn method_ids_round_trip_and_unknown_ids_name_the_field() {
+        for m in [DeliverMethod::Sqp, DeliverMethod::AugmentedLagrangian] {
+            assert_eq!(DeliverMethod::from_id(m.id()).unwrap(), m);
+        }
+        assert_eq!(DeliverMethod::default(), DeliverMethod::Sqp);
+        assert_eq!(
+            DeliverOptions::defaults(0.2, 0.5, 1e-3).method,
+            DeliverMethod::Sqp
+        );
+        match DeliverMethod::from_id("bfgs") {
+            Err(ControlError::BadInput { field, .. }) => assert_eq!(field, "method"),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

@@ -12,8 +12,9 @@
 //! - [`optim`]: a projected Levenberg-Marquardt method for bounded least squares;
 //! - [`track`]: fitting the controls to a target trajectory;
 //! - [`deliver`]: carrying the bend to a target position by a final time with a sharpness
-//!   floor at the least effort (augmented Lagrangian, projected BFGS), and the constant-speed
-//!   map it is compared with;
+//!   floor at the least effort (SQP over [`qp`]'s interior-point QPs, or an augmented
+//!   Lagrangian with projected BFGS), and the constant-speed map it is compared with;
+//! - [`qp`]: dense convex quadratic programs (clarabel's interior-point method);
 //! - [`report`]: the files and `summary.json` objects of a control folder;
 //! - [`study`]: one `track` or `deliver` request from a scenario to its folder's contents
 //!   (checks, starting point, optimisation, both models, `summary.json`), shared by the CLI
@@ -40,13 +41,14 @@ pub mod error;
 pub mod family;
 pub mod mpc;
 pub mod optim;
+pub mod qp;
 pub mod report;
 pub mod sensitivity;
 pub mod study;
 pub mod target;
 pub mod track;
 
-pub use deliver::{deliver, DeliverOptions, DeliverResult, Delivery};
+pub use deliver::{deliver, DeliverMethod, DeliverOptions, DeliverResult, Delivery};
 pub use error::{ControlError, Result};
 pub use family::{Controls, Family, FeasibleSet, Limits};
 pub use mpc::{mpc, MpcOptions, MpcResult};

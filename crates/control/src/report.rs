@@ -268,6 +268,7 @@ pub fn deliver_summary(
         "delivery": {"s_target": json_num(d.s_target), "t_final": json_num(d.t_final), "eps_min": json_num(d.eps_min)},
         "objective": json_num(res.effort),
         "objective_definition": "effort int_0^t_final int_0^L0 u^2 ds dt [m s]",
+        "method": res.method.id(),
         "iterations": res.iterations,
         "outer_iterations": res.outer_iterations,
         "gradients": res.gradients,

@@ -15,7 +15,7 @@
 //! # Ok::<(), control::ControlError>(())
 //! ```
 
-use crate::deliver::{deliver, DeliverOptions, DeliverResult, Delivery};
+use crate::deliver::{deliver, DeliverMethod, DeliverOptions, DeliverResult, Delivery};
 use crate::error::{ControlError, Result};
 use crate::family::{Controls, Family, Limits};
 use crate::mpc::{mpc, MpcOptions, MpcResult, MpcStep};
@@ -220,11 +220,13 @@ pub struct DeliverRequest {
     pub rtol: f64,
     /// Largest number of inner iterations in all (each one gradient).
     pub max_iter: usize,
+    /// Optimisation method id (`sqp` or `al`, [`DeliverMethod::IDS`]).
+    pub method: String,
 }
 
 impl DeliverRequest {
     /// The delivery (s_target [m], t_final [s], eps_min [1/m]) with the CLI's defaults: pwl,
-    /// 8 knots, rtol 1e-8, 200 iterations.
+    /// 8 knots, rtol 1e-8, 200 iterations, the SQP method.
     pub fn new(s_target: f64, t_final: f64, eps_min: f64) -> Self {
         Self {
             s_target,
@@ -234,14 +236,16 @@ impl DeliverRequest {
             knots: 8,
             rtol: 1e-8,
             max_iter: 200,
+            method: "sqp".into(),
         }
     }
 
-    /// Checks the settings alone, before anything is read or run: knots, rtol, family
-    /// ([`ControlError::BadInput`] naming `knots`, `rtol`, `family`).
+    /// Checks the settings alone, before anything is read or run: knots, rtol, family,
+    /// method ([`ControlError::BadInput`] naming `knots`, `rtol`, `family`, `method`).
     pub fn validate(&self) -> Result<()> {
         check_knots_rtol(self.knots, self.rtol)?;
-        check_family(&self.family)
+        check_family(&self.family)?;
+        DeliverMethod::from_id(&self.method).map(|_| ())
     }
 
     /// The validated delivery on `sc`'s arm ([`Delivery::new`] with its length L0 and
@@ -320,6 +324,7 @@ pub fn deliver_scenario(
     let mut opts = DeliverOptions::defaults(length, d.t_final, sc.output_interval);
     opts.integration = Integration::at(req.rtol);
     opts.max_iter = req.max_iter;
+    opts.method = DeliverMethod::from_id(&req.method)?;
     let initial = Controls::from_wave(family, sc.activation.as_ref(), length, &opts.limits)?;
     let prob = rom_problem(&sc, &cancel)?;
     let result = deliver(&prob, &d, &initial, &opts, progress)?;
@@ -499,6 +504,14 @@ mod tests {
             ..ok.clone()
         };
         assert_eq!(field(dr(d).unwrap_err()), "rtol");
+        let d = DeliverRequest {
+            method: "newton".into(),
+            ..ok.clone()
+        };
+        assert_eq!(field(dr(d).unwrap_err()), "method");
+        for m in DeliverMethod::IDS {
+            assert_eq!(DeliverMethod::from_id(m).unwrap().id(), m);
+        }
         for (bad, name) in [
             (DeliverRequest::new(0.3, 0.08, 57.0), "s_target"),
             (DeliverRequest::new(0.045, -1.0, 57.0), "t_final"),

@@ -1,9 +1,10 @@
 //! Deliver: the augmented Lagrangian's gradient against central differences of whole runs,
-//! and a small delivery solved to its KKT test, checked against the constant-speed map.
+//! and a small delivery solved to its KKT test by both methods (SQP, augmented Lagrangian),
+//! checked against the constant-speed map and against each other.
 
 use control::deliver::{
-    best_cell, constant_speed_map, deliver, effort, lagrangian_at, sample_times, DeliverOptions,
-    Delivery,
+    best_cell, constant_speed_map, deliver, effort, lagrangian_at, sample_times, DeliverMethod,
+    DeliverOptions, Delivery,
 };
 use control::family::{Controls, Family, Limits};
 use control::sensitivity::{Integration, Method, RomProblem};
@@ -94,16 +95,53 @@ fn lagrangian_gradient_matches_central_differences() {
 /// the ROM (to the feasibility tolerance), the terminal constraint is active, and no cell of a
 /// constant-speed grid (alpha0 = 0 there, a subset of the family) that meets the delivery has
 /// less effort.
+/// Both methods (SQP, the default, and the augmented Lagrangian) are run and checked alike.
 #[test]
 fn a_small_delivery_converges_and_beats_the_constant_speed_grid() {
     let (prob, l0) = problem();
     let d = Delivery::new(0.045, T_F, 57.0, l0, 100.0).unwrap();
+    let v: Vec<f64> = (0..6).map(|k| 0.1 + 0.3 * k as f64).collect();
+    let b: Vec<f64> = (0..6).map(|k| 0.2 * k as f64).collect();
+    let cells = constant_speed_map(&prob, &d, &v, &b, DT, &Integration::at(1e-9)).unwrap();
+    assert_eq!(cells.len(), 36);
+    let best = best_cell(&cells).expect("some cell of the grid delivers");
+    let mut efforts = vec![];
+    for method in [DeliverMethod::Sqp, DeliverMethod::AugmentedLagrangian] {
+        let res = small_delivery(&prob, &d, l0, method);
+        // Equal effort allowed up to the optimum's feasibility slack.
+        assert!(
+            res.effort <= best.effort * (1.0 + 1e-3),
+            "{method:?}: {} vs {best:?}",
+            res.effort
+        );
+        eprintln!(
+            "deliver {method:?}: effort {:.6e} m s ({} gradients, {} runs) vs best cell {:.6e} m s ({best:?})",
+            res.effort, res.gradients, res.runs, best.effort
+        );
+        efforts.push(res.effort);
+    }
+    // The two methods meet the same KKT test (kkt_tol = feas_tol = 1e-4 on f = E / E(start)):
+    // the same optimum to about that tolerance in f.
+    let start = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
+    let e_ref = effort(&start, T_F, l0).unwrap().0;
+    let df = (efforts[0] - efforts[1]).abs() / e_ref;
+    eprintln!("efforts {efforts:?}, E(start) {e_ref:.6e}: |df| = {df:.2e}");
+    assert!(df <= 1e-4, "{efforts:?} E_ref {e_ref}");
+}
+
+fn small_delivery(
+    prob: &RomProblem<Lorentzian, 2>,
+    d: &Delivery,
+    l0: f64,
+    method: DeliverMethod,
+) -> control::DeliverResult {
     let mut opts = DeliverOptions::defaults(l0, T_F, DT);
     opts.integration = Integration::at(1e-9);
+    opts.method = method;
     let lim = Limits::defaults(l0, T_F);
     let start = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
     let mut lines = 0;
-    let res = deliver(&prob, &d, &start, &opts, &mut |_| lines += 1).unwrap();
+    let res = deliver(prob, d, &start, &opts, &mut |_| lines += 1).unwrap();
     assert!(res.converged, "{}", res.reason);
     assert_eq!(lines, res.history.len());
     assert!(res.kkt <= opts.kkt_tol && res.violation <= opts.feas_tol);
@@ -121,19 +159,5 @@ fn a_small_delivery_converges_and_beats_the_constant_speed_grid() {
         .contains(&res.controls.to_z(), 1e-12));
     let (e, _) = effort(&res.controls, T_F, l0).unwrap();
     assert!((e - res.effort).abs() <= 1e-15 * e);
-    let v: Vec<f64> = (0..6).map(|k| 0.1 + 0.3 * k as f64).collect();
-    let b: Vec<f64> = (0..6).map(|k| 0.2 * k as f64).collect();
-    let cells = constant_speed_map(&prob, &d, &v, &b, DT, &Integration::at(1e-9)).unwrap();
-    assert_eq!(cells.len(), 36);
-    let best = best_cell(&cells).expect("some cell of the grid delivers");
-    // Equal effort allowed up to the optimum's feasibility slack.
-    assert!(
-        res.effort <= best.effort * (1.0 + 1e-3),
-        "{} vs {best:?}",
-        res.effort
-    );
-    eprintln!(
-        "deliver: effort {:.6e} m s ({} gradients) vs best cell {:.6e} m s ({best:?})",
-        res.effort, res.gradients, best.effort
-    );
+    res
 }
