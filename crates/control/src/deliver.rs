@@ -47,8 +47,9 @@
 //!
 //! is solved by an interior-point method ([`crate::qp`]); its multipliers lambda (those below
 //! 1e-7 (1 + max lambda) set to zero) are the iteration's Lagrange multipliers. When the
-//! linearised constraints have no common point the QP is solved in elastic mode (c + J d <= t,
-//! t >= 0 priced at 1e3 max(1, sum lambda)). The step is accepted by an Armijo search on the
+//! linearised constraints have no common point the QP is solved in elastic mode (c_i + J_i d
+//! <= t_i, t_i >= 0 priced at gamma = 1e4 each: the least weighted violation, an exact penalty
+//! for multipliers below gamma). The step is accepted by an Armijo search on the
 //! l1 merit function phi = f + nu sum_i max(0, c_i), nu = max(nu, 1.5 max lambda + 1e-3)
 //! (never decreasing), along z + tau S d with tau halved from 1 (at most 30 times); when the
 //! full step is rejected, one second-order correction (the QP again with c(z + S d) - J d in
@@ -343,6 +344,10 @@ pub struct DeliverOptions {
     pub feas_tol: f64,
     /// Initial penalty rho_0 (dimensionless).
     pub rho0: f64,
+    /// Whether the path constraint includes the sample at t = 0 (true). False for a window
+    /// that starts from a given state ([`crate::mpc::mpc_deliver`]): eps(0) is the state's,
+    /// not a function of the controls, so it is neither constrained nor checked.
+    pub path_at_start: bool,
 }
 
 impl DeliverOptions {
@@ -361,6 +366,7 @@ impl DeliverOptions {
             kkt_tol: 1e-4,
             feas_tol: 1e-4,
             rho0: 100.0,
+            path_at_start: true,
         }
     }
 
@@ -483,6 +489,10 @@ struct Problem<'a, A: ThirdOrderAnsatz<N> + Clone, const N: usize> {
 
 /// Floor of the SQP's first Hessian model's eigenvalues, relative to the largest.
 const SQP_HESSIAN_FLOOR: f64 = 1e-4;
+
+/// Price gamma of a unit of scaled violation in the SQP's elastic QP (an exact penalty for
+/// multipliers below it).
+const SQP_ELASTIC_WEIGHT: f64 = 1e4;
 
 /// Multipliers of the SQP's QP below this fraction of (1 + the largest) count as zero.
 const SQP_MULTIPLIER_FLOOR: f64 = 1e-7;
@@ -698,6 +708,20 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
     opts: &DeliverOptions,
     on_iter: &mut dyn FnMut(&IterationRecord),
 ) -> Result<DeliverResult> {
+    deliver_fixed(prob, delivery, initial, opts, &[], on_iter)
+}
+
+/// [`deliver`] with the parameters `fixed` = (index into the optimiser's variables z, value)
+/// held at their values (as [`crate::track::TrackOptions::fixed`]; [`crate::mpc`] fixes a
+/// window's first alpha and beta to the ones already applied).
+pub fn deliver_fixed<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
+    prob: &RomProblem<A, N>,
+    delivery: &Delivery,
+    initial: &Controls,
+    opts: &DeliverOptions,
+    fixed: &[(usize, f64)],
+    on_iter: &mut dyn FnMut(&IterationRecord),
+) -> Result<DeliverResult> {
     let start = Instant::now();
     let length = prob.config().rod.length;
     // eps(0): the ansatz's second coordinate (the state's y_1, as the samples read it).
@@ -707,18 +731,40 @@ pub fn deliver<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         delivery.t_final,
         delivery.eps_min,
         length,
-        eps0,
+        if opts.path_at_start {
+            eps0
+        } else {
+            f64::INFINITY
+        },
     )?;
     opts.validate(d.t_final)?;
     initial.validate()?;
-    let set = initial.feasible_set(&opts.limits);
+    let mut set = initial.feasible_set(&opts.limits);
+    for &(j, v) in fixed {
+        if j >= set.lower.len() || !v.is_finite() {
+            return Err(ControlError::bad(
+                "fixed",
+                format!(
+                    "variable {j} = {v}: not a finite value of one of the {} variables",
+                    set.lower.len()
+                ),
+            ));
+        }
+        set.fix(j, v);
+    }
     let scales = z_scales(initial, &set, length, d.t_final);
     let z0 = set.project(&initial.to_z());
     let mut pb = Problem {
         prob,
         d,
         base: initial.clone(),
-        times: sample_times(d.t_final, opts.sample_interval),
+        times: {
+            let mut t = sample_times(d.t_final, opts.sample_interval);
+            if !opts.path_at_start && t.len() > 1 {
+                t.remove(0);
+            }
+            t
+        },
         integ: opts.integration,
         length,
         eps_ref: 1.0,
@@ -890,7 +936,7 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
     let mut iters = 0usize;
     // The QP at a point, with the constraint values `cv` (c for the step, c(z + d) - J d for a
     // second-order correction): (dx over the free variables, multipliers of c).
-    let qp_at = |pt: &Point, cv: &[f64], b: &DMatrix<f64>, lam: &[f64]| {
+    let qp_at = |pt: &Point, cv: &[f64], b: &DMatrix<f64>| {
         let gc = pt.gc.as_ref().expect("a point with gradients");
         let gx = DVector::from_iterator(nf, free.iter().map(|&j| pt.gf[j] * scales[j]));
         let cap_row = set.sum_cap.filter(|&(mc, _)| free.iter().any(|&j| j < mc));
@@ -922,20 +968,26 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         match qp::solve(b, &gx, &g, &h, &lo, &hi) {
             Ok(s) => Some((s.x, multipliers(&s.lambda, m))),
             Err(QpFailure::Infeasible) => {
-                // Elastic mode: c + J d <= t over the constraint rows, t >= 0 at the price
-                // M t, M above the multipliers' l1 norm (an exact penalty).
-                let big = 1e3 * lam.iter().sum::<f64>().max(1.0);
-                let mut pe = DMatrix::zeros(nf + 1, nf + 1);
+                // Elastic mode (l1): c_i + J_i d <= t_i, t_i >= 0 at the price gamma t_i — an
+                // exact penalty for multipliers below gamma, so the QP's step is the least
+                // weighted violation when the linearisation cannot meet every constraint
+                // (e.g. an MPC window whose start state already breaks the path constraint).
+                let gamma = SQP_ELASTIC_WEIGHT;
+                let ne = nf + m;
+                let mut pe = DMatrix::zeros(ne, ne);
                 pe.view_mut((0, 0), (nf, nf)).copy_from(b);
-                let mut ge = g.clone().insert_column(nf, 0.0);
+                let mut ge = DMatrix::zeros(rows, ne);
+                ge.view_mut((0, 0), (rows, nf)).copy_from(&g);
                 for i in 0..m {
-                    ge[(i, nf)] = -1.0;
+                    ge[(i, nf + i)] = -1.0;
                 }
-                let mut qe = gx.clone().insert_row(nf, big);
-                qe[nf] = big;
+                let qe = DVector::from_iterator(
+                    ne,
+                    gx.iter().copied().chain(std::iter::repeat_n(gamma, m)),
+                );
                 let (mut loe, mut hie) = (lo.clone(), hi.clone());
-                loe.push(0.0);
-                hie.push(f64::INFINITY);
+                loe.extend(std::iter::repeat_n(0.0, m));
+                hie.extend(std::iter::repeat_n(f64::INFINITY, m));
                 let s = qp::solve(&pe, &qe, &ge, &h, &loe, &hie).ok()?;
                 Some((s.x.rows(0, nf).into_owned(), multipliers(&s.lambda, m)))
             }
@@ -950,7 +1002,7 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         set.project(&z)
     };
     let (converged, reason, kkt) = loop {
-        let Some((dx, lq)) = qp_at(&pt, &pt.c, &b, &lam) else {
+        let Some((dx, lq)) = qp_at(&pt, &pt.c, &b) else {
             break (false, "QP failed", f64::NAN);
         };
         let gl = lagrangian_gradient(&pt, &lq);
@@ -1023,7 +1075,7 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
                                     .sum::<f64>()
                         })
                         .collect();
-                    if let Some((dc, _)) = qp_at(&pt, &jd, &b, &lam) {
+                    if let Some((dc, _)) = qp_at(&pt, &jd, &b) {
                         let zc = to_z(&pt, &dc, 1.0);
                         if let Some(cp) = pb.eval(&zc, false) {
                             if merit(&cp, nu) <= phi0 + 1e-4 * dmerit {
@@ -1524,6 +1576,8 @@ mod tests {
     }
 
     #[test]
+    // The values are exact in binary (sums of powers of two).
+    #[allow(clippy::float_cmp)]
     fn sqp_multipliers_below_the_floor_are_zero_and_the_merit_is_l1() {
         // Largest 2: the floor is 1e-7 (1 + 2) = 3e-7; only the rows beyond m are ignored.
         let l = DVector::from_column_slice(&[2.0, 3.1e-7, 2.9e-7, 0.0, -1e-9, 5.0]);

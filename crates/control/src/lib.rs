@@ -20,7 +20,9 @@
 //!   (checks, starting point, optimisation, both models, `summary.json`), shared by the CLI
 //!   and the Python bindings;
 //! - [`mpc`]: model-predictive control of the full rod with the ROM (state estimate from the
-//!   full rod's projection, receding-horizon re-optimisation, the applied history).
+//!   full rod's projection, receding-horizon re-optimisation, the applied history): tracking
+//!   a target ([`mpc::mpc`]) or re-solving a delivery over the shrinking window to its
+//!   deadline ([`mpc::mpc_deliver`]).
 //!
 //! ```no_run
 //! use control::family::{Controls, Family};

@@ -40,13 +40,19 @@
 //! The one-step prediction of the ROM (from the estimate at t_i with the applied interval) is
 //! recorded against the full rod's projection at t_{i+1} ([`MpcStep::predicted`],
 //! [`MpcStep::actual`]).
+//!
+//! **Delivery** ([`mpc_deliver`]): the same loop with [`crate::deliver`]'s problem as the
+//! window problem, over the shrinking window [t_i, t_f] (the deadline is fixed), with margins
+//! on eps_min and s_target, by real-time SQP iterations.
 
+use crate::deliver::{deliver_fixed, sample_times, DeliverOptions, Delivery};
 use crate::error::{ControlError, Result};
 use crate::family::{Controls, Family, Limits};
 use crate::optim::{IterationRecord, LmOptions};
 use crate::sensitivity::{Integration, RomProblem};
 use crate::target::Target;
 use crate::track::{track, TrackOptions, TrackResult};
+use rod_core::ansatz::Lorentzian;
 use rod_core::run::{CancelToken, StopReason};
 use scenario::{ModelRun, RunOptions, Sample, Scenario};
 use std::time::Instant;
@@ -219,6 +225,8 @@ pub struct MpcStep {
     pub objective: f64,
     /// Its scaled projected gradient there.
     pub gradient_norm: f64,
+    /// The window's largest scaled constraint violation (delivery; 0 when tracking).
+    pub constraint_violation: f64,
     /// Scaled length of the last accepted step (0: none).
     pub step: f64,
     /// Levenberg-Marquardt iterations done.
@@ -245,7 +253,7 @@ impl MpcStep {
             iteration: self.index,
             objective: self.objective,
             gradient_norm: self.gradient_norm,
-            constraint_violation: 0.0,
+            constraint_violation: self.constraint_violation,
             step: self.step,
         }
     }
@@ -321,10 +329,101 @@ pub fn mpc(
 ) -> Result<MpcResult> {
     opts.validate(sc)?;
     target.validate(sc.t_end)?;
+    let (c_mu, c_eps) = target.factors(sc.rod.length);
+    let mut reopt = |w: Window<'_>| -> Result<WindowFit> {
+        let Some(wt) = window_target(target, &c_mu, &c_eps, w.t, w.length) else {
+            return Ok(WindowFit::unchanged(
+                w.guess,
+                "no target rows in the window",
+            ));
+        };
+        let topts = TrackOptions {
+            smoothness: opts.smoothness,
+            integration: opts.integration,
+            lm: LmOptions {
+                max_iter: opts.iterations,
+                ..LmOptions::default()
+            },
+            limits: w.limits,
+            fixed: w.fixed,
+        };
+        let res = track(w.prob, &wt, &w.guess, w.length, &topts, &mut |_| {})?;
+        let last = res.lm.history.last().copied();
+        Ok(WindowFit {
+            failed: res.lm.reason.starts_with("model failed"),
+            controls: res.controls,
+            objective: res.lm.objective,
+            gradient_norm: last.map_or(f64::NAN, |r| r.gradient_norm),
+            violation: 0.0,
+            step: last.map_or(0.0, |r| r.step),
+            iterations: res.lm.iterations,
+            reason: res.lm.reason,
+            rows: wt.t.len(),
+        })
+    };
+    closed_loop(sc, initial, opts, cancel, on_step, &mut reopt)
+}
+
+/// One window's re-optimisation problem, as [`closed_loop`] hands it to the optimiser.
+struct Window<'a> {
+    /// The ROM, started from the state estimate.
+    prob: &'a RomProblem<Lorentzian, 2>,
+    /// Window start t_i [s] (global time).
+    t: f64,
+    /// Window length H_i [s].
+    length: f64,
+    /// The warm start (pwl over the window in local time, feasible).
+    guess: Controls,
+    /// The window's bounds.
+    limits: Limits,
+    /// The fixed variables (A_0, B_0 after the first interval).
+    fixed: Vec<(usize, f64)>,
+}
+
+/// What a window's re-optimisation returns.
+struct WindowFit {
+    controls: Controls,
+    objective: f64,
+    gradient_norm: f64,
+    violation: f64,
+    step: f64,
+    iterations: usize,
+    reason: String,
+    /// Target rows or path samples of the window.
+    rows: usize,
+    /// The model could not be run at the start point.
+    failed: bool,
+}
+
+impl WindowFit {
+    fn unchanged(guess: Controls, reason: &str) -> Self {
+        Self {
+            controls: guess,
+            objective: 0.0,
+            gradient_norm: 0.0,
+            violation: 0.0,
+            step: 0.0,
+            iterations: 0,
+            reason: reason.into(),
+            rows: 0,
+            failed: false,
+        }
+    }
+}
+
+/// The closed loop of the module docs, with `reopt` the window's re-optimisation.
+fn closed_loop(
+    sc: &Scenario,
+    initial: &Controls,
+    opts: &MpcOptions,
+    cancel: &CancelToken,
+    on_step: &mut dyn FnMut(&MpcStep),
+    reopt: &mut dyn FnMut(Window<'_>) -> Result<WindowFit>,
+) -> Result<MpcResult> {
+    opts.validate(sc)?;
     initial.validate()?;
     let start = Instant::now();
-    let (length, t_end, dt) = (sc.rod.length, sc.t_end, opts.interval);
-    let (c_mu, c_eps) = target.factors(length);
+    let (t_end, dt) = (sc.t_end, opts.interval);
     let mut prob = RomProblem::new(sc.ansatz()?, &sc.rom_config()?)?;
     prob.set_cancel(Some(cancel.clone()));
     let ropts = RunOptions::with_cancel(cancel.clone());
@@ -413,45 +512,18 @@ pub fn mpc(
         }
         guess = guess.with_z(&set.project(&guess.to_z()));
         let t_opt = Instant::now();
-        let wt = window_target(target, &c_mu, &c_eps, t_i, h_i);
-        let (wc, objective, gnorm, step, lm_iters, why) = match &wt {
-            Some(wt) => {
-                let topts = TrackOptions {
-                    smoothness: opts.smoothness,
-                    integration: opts.integration,
-                    lm: LmOptions {
-                        max_iter: opts.iterations,
-                        ..LmOptions::default()
-                    },
-                    limits,
-                    fixed,
-                };
-                let res = track(&prob, wt, &guess, h_i, &topts, &mut |_| {})?;
-                let last = res.lm.history.last().copied();
-                if res.lm.reason.starts_with("model failed") {
-                    (completed, reason) = (
-                        false,
-                        format!("interval {i} (t = {t_i} s): {}", res.lm.reason),
-                    );
-                }
-                (
-                    res.controls,
-                    res.lm.objective,
-                    last.map_or(f64::NAN, |r| r.gradient_norm),
-                    last.map_or(0.0, |r| r.step),
-                    res.lm.iterations,
-                    res.lm.reason,
-                )
-            }
-            None => (
-                guess,
-                0.0,
-                0.0,
-                0.0,
-                0,
-                "no target rows in the window".into(),
-            ),
-        };
+        let fit = reopt(Window {
+            prob: &prob,
+            t: t_i,
+            length: h_i,
+            guess,
+            limits,
+            fixed,
+        })?;
+        if fit.failed {
+            (completed, reason) = (false, format!("interval {i} (t = {t_i} s): {}", fit.reason));
+        }
+        let wc = fit.controls.clone();
         let reopt_seconds = t_opt.elapsed().as_secs_f64();
         reopt_total += reopt_seconds;
         // (c) the first interval into the applied history.
@@ -495,12 +567,13 @@ pub fn mpc(
             t_next,
             window: h_i,
             estimate: est,
-            target_rows: wt.as_ref().map_or(0, |w| w.t.len()),
-            objective,
-            gradient_norm: gnorm,
-            step,
-            lm_iterations: lm_iters,
-            reason: why,
+            target_rows: fit.rows,
+            objective: fit.objective,
+            gradient_norm: fit.gradient_norm,
+            constraint_violation: fit.violation,
+            step: fit.step,
+            lm_iterations: fit.iterations,
+            reason: fit.reason,
             reopt_seconds,
             full_seconds,
             applied_end: [a_end, b_end],
@@ -572,4 +645,89 @@ pub fn open_loop(
         &RunOptions::with_cancel(cancel.clone()),
     )?;
     Ok((res, full))
+}
+
+/// Settings of the delivery MPC ([`mpc_deliver`]) beyond [`MpcOptions`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeliverMpcOptions {
+    /// The delivery: the bend at s_target by t_final with eps >= eps_min at every output
+    /// sample. t_final is the closed loop's horizon.
+    pub delivery: Delivery,
+    /// Added to eps_min in every window [1/m] (>= 0): the ROM-vs-full-rod gap the feedback
+    /// does not see within an interval.
+    pub eps_margin: f64,
+    /// Added to s_target in every window [m] (>= 0; the sum is capped at L0).
+    pub mu_margin: f64,
+}
+
+/// Model-predictive control of a delivery (module docs, with the window problem of
+/// [`crate::deliver`] in place of tracking): at every t_i the delivery is re-solved over the
+/// **shrinking** window [t_i, t_final] (`opts.horizon` is not used: the deadline is fixed) on
+/// the ROM started from the state estimate, with eps_min + `eps_margin` at every output sample
+/// after t_i and mu(t_final) >= s_target + `mu_margin`, A_0 and B_0 fixed to the applied
+/// alpha, beta (continuity), warm-started from the previous window shifted by one interval,
+/// by at most `opts.iterations` iterations of the SQP method (real-time iteration with 1), at
+/// `opts.integration`. `initial` (global time over [0, t_final]) starts the first window; a
+/// delivery optimum from [`crate::deliver`] (the plan) is the natural one. The loop runs the
+/// full rod of `sc` with its horizon set to t_final. Each step's `objective` is the window's
+/// effort [m s], `gradient_norm` its KKT measure, `constraint_violation` its largest scaled
+/// violation, `target_rows` its path samples. Errors: bad options (naming `eps_margin`,
+/// `mu_margin`, or those of [`MpcOptions::validate`]), a horizon past the scenario layer's
+/// limits.
+pub fn mpc_deliver(
+    sc: &Scenario,
+    initial: &Controls,
+    opts: &MpcOptions,
+    dm: &DeliverMpcOptions,
+    cancel: &CancelToken,
+    on_step: &mut dyn FnMut(&MpcStep),
+) -> Result<MpcResult> {
+    let length = sc.rod.length;
+    let d = Delivery::new(
+        dm.delivery.s_target,
+        dm.delivery.t_final,
+        dm.delivery.eps_min,
+        length,
+        sc.initial.eps0,
+    )?;
+    for (name, v) in [("eps_margin", dm.eps_margin), ("mu_margin", dm.mu_margin)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(ControlError::bad(
+                name,
+                format!("must be finite and >= 0, got {v}"),
+            ));
+        }
+    }
+    let mut sc = sc.clone();
+    sc.set_t_end(d.t_final)?;
+    let opts = MpcOptions {
+        horizon: d.t_final,
+        ..opts.clone()
+    };
+    let h_out = sc.output_interval;
+    let mut reopt = |w: Window<'_>| -> Result<WindowFit> {
+        let wd = Delivery {
+            s_target: (d.s_target + dm.mu_margin).min(length),
+            t_final: w.length,
+            eps_min: d.eps_min + dm.eps_margin,
+        };
+        let mut dopts = DeliverOptions::defaults(length, w.length, h_out);
+        dopts.integration = opts.integration;
+        dopts.max_iter = opts.iterations;
+        dopts.limits = w.limits;
+        dopts.path_at_start = false;
+        let res = deliver_fixed(w.prob, &wd, &w.guess, &dopts, &w.fixed, &mut |_| {})?;
+        Ok(WindowFit {
+            failed: res.reason.starts_with("model failed"),
+            objective: res.effort,
+            gradient_norm: res.kkt,
+            violation: res.violation,
+            step: res.history.last().map_or(0.0, |r| r.step),
+            iterations: res.iterations,
+            rows: sample_times(w.length, h_out).len().saturating_sub(1),
+            reason: res.reason,
+            controls: res.controls,
+        })
+    };
+    closed_loop(&sc, initial, &opts, cancel, on_step, &mut reopt)
 }

@@ -1,5 +1,6 @@
 //! Model-predictive control of the full rod: a target the full rod can reach (the projected
-//! trajectory of a hidden full-rod run), tracked in closed loop and in open loop.
+//! trajectory of a hidden full-rod run), tracked in closed loop and in open loop; and a
+//! delivery (the bend at s_target by t_f, eps >= eps_min) re-solved every interval.
 //!
 //! The cheap test runs a short horizon; the study (`cargo test --release -p control --test
 //! mpc -- --ignored --nocapture`) prints the numbers of docs/control.md.
@@ -7,10 +8,13 @@
 // Exact comparisons are intended: the re-runs reproduce the trajectory bit for bit.
 #![allow(clippy::float_cmp)]
 
+use control::deliver::{deliver, DeliverOptions, Delivery};
 use control::family::{Controls, Family, Limits};
-use control::mpc::{estimate_state, mpc, open_loop, MpcOptions, MpcResult};
+use control::mpc::{
+    estimate_state, mpc, mpc_deliver, open_loop, DeliverMpcOptions, MpcOptions, MpcResult,
+};
 use control::optim::LmOptions;
-use control::sensitivity::{Integration, Method};
+use control::sensitivity::{Integration, Method, RomProblem};
 use control::target::Target;
 use control::track::{tracking_rms, TrackOptions};
 use drag_muscle::{Schedule, StiffeningWave};
@@ -304,4 +308,243 @@ fn mpc_study() {
             1e3 * rm, re, 1e3 * pe_mu, pe_eps, res.reopt_seconds / n, worst, res.full_seconds, res.wall_seconds
         );
     }
+}
+
+/// The bend-propagation scenario over `t_f` with a damping preset (None: the scenario's own).
+fn delivery_scenario(t_f: f64, damping: Option<&str>) -> Scenario {
+    let mut sc = Scenario::builtin("bend-propagation").unwrap();
+    if let Some(d) = damping {
+        sc.damping = scenario::schema::DampingSpec::preset(match d {
+            "table-i-literal" => scenario::schema::DampingPreset::TableILiteral,
+            "elastica-octopus" => scenario::schema::DampingPreset::ElasticaOctopus,
+            o => panic!("unknown damping {o}"),
+        });
+    }
+    sc.set_t_end(t_f).unwrap();
+    sc
+}
+
+/// The delivery's plan: [`deliver`] on the ROM over [0, t_f] from the scenario's wave (pwl on
+/// `knots` knots), path samples every output interval.
+fn delivery_plan(sc: &Scenario, d: &Delivery, knots: usize) -> control::DeliverResult {
+    let l0 = sc.rod.length;
+    let prob = RomProblem::new(sc.ansatz().unwrap(), &sc.rom_config().unwrap()).unwrap();
+    let opts = DeliverOptions::defaults(l0, d.t_final, sc.output_interval);
+    let start = start_controls(sc, knots);
+    let res = deliver(&prob, d, &start, &opts, &mut |_| {}).unwrap();
+    assert!(res.converged, "plan: {}", res.reason);
+    res
+}
+
+/// The delivery MPC on the small delivery (0.045 m by 0.08 s, eps >= 57 1/m): 4 intervals of
+/// 20 ms, 3 knots per window, each window solved to its KKT test (at most 30 SQP
+/// iterations): the loop is the tracking MPC's (estimates reproduced exactly, bounds kept),
+/// the windows shrink to the deadline, the first window is the plan's problem and gives the
+/// plan's effort.
+#[test]
+fn delivery_loop_solves_every_window_to_the_deadline() {
+    let sc = delivery_scenario(0.08, None);
+    let d = Delivery::new(0.045, 0.08, 57.0, sc.rod.length, sc.initial.eps0).unwrap();
+    let plan = delivery_plan(&sc, &d, 3);
+    let mut opts = MpcOptions::new(&sc, 0.02, 0.08);
+    opts.knots = 3;
+    opts.iterations = 30;
+    opts.integration = Integration::at(1e-8);
+    let dm = DeliverMpcOptions {
+        delivery: d,
+        eps_margin: 0.0,
+        mu_margin: 0.0,
+    };
+    let mut lines = 0;
+    let res = mpc_deliver(
+        &sc,
+        &plan.controls,
+        &opts,
+        &dm,
+        &CancelToken::new(),
+        &mut |_| lines += 1,
+    )
+    .unwrap();
+    assert_eq!(lines, res.steps.len());
+    check_closed_loop(&sc, &res, &opts);
+    for st in &res.steps {
+        assert!(
+            (st.window - (0.08 - st.t)).abs() < 1e-12,
+            "window {} at {}",
+            st.window,
+            st.t
+        );
+        assert_eq!(st.target_rows, (st.window / 1e-3).round() as usize);
+        println!(
+            "  interval {}: est eps {:.3} | window effort {:.6e} violation {:.2e} kkt {:.2e} ({} it, {})",
+            st.index, st.estimate.q[1], st.objective, st.constraint_violation, st.gradient_norm,
+            st.lm_iterations, st.reason
+        );
+    }
+    // Window 0 starts from the plan's own state with the plan's family (3 knots uniform
+    // over [0, t_f]) and no margins: it is the plan's problem (but for the sample at t = 0,
+    // eps(0) = 100 1/m, inactive), so it converges to the plan's effort within the KKT
+    // tolerance (f = E / E(start), E(start) = the plan's effort).
+    let w0 = &res.steps[0];
+    assert_eq!(w0.reason, "kkt");
+    assert!(w0.constraint_violation <= 1e-4, "{w0:?}");
+    println!(
+        "plan effort {:.6e} m s, window 0 {:.6e} m s",
+        plan.effort, w0.objective
+    );
+    assert!((w0.objective - plan.effort).abs() <= 1e-3 * plan.effort);
+    // The windows whose start state leaves room converge; the last one starts at the full
+    // rod's eps = 58.7 1/m, which the ROM sees decaying below eps_min = 57 whatever the
+    // control (measured: scaled violation 1.5e-2), and ends at its least violation (elastic
+    // QPs) instead.
+    for st in &res.steps {
+        if st.index < 3 {
+            assert_eq!(st.reason, "kkt", "interval {}", st.index);
+        } else {
+            assert!(st.constraint_violation > 1e-4, "{st:?}");
+        }
+    }
+    let eps_min = res
+        .full
+        .samples
+        .iter()
+        .map(|s| s.eps)
+        .fold(f64::INFINITY, f64::min);
+    let mu_f = res.full.samples.last().unwrap().mu;
+    println!(
+        "delivery MPC: full rod mu(t_f) {mu_f:.5} m, eps_min {eps_min:.2} 1/m; plan (ROM) {:.5} m, {:.2} 1/m",
+        plan.mu_final, plan.eps_min
+    );
+    assert!(mu_f.is_finite() && eps_min.is_finite());
+}
+
+#[test]
+fn bad_delivery_margins_are_named() {
+    let sc = delivery_scenario(0.08, None);
+    let d = Delivery::new(0.045, 0.08, 57.0, sc.rod.length, sc.initial.eps0).unwrap();
+    let opts = MpcOptions::new(&sc, 0.02, 0.08);
+    let start = start_controls(&sc, 3);
+    for (dm, name) in [
+        (
+            DeliverMpcOptions {
+                delivery: d,
+                eps_margin: -1.0,
+                mu_margin: 0.0,
+            },
+            "eps_margin",
+        ),
+        (
+            DeliverMpcOptions {
+                delivery: d,
+                eps_margin: 0.0,
+                mu_margin: f64::NAN,
+            },
+            "mu_margin",
+        ),
+        (
+            DeliverMpcOptions {
+                delivery: Delivery { s_target: 0.5, ..d },
+                eps_margin: 0.0,
+                mu_margin: 0.0,
+            },
+            "s_target",
+        ),
+    ] {
+        match mpc_deliver(&sc, &start, &opts, &dm, &CancelToken::new(), &mut |_| {}) {
+            Err(control::ControlError::BadInput { field, .. }) => assert_eq!(field, name),
+            other => panic!("{name}: {:?}", other.map(|r| r.reason)),
+        }
+    }
+}
+
+/// The delivery study of docs/control.md, section 7: the plan (the delivery optimum with the
+/// margins, SQP, pwl `DL_KNOTS` knots (8), 1 ms path samples) played open loop on the full
+/// rod against the delivery MPC started from it (the same margined delivery re-solved every
+/// interval). `DL_DAMPING` (table-i-literal | elastica-octopus), `DL_MARGIN` (eps margin
+/// [1/m], default 0), `DL_MU_MARGIN` [m] (0), `MPC_DT` (0.05), `MPC_KNOTS` (4), `MPC_ITERS`
+/// (1). Judged against the unmargined delivery: mu(t_f) >= 0.1 m, eps >= 57 1/m at every
+/// sample of the full rod's projection.
+#[test]
+#[ignore = "the delivery MPC study, seconds to a minute"]
+fn mpc_deliver_study() {
+    let env = |k: &str, d: f64| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let damping = std::env::var("DL_DAMPING").unwrap_or_else(|_| "table-i-literal".into());
+    let sc = delivery_scenario(0.5, Some(&damping));
+    let l0 = sc.rod.length;
+    let d = Delivery::new(0.1, 0.5, 57.0, l0, sc.initial.eps0).unwrap();
+    let dm = DeliverMpcOptions {
+        delivery: d,
+        eps_margin: env("DL_MARGIN", 0.0),
+        mu_margin: env("DL_MU_MARGIN", 0.0),
+    };
+    let dplan = Delivery::new(
+        d.s_target + dm.mu_margin,
+        d.t_final,
+        d.eps_min + dm.eps_margin,
+        l0,
+        sc.initial.eps0,
+    )
+    .unwrap();
+    let t0 = std::time::Instant::now();
+    let plan = delivery_plan(&sc, &dplan, env("DL_KNOTS", 8.0) as usize);
+    println!(
+        "{damping}, margins {} 1/m, {} m: plan (SQP) effort {:.6e} m s, {} iterations, {:.2} s; ROM mu(t_f) {:.5} m, eps_min {:.3} 1/m",
+        dm.eps_margin,
+        dm.mu_margin,
+        plan.effort,
+        plan.iterations,
+        t0.elapsed().as_secs_f64(),
+        plan.mu_final,
+        plan.eps_min
+    );
+    let outcome = |run: &scenario::ModelRun| {
+        let eps = run
+            .samples
+            .iter()
+            .map(|s| s.eps)
+            .fold(f64::INFINITY, f64::min);
+        let mu = run.samples.last().unwrap().mu;
+        let met = d.met(mu, eps, l0, 1e-4);
+        (mu, eps, met)
+    };
+    let open =
+        control::mpc::run_full_with(&sc, &plan.controls, 0.5, &RunOptions::default()).unwrap();
+    let (mo, eo, okay) = outcome(&open);
+    println!("open loop (plan on the full rod): mu(t_f) {mo:.5} m, eps_min {eo:.3} 1/m, delivered {okay}");
+    let mut opts = MpcOptions::new(&sc, env("MPC_DT", 0.05), 0.5);
+    opts.knots = env("MPC_KNOTS", 4.0) as usize;
+    opts.iterations = env("MPC_ITERS", 1.0) as usize;
+    let res = mpc_deliver(&sc, &plan.controls, &opts, &dm, &CancelToken::new(), &mut |st| {
+        println!(
+            "  t {:.3}: est mu {:.5} eps {:.2} | window effort {:.4e} viol {:.1e} kkt {:.1e} ({} it, {}) {:.3} s | full at t_next mu {:.5} eps {:.2}",
+            st.t, st.estimate.q[0], st.estimate.q[1], st.objective, st.constraint_violation,
+            st.gradient_norm, st.lm_iterations, st.reason, st.reopt_seconds, st.actual[0], st.actual[1]
+        )
+    })
+    .unwrap();
+    let n = res.steps.len() as f64;
+    let max_re = res
+        .steps
+        .iter()
+        .map(|s| s.reopt_seconds)
+        .fold(0.0, f64::max);
+    if !res.completed {
+        println!("closed loop not completed: {}", res.reason);
+        return;
+    }
+    let (mc, ec, okc) = outcome(&res.full);
+    let e_applied = control::deliver::effort(&res.applied, 0.5, l0).unwrap().0;
+    println!(
+        "closed loop (K {}, {} it, DT {} s): mu(t_f) {mc:.5} m, eps_min {ec:.3} 1/m, delivered {okc}; applied effort {e_applied:.6e} m s; re-optimisation {:.3} s mean, {max_re:.3} s max; {:.2} s wall",
+        opts.knots,
+        opts.iterations,
+        opts.interval,
+        res.reopt_seconds / n,
+        res.wall_seconds
+    );
 }
