@@ -161,3 +161,57 @@ fn small_delivery(
     assert!((e - res.effort).abs() <= 1e-15 * e);
     res
 }
+
+/// The tolerance refinement end to end, on section 6's delivery of docs/control.md (0.1 m by
+/// 0.5 s, eps >= 57 at every 1 ms sample, Table I literal damping, pwl 4 from the scenario's
+/// wave): the augmented Lagrangian at rtol = atol = 1e-3 fails its line searches near the
+/// optimum, refines the runs (to 1e-5, measured) and still meets the KKT test, at the optimum
+/// SQP finds at rtol 1e-8 (to the KKT test's tolerances, below).
+#[test]
+fn a_failed_line_search_is_rescued_by_refining_the_runs() {
+    let mut sc = scenario::Scenario::builtin("bend-propagation").unwrap();
+    sc.damping =
+        scenario::schema::DampingSpec::preset(scenario::schema::DampingPreset::TableILiteral);
+    sc.set_t_end(0.5).unwrap();
+    let l0 = sc.rod.length;
+    let prob = RomProblem::new(sc.ansatz().unwrap(), &sc.rom_config().unwrap()).unwrap();
+    let d = Delivery::new(0.1, 0.5, 57.0, l0, sc.initial.eps0).unwrap();
+    let lim = Limits::defaults(l0, 0.5);
+    let start = Controls::from_wave(
+        Family::pwl_uniform(4, 0.5).unwrap(),
+        sc.activation.as_ref(),
+        l0,
+        &lim,
+    )
+    .unwrap();
+    let run = |method, rtol| {
+        let mut opts = DeliverOptions::defaults(l0, 0.5, sc.output_interval);
+        opts.integration = Integration::at(rtol);
+        opts.method = method;
+        deliver(&prob, &d, &start, &opts, &mut |_| {}).unwrap()
+    };
+    let loose = run(DeliverMethod::AugmentedLagrangian, 1e-3);
+    eprintln!(
+        "AL at rtol 1e-3: {} ({} iterations), final rtol {:e}, effort {:.6e}",
+        loose.reason, loose.iterations, loose.final_rtol, loose.effort
+    );
+    assert!(loose.converged, "{}", loose.reason);
+    assert!(
+        loose.final_rtol < 1e-3,
+        "no refinement: {}",
+        loose.final_rtol
+    );
+    let tight = run(DeliverMethod::Sqp, 1e-8);
+    assert!(tight.converged, "{}", tight.reason);
+    // Both meet the KKT test (tolerances 1e-4 on the scaled f = E / E(start) and c): their f
+    // differ by at most about the slack feas_tol times the multipliers, (1 + lambda_terminal)
+    // 1e-4 (the terminal constraint is the active one here; measured 7.9e-5 of E(start)).
+    let e_ref = effort(&start, 0.5, l0).unwrap().0;
+    let df = (loose.effort - tight.effort).abs() / e_ref;
+    let bound = (1.0 + tight.terminal_multiplier.max(loose.terminal_multiplier)) * 1e-4;
+    eprintln!(
+        "SQP at rtol 1e-8: effort {:.6e}; E(start) {e_ref:.6e}; |df| {df:.2e} <= {bound:.2e}",
+        tight.effort
+    );
+    assert!(df <= bound, "{} vs {}", loose.effort, tight.effort);
+}
