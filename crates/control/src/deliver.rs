@@ -430,6 +430,9 @@ pub struct DeliverResult {
     pub terminal_multiplier: f64,
     /// Number of path samples whose multiplier is > 0 (the active part of the path).
     pub active_path_samples: usize,
+    /// Number of path samples constrained (the output samples of [0, t_f], without t = 0
+    /// when [`DeliverOptions::path_at_start`] is false).
+    pub path_samples: usize,
     /// Whether the convergence test was met.
     pub converged: bool,
     /// `kkt` (converged), or `max outer iterations`, `max iterations`, `line search failed`,
@@ -610,12 +613,18 @@ impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> Problem<'_, A, N> {
             }
         }
         let m = (&m + m.transpose()) * 0.5 + penalty_term(p, lam, rho, scales);
-        let eig = m.symmetric_eigen();
-        let top = eig.eigenvalues.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-        let floor = (1e-8 * top).max(1e-300);
-        let ev = eig.eigenvalues.map(|v| v.max(floor));
-        &eig.eigenvectors * DMatrix::from_diagonal(&ev) * eig.eigenvectors.transpose()
+        floor_eigenvalues(m, 1e-8, 1e-300)
     }
+}
+
+/// The symmetric matrix `m` with its eigenvalues raised to at least max(`rel` x the largest
+/// absolute eigenvalue, `abs`): positive definite, the same eigenvectors.
+fn floor_eigenvalues(m: DMatrix<f64>, rel: f64, abs: f64) -> DMatrix<f64> {
+    let eig = m.symmetric_eigen();
+    let top = eig.eigenvalues.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let floor = (rel * top).max(abs);
+    let ev = eig.eigenvalues.map(|v| v.max(floor));
+    &eig.eigenvectors * DMatrix::from_diagonal(&ev) * eig.eigenvectors.transpose()
 }
 
 /// rho S J_A^T J_A S: the Gauss-Newton part of L_A's Hessian over the constraints with
@@ -816,6 +825,7 @@ pub fn deliver_fixed<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
             complementarity: compl,
             terminal_multiplier: lam.first().copied().unwrap_or(0.0),
             active_path_samples: lam.iter().skip(1).filter(|&&l| l > 0.0).count(),
+            path_samples: pb.times.len(),
             converged,
             reason: reason.to_string(),
             outer_iterations: outer,
@@ -921,14 +931,11 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
     let free: Vec<usize> = (0..n).filter(|&j| set.upper[j] > set.lower[j]).collect();
     let nf = free.len();
     let full = pb.model_hessian(&pt, &vec![0.0; m], 0.0, scales);
-    let mut b = DMatrix::from_fn(nf, nf, |p, q| full[(free[p], free[q])]);
-    {
-        let eig = b.clone().symmetric_eigen();
-        let top = eig.eigenvalues.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-        let floor = (SQP_HESSIAN_FLOOR * top).max(1e-12);
-        let ev = eig.eigenvalues.map(|v| v.max(floor));
-        b = &eig.eigenvectors * DMatrix::from_diagonal(&ev) * eig.eigenvectors.transpose();
-    }
+    let mut b = floor_eigenvalues(
+        DMatrix::from_fn(nf, nf, |p, q| full[(free[p], free[q])]),
+        SQP_HESSIAN_FLOOR,
+        1e-12,
+    );
     let mut lam = vec![0.0; m];
     let mut nu = 1.0_f64;
     let mut best = pt.clone();
@@ -1582,6 +1589,10 @@ mod tests {
         // Largest 2: the floor is 1e-7 (1 + 2) = 3e-7; only the rows beyond m are ignored.
         let l = DVector::from_column_slice(&[2.0, 3.1e-7, 2.9e-7, 0.0, -1e-9, 5.0]);
         assert_eq!(multipliers(&l, 5), vec![2.0, 3.1e-7, 0.0, 0.0, 0.0]);
+        // At the floor exactly: zero (the test is strict).
+        let at = SQP_MULTIPLIER_FLOOR * (1.0 + 2.0);
+        let l = DVector::from_column_slice(&[2.0, at]);
+        assert_eq!(multipliers(&l, 2), vec![2.0, 0.0]);
         let p = Point {
             z: vec![0.0],
             f: 0.5,
@@ -1593,6 +1604,24 @@ mod tests {
         };
         assert_eq!(merit(&p, 2.0), 0.5 + 2.0 * (0.25 + 0.125));
         assert_eq!(merit(&p, 0.0), 0.5);
+    }
+
+    #[test]
+    fn eigenvalue_floor_is_relative_to_the_largest_and_keeps_the_vectors() {
+        // Eigenvalues 4, 1e-6, -2 along a rotated basis: floored at 1e-4 x 4 = 4e-4.
+        let (c, s) = (0.6_f64, 0.8_f64);
+        let q = DMatrix::from_row_slice(3, 3, &[c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]);
+        let m = &q
+            * DMatrix::from_diagonal(&DVector::from_column_slice(&[4.0, 1e-6, -2.0]))
+            * q.transpose();
+        let f = floor_eigenvalues(m, 1e-4, 1e-12);
+        let want = &q
+            * DMatrix::from_diagonal(&DVector::from_column_slice(&[4.0, 4e-4, 4e-4]))
+            * q.transpose();
+        assert!((&f - &want).norm() < 1e-12, "{f}");
+        // The absolute floor where the relative one is smaller (a zero matrix).
+        let z = floor_eigenvalues(DMatrix::zeros(2, 2), 1e-4, 1e-3);
+        assert!((z - DMatrix::identity(2, 2) * 1e-3).norm() < 1e-15);
     }
 
     #[test]

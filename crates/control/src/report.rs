@@ -281,6 +281,7 @@ pub fn deliver_summary(
         "complementarity": json_num(res.complementarity),
         "terminal_multiplier": json_num(res.terminal_multiplier),
         "active_path_samples": res.active_path_samples,
+        "path_samples": res.path_samples,
         "wall_seconds": json_num(res.wall_seconds),
         "rom_outcome": delivery_outcome(&runs.rom, d),
         "full_outcome": delivery_outcome(&runs.full, d),

@@ -215,3 +215,29 @@ fn a_failed_line_search_is_rescued_by_refining_the_runs() {
     );
     assert!(df <= bound, "{} vs {}", loose.effort, tight.effort);
 }
+
+/// `deliver_fixed`: a fixed variable outside the controls or with a non-finite value is
+/// refused naming `fixed`; the fixed values are kept; without the sample at t = 0
+/// (`path_at_start = false`) one path sample fewer is constrained.
+#[test]
+fn fixed_variables_and_the_start_sample() {
+    let (prob, l0) = problem();
+    let d = Delivery::new(0.045, T_F, 57.0, l0, 100.0).unwrap();
+    let start = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
+    let mut opts = DeliverOptions::defaults(l0, T_F, DT);
+    opts.max_iter = 2;
+    for fixed in [[(3, 0.1)], [(0, f64::NAN)]] {
+        match control::deliver::deliver_fixed(&prob, &d, &start, &opts, &fixed, &mut |_| {}) {
+            Err(control::ControlError::BadInput { field, .. }) => assert_eq!(field, "fixed"),
+            other => panic!("{fixed:?}: {:?}", other.map(|r| r.reason)),
+        }
+    }
+    let r = control::deliver::deliver_fixed(&prob, &d, &start, &opts, &[(2, 0.45)], &mut |_| {})
+        .unwrap();
+    assert_eq!(r.controls.p[2], 0.45);
+    let n = sample_times(T_F, DT).len();
+    assert_eq!(r.path_samples, n);
+    opts.path_at_start = false;
+    let r = deliver(&prob, &d, &start, &opts, &mut |_| {}).unwrap();
+    assert_eq!(r.path_samples, n - 1);
+}
