@@ -894,6 +894,52 @@ struct Outcome {
     outer: usize,
 }
 
+/// The data of the SQP's QP at `pt` with constraint values `cv`, over the scaled steps of the
+/// `free` variables: the gradient g_x = S g, rows G d <= h (the constraints' S J d <= -c, and
+/// for a capped set with free capped variables the cap's sum_{j < m} s_j d_j <= cap -
+/// sum_{j < m} z_j, clamped at 0), and the bounds (lower - z) / s <= d <= (upper - z) / s
+/// (clamped to contain d = 0).
+struct SqpRows {
+    gx: DVector<f64>,
+    g: DMatrix<f64>,
+    h: DVector<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+fn sqp_rows(pt: &Point, cv: &[f64], set: &FeasibleSet, free: &[usize], scales: &[f64]) -> SqpRows {
+    let (m, nf) = (cv.len(), free.len());
+    let gc = pt.gc.as_ref().expect("a point with gradients");
+    let gx = DVector::from_iterator(nf, free.iter().map(|&j| pt.gf[j] * scales[j]));
+    let cap_row = set.sum_cap.filter(|&(mc, _)| free.iter().any(|&j| j < mc));
+    let rows = m + usize::from(cap_row.is_some());
+    let mut g = DMatrix::from_fn(rows, nf, |i, p| {
+        if i < m {
+            gc[(i, free[p])] * scales[free[p]]
+        } else {
+            0.0
+        }
+    });
+    let mut h = DVector::from_iterator(rows, cv.iter().map(|c| -c).chain([0.0]).take(rows));
+    if let Some((mc, cap)) = cap_row {
+        for (p, &j) in free.iter().enumerate() {
+            if j < mc {
+                g[(m, p)] = scales[j];
+            }
+        }
+        h[m] = (cap - pt.z[..mc].iter().sum::<f64>()).max(0.0);
+    }
+    let lo = free
+        .iter()
+        .map(|&j| ((set.lower[j] - pt.z[j]) / scales[j]).min(0.0))
+        .collect();
+    let hi = free
+        .iter()
+        .map(|&j| ((set.upper[j] - pt.z[j]) / scales[j]).max(0.0))
+        .collect();
+    SqpRows { gx, g, h, lo, hi }
+}
+
 /// The QP's multipliers of the first m rows (the constraints), with those below
 /// [`SQP_MULTIPLIER_FLOOR`] (1 + the largest) set to zero: an interior-point method leaves
 /// every inactive constraint a multiplier of about its barrier parameter, not an exact zero.
@@ -944,34 +990,8 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
     // The QP at a point, with the constraint values `cv` (c for the step, c(z + d) - J d for a
     // second-order correction): (dx over the free variables, multipliers of c).
     let qp_at = |pt: &Point, cv: &[f64], b: &DMatrix<f64>| {
-        let gc = pt.gc.as_ref().expect("a point with gradients");
-        let gx = DVector::from_iterator(nf, free.iter().map(|&j| pt.gf[j] * scales[j]));
-        let cap_row = set.sum_cap.filter(|&(mc, _)| free.iter().any(|&j| j < mc));
-        let rows = m + usize::from(cap_row.is_some());
-        let mut g = DMatrix::from_fn(rows, nf, |i, p| {
-            if i < m {
-                gc[(i, free[p])] * scales[free[p]]
-            } else {
-                0.0
-            }
-        });
-        let mut h = DVector::from_iterator(rows, cv.iter().map(|c| -c).chain([0.0]).take(rows));
-        if let Some((mc, cap)) = cap_row {
-            for (p, &j) in free.iter().enumerate() {
-                if j < mc {
-                    g[(m, p)] = scales[j];
-                }
-            }
-            h[m] = (cap - pt.z[..mc].iter().sum::<f64>()).max(0.0);
-        }
-        let lo: Vec<f64> = free
-            .iter()
-            .map(|&j| ((set.lower[j] - pt.z[j]) / scales[j]).min(0.0))
-            .collect();
-        let hi: Vec<f64> = free
-            .iter()
-            .map(|&j| ((set.upper[j] - pt.z[j]) / scales[j]).max(0.0))
-            .collect();
+        let SqpRows { gx, g, h, lo, hi } = sqp_rows(pt, cv, set, &free, scales);
+        let rows = h.len();
         match qp::solve(b, &gx, &g, &h, &lo, &hi) {
             Ok(s) => Some((s.x, multipliers(&s.lambda, m))),
             Err(QpFailure::Infeasible) => {
@@ -1604,6 +1624,48 @@ mod tests {
         };
         assert_eq!(merit(&p, 2.0), 0.5 + 2.0 * (0.25 + 0.125));
         assert_eq!(merit(&p, 0.0), 0.5);
+    }
+
+    #[test]
+    fn sqp_rows_scale_the_linearisation_and_carry_the_cap() {
+        // z = (0.1, 0.2, 0.3, 0.5), variable 1 fixed, cap z0 + z1 + z2 <= 1 (sum 0.6), two
+        // constraints.
+        let set = FeasibleSet {
+            lower: vec![0.0, 0.2, 0.0, 0.0],
+            upper: vec![1.0, 0.2, 1.0, 1.0],
+            sum_cap: Some((3, 1.0)),
+        };
+        let gc = DMatrix::from_row_slice(2, 4, &[1.0, 2.0, 3.0, 4.0, -1.0, 0.5, 0.25, 2.0]);
+        let p = Point {
+            z: vec![0.1, 0.2, 0.3, 0.5],
+            f: 1.0,
+            c: vec![0.1, -0.2],
+            gf: vec![1.0, 1.0, 2.0, 3.0],
+            gc: Some(gc),
+            mu_final: 0.0,
+            eps_min: 0.0,
+        };
+        let scales = [0.5, 1.0, 2.0, 4.0];
+        let free = [0, 2, 3];
+        let r = sqp_rows(&p, &p.c, &set, &free, &scales);
+        assert_eq!(r.gx.as_slice(), &[0.5, 4.0, 12.0]);
+        let want = DMatrix::from_row_slice(3, 3, &[0.5, 6.0, 16.0, -0.5, 0.5, 8.0, 0.5, 2.0, 0.0]);
+        assert_eq!(r.g, want);
+        let close = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-15)
+        };
+        assert!(close(r.h.as_slice(), &[-0.1, 0.2, 0.4]), "{}", r.h);
+        assert!(close(&r.lo, &[-0.2, -0.15, -0.125]), "{:?}", r.lo);
+        assert!(close(&r.hi, &[1.8, 0.35, 0.125]), "{:?}", r.hi);
+        // No cap row when no capped variable is free; the cap's slack clamped at 0.
+        let r = sqp_rows(&p, &p.c, &set, &[3], &scales);
+        assert_eq!(r.h.len(), 2);
+        let over = FeasibleSet {
+            sum_cap: Some((3, 0.5)),
+            ..set.clone()
+        };
+        let r = sqp_rows(&p, &[0.0, 0.0], &over, &free, &scales);
+        assert_eq!(r.h.as_slice(), &[0.0, 0.0, 0.0]);
     }
 
     #[test]

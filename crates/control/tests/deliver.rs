@@ -220,6 +220,8 @@ fn a_failed_line_search_is_rescued_by_refining_the_runs() {
 /// refused naming `fixed`; the fixed values are kept; without the sample at t = 0
 /// (`path_at_start = false`) one path sample fewer is constrained.
 #[test]
+// Exact: a fixed variable is set to its value, not computed.
+#[allow(clippy::float_cmp)]
 fn fixed_variables_and_the_start_sample() {
     let (prob, l0) = problem();
     let d = Delivery::new(0.045, T_F, 57.0, l0, 100.0).unwrap();
