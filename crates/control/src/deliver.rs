@@ -940,6 +940,105 @@ fn sqp_rows(pt: &Point, cv: &[f64], set: &FeasibleSet, free: &[usize], scales: &
     SqpRows { gx, g, h, lo, hi }
 }
 
+/// The SQP's QP ([`sqp_rows`]) solved; when its constraints have no common point, in elastic
+/// mode (l1): c_i + J_i d <= t_i, t_i >= 0 at the price gamma = [`SQP_ELASTIC_WEIGHT`] each,
+/// an exact penalty for multipliers below gamma, so the step is the least weighted violation
+/// when the linearisation cannot meet every constraint (e.g. an MPC window whose start state
+/// already breaks the path constraint). Returns the step over the free variables and the
+/// multipliers of the m constraints ([`multipliers`]); None if a QP fails otherwise.
+fn solve_sqp_qp(b: &DMatrix<f64>, r: &SqpRows, m: usize) -> Option<(DVector<f64>, Vec<f64>)> {
+    match qp::solve(b, &r.gx, &r.g, &r.h, &r.lo, &r.hi) {
+        Ok(s) => Some((s.x, multipliers(&s.lambda, m))),
+        Err(QpFailure::Infeasible) => {
+            let (nf, rows) = (r.gx.len(), r.h.len());
+            let ne = nf + m;
+            let mut pe = DMatrix::zeros(ne, ne);
+            pe.view_mut((0, 0), (nf, nf)).copy_from(b);
+            let mut ge = DMatrix::zeros(rows, ne);
+            ge.view_mut((0, 0), (rows, nf)).copy_from(&r.g);
+            for i in 0..m {
+                ge[(i, nf + i)] = -1.0;
+            }
+            let qe = DVector::from_iterator(
+                ne,
+                r.gx.iter()
+                    .copied()
+                    .chain(std::iter::repeat_n(SQP_ELASTIC_WEIGHT, m)),
+            );
+            let (mut loe, mut hie) = (r.lo.clone(), r.hi.clone());
+            loe.extend(std::iter::repeat_n(0.0, m));
+            hie.extend(std::iter::repeat_n(f64::INFINITY, m));
+            let s = qp::solve(&pe, &qe, &ge, &r.h, &loe, &hie).ok()?;
+            Some((s.x.rows(0, nf).into_owned(), multipliers(&s.lambda, m)))
+        }
+        Err(QpFailure::Other(_)) => None,
+    }
+}
+
+/// (J S d)_i for every row i of the constraint Jacobian `gc` (columns: all variables), the
+/// step d over the `free` variables in the scaled variables.
+fn scaled_products(
+    gc: &DMatrix<f64>,
+    free: &[usize],
+    scales: &[f64],
+    dx: &DVector<f64>,
+) -> Vec<f64> {
+    (0..gc.nrows())
+        .map(|i| {
+            free.iter()
+                .enumerate()
+                .map(|(p, &j)| gc[(i, j)] * scales[j] * dx[p])
+                .sum()
+        })
+        .collect()
+}
+
+/// The l1 merit's penalty: nu, raised to 1.5 max lambda + 1e-3 when that is larger (never
+/// lowered).
+fn merit_penalty(nu: f64, lam: &[f64]) -> f64 {
+    let lmax = lam.iter().fold(0.0_f64, |a, &l| a.max(l));
+    nu.max(1.5 * lmax + 1e-3)
+}
+
+/// The l1 merit's directional derivative along the QP step d: g.d - nu (sum max(0, c_i) -
+/// sum max(0, c_i + (J d)_i)) (negative for a QP step that is not zero).
+fn merit_slope(gd: f64, c: &[f64], jd: &[f64], nu: f64) -> f64 {
+    let now: f64 = c.iter().map(|c| c.max(0.0)).sum();
+    let lin: f64 = c.iter().zip(jd).map(|(c, j)| (c + j).max(0.0)).sum();
+    gd - nu * (now - lin)
+}
+
+/// Armijo's sufficient decrease of the merit: phi(tau) <= phi(0) + 1e-4 tau slope.
+fn armijo(phi: f64, phi0: f64, tau: f64, slope: f64) -> bool {
+    phi <= phi0 + 1e-4 * tau * slope
+}
+
+/// One damped BFGS update (Powell) of the positive definite `b` with the step s and the
+/// gradient change y: r = theta y + (1 - theta) B s, theta = 1 when s.y >= 0.2 s.B s, else
+/// 0.8 s.B s / (s.B s - s.y) (so s.r = 0.2 s.B s > 0); B+ = B - B s s^T B / s.B s + r r^T / s.r,
+/// symmetrised. B+ s = r (the secant condition) and B+ stays positive definite; `b` is
+/// returned unchanged when s.B s <= 0 (s = 0).
+fn damped_bfgs(b: &DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) -> DMatrix<f64> {
+    let bs = b * s;
+    let sbs = s.dot(&bs);
+    if !(sbs > 0.0) {
+        return b.clone();
+    }
+    let sy = s.dot(y);
+    let theta = if sy >= 0.2 * sbs {
+        1.0
+    } else {
+        0.8 * sbs / (sbs - sy)
+    };
+    let r = y * theta + &bs * (1.0 - theta);
+    let sr = s.dot(&r);
+    if !(sr > 0.0) {
+        return b.clone();
+    }
+    let n = b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
+    (&n + n.transpose()) * 0.5
+}
+
 /// The QP's multipliers of the first m rows (the constraints), with those below
 /// [`SQP_MULTIPLIER_FLOOR`] (1 + the largest) set to zero: an interior-point method leaves
 /// every inactive constraint a multiplier of about its barrier parameter, not an exact zero.
@@ -990,36 +1089,7 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
     // The QP at a point, with the constraint values `cv` (c for the step, c(z + d) - J d for a
     // second-order correction): (dx over the free variables, multipliers of c).
     let qp_at = |pt: &Point, cv: &[f64], b: &DMatrix<f64>| {
-        let SqpRows { gx, g, h, lo, hi } = sqp_rows(pt, cv, set, &free, scales);
-        let rows = h.len();
-        match qp::solve(b, &gx, &g, &h, &lo, &hi) {
-            Ok(s) => Some((s.x, multipliers(&s.lambda, m))),
-            Err(QpFailure::Infeasible) => {
-                // Elastic mode (l1): c_i + J_i d <= t_i, t_i >= 0 at the price gamma t_i — an
-                // exact penalty for multipliers below gamma, so the QP's step is the least
-                // weighted violation when the linearisation cannot meet every constraint
-                // (e.g. an MPC window whose start state already breaks the path constraint).
-                let gamma = SQP_ELASTIC_WEIGHT;
-                let ne = nf + m;
-                let mut pe = DMatrix::zeros(ne, ne);
-                pe.view_mut((0, 0), (nf, nf)).copy_from(b);
-                let mut ge = DMatrix::zeros(rows, ne);
-                ge.view_mut((0, 0), (rows, nf)).copy_from(&g);
-                for i in 0..m {
-                    ge[(i, nf + i)] = -1.0;
-                }
-                let qe = DVector::from_iterator(
-                    ne,
-                    gx.iter().copied().chain(std::iter::repeat_n(gamma, m)),
-                );
-                let (mut loe, mut hie) = (lo.clone(), hi.clone());
-                loe.extend(std::iter::repeat_n(0.0, m));
-                hie.extend(std::iter::repeat_n(f64::INFINITY, m));
-                let s = qp::solve(&pe, &qe, &ge, &h, &loe, &hie).ok()?;
-                Some((s.x.rows(0, nf).into_owned(), multipliers(&s.lambda, m)))
-            }
-            Err(QpFailure::Other(_)) => None,
-        }
+        solve_sqp_qp(b, &sqp_rows(pt, cv, set, &free, scales), m)
     };
     let to_z = |pt: &Point, dx: &DVector<f64>, tau: f64| -> Vec<f64> {
         let mut z = pt.z.clone();
@@ -1060,52 +1130,32 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         }
         iters += 1;
         // l1 merit: its penalty above every multiplier; D its directional derivative along d.
-        let lmax = lq.iter().fold(0.0_f64, |a, &l| a.max(l));
-        nu = nu.max(1.5 * lmax + 1e-3);
+        nu = merit_penalty(nu, &lq);
         let gd: f64 = free
             .iter()
             .enumerate()
             .map(|(p, &j)| pt.gf[j] * scales[j] * dx[p])
             .sum();
         let gc = pt.gc.as_ref().expect("a point with gradients");
-        let lin_viol: f64 = (0..m)
-            .map(|i| {
-                let jd: f64 = free
-                    .iter()
-                    .enumerate()
-                    .map(|(p, &j)| gc[(i, j)] * scales[j] * dx[p])
-                    .sum();
-                (pt.c[i] + jd).max(0.0)
-            })
-            .sum();
-        let viol_sum: f64 = pt.c.iter().map(|c| c.max(0.0)).sum();
-        let dmerit = gd - nu * (viol_sum - lin_viol);
+        let jd = scaled_products(gc, &free, scales, &dx);
+        let dmerit = merit_slope(gd, &pt.c, &jd, nu);
         let phi0 = merit(&plain, nu);
         let mut accepted = None;
         let mut tau = 1.0;
         for k in 0..30 {
             let zt = to_z(&pt, &dx, tau);
             if let Some(tp) = pb.eval(&zt, false) {
-                if merit(&tp, nu) <= phi0 + 1e-4 * tau * dmerit {
+                if armijo(merit(&tp, nu), phi0, tau, dmerit) {
                     accepted = Some((zt, tp));
                     break;
                 }
                 if k == 0 {
                     // Second-order correction (Maratos): the QP again with c(z + d) - J d.
-                    let jd: Vec<f64> = (0..m)
-                        .map(|i| {
-                            tp.c[i]
-                                - free
-                                    .iter()
-                                    .enumerate()
-                                    .map(|(p, &j)| gc[(i, j)] * scales[j] * dx[p])
-                                    .sum::<f64>()
-                        })
-                        .collect();
-                    if let Some((dc, _)) = qp_at(&pt, &jd, &b) {
+                    let cs: Vec<f64> = tp.c.iter().zip(&jd).map(|(c, j)| c - j).collect();
+                    if let Some((dc, _)) = qp_at(&pt, &cs, &b) {
                         let zc = to_z(&pt, &dc, 1.0);
                         if let Some(cp) = pb.eval(&zc, false) {
-                            if merit(&cp, nu) <= phi0 + 1e-4 * dmerit {
+                            if armijo(merit(&cp, nu), phi0, 1.0, dmerit) {
                                 accepted = Some((zc, cp));
                                 break;
                             }
@@ -1136,22 +1186,7 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         let gn = lagrangian_gradient(&np, &lq);
         let sx = DVector::from_iterator(nf, free.iter().map(|&j| (np.z[j] - pt.z[j]) / scales[j]));
         let yx = DVector::from_iterator(nf, free.iter().map(|&j| (gn[j] - gl[j]) * scales[j]));
-        let bs = &b * &sx;
-        let sbs = sx.dot(&bs);
-        if sbs > 0.0 {
-            let sy = sx.dot(&yx);
-            let theta = if sy >= 0.2 * sbs {
-                1.0
-            } else {
-                0.8 * sbs / (sbs - sy)
-            };
-            let r = &yx * theta + &bs * (1.0 - theta);
-            let sr = sx.dot(&r);
-            if sr > 0.0 {
-                b = &b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
-                b = (&b + b.transpose()) * 0.5;
-            }
-        }
+        b = damped_bfgs(&b, &sx, &yx);
         last_step = sx.norm();
         lam = lq;
         pt = np;
@@ -1624,6 +1659,79 @@ mod tests {
         };
         assert_eq!(merit(&p, 2.0), 0.5 + 2.0 * (0.25 + 0.125));
         assert_eq!(merit(&p, 0.0), 0.5);
+    }
+
+    #[test]
+    fn sqp_line_search_pieces() {
+        // J S d: rows of gc over the free variables 0 and 2, scales 2 and 0.5, d = (1, 4).
+        let gc = DMatrix::from_row_slice(2, 3, &[1.0, 9.0, 3.0, -2.0, 9.0, 0.25]);
+        let dx = DVector::from_column_slice(&[1.0, 4.0]);
+        let jd = scaled_products(&gc, &[0, 2], &[2.0, 7.0, 0.5], &dx);
+        assert_eq!(jd, vec![2.0 + 6.0, -4.0 + 0.5]);
+        // The merit's slope: g.d - nu (sum max(0, c) - sum max(0, c + J d)).
+        let c = [0.5, -1.0, 0.25];
+        let jdv = [-0.25, 0.5, -0.5];
+        assert_eq!(merit_slope(-2.0, &c, &jdv, 4.0), -2.0 - 4.0 * (0.75 - 0.25));
+        // The penalty: raised to 1.5 max lambda + 1e-3, never lowered.
+        assert_eq!(merit_penalty(1.0, &[0.5, 2.0]), 1.5 * 2.0 + 1e-3);
+        assert_eq!(merit_penalty(10.0, &[0.5, 2.0]), 10.0);
+        assert_eq!(merit_penalty(0.0, &[]), 1e-3);
+        // Armijo: phi <= phi0 + 1e-4 tau slope, at the boundary and either side.
+        let (phi0, tau, slope) = (1.0, 0.5, -2.0);
+        let edge = phi0 + 1e-4 * tau * slope;
+        assert!(armijo(edge, phi0, tau, slope));
+        assert!(!armijo(edge + 1e-12, phi0, tau, slope));
+        assert!(armijo(edge - 1e-12, phi0, tau, slope));
+        assert!(!armijo(0.99995, 1.0, 1.0, -2.0));
+    }
+
+    #[test]
+    fn damped_bfgs_meets_the_secant_condition_and_stays_positive_definite() {
+        let b = DMatrix::from_row_slice(2, 2, &[2.0, 0.5, 0.5, 1.0]);
+        let s = DVector::from_column_slice(&[1.0, -0.5]);
+        let sbs = s.dot(&(&b * &s));
+        // Enough curvature (s.y >= 0.2 s.B s): the plain BFGS update, B+ s = y.
+        let y = DVector::from_column_slice(&[1.5, 0.25]);
+        assert!(s.dot(&y) >= 0.2 * sbs);
+        let n = damped_bfgs(&b, &s, &y);
+        assert!((&n * &s - &y).norm() < 1e-14, "{}", &n * &s);
+        assert!((&n - n.transpose()).norm() == 0.0);
+        // Negative curvature: y damped towards B s so that s.r = 0.2 s.B s; still PD.
+        let y = DVector::from_column_slice(&[-1.0, 0.5]);
+        let sy = s.dot(&y);
+        assert!(sy < 0.0);
+        let n = damped_bfgs(&b, &s, &y);
+        let theta = 0.8 * sbs / (sbs - sy);
+        let r = &y * theta + &b * &s * (1.0 - theta);
+        assert!((s.dot(&r) - 0.2 * sbs).abs() < 1e-14);
+        assert!((&n * &s - &r).norm() < 1e-13, "{}", &n * &s);
+        assert!(n.clone().cholesky().is_some(), "{n}");
+        // A zero step leaves B as it is.
+        assert_eq!(damped_bfgs(&b, &DVector::zeros(2), &y), b);
+    }
+
+    #[test]
+    fn sqp_qp_is_elastic_when_the_linearisation_is_infeasible() {
+        // One variable d in [-1, 1], B = 1, g = 0. Feasible: c = 0.5, J d <= -c -> d = -0.5,
+        // lambda = 0.5 (from d + lambda = 0).
+        let rows = |c: f64| SqpRows {
+            gx: DVector::from_column_slice(&[0.0]),
+            g: DMatrix::from_row_slice(1, 1, &[1.0]),
+            h: DVector::from_column_slice(&[-c]),
+            lo: vec![-1.0],
+            hi: vec![1.0],
+        };
+        let b = DMatrix::identity(1, 1);
+        let (d, l) = solve_sqp_qp(&b, &rows(0.5), 1).unwrap();
+        assert!(
+            (d[0] + 0.5).abs() < 1e-7 && (l[0] - 0.5).abs() < 1e-6,
+            "{d} {l:?}"
+        );
+        // Infeasible: c = 2 needs d <= -2 < -1. Elastic: min 1/2 d^2 + gamma t s.t.
+        // 2 + d - t <= 0, t >= 0 -> d = -1 (its bound), t = 1, lambda = gamma.
+        let (d, l) = solve_sqp_qp(&b, &rows(2.0), 1).unwrap();
+        assert!((d[0] + 1.0).abs() < 1e-6, "{d}");
+        assert!((l[0] / SQP_ELASTIC_WEIGHT - 1.0).abs() < 1e-6, "{l:?}");
     }
 
     #[test]
