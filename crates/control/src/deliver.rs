@@ -1662,6 +1662,8 @@ mod tests {
     }
 
     #[test]
+    // Exact: dyadic values, and the expected ones computed by the same operations.
+    #[allow(clippy::float_cmp)]
     fn sqp_line_search_pieces() {
         // J S d: rows of gc over the free variables 0 and 2, scales 2 and 0.5, d = (1, 4).
         let gc = DMatrix::from_row_slice(2, 3, &[1.0, 9.0, 3.0, -2.0, 9.0, 0.25]);
