@@ -244,5 +244,38 @@ mod tests {
             solve(&p, &q, &g, &h, &[0.0, 0.0], &[inf]),
             Err(QpFailure::Other(_))
         ));
+        // Every size checked on its own, and a NaN bound.
+        let other = |r: Result<QpSolution, QpFailure>| matches!(r, Err(QpFailure::Other(_)));
+        let p2 = DMatrix::identity(2, 2);
+        let p21 = DMatrix::zeros(2, 1);
+        let g12 = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
+        let g21 = DMatrix::from_row_slice(2, 1, &[1.0, 1.0]);
+        assert!(other(solve(&p2, &q, &g, &h, &[0.0], &[inf])));
+        assert!(other(solve(&p21, &q, &g, &h, &[0.0], &[inf])));
+        assert!(other(solve(&p, &q, &g12, &h, &[0.0], &[inf])));
+        assert!(other(solve(&p, &q, &g21, &h, &[0.0], &[inf])));
+        assert!(other(solve(&p, &q, &g, &h, &[0.0], &[inf, inf])));
+        assert!(other(solve(&p, &q, &g, &h, &[f64::NAN], &[inf])));
+        assert!(other(solve(&p, &q, &g, &h, &[0.0], &[f64::NAN])));
+    }
+
+    #[test]
+    fn a_variable_fixed_by_equal_bounds_is_solved() {
+        // min 1/2 (x0^2 + x1^2) - x0 with x1 in [0.5, 0.5]: x = (1, 0.5), nu_1 = -0.5.
+        let p = DMatrix::identity(2, 2);
+        let q = DVector::from_column_slice(&[-1.0, 0.0]);
+        let g = DMatrix::zeros(0, 2);
+        let h = DVector::zeros(0);
+        let s = solve(&p, &q, &g, &h, &[-5.0, 0.5], &[5.0, 0.5]).unwrap();
+        assert!(
+            (s.x[0] - 1.0).abs() < 1e-6 && (s.x[1] - 0.5).abs() < 1e-6,
+            "{}",
+            s.x
+        );
+        assert!(
+            (s.bound_multiplier[1] + 0.5).abs() < 1e-5,
+            "{}",
+            s.bound_multiplier
+        );
     }
 }

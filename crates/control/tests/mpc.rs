@@ -207,6 +207,8 @@ fn short_closed_loop_runs_and_reproduces_its_estimates() {
     .unwrap();
     assert_eq!(lines, res.steps.len());
     check_closed_loop(&sc, &res, &opts);
+    // One LM iteration per interval (real-time iteration).
+    assert!(res.steps.iter().all(|s| s.lm_iterations <= opts.iterations));
     let (rm, re) = rms_of(&res.full, &target);
     assert!(rm.is_finite() && re.is_finite());
     println!("closed loop: RMS mu {:.3} mm, eps {:.3} 1/m", 1e3 * rm, re);
@@ -337,24 +339,27 @@ fn delivery_plan(sc: &Scenario, d: &Delivery, knots: usize) -> control::DeliverR
 }
 
 /// The delivery MPC on the small delivery (0.045 m by 0.08 s, eps >= 57 1/m): 4 intervals of
-/// 20 ms, 3 knots per window, each window solved to its KKT test (at most 30 SQP
-/// iterations): the loop is the tracking MPC's (estimates reproduced exactly, bounds kept),
-/// the windows shrink to the deadline, the first window is the plan's problem and gives the
-/// plan's effort.
+/// 20 ms, 3 knots per window, margins 1 1/m and 0.1 mm, each window solved to its KKT test
+/// (at most 30 SQP iterations): the loop is the tracking MPC's (estimates reproduced exactly,
+/// bounds kept), the windows shrink to the deadline (whatever the MPC horizon), the first
+/// window is the margined plan's problem and gives its effort.
 #[test]
 fn delivery_loop_solves_every_window_to_the_deadline() {
     let sc = delivery_scenario(0.08, None);
     let d = Delivery::new(0.045, 0.08, 57.0, sc.rod.length, sc.initial.eps0).unwrap();
-    let plan = delivery_plan(&sc, &d, 3);
-    let mut opts = MpcOptions::new(&sc, 0.02, 0.08);
+    let dm = DeliverMpcOptions {
+        delivery: d,
+        eps_margin: 1.0,
+        mu_margin: 1e-4,
+    };
+    // The plan is the margined delivery's optimum.
+    let dplan = Delivery::new(0.0451, 0.08, 58.0, sc.rod.length, sc.initial.eps0).unwrap();
+    let plan = delivery_plan(&sc, &dplan, 3);
+    // A horizon shorter than t_f: the delivery's window still runs to the deadline.
+    let mut opts = MpcOptions::new(&sc, 0.02, 0.04);
     opts.knots = 3;
     opts.iterations = 30;
     opts.integration = Integration::at(1e-8);
-    let dm = DeliverMpcOptions {
-        delivery: d,
-        eps_margin: 0.0,
-        mu_margin: 0.0,
-    };
     let mut lines = 0;
     let res = mpc_deliver(
         &sc,
@@ -382,9 +387,10 @@ fn delivery_loop_solves_every_window_to_the_deadline() {
         );
     }
     // Window 0 starts from the plan's own state with the plan's family (3 knots uniform
-    // over [0, t_f]) and no margins: it is the plan's problem (but for the sample at t = 0,
-    // eps(0) = 100 1/m, inactive), so it converges to the plan's effort within the KKT
-    // tolerance (f = E / E(start), E(start) = the plan's effort).
+    // over [0, t_f]) and the plan's margined delivery: it is the plan's problem (but for the
+    // sample at t = 0, eps(0) = 100 1/m, inactive), so it converges to the plan's effort
+    // within the KKT tolerance (f = E / E(start), E(start) = the plan's effort). (The
+    // unmargined plan's effort is 8 % lower: the check sees the margins.)
     let w0 = &res.steps[0];
     assert_eq!(w0.reason, "kkt");
     assert!(w0.constraint_violation <= 1e-4, "{w0:?}");
@@ -394,9 +400,9 @@ fn delivery_loop_solves_every_window_to_the_deadline() {
     );
     assert!((w0.objective - plan.effort).abs() <= 1e-3 * plan.effort);
     // The windows whose start state leaves room converge; the last one starts at the full
-    // rod's eps = 58.7 1/m, which the ROM sees decaying below eps_min = 57 whatever the
-    // control (measured: scaled violation 1.5e-2), and ends at its least violation (elastic
-    // QPs) instead.
+    // rod's eps = 58.7 1/m, which the ROM sees decaying below eps_min + margin = 58 whatever
+    // the control (measured: scaled violation 3.2e-2), and ends at its least violation
+    // (elastic QPs) instead.
     for st in &res.steps {
         if st.index < 3 {
             assert_eq!(st.reason, "kkt", "interval {}", st.index);
