@@ -435,7 +435,8 @@ pub struct DeliverResult {
     pub path_samples: usize,
     /// Whether the convergence test was met.
     pub converged: bool,
-    /// `kkt` (converged), or `max outer iterations`, `max iterations`, `line search failed`,
+    /// `kkt` (converged), or `max outer iterations` (augmented Lagrangian), `max iterations`,
+    /// `line search failed`, `QP failed` (SQP: a subproblem clarabel could not solve),
     /// `model failed at the start`.
     pub reason: String,
     /// Outer iterations done (augmented Lagrangian; 0 for SQP, which has none).
