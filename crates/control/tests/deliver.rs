@@ -145,6 +145,11 @@ fn small_delivery(
     assert!(res.converged, "{}", res.reason);
     assert_eq!(lines, res.history.len());
     assert!(res.kkt <= opts.kkt_tol && res.violation <= opts.feas_tol);
+    assert!(
+        res.complementarity <= opts.feas_tol,
+        "{}",
+        res.complementarity
+    );
     assert!(d.met(res.mu_final, res.eps_min, l0, opts.feas_tol));
     // Active: mu(t_f) at s_target, with a positive multiplier.
     assert!(
@@ -203,6 +208,16 @@ fn a_failed_line_search_is_rescued_by_refining_the_runs() {
     );
     let tight = run(DeliverMethod::Sqp, 1e-8);
     assert!(tight.converged, "{}", tight.reason);
+    // Terminal and path constraints active at this optimum (section 6): some path samples
+    // have positive multipliers, most do not.
+    for r in [&loose, &tight] {
+        assert!(
+            r.active_path_samples >= 1 && r.active_path_samples < r.path_samples / 2,
+            "{} of {}",
+            r.active_path_samples,
+            r.path_samples
+        );
+    }
     // Both meet the KKT test (tolerances 1e-4 on the scaled f = E / E(start) and c): their f
     // differ by at most about the slack feas_tol times the multipliers, (1 + lambda_terminal)
     // 1e-4 (the terminal constraint is the active one here; measured 7.9e-5 of E(start)).
@@ -242,4 +257,24 @@ fn fixed_variables_and_the_start_sample() {
     opts.path_at_start = false;
     let r = deliver(&prob, &d, &start, &opts, &mut |_| {}).unwrap();
     assert_eq!(r.path_samples, n - 1);
+}
+
+/// eps_min = 0 (no sharpness floor): the path constraint is scaled by eps(0) instead, and the
+/// delivery is met at less effort than with the floor of 57 1/m.
+#[test]
+fn a_delivery_without_a_sharpness_floor() {
+    let (prob, l0) = problem();
+    let start = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
+    let d0 = Delivery::new(0.045, T_F, 0.0, l0, 100.0).unwrap();
+    let free = small_delivery(&prob, &d0, l0, DeliverMethod::Sqp);
+    assert!(free.converged, "{}", free.reason);
+    let d57 = Delivery::new(0.045, T_F, 57.0, l0, 100.0).unwrap();
+    let floor = small_delivery(&prob, &d57, l0, DeliverMethod::Sqp);
+    let e_ref = effort(&start, T_F, l0).unwrap().0;
+    assert!(
+        free.effort <= floor.effort + 1e-4 * e_ref,
+        "{} vs {}",
+        free.effort,
+        floor.effort
+    );
 }
