@@ -339,7 +339,7 @@ fn delivery_plan(sc: &Scenario, d: &Delivery, knots: usize) -> control::DeliverR
 }
 
 /// The delivery MPC on the small delivery (0.045 m by 0.08 s, eps >= 57 1/m): 4 intervals of
-/// 20 ms, 3 knots per window, margins 1 1/m and 0.1 mm, each window solved to its KKT test
+/// 20 ms, 3 knots per window, margins 2 1/m and 0.1 mm, each window solved to its KKT test
 /// (at most 30 SQP iterations): the loop is the tracking MPC's (estimates reproduced exactly,
 /// bounds kept), the windows shrink to the deadline (whatever the MPC horizon), the first
 /// window is the margined plan's problem and gives its effort.
@@ -349,11 +349,11 @@ fn delivery_loop_solves_every_window_to_the_deadline() {
     let d = Delivery::new(0.045, 0.08, 57.0, sc.rod.length, sc.initial.eps0).unwrap();
     let dm = DeliverMpcOptions {
         delivery: d,
-        eps_margin: 1.0,
+        eps_margin: 2.0,
         mu_margin: 1e-4,
     };
     // The plan is the margined delivery's optimum.
-    let dplan = Delivery::new(0.0451, 0.08, 58.0, sc.rod.length, sc.initial.eps0).unwrap();
+    let dplan = Delivery::new(0.0451, 0.08, 59.0, sc.rod.length, sc.initial.eps0).unwrap();
     let plan = delivery_plan(&sc, &dplan, 3);
     // A horizon shorter than t_f: the delivery's window still runs to the deadline.
     let mut opts = MpcOptions::new(&sc, 0.02, 0.04);
@@ -400,7 +400,7 @@ fn delivery_loop_solves_every_window_to_the_deadline() {
     );
     assert!((w0.objective - plan.effort).abs() <= 1e-3 * plan.effort);
     // The windows whose start state leaves room converge; the last one starts at the full
-    // rod's eps = 58.7 1/m, which the ROM sees decaying below eps_min + margin = 58 whatever
+    // rod's eps = 58.7 1/m, which the ROM sees decaying below eps_min + margin = 59 whatever
     // the control (measured: scaled violation 3.2e-2), and ends at its least violation
     // (elastic QPs) instead.
     for st in &res.steps {
