@@ -185,6 +185,30 @@ fn bad_targets_exit_2_naming_line_and_field() {
     }
 }
 
+/// `bendprop control deliver --config CFG --s-target ST --t-final TF --eps-min EM EXTRA...`
+/// run in the scratch folder.
+fn deliver_in(
+    s: &Scratch,
+    cfg: &std::path::Path,
+    [st, tf, em]: [&str; 3],
+    extra: &[&str],
+) -> std::process::Output {
+    let mut args = vec![
+        "control",
+        "deliver",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--s-target",
+        st,
+        "--t-final",
+        tf,
+        "--eps-min",
+        em,
+    ];
+    args.extend_from_slice(extra);
+    run_in(&s.0, &args)
+}
+
 /// `control deliver` with the constant family on the short scenario: exit 0 (its KKT test
 /// met), every file of interface.md, the delivery met by the ROM run of the optimised
 /// controls, the activation block on stdout.
@@ -192,24 +216,11 @@ fn bad_targets_exit_2_naming_line_and_field() {
 fn deliver_meets_a_small_delivery_and_writes_every_file() {
     let s = Scratch::new("control-deliver");
     let cfg = config(&s);
-    let o = run_in(
-        &s.0,
-        &[
-            "control",
-            "deliver",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--s-target",
-            "0.045",
-            "--t-final",
-            "0.08",
-            "--eps-min",
-            "57",
-            "--family",
-            "constant",
-            "--out",
-            "res",
-        ],
+    let o = deliver_in(
+        &s,
+        &cfg,
+        ["0.045", "0.08", "57"],
+        &["--family", "constant", "--out", "res"],
     );
     assert_eq!(code(&o), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).contains("control deliver: iteration   0"));
@@ -262,26 +273,11 @@ fn deliver_meets_a_small_delivery_and_writes_every_file() {
 fn deliver_that_does_not_converge_exits_1_with_its_best_iterate() {
     let s = Scratch::new("control-deliver-noconv");
     let cfg = config(&s);
-    let o = run_in(
-        &s.0,
-        &[
-            "control",
-            "deliver",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--s-target",
-            "0.045",
-            "--t-final",
-            "0.05",
-            "--eps-min",
-            "57",
-            "--family",
-            "constant",
-            "--max-iter",
-            "1",
-            "--out",
-            "res",
-        ],
+    let o = deliver_in(
+        &s,
+        &cfg,
+        ["0.045", "0.05", "57"],
+        &["--family", "constant", "--max-iter", "1", "--out", "res"],
     );
     assert_eq!(code(&o), Some(1), "{}", stderr(&o));
     let j: serde_json::Value =
@@ -307,23 +303,7 @@ fn deliver_refuses_infeasible_requests_with_exit_2() {
         ("above_eps0", "0.05", "0.05", "150", "initial sharpness"),
     ];
     for (name, st, tf, em, needle) in cases {
-        let o = run_in(
-            &s.0,
-            &[
-                "control",
-                "deliver",
-                "--config",
-                cfg.to_str().unwrap(),
-                "--s-target",
-                st,
-                "--t-final",
-                tf,
-                "--eps-min",
-                em,
-                "--out",
-                name,
-            ],
-        );
+        let o = deliver_in(&s, &cfg, [st, tf, em], &["--out", name]);
         assert_eq!(code(&o), Some(2), "{name}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{name}: {}", stderr(&o));
         assert!(!s.join(name).exists(), "{name}: output folder left behind");
@@ -336,24 +316,11 @@ fn deliver_refuses_infeasible_requests_with_exit_2() {
 fn deliver_refuses_an_unknown_method() {
     let s = Scratch::new("control-deliver-method");
     let cfg = config(&s);
-    let o = run_in(
-        &s.0,
-        &[
-            "control",
-            "deliver",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--s-target",
-            "0.045",
-            "--t-final",
-            "0.05",
-            "--eps-min",
-            "57",
-            "--method",
-            "newton",
-            "--out",
-            "res",
-        ],
+    let o = deliver_in(
+        &s,
+        &cfg,
+        ["0.045", "0.05", "57"],
+        &["--method", "newton", "--out", "res"],
     );
     assert_eq!(code(&o), Some(2), "{}", stderr(&o));
     let e = stderr(&o);

@@ -475,6 +475,15 @@ impl Point {
     fn violation(&self) -> f64 {
         self.c.iter().fold(0.0, |m, &v| m.max(v))
     }
+
+    /// max_i lambda_i |c_i|.
+    fn complementarity(&self, lam: &[f64]) -> f64 {
+        self.c
+            .iter()
+            .zip(lam)
+            .map(|(c, l)| l * c.abs())
+            .fold(0.0, f64::max)
+    }
 }
 
 /// The scaled problem around one delivery.
@@ -525,6 +534,16 @@ impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> Problem<'_, A, N> {
     /// Tightens the runs' tolerances ([`refined`]); false if rtol is already at the floor.
     fn refine(&mut self) -> bool {
         refined(&self.integ).map(|i| self.integ = i).is_some()
+    }
+
+    /// After a failed line search (both methods): the runs refined ([`Problem::refine`]) and
+    /// `z` evaluated again, with gradients and plain; None if the tolerance is already at its
+    /// floor or a run fails.
+    fn refined_at(&mut self, z: &[f64]) -> Option<(Point, Point)> {
+        if !self.refine() {
+            return None;
+        }
+        Some((self.eval(z, true)?, self.eval(z, false)?))
     }
 
     fn eval(&mut self, z: &[f64], grad: bool) -> Option<Point> {
@@ -807,13 +826,7 @@ pub fn deliver_fixed<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         let controls = initial.with_z(best.map_or(&z0, |p| &p.z));
         let (effort_v, _) = effort(&controls, d.t_final, length).unwrap_or((f64::NAN, vec![]));
         let (viol, compl) = best.map_or((f64::NAN, f64::NAN), |p| {
-            (
-                p.violation(),
-                p.c.iter()
-                    .zip(lam)
-                    .map(|(c, l)| l * c.abs())
-                    .fold(0.0, f64::max),
-            )
+            (p.violation(), p.complementarity(lam))
         });
         DeliverResult {
             method: opts.method,
@@ -1106,11 +1119,7 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         let gl = lagrangian_gradient(&pt, &lq);
         let kkt = projected_gradient(set, &pt.z, &gl, scales);
         let viol = pt.violation();
-        let compl =
-            pt.c.iter()
-                .zip(&lq)
-                .map(|(c, l)| l * c.abs())
-                .fold(0.0, f64::max);
+        let compl = pt.complementarity(&lq);
         let rec = IterationRecord {
             iteration: history.len(),
             objective: pt.f * pb.e_ref,
@@ -1169,12 +1178,10 @@ fn sqp<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         let Some((zt, tp)) = accepted else {
             // As in the augmented-Lagrangian method: evaluate again at a tolerance 100 times
             // tighter and retry from the same point (the merit is noisy at about rtol).
-            if pb.refine() {
-                if let (Some(np), Some(npl)) = (pb.eval(&pt.z, true), pb.eval(&pt.z, false)) {
-                    pt = np;
-                    plain = npl;
-                    continue;
-                }
+            if let Some((np, npl)) = pb.refined_at(&pt.z) {
+                pt = np;
+                plain = npl;
+                continue;
             }
             lam = lq;
             break (false, "line search failed", kkt);
@@ -1319,13 +1326,11 @@ fn augmented<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
                 // section 2), which a line search near the optimum, with a large rho, cannot
                 // see through: evaluate again at a tolerance 100 times tighter (down to
                 // MIN_REFINED_RTOL) and retry from the same point.
-                if pb.refine() {
-                    if let (Some(np), Some(npl)) = (pb.eval(&pt.z, true), pb.eval(&pt.z, false)) {
-                        g = lagrangian_gradient(&np, &shifted(&np, &lam, rho));
-                        pt = np;
-                        plain = npl;
-                        continue;
-                    }
+                if let Some((np, npl)) = pb.refined_at(&pt.z) {
+                    g = lagrangian_gradient(&np, &shifted(&np, &lam, rho));
+                    pt = np;
+                    plain = npl;
+                    continue;
                 }
                 break Some("line search failed");
             };
@@ -1362,11 +1367,7 @@ fn augmented<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         outer += 1;
         let mult = shifted(&pt, &lam, rho);
         let viol = pt.violation();
-        let compl =
-            pt.c.iter()
-                .zip(&mult)
-                .map(|(c, l)| l * c.abs())
-                .fold(0.0, f64::max);
+        let compl = pt.complementarity(&mult);
         if kkt <= opts.kkt_tol && viol <= opts.feas_tol && compl <= opts.feas_tol {
             best = pt.clone();
             lam = mult;
