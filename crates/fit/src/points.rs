@@ -135,7 +135,8 @@ pub struct PointsFit {
     pub kappa_model: Vec<f64>,
     /// Model route: mu, eps or k ended on a bound of the box (mu in [-L, 2L], eps in
     /// [0.01/L, 2 panels/L], k in [1e-6, 1e6]): the points do not hold a bend of the ansatz's
-    /// shape inside the arm (e.g. a straight arm drives eps to its lower bound). Always false
+    /// shape inside the arm (e.g. a straight arm pushes the bend off it: mu = 2 L, eps at its
+    /// upper bound). Always false
     /// for the spline route (see `explained`, `peaks`).
     pub at_bound: bool,
     /// Spline route: fraction of the reconstructed curvature's square norm that the projected
@@ -1008,6 +1009,20 @@ fn integrate_centreline_batched<A: CurvatureAnsatz<N>, const N: usize>(
     (xs, ys, ths)
 }
 
+/// RMS distance [m] of the points (x_i, y_i), i >= 1, to the curve's points (fx_i, fy_i): the
+/// base (i = 0) anchors the curve and is not counted, so the mean is over n - 1 points
+/// (0 for a single point).
+fn rms_after_base(xs: &[f64], ys: &[f64], fx: &[f64], fy: &[f64]) -> f64 {
+    let n = xs.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let sum: f64 = (1..n)
+        .map(|i| (xs[i] - fx[i]).powi(2) + (ys[i] - fy[i]).powi(2))
+        .sum();
+    (sum / (n - 1) as f64).sqrt()
+}
+
 /// The spline route: smoothing splines in chord length (rescaled to L), curvature, projection.
 fn fit_spline(
     points: &[(f64, f64)],
@@ -1031,15 +1046,7 @@ fn fit_spline(
     let lambda = sm.gcv_lambda(&[&xs, &ys]);
     let sx = sm.fit(&xs, lambda)?;
     let sy = sm.fit(&ys, lambda)?;
-    let residual_rms = (xs
-        .iter()
-        .zip(&ys)
-        .enumerate()
-        .skip(1)
-        .map(|(i, (x, y))| (x - sx.values()[i]).powi(2) + (y - sy.values()[i]).powi(2))
-        .sum::<f64>()
-        / (n - 1) as f64)
-        .sqrt();
+    let residual_rms = rms_after_base(&xs, &ys, sx.values(), sy.values());
     // Dense grid in t; arc length by 4-point Gauss per interval.
     let m = opts.output_samples.max(201);
     let tt: Vec<f64> = (0..m).map(|i| l * i as f64 / (m - 1) as f64).collect();
@@ -1161,6 +1168,9 @@ pub fn points_misfit(
         })?;
     Ok((2.0 * f / rel.len() as f64).sqrt())
 }
+
+#[cfg(test)]
+mod checks;
 
 #[cfg(test)]
 mod tests {
