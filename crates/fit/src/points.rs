@@ -1170,6 +1170,7 @@ pub fn points_misfit(
 }
 
 #[cfg(test)]
+#[allow(clippy::float_cmp)] // exact equalities where the code copies or recomputes a value
 mod checks;
 
 #[cfg(test)]
