@@ -714,8 +714,9 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
     }
 
     /// Largest |phi(s; q)| over [0, L0] and where: the nodes and both ends are scanned, then the
-    /// best bracket is refined by golden-section search (to ~1e-10 L0). Returns (phi at the
-    /// peak [1/m] (signed), s_peak [m]).
+    /// best bracket is refined by golden-section search (to 1e-12 L0 in bracket width; s_peak
+    /// is as exact as the rounding of phi allows near a maximum, about sqrt(machine epsilon) /
+    /// eps for the Lorentzian). Returns (phi at the peak [1/m] (signed), s_peak [m]).
     pub fn peak_curvature(&self, q: &[f64; N]) -> (f64, f64) {
         let l = self.phys.rod.length;
         let nodes = self.quad.nodes();

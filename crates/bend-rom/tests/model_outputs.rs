@@ -1,0 +1,130 @@
+//! `RomModel`'s output helpers against closed forms: the peak of the curvature, the
+//! curvature and activation at the nodes, the accessors, and the constructor's refusals
+//! (written with cargo-mutants over `model.rs`).
+
+#![allow(clippy::float_cmp)] // values copied from the configuration or recomputed by the same call
+
+use bend_rom::{RomConfig, RomModel};
+use drag_muscle::Activation;
+use rod_core::ansatz::{CurvatureAnsatz, Lorentzian};
+
+fn config() -> RomConfig {
+    RomConfig::paper_bend_propagation()
+}
+
+fn model() -> RomModel<Lorentzian, 2> {
+    RomModel::new(Lorentzian { k: 1.2 }, &config()).unwrap()
+}
+
+/// The Lorentzian's peak is k eps at s = mu inside the arm; with mu beyond either end the
+/// largest |phi| over [0, L0] is at that end. The golden-section search resolves s_peak to
+/// 1e-10 L0 or, for a broad peak, to what the rounding of phi allows near a maximum
+/// (|phi| falls as (eps (s - mu))^2 there: sqrt(machine epsilon) / eps), wherever mu sits
+/// between nodes.
+#[test]
+fn peak_curvature_of_the_lorentzian() {
+    let m = model();
+    let l = config().rod.length;
+    let a = Lorentzian { k: 1.2 };
+    for mu in [0.013, 0.05, 0.1, 0.1234567, 0.19] {
+        for eps in [5.0, 40.0, 300.0] {
+            let (peak, s) = m.peak_curvature(&[mu, eps]);
+            let tol = 1e-10 * l + 2.0 * f64::EPSILON.sqrt() / eps;
+            assert!((s - mu).abs() < tol, "mu {mu} eps {eps}: s_peak {s}");
+            assert!(
+                (peak - 1.2 * eps).abs() < 1e-9 * 1.2 * eps,
+                "mu {mu} eps {eps}: peak {peak}"
+            );
+        }
+    }
+    for (mu, end) in [(-0.05, 0.0), (l + 0.05, l)] {
+        let (peak, s) = m.peak_curvature(&[mu, 40.0]);
+        assert_eq!(s, end, "mu {mu}");
+        assert_eq!(peak, a.value(end, &[mu, 40.0]));
+    }
+}
+
+/// `curvature_at_nodes` is (s_j, phi(s_j)) at the rule's nodes, in order.
+#[test]
+fn curvature_at_nodes_is_the_ansatz_at_the_rule() {
+    let m = model();
+    let q = [0.08, 30.0];
+    let c = m.curvature_at_nodes(&q);
+    let nodes = m.quadrature().nodes();
+    assert_eq!(c.len(), m.n_nodes());
+    assert_eq!(
+        m.n_nodes(),
+        config().quadrature.panels * config().quadrature.order
+    );
+    for ((s, phi), x) in c.iter().zip(nodes) {
+        assert_eq!(s, x);
+        assert_eq!(*phi, Lorentzian { k: 1.2 }.value(*x, &q));
+    }
+}
+
+/// `activation_profile` is the law's own u and du/dt at every node (the wave at a time
+/// when its front is inside the arm, so that both vary along it).
+#[test]
+fn activation_profile_is_the_law_at_the_nodes() {
+    let c = config();
+    let wave = c
+        .activation
+        .as_wave()
+        .expect("the paper's scenario has a wave")
+        .clone();
+    let mut m = model();
+    for t in [0.0, 0.3, 0.9] {
+        let prof = m.activation_profile(t);
+        assert_eq!(prof.len(), m.n_nodes());
+        let mut varies = false;
+        for &(s, u, du) in &prof {
+            let (ue, due) = (wave.u(s, t), wave.du_dt(s, t));
+            assert!((u - ue).abs() < 1e-12, "t {t} s {s}: u {u} vs {ue}");
+            assert!(
+                (du - due).abs() < 1e-9 * due.abs().max(1.0),
+                "t {t} s {s}: du {du} vs {due}"
+            );
+            varies |= (u - prof[0].1).abs() > 1e-3;
+        }
+        if t > 0.0 {
+            assert!(varies, "t {t}: the wave should vary along the arm");
+        }
+    }
+}
+
+/// The accessors return what the model was built from.
+#[test]
+fn accessors_return_the_configuration() {
+    let c = config();
+    let m = model();
+    assert_eq!(m.det_threshold(), c.det_threshold);
+    assert!(m.closed_form_angle());
+    assert_eq!(m.physics().theta0, c.theta0);
+    assert_eq!(m.physics().zeta2, c.muscle.zeta2);
+    assert_eq!(m.ansatz().k, 1.2);
+    assert_eq!(m.quadrature().len(), m.n_nodes());
+}
+
+/// The constructor refuses a non-finite base angle, a negative zeta2 or det threshold, each
+/// naming the field.
+#[test]
+fn constructor_refusals_name_the_field() {
+    let named = |c: RomConfig, field: &str| {
+        let e = RomModel::new(Lorentzian { k: 1.2 }, &c)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field), "{field}: {e}");
+    };
+    let mut c = config();
+    c.theta0 = f64::NAN;
+    named(c, "theta0");
+    let mut c = config();
+    c.muscle.zeta2 = -1.0;
+    named(c, "zeta2");
+    let mut c = config();
+    c.det_threshold = -1e-16;
+    named(c, "det_threshold");
+    let mut c = config();
+    c.quadrature.panels = 0;
+    assert!(RomModel::new(Lorentzian { k: 1.2 }, &c).is_err());
+}
