@@ -24,7 +24,7 @@ fn run_counting<S: OdeSystem>(
     sys: &mut S,
     y0: &[f64],
     t_end: f64,
-) -> (Vec<f64>, SolverStats, usize, usize) {
+) -> (Vec<f64>, SolverStats, usize, usize, usize) {
     let mut st = m.new_state(&*sys, 0.0);
     let mut stats = SolverStats::default();
     m.start(&mut st, sys, 0.0, y0, &mut stats).unwrap();
@@ -36,7 +36,13 @@ fn run_counting<S: OdeSystem>(
         stats.steps += 1;
         std::mem::swap(&mut y, &mut y_new);
     }
-    (y, stats, st.jacobian_evals(), st.factorisations())
+    (
+        y,
+        stats,
+        st.jacobian_evals(),
+        st.factorisations(),
+        st.newton_iterations(),
+    )
 }
 
 #[test]
@@ -128,12 +134,12 @@ fn van_der_pol_mu_1000_with_a_finite_difference_jacobian() {
     let y0 = [2.0, 0.0];
     let mut vdp = VanDerPol::new(1000.0).unwrap();
     let m = radau(1e-6, 1e-9);
-    let (y, stats, jacs, lus) = run_counting(&m, &mut vdp, &y0, t_end);
+    let (y, stats, jacs, lus, newton) = run_counting(&m, &mut vdp, &y0, t_end);
     let mut fine = VanDerPol::new(1000.0).unwrap();
     let reference =
         radau(1e-11, 1e-14).integrate(&mut fine, 0.0, &y0, t_end, t_end, &mut NoObserver);
     println!(
-        "vdp: {} steps {} rejected {} rhs {jacs} jac {lus} LU, y {y:?} vs {:?} ({} steps)",
+        "vdp: {} steps {} rejected {} rhs {jacs} jac {lus} LU {newton} Newton, y {y:?} vs {:?} ({} steps)",
         stats.steps, stats.rejected, stats.rhs_evals, reference.y, reference.steps
     );
     assert!(
@@ -153,10 +159,10 @@ fn banded_chain_600_unknowns_exact_and_differenced_jacobians_agree() {
     let mut exact = DampedChain::stiff(300).unwrap();
     let y0 = exact.initial_state();
     let m = radau(1e-6, 1e-9);
-    let (ya, sa, ja, la) = run_counting(&m, &mut exact, &y0, t_end);
+    let (ya, sa, ja, la, _) = run_counting(&m, &mut exact, &y0, t_end);
     let mut fd = DampedChain::stiff(300).unwrap();
     fd.exact_jacobian = false;
-    let (yb, sb, jb, lb) = run_counting(&m, &mut fd, &y0, t_end);
+    let (yb, sb, jb, lb, _) = run_counting(&m, &mut fd, &y0, t_end);
     println!(
         "chain 600: exact {} steps {} rhs {ja} jac {la} LU; differenced {} steps {} rhs {jb} jac {lb} LU",
         sa.steps, sa.rhs_evals, sb.steps, sb.rhs_evals

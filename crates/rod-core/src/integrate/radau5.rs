@@ -930,6 +930,98 @@ mod tests {
         }
     }
 
+    /// y' = A y with A = [[-2, 1], [0, -50]]: a linear test system for the step-size pieces.
+    struct Linear2;
+
+    impl OdeSystem for Linear2 {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = -2.0 * y[0] + y[1];
+            dy[1] = -50.0 * y[1];
+        }
+    }
+
+    /// `initial_step` is Hairer's formula (Solving ODEs I, II.4) with the state's weights
+    /// sk = atol_i + rtol |y0_i|: h0 = 0.01 d0 / d1, one explicit Euler step for d2, then
+    /// min(100 h0, (0.01 / max(d1, d2))^(1/5), h_max); written out here independently.
+    #[test]
+    fn initial_step_is_hairers_formula() {
+        let m = Radau5::new(1e-5, 1e-8).unwrap();
+        let mut sys = Linear2;
+        let y0 = [1.0, 0.01];
+        let mut f0 = [0.0; 2];
+        sys.rhs(0.0, &y0, &mut f0);
+        let mut st = m.new_state(&sys, 0.0);
+        let h = initial_step(&mut sys, 0.0, &y0, &f0, &mut st, &m.opts);
+        let sk: Vec<f64> = (0..2).map(|i| st.atol[i] + st.rtol * y0[i].abs()).collect();
+        let norm = |v: &[f64]| (0..2).map(|i| (v[i] / sk[i]).powi(2)).sum::<f64>().sqrt();
+        let (d0, d1) = (norm(&y0), norm(&f0));
+        let h0 = 0.01 * d0 / d1;
+        let y1 = [y0[0] + h0 * f0[0], y0[1] + h0 * f0[1]];
+        let mut f1 = [0.0; 2];
+        sys.rhs(h0, &y1, &mut f1);
+        let d2 = norm(&[f1[0] - f0[0], f1[1] - f0[1]]) / h0;
+        let h1 = (0.01 / d1.max(d2)).powf(0.2);
+        let want = (100.0 * h0).min(h1).min(m.opts.h_max);
+        assert!((h - want).abs() <= 1e-14 * want, "{h} vs {want}");
+        // A start at rest (f0 = 0, so d1 = d2 = 0): h0 = 1e-6 and h1 = max(1e-3 h0, 1e-6).
+        let y0 = [0.0, 0.0];
+        let f0 = [0.0; 2];
+        let h = initial_step(&mut sys, 0.0, &y0, &f0, &mut st, &m.opts);
+        assert_eq!(h, 1e-6);
+    }
+
+    /// The Newton start of the next step extrapolates the last collocation polynomial: with
+    /// `cont` built from the stages of a cubic p (p(0) = 0, the last step of size h_old = 1),
+    /// the guess for a step of size h is z_k = p(1 + c_k h) - p(1), and w = T^{-1} z.
+    #[test]
+    fn newton_start_extrapolates_the_collocation_polynomial() {
+        let p = |x: f64| 0.3 * x - 1.2 * x * x + 0.7 * x * x * x;
+        let (z1, z2, z3) = (p(C1), p(C2), p(1.0));
+        let k1 = (z2 - z3) / C2M1;
+        let ak = (z1 - z2) / C1MC2;
+        let k2 = (ak - k1) / C1M1;
+        let k3 = k2 - (ak - z1 / C1) / C2;
+        let m = Radau5::new(1e-6, 1e-9).unwrap();
+        let mut st = m.new_state(&Linear2, 0.0);
+        for i in 0..2 {
+            // Component i carries (i + 1) p.
+            let f = (i + 1) as f64;
+            st.cont[0][i] = f * k1;
+            st.cont[1][i] = f * k2;
+            st.cont[2][i] = f * k3;
+        }
+        st.h_old = 1.0;
+        st.guess_zero = false;
+        let h = 0.5;
+        m.guess(&mut st, h);
+        for i in 0..2 {
+            let f = (i + 1) as f64;
+            for (k, c) in [C1, C2, 1.0].into_iter().enumerate() {
+                let want = f * (p(1.0 + c * h) - p(1.0));
+                assert!(
+                    (st.z[k][i] - want).abs() < 1e-14,
+                    "z{k}[{i}] {} vs {want}",
+                    st.z[k][i]
+                );
+            }
+            for k in 0..3 {
+                let want: f64 = (0..3).map(|j| TI[k][j] * st.z[j][i]).sum();
+                assert!((st.w[k][i] - want).abs() < 1e-14);
+            }
+        }
+        // After a restart the start is zero.
+        st.guess_zero = true;
+        m.guess(&mut st, h);
+        assert!(st
+            .z
+            .iter()
+            .chain(&st.w)
+            .all(|v| v.iter().all(|x| *x == 0.0)));
+    }
+
     #[test]
     fn dense_output_polynomial_interpolates_the_stages() {
         // For z_i = p(c_i) of a cubic p with p(0) = 0, the polynomial through (0, 0) and
