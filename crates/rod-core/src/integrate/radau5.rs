@@ -947,6 +947,7 @@ mod tests {
     /// sk = atol_i + rtol |y0_i|: h0 = 0.01 d0 / d1, one explicit Euler step for d2, then
     /// min(100 h0, (0.01 / max(d1, d2))^(1/5), h_max); written out here independently.
     #[test]
+    #[allow(clippy::float_cmp)] // the fallback is an exact constant
     fn initial_step_is_hairers_formula() {
         let m = Radau5::new(1e-5, 1e-8).unwrap();
         let mut sys = Linear2;
