@@ -188,7 +188,15 @@ fn model_curve_parameter_derivatives_match_finite_differences() {
 fn foot_residual_is_the_signed_normal_distance() {
     let (a, q, th0) = bend();
     let c = curve(64);
-    for &(s0, d) in &[(0.07, 2e-3), (0.07, -1.5e-3), (0.15, 5e-4), (0.01, -3e-3)] {
+    // (0.12, 1.5e-2): at the peak, 1.5 cm towards the centre of curvature (radius 2.6 cm),
+    // where Newton's derivative 1 - kappa d is far from 1.
+    for &(s0, d) in &[
+        (0.07, 2e-3),
+        (0.07, -1.5e-3),
+        (0.15, 5e-4),
+        (0.01, -3e-3),
+        (0.12, 1.5e-2),
+    ] {
         let (r, dr) = c.exact(&a, &q, th0, s0);
         let th = th0 + a.angle(s0, &q);
         let n = [-th.sin(), th.cos()];
