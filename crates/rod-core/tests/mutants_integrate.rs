@@ -1,0 +1,58 @@
+//! Small pieces of `integrate` that no other test pinned (written with cargo-mutants over
+//! `integrate/*`): phi1 across its series switch, and the output grid's record of the last
+//! sample time.
+
+// The output grid's times are the grid's own: exact comparisons are the point.
+#![allow(clippy::float_cmp)]
+
+use rod_core::integrate::output::{OutputGrid, Until};
+use rod_core::integrate::phi1;
+use std::ops::ControlFlow;
+
+/// phi1(z) = (1 - exp(-z)) / z: the series below |z| = 1e-4 and the exp_m1 form above agree
+/// with the exp_m1 form (accurate at every z > 0) to a few ulps, on both sides of the switch,
+/// and phi1(0) = 1.
+#[test]
+fn phi1_is_accurate_across_its_series_switch() {
+    assert_eq!(phi1(0.0), 1.0);
+    for z in [
+        1e-12_f64, 1e-8, 3e-5, 9.99e-5, 1e-4, 1.0001e-4, 1e-3, 0.5, 3.0, 40.0,
+    ] {
+        let want = -(-z).exp_m1() / z;
+        let got = phi1(z);
+        assert!(
+            (got - want).abs() <= 4.0 * f64::EPSILON * want,
+            "z {z}: {got} vs {want}"
+        );
+    }
+    // The exact solution of v' = -lambda v + a it is built for, at lambda h = 2.
+    let (lambda, h, a, v0) = (4.0_f64, 0.5, 3.0, 1.0);
+    let v = (-lambda * h).exp() * v0 + phi1(lambda * h) * h * a;
+    let exact = a / lambda + (v0 - a / lambda) * (-lambda * h).exp();
+    assert!((v - exact).abs() < 1e-15, "{v} vs {exact}");
+}
+
+/// `last_t` is -inf before the first sample, then the time of every sample delivered: the
+/// start, each grid sample of `samples`, the final sample; `finish` delivers only past it.
+#[test]
+fn output_grid_records_the_last_sample_time() {
+    let mut grid = OutputGrid::new(1, 0.0, 1.0, 0.25).unwrap();
+    assert_eq!(grid.last_t(), f64::NEG_INFINITY);
+    assert_eq!(grid.t_end(), 1.0);
+    let mut seen: Vec<f64> = Vec::new();
+    let mut obs = |t: f64, _y: &[f64]| {
+        seen.push(t);
+        ControlFlow::Continue(())
+    };
+    let _ = grid.start(&mut obs, &[0.0]);
+    assert_eq!(grid.last_t(), 0.0);
+    let _ = grid.samples(&mut obs, Until::Through(0.6), |t, y| y[0] = 2.0 * t);
+    assert_eq!(grid.last_t(), 0.5);
+    assert_eq!(grid.last_sample(), &[1.0]);
+    // A failure at t = 0.5 delivers nothing new (that sample was delivered); at 0.7 it does.
+    grid.finish(&mut obs, 0.5, &[9.0]);
+    assert_eq!(grid.last_t(), 0.5);
+    grid.finish(&mut obs, 0.7, &[9.0]);
+    assert_eq!(grid.last_t(), 0.7);
+    assert_eq!(seen, vec![0.0, 0.25, 0.5, 0.7]);
+}
