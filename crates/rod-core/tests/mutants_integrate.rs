@@ -56,3 +56,22 @@ fn output_grid_records_the_last_sample_time() {
     assert_eq!(grid.last_t(), 0.7);
     assert_eq!(seen, vec![0.0, 0.25, 0.5, 0.7]);
 }
+
+/// `h_max` may equal `h_min` (the documented range is [h_min, inf]); below it is refused
+/// naming `h_max`.
+#[test]
+fn h_max_may_equal_h_min() {
+    use rod_core::integrate::AdaptiveOptions;
+    let o = AdaptiveOptions {
+        h_min: 1e-3,
+        h_max: 1e-3,
+        ..AdaptiveOptions::default()
+    };
+    assert!(o.validate().is_ok());
+    let o = AdaptiveOptions {
+        h_max: 1e-3_f64.next_down(),
+        ..o
+    };
+    let e = o.validate().unwrap_err().to_string();
+    assert!(e.contains("h_max"), "{e}");
+}

@@ -226,6 +226,16 @@ fn foot_residual_is_the_signed_normal_distance() {
         let want = -(dr[i][0] * d[0] + dr[i][1] * d[1]) / nd;
         assert!((f.row[i] - want).abs() < 1e-9 * (1.0 + want.abs()));
     }
+    // Just beyond the tip (0.1 mm along the tangent) and 1 cm to the side: still the whole
+    // distance, not its normal part (a near-normal offset where the end test decides).
+    let d = [1e-4 * t[0] + 1e-2 * n[0], 1e-4 * t[1] + 1e-2 * n[1]];
+    let f = c.foot(&a, &q, th0, [r[0] + d[0], r[1] + d[1]]);
+    let nd = d[0].hypot(d[1]);
+    assert!(
+        (f.res - nd).abs() < 1e-12,
+        "side of the tip: res {} vs {nd}",
+        f.res
+    );
     // Behind the base (which does not move with p: the row is zero).
     let (t0, n0) = ([th0.cos(), th0.sin()], [-th0.sin(), th0.cos()]);
     let d = [-1e-2 * t0[0] - 1e-3 * n0[0], -1e-2 * t0[1] - 1e-3 * n0[1]];
