@@ -75,3 +75,30 @@ fn h_max_may_equal_h_min() {
     let e = o.validate().unwrap_err().to_string();
     assert!(e.contains("h_max"), "{e}");
 }
+
+/// rk4 keeps its grid t0 + k dt through a breakpoint just before a grid time: it lands on
+/// the breakpoint, then takes the short step to the grid time (the grid time is merged into
+/// a landing only within 1e-10 dt), so every later step ends on the grid.
+#[test]
+fn rk4_keeps_its_grid_through_a_breakpoint_just_before_a_grid_time() {
+    use rod_core::integrate::test_models::HarmonicOscillator;
+    use rod_core::integrate::{Rk4, Solver, StepOutcome};
+    let dt = 1e-3;
+    let mut osc = HarmonicOscillator::new(2.0, 1.0, 0.0).unwrap();
+    let mut s = Solver::new(Rk4::new(dt).unwrap(), &mut osc, 0.0, &[1.0, 0.0]).unwrap();
+    let tb = 11.0 * dt - 1e-8;
+    s.add_tstops(&[tb]).unwrap();
+    let mut ends = Vec::new();
+    while s.t() < 0.02 - 1e-12 {
+        match s.step() {
+            StepOutcome::Stepped { t } | StepOutcome::Breakpoint { t } => ends.push(t),
+            other => panic!("{other:?}"),
+        }
+    }
+    assert!(ends.contains(&tb), "{ends:?}");
+    let after: Vec<f64> = ends.iter().copied().filter(|&t| t > tb).collect();
+    assert_eq!(after[0], 11.0 * dt, "{ends:?}");
+    for (i, t) in after.iter().enumerate() {
+        assert_eq!(*t, (11 + i) as f64 * dt, "{ends:?}");
+    }
+}
