@@ -128,3 +128,44 @@ fn constructor_refusals_name_the_field() {
     c.quadrature.panels = 0;
     assert!(RomModel::new(Lorentzian { k: 1.2 }, &c).is_err());
 }
+
+/// The Hamiltonian velocity pass computes the kinetic energy, the drag and damping forces
+/// and their Rayleigh functions by its own per-node loop: they equal the Euler-Lagrange
+/// pass's (the same integrals on the same nodes), and T = 1/2 qdot^T M qdot.
+#[test]
+fn both_velocity_passes_agree_on_their_shared_integrals() {
+    let mut m = model();
+    for (q, qd) in [([0.08, 30.0], [0.4, -20.0]), ([0.15, 80.0], [-0.9, 150.0])] {
+        let mass = m.configuration_pass(0.3, &q).mass;
+        let lag = m.velocity_pass(&qd);
+        let _ = m.configuration_pass(0.3, &q);
+        let ham = m.velocity_pass_hamiltonian(&qd);
+        let t = 0.5
+            * (0..2)
+                .map(|i| (0..2).map(|j| qd[i] * mass[(i, j)] * qd[j]).sum::<f64>())
+                .sum::<f64>();
+        let close = |a: f64, b: f64, what: &str| {
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1e-300),
+                "{what}: {a} vs {b}"
+            );
+        };
+        close(ham.kinetic, lag.kinetic, "kinetic");
+        close(ham.kinetic, t, "kinetic vs M");
+        close(ham.drag_rayleigh, lag.drag_rayleigh, "drag Rayleigh");
+        close(
+            ham.damping_rayleigh,
+            lag.damping_rayleigh,
+            "damping Rayleigh",
+        );
+        close(
+            ham.dissipated_power,
+            lag.dissipated_power,
+            "dissipated power",
+        );
+        for i in 0..2 {
+            close(ham.drag_force[i], lag.drag_force[i], "drag force");
+            close(ham.damping_force[i], lag.damping_force[i], "damping force");
+        }
+    }
+}
