@@ -102,3 +102,21 @@ fn rk4_keeps_its_grid_through_a_breakpoint_just_before_a_grid_time() {
         assert_eq!(*t, (11 + i) as f64 * dt, "{ends:?}");
     }
 }
+
+/// A Jacobian reports the storage it was made with, bandwidths clamped to n - 1.
+#[test]
+fn jacobian_reports_its_storage() {
+    use rod_core::integrate::{JacobianMatrix, JacobianStructure};
+    assert_eq!(
+        JacobianMatrix::dense(4).structure(),
+        JacobianStructure::Dense
+    );
+    assert_eq!(
+        JacobianMatrix::banded(5, 20, 1).structure(),
+        JacobianStructure::Banded { lower: 4, upper: 1 }
+    );
+    assert_eq!(
+        JacobianMatrix::new(6, JacobianStructure::Banded { lower: 2, upper: 3 }).structure(),
+        JacobianStructure::Banded { lower: 2, upper: 3 }
+    );
+}

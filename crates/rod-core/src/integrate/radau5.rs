@@ -967,11 +967,52 @@ mod tests {
         let h1 = (0.01 / d1.max(d2)).powf(0.2);
         let want = (100.0 * h0).min(h1).min(m.opts.h_max);
         assert!((h - want).abs() <= 1e-14 * want, "{h} vs {want}");
+        // A constant right-hand side at a tiny y0: d2 = 0 and h0 = 0.01 d0 / d1 is so small
+        // that the 100 h0 cap binds.
+        struct Drift;
+        impl OdeSystem for Drift {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+                dy[0] = 1.0;
+                dy[1] = -2.0;
+            }
+        }
+        let mut drift = Drift;
+        let y0 = [1e-12, 2e-12];
+        let f0 = [1.0, -2.0];
+        let h = initial_step(&mut drift, 0.0, &y0, &f0, &mut st, &m.opts);
+        let sk: Vec<f64> = (0..2).map(|i| st.atol[i] + st.rtol * y0[i].abs()).collect();
+        let norm = |v: &[f64]| (0..2).map(|i| (v[i] / sk[i]).powi(2)).sum::<f64>().sqrt();
+        let h0 = 0.01 * norm(&y0) / norm(&f0);
+        let h1 = (0.01 / norm(&f0)).powf(0.2);
+        assert!(100.0 * h0 < h1, "the cap should bind: {h0} {h1}");
+        assert!((h - 100.0 * h0).abs() <= 1e-14 * h, "{h} vs {}", 100.0 * h0);
         // A start at rest (f0 = 0, so d1 = d2 = 0): h0 = 1e-6 and h1 = max(1e-3 h0, 1e-6).
         let y0 = [0.0, 0.0];
         let f0 = [0.0; 2];
         let h = initial_step(&mut sys, 0.0, &y0, &f0, &mut st, &m.opts);
         assert_eq!(h, 1e-6);
+    }
+
+    /// The Newton stopping tolerance: max(10 u / rtol', min(0.03, rtol'^(1/2))) with the
+    /// internal rtol' = 0.1 rtol^(2/3); the first term binds only for rtol near round-off.
+    #[test]
+    #[allow(clippy::float_cmp)] // the same expression, written out
+    fn newton_tolerance_follows_radau5s_rule() {
+        for rtol in [1e-3, 1e-6, 1e-10, 1e-14] {
+            let m = Radau5::new(rtol, 1e-3 * rtol).unwrap();
+            let st = m.new_state(&Linear2, 0.0);
+            let r = 0.1 * rtol.powf(2.0 / 3.0);
+            assert_eq!(st.rtol, r);
+            let want = (10.0 * f64::EPSILON / r).max(0.03_f64.min(r.sqrt()));
+            assert_eq!(st.fnewt, want, "rtol {rtol}");
+        }
+        let st = Radau5::new(1e-14, 1e-17).unwrap().new_state(&Linear2, 0.0);
+        assert_eq!(st.fnewt, 10.0 * f64::EPSILON / st.rtol);
+        let st = Radau5::new(1e-6, 1e-9).unwrap().new_state(&Linear2, 0.0);
+        assert_eq!(st.fnewt, 0.03_f64.min(st.rtol.sqrt()));
     }
 
     /// The Newton start of the next step extrapolates the last collocation polynomial: with
