@@ -120,3 +120,15 @@ fn jacobian_reports_its_storage() {
         JacobianStructure::Banded { lower: 2, upper: 3 }
     );
 }
+
+/// The splitting schemes report their orders: position Verlet 2, PEFRL 4.
+#[test]
+fn splittings_report_their_order() {
+    use rod_core::integrate::{SplitStepper, PEFRL, POSITION_VERLET};
+    assert_eq!(POSITION_VERLET.order(), 2);
+    assert_eq!(PEFRL.order(), 4);
+    assert_eq!(
+        (POSITION_VERLET.id(), PEFRL.id()),
+        ("position-verlet", "pefrl")
+    );
+}
