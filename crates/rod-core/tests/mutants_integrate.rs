@@ -132,3 +132,26 @@ fn splittings_report_their_order() {
         ("position-verlet", "pefrl")
     );
 }
+
+/// The explicit pairs' initial step from rest (f0 = 0, so d1 = d2 = 0) is Hairer's fallback
+/// h = min(100 * 1e-6, max(1e-3 * 1e-6, 1e-6)) = 1e-6: the first step (error zero at rest,
+/// so accepted) ends there.
+#[test]
+fn explicit_pairs_start_from_rest_with_the_fallback_step() {
+    use rod_core::integrate::test_models::HarmonicOscillator;
+    use rod_core::integrate::{Dop853, Solver, StepOutcome, Tsit5};
+    fn first_end<M: rod_core::integrate::SolverMethod>(m: M) -> f64 {
+        let mut osc = HarmonicOscillator::new(1.0, 0.0, 0.0).unwrap();
+        let mut s = Solver::new(m, &mut osc, 0.0, &[0.0, 0.0]).unwrap();
+        match s.step() {
+            StepOutcome::Stepped { t } => t,
+            other => panic!("{other:?}"),
+        }
+    }
+    assert_eq!(
+        first_end(rod_core::integrate::Dopri5::new(1e-6, 1e-9).unwrap()),
+        1e-6
+    );
+    assert_eq!(first_end(Tsit5::new(1e-6, 1e-9).unwrap()), 1e-6);
+    assert_eq!(first_end(Dop853::new(1e-6, 1e-9).unwrap()), 1e-6);
+}
