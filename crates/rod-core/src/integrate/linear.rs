@@ -297,6 +297,31 @@ impl<T: Field> Lu<T> {
 mod tests {
     use super::*;
 
+    /// C64's arithmetic against products and quotients worked by hand, both branches of
+    /// Smith's division (|re| >= |im| of the divisor and the other way round).
+    #[test]
+    #[allow(clippy::float_cmp)] // small integers and halves: exact in binary
+    fn complex_arithmetic_by_hand() {
+        let (a, b) = (C64::new(1.0, 2.0), C64::new(3.0, -1.0));
+        let eq = |z: C64, re: f64, im: f64| assert_eq!((z.re, z.im), (re, im), "{z:?}");
+        eq(a + b, 4.0, 1.0);
+        eq(a - b, -2.0, 3.0);
+        eq(a * b, 5.0, 5.0);
+        eq(-a, -1.0, -2.0);
+        // Division rounds (Smith's ratio r = im / re of the divisor): to a few ulps.
+        let near = |z: C64, re: f64, im: f64| {
+            assert!(
+                (z.re - re).abs() < 1e-15 && (z.im - im).abs() < 1e-15,
+                "{z:?}"
+            );
+        };
+        // (5 + 5i) / (3 - i) = 1 + 2i; (5 + 5i) / (1 + 2i) = 3 - i (|im| > |re|).
+        near((a * b) / b, 1.0, 2.0);
+        near((a * b) / a, 3.0, -1.0);
+        // (2 + 4i) / (2 + 2i) = 1.5 + 0.5i (|re| = |im|).
+        eq(C64::new(2.0, 4.0) / C64::new(2.0, 2.0), 1.5, 0.5);
+    }
+
     fn pseudo(i: usize, j: usize) -> f64 {
         let x = ((i * 7919 + j * 104_729) % 1000) as f64 / 1000.0;
         x - 0.5
