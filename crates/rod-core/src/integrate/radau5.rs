@@ -967,6 +967,31 @@ mod tests {
         let h1 = (0.01 / d1.max(d2)).powf(0.2);
         let want = (100.0 * h0).min(h1).min(m.opts.h_max);
         assert!((h - want).abs() <= 1e-14 * want, "{h} vs {want}");
+        // A nonlinear right-hand side (for a linear one d2 is the same from y0 - h0 f0).
+        struct Riccati;
+        impl OdeSystem for Riccati {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+                dy[0] = -y[0] * y[0];
+                dy[1] = y[0] - y[1];
+            }
+        }
+        let mut ric = Riccati;
+        let y0 = [1.0, 0.5];
+        let mut f0 = [0.0; 2];
+        ric.rhs(0.0, &y0, &mut f0);
+        let h = initial_step(&mut ric, 0.0, &y0, &f0, &mut st, &m.opts);
+        let sk: Vec<f64> = (0..2).map(|i| st.atol[i] + st.rtol * y0[i].abs()).collect();
+        let norm = |v: &[f64]| (0..2).map(|i| (v[i] / sk[i]).powi(2)).sum::<f64>().sqrt();
+        let (d0, d1) = (norm(&y0), norm(&f0));
+        let h0 = 0.01 * d0 / d1;
+        let mut f1 = [0.0; 2];
+        ric.rhs(h0, &[y0[0] + h0 * f0[0], y0[1] + h0 * f0[1]], &mut f1);
+        let d2 = norm(&[f1[0] - f0[0], f1[1] - f0[1]]) / h0;
+        let want = (100.0 * h0).min((0.01 / d1.max(d2)).powf(0.2));
+        assert!((h - want).abs() <= 1e-14 * want, "Riccati: {h} vs {want}");
         // A constant right-hand side at a tiny y0: d2 = 0 and h0 = 0.01 d0 / d1 is so small
         // that the 100 h0 cap binds.
         struct Drift;
