@@ -302,3 +302,33 @@ proptest::proptest! {
         proptest::prop_assert!((again - r.residual_rms).abs() <= 1e-12 + 1e-9 * r.residual_rms);
     }
 }
+
+/// The GCV smoothing parameter is the minimum of the GCV score: no point of a dense log grid
+/// within four decades of it scores lower, and it is a local minimum (noisy samples of two
+/// smooth columns, as the spline route uses it).
+#[test]
+fn gcv_lambda_minimises_the_gcv_score() {
+    use fit::spline::SmoothingSpline;
+    let mut rng = Rng::new(7);
+    let t: Vec<f64> = (0..30)
+        .map(|i| (i as f64 + 0.3 * rng.uniform()) / 30.0)
+        .collect();
+    let xs: Vec<f64> = t
+        .iter()
+        .map(|&v| (3.0 * v).sin() + 0.01 * rng.normal())
+        .collect();
+    let ys: Vec<f64> = t.iter().map(|&v| v * v + 0.01 * rng.normal()).collect();
+    let sm = SmoothingSpline::new(&t).unwrap();
+    let cols: [&[f64]; 2] = [&xs, &ys];
+    let lam = sm.gcv_lambda(&cols);
+    let g = sm.gcv(&cols, lam);
+    assert!(lam.is_finite() && lam > 0.0 && g.is_finite(), "{lam} {g}");
+    let grid_min = (0..=4000)
+        .map(|i| sm.gcv(&cols, lam * 10f64.powf(-4.0 + 8.0 * i as f64 / 4000.0)))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        g <= grid_min * (1.0 + 1e-6),
+        "gcv {g} at {lam}, grid min {grid_min}"
+    );
+    assert!(sm.gcv(&cols, lam * 1.05) >= g && sm.gcv(&cols, lam / 1.05) >= g);
+}
