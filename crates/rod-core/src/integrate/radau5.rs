@@ -372,6 +372,20 @@ fn initial_step<S: OdeSystem + ?Sized>(
     (100.0 * h).min(h1).min(opts.h_max)
 }
 
+/// The collocation polynomial of an accepted step in Newton form (RADAU5's CONT(2..4)): from
+/// the stage increments z_k = u(c_k) - y_n (c = C1, C2, 1), the divided differences
+/// [k1, k2, k3] with, for theta in units of the step counted from its end,
+/// u(1 + theta) - y_n = z3 + theta (k1 + (theta - C2M1) (k2 + (theta - C1M1) k3)).
+/// Used by the dense output and the next step's Newton start.
+#[inline]
+fn collocation_coefficients(z1: f64, z2: f64, z3: f64) -> [f64; 3] {
+    let k1 = (z2 - z3) / C2M1;
+    let ak = (z1 - z2) / C1MC2;
+    let acont3 = (ak - z1 / C1) / C2;
+    let k2 = (ak - k1) / C1M1;
+    [k1, k2, k2 - acont3]
+}
+
 /// Why a Newton iteration gave up: the step to retry with.
 enum NewtonFail {
     /// Retry with this step size.
@@ -783,14 +797,10 @@ impl SolverMethod for Radau5 {
                 st.h_acc = h_step;
                 st.err_acc = err.max(1e-2);
                 for i in 0..n {
-                    let (z1, z2, z3) = (st.z[0][i], st.z[1][i], st.z[2][i]);
-                    let k1 = (z2 - z3) / C2M1;
-                    let ak = (z1 - z2) / C1MC2;
-                    let acont3 = (ak - z1 / C1) / C2;
-                    let k2 = (ak - k1) / C1M1;
+                    let [k1, k2, k3] = collocation_coefficients(st.z[0][i], st.z[1][i], st.z[2][i]);
                     st.cont[0][i] = k1;
                     st.cont[1][i] = k2;
-                    st.cont[2][i] = k2 - acont3;
+                    st.cont[2][i] = k3;
                 }
                 st.h_old = h_step;
                 st.t_new = t_new;
@@ -1046,11 +1056,7 @@ mod tests {
     #[test]
     fn newton_start_extrapolates_the_collocation_polynomial() {
         let p = |x: f64| 0.3 * x - 1.2 * x * x + 0.7 * x * x * x;
-        let (z1, z2, z3) = (p(C1), p(C2), p(1.0));
-        let k1 = (z2 - z3) / C2M1;
-        let ak = (z1 - z2) / C1MC2;
-        let k2 = (ak - k1) / C1M1;
-        let k3 = k2 - (ak - z1 / C1) / C2;
+        let [k1, k2, k3] = collocation_coefficients(p(C1), p(C2), p(1.0));
         let m = Radau5::new(1e-6, 1e-9).unwrap();
         let mut st = m.new_state(&Linear2, 0.0);
         for i in 0..2 {
@@ -1094,11 +1100,8 @@ mod tests {
         // For z_i = p(c_i) of a cubic p with p(0) = 0, the polynomial through (0, 0) and
         // (c_i, z_i) is p itself.
         let p = |x: f64| 0.3 * x - 1.2 * x * x + 0.7 * x * x * x;
-        let (z1, z2, z3) = (p(C1), p(C2), p(1.0));
-        let k1 = (z2 - z3) / C2M1;
-        let ak = (z1 - z2) / C1MC2;
-        let k2 = (ak - k1) / C1M1;
-        let k3 = k2 - (ak - z1 / C1) / C2;
+        let z3 = p(1.0);
+        let [k1, k2, k3] = collocation_coefficients(p(C1), p(C2), z3);
         for th in [-1.0, -0.7, -0.3, 0.0] {
             let v = z3 + th * (k1 + (th - C2M1) * (k2 + (th - C1M1) * k3));
             assert!((v - p(1.0 + th)).abs() < 1e-14, "{th}: {v}");
