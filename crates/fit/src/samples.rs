@@ -174,4 +174,28 @@ mod tests {
             Samples::with_weights(vec![0.0, 0.1], vec![1.0, 2.0], vec![0.0, -1e-300]).unwrap_err();
         assert!(matches!(e, FitError::BadWeight { index: 1, .. }), "{e:?}");
     }
+
+    /// A repeated or decreasing s is refused naming the entry, its value and the one before it
+    /// (cargo-mutants survivor: `previous: s[i - 1]` -> `s[i / 1]`).
+    #[test]
+    #[allow(clippy::float_cmp)]
+    fn a_non_increasing_s_names_the_entry_and_its_predecessor() {
+        let e = Samples::new(vec![0.0, 0.1, 0.3, 0.2], vec![1.0; 4]).unwrap_err();
+        match e {
+            FitError::NotIncreasing {
+                index,
+                value,
+                previous,
+            } => {
+                assert_eq!(index, 3);
+                assert!(value == 0.2 && previous == 0.3, "{value} {previous}");
+            }
+            other => panic!("{other:?}"),
+        }
+        let e = Samples::new(vec![0.0, 0.1, 0.1], vec![1.0; 3]).unwrap_err();
+        assert!(
+            matches!(e, FitError::NotIncreasing { index: 2, .. }),
+            "{e:?}"
+        );
+    }
 }
