@@ -132,4 +132,77 @@ mod tests {
             assert!(r <= l && r > 0.9 * l, "seed {seed}: tip at {r}");
         }
     }
+
+    /// The generator's uniforms lie in (0, 1) with mean 1/2 and variance 1/12, and its
+    /// Box-Muller normals have mean 0, variance 1 and the normal's fourth moment 3, to within
+    /// about five standard errors of 40,000 draws (cargo-mutants survivors: `+ 0.5` -> `* 0.5`
+    /// in `uniform`, `2 pi u2` -> `2 + pi u2` in `normal`).
+    #[test]
+    fn uniforms_and_normals_have_their_moments() {
+        let m = 40_000;
+        let mut r = SplitMix(7);
+        let u: Vec<f64> = (0..m).map(|_| r.uniform()).collect();
+        assert!(u.iter().all(|&x| x > 0.0 && x < 1.0));
+        let mean = u.iter().sum::<f64>() / m as f64;
+        let var = u.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / m as f64;
+        // Standard errors: sqrt(1/12 / m) = 1.4e-3 for the mean, ~4e-4 for the variance.
+        assert!((mean - 0.5).abs() < 7e-3, "uniform mean {mean}");
+        assert!((var - 1.0 / 12.0).abs() < 2e-3, "uniform variance {var}");
+        let z: Vec<f64> = (0..m).map(|_| r.normal()).collect();
+        let mean = z.iter().sum::<f64>() / m as f64;
+        let var = z.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / m as f64;
+        let kurt = z.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / m as f64 / (var * var);
+        // Standard errors: 5e-3 (mean), 7e-3 (variance), 2.4e-2 (kurtosis).
+        assert!(mean.abs() < 2.5e-2, "normal mean {mean}");
+        assert!((var - 1.0).abs() < 3.5e-2, "normal variance {var}");
+        assert!((kurt - 3.0).abs() < 0.15, "normal kurtosis {kurt}");
+    }
+
+    /// The noise on the points has standard deviation sigma: the points of one arm with and
+    /// without noise differ by sigma-sized Gaussian offsets (same seed, so the same arc lengths).
+    #[test]
+    fn the_noise_has_standard_deviation_sigma() {
+        let (l, n, sigma) = (0.2, 2_000, 1e-3);
+        let clean = labeled_points(0.1, 20.0, 1.65, 0.3, l, n, 0.0, 3).unwrap();
+        let noisy = labeled_points(0.1, 20.0, 1.65, 0.3, l, n, sigma, 3).unwrap();
+        let d: Vec<f64> = clean
+            .iter()
+            .zip(&noisy)
+            .flat_map(|(a, b)| [b.0 - a.0, b.1 - a.1])
+            .collect();
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        let sd = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / d.len() as f64).sqrt();
+        // 4,000 offsets: standard errors 1.6e-5 (mean) and 1.1e-5 (sd).
+        assert!(mean.abs() < 8e-5, "{mean}");
+        assert!((sd / sigma - 1.0).abs() < 0.06, "{sd}");
+    }
+
+    /// Two points (the base and the tip) are the fewest accepted; fewer points, a length that
+    /// is not finite and positive, and a noise level that is not finite and >= 0 are refused
+    /// naming the value.
+    #[test]
+    fn the_inputs_are_validated_at_their_edges() {
+        let two = labeled_points(0.1, 5.0, 1.0, 0.0, 0.2, 2, 0.0, 1).unwrap();
+        assert_eq!(two.len(), 2);
+        assert_eq!(two[0], (0.0, 0.0));
+        for n in [0, 1] {
+            let e = labeled_points(0.1, 5.0, 1.0, 0.0, 0.2, n, 0.0, 1).unwrap_err();
+            assert!(
+                matches!(e, FitError::TooFewPoints { got, need: 2, .. } if got == n),
+                "{e:?}"
+            );
+        }
+        for l in [0.0, -0.2, f64::NAN, f64::INFINITY] {
+            let e = labeled_points(0.1, 5.0, 1.0, 0.0, l, 8, 0.0, 1).unwrap_err();
+            assert!(matches!(e, FitError::ZeroLength { .. }), "{l}: {e:?}");
+        }
+        for s in [-1e-3, f64::NAN, f64::INFINITY] {
+            let e = labeled_points(0.1, 5.0, 1.0, 0.0, 0.2, 8, s, 1).unwrap_err();
+            assert!(
+                matches!(e, FitError::BadOption { field: "sigma", .. }),
+                "{s}: {e:?}"
+            );
+        }
+        assert!(labeled_points(0.1, 5.0, 1.0, 0.0, 0.2, 8, 0.0, 1).is_ok());
+    }
 }
