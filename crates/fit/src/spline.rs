@@ -216,6 +216,47 @@ impl SmoothingSpline {
 mod tests {
     use super::*;
 
+    /// Data with nothing to smooth but a line (a line plus the alternating, roughest pattern):
+    /// the GCV score falls towards the linear fit, so `gcv_lambda` returns the top of its
+    /// documented search range, 1e4 / d_min with d_min the smallest eigenvalue of K above
+    /// 1e-9 d_max (within the refinement's bracket of one grid step), and the score there is
+    /// below the score anywhere lower in the range (cargo-mutants survivors: the range's upper
+    /// end and the eigenvalue floor).
+    #[test]
+    fn gcv_lambda_of_a_line_plus_roughness_is_the_top_of_its_range() {
+        let t = knots();
+        let sm = SmoothingSpline::new(&t).unwrap();
+        let y: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(i, x)| 0.3 - 2.0 * x + if i % 2 == 0 { 1e-3 } else { -1e-3 })
+            .collect();
+        let d = &sm.eig.eigenvalues;
+        let dmax = d.iter().copied().fold(0.0, f64::max);
+        let dmin = d
+            .iter()
+            .copied()
+            .filter(|&v| v > 1e-9 * dmax)
+            .fold(f64::INFINITY, f64::min);
+        // K = Q R^-1 Q^T has the line's two-dimensional null space: exactly two eigenvalues
+        // at round-off, the rest well above the floor.
+        let floor = d.iter().filter(|&&v| v <= 1e-9 * dmax).count();
+        assert_eq!(floor, 2, "{d}");
+        let (lo, hi) = ((1e-4 / dmax).log10(), (1e4 / dmin).log10());
+        let step = (hi - lo) / 120.0;
+        let lam = sm.gcv_lambda(&[&y]);
+        let x = lam.log10();
+        assert!(
+            x >= hi - step && x <= hi + step,
+            "log10 lambda {x}, range [{lo}, {hi}], step {step}"
+        );
+        let g = sm.gcv(&[&y], lam);
+        for i in 0..=119 {
+            let xi = lo + (hi - lo) * i as f64 / 120.0;
+            assert!(sm.gcv(&[&y], 10f64.powf(xi)) > g, "at 10^{xi}");
+        }
+    }
+
     fn knots() -> Vec<f64> {
         (0..15)
             .map(|i| 0.2 * (i as f64 + 0.3 * (i as f64 * 1.3).sin()) / 14.0)
