@@ -44,6 +44,49 @@ fn peak_curvature_of_the_lorentzian() {
     }
 }
 
+/// The paper's Lorentzian inside the arm and a curvature that grows without bound outside it
+/// (|s| beyond [0, L0] times 1e6 1/m^2): what an ansatz does off the arm must not move the
+/// peak, which is searched over [0, L0] only.
+#[derive(Debug, Clone, Copy)]
+struct SteepOutside {
+    l0: f64,
+}
+
+impl CurvatureAnsatz<2> for SteepOutside {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> rod_core::ansatz::Jet<2> {
+        let mut j = Lorentzian { k: 1.2 }.curvature_jet(s, q);
+        j.value += 1e6 * ((-s).max(0.0) + (s - self.l0).max(0.0));
+        j
+    }
+    fn check(&self, q: &[f64; 2]) -> Result<(), rod_core::RodError> {
+        Lorentzian { k: 1.2 }.check(q)
+    }
+}
+
+/// The golden-section refinement stays inside the best bracket of the node scan, so s_peak is
+/// the Lorentzian's mu even when a user ansatz's curvature beyond the arm's ends is far
+/// larger (a first interior point `hi - g (hi + lo)`, which probes s < 0, fails here).
+#[test]
+fn the_peak_search_stays_on_the_arm() {
+    let c = config();
+    let l = c.rod.length;
+    let m = RomModel::new(SteepOutside { l0: l }, &c).unwrap();
+    for mu in [0.05, 0.1234567, 0.17] {
+        let eps = 40.0;
+        let (peak, s) = m.peak_curvature(&[mu, eps]);
+        assert!((0.0..=l).contains(&s), "mu {mu}: s_peak {s} off the arm");
+        let tol = 1e-10 * l + 2.0 * f64::EPSILON.sqrt() / eps;
+        assert!((s - mu).abs() < tol, "mu {mu}: s_peak {s}");
+        assert!(
+            (peak - 1.2 * eps).abs() < 1e-9 * 1.2 * eps,
+            "mu {mu}: {peak}"
+        );
+    }
+}
+
 /// `curvature_at_nodes` is (s_j, phi(s_j)) at the rule's nodes, in order.
 #[test]
 fn curvature_at_nodes_is_the_ansatz_at_the_rule() {
