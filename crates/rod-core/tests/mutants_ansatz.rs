@@ -2,7 +2,9 @@
 //! docs/reliability-testing.md): `Jet`'s `Channels` arithmetic and the adaptive jet quadrature
 //! `integrate_jet_adaptive` (accuracy on an interval not starting at 0, the tolerance it is
 //! given, the bisection depth cap), which the crate's other tests reach only through the
-//! closed-form angle.
+//! closed-form angle; and (eighth round) `check_ansatz`: agreement only when both sides are
+//! exactly zero, entries a batched method leaves unwritten, the component a failure is filed
+//! under.
 
 // Exact comparisons are intended: the jets below hold exactly representable numbers.
 #![allow(clippy::float_cmp)]
@@ -167,4 +169,145 @@ fn every_component_is_within_the_tolerance_of_its_absolute_integral() {
             );
         }
     }
+}
+
+// ---- `check_ansatz`, the checker a user runs on an ansatz of their own (eighth round) ----
+
+use rod_core::ansatz::{check_ansatz, AffineCurvature, AnsatzRanges};
+
+fn affine_box() -> AnsatzRanges<2> {
+    AnsatzRanges::new([-10.0, -50.0], [10.0, 50.0], 0.2).unwrap()
+}
+
+/// The affine family with a Hessian that claims d2 phi / d kappa0^2 = 1e-3 where the truth is
+/// identically zero (the finite differences of its gradient are exactly 0).
+struct WrongZeroHessian;
+impl CurvatureAnsatz<2> for WrongZeroHessian {
+    fn names(&self) -> [&'static str; 2] {
+        AffineCurvature.names()
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        let mut j = AffineCurvature.curvature_jet(s, q);
+        j.hess[0][0] = 1e-3;
+        j
+    }
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        AffineCurvature.angle_jet(s, q)
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+}
+
+/// Only a value and its reference both exactly zero count as agreement: a nonzero Hessian
+/// entry against an identically zero truth fails and is named, while the true affine family
+/// (whose Hessians are exactly zero on both sides) passes and reports its closed-form angle
+/// (cargo-mutants survivors: `e.got == 0.0` -> `!=` in `Comparison::finish`,
+/// `AffineCurvature::has_closed_form_angle -> false`).
+#[test]
+fn a_nonzero_hessian_where_the_truth_is_zero_is_caught() {
+    let r = check_ansatz(&WrongZeroHessian, &affine_box());
+    let l = r
+        .line("curvature: Hessian vs finite differences of the gradient")
+        .unwrap();
+    assert!(!l.passed, "{r}");
+    assert_eq!(l.at.as_ref().unwrap().2, "phi_kappa0kappa0", "{r}");
+    let ok = check_ansatz(&AffineCurvature, &affine_box());
+    assert!(ok.passed(), "{ok}");
+    assert!(ok.closed_form_angle && AffineCurvature.has_closed_form_angle());
+}
+
+/// The Lorentzian with a batched `eval_nodes` that fills at most 32 entries (a fixed-capacity
+/// buffer): the checker's node set (2 x 13 nodes padded with s = 0 to a multiple of 8, plus 8:
+/// 40 entries) reaches beyond it, and the unwritten entries stay NaN and fail (cargo-mutants
+/// survivors: the padding `div_ceil(8) * 8 + 8` -> `div_ceil(8) + 8 + 8` and `* 8 - 8`, which
+/// check fewer entries than the nodes themselves).
+struct ThirtyTwoAtMost;
+impl CurvatureAnsatz<2> for ThirtyTwoAtMost {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Lorentzian { k: 1.2 }.curvature_jet(s, q)
+    }
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Lorentzian { k: 1.2 }.angle_jet(s, q)
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+    fn eval_nodes(
+        &self,
+        s: &[f64],
+        q: &[f64; 2],
+        angle: &mut [Jet<2>],
+        curv: &mut [(f64, [f64; 2])],
+    ) {
+        let m = s.len().min(32);
+        Lorentzian { k: 1.2 }.eval_nodes(&s[..m], q, &mut angle[..m], &mut curv[..m]);
+    }
+}
+
+#[test]
+fn batched_entries_left_unwritten_are_caught() {
+    let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
+    assert_eq!(b.s_points, 13);
+    let r = check_ansatz(&ThirtyTwoAtMost, &b);
+    let l = r
+        .line("batched: eval_nodes vs single-point (shuffled, padded)")
+        .unwrap();
+    assert!(!l.passed, "{r}");
+    // The same method on at most 32 nodes is right: the defect is only the capacity.
+    let mut small = b.clone();
+    small.s_points = 8;
+    let r = check_ansatz(&ThirtyTwoAtMost, &small);
+    assert!(r.passed(), "{r}");
+}
+
+/// The Lorentzian with the sign of d phi / d eps flipped in its batched `eval_nodes` only.
+struct WrongBatchedEpsGradient;
+impl CurvatureAnsatz<2> for WrongBatchedEpsGradient {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Lorentzian { k: 1.2 }.curvature_jet(s, q)
+    }
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Lorentzian { k: 1.2 }.angle_jet(s, q)
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+    fn eval_nodes(
+        &self,
+        s: &[f64],
+        q: &[f64; 2],
+        angle: &mut [Jet<2>],
+        curv: &mut [(f64, [f64; 2])],
+    ) {
+        Lorentzian { k: 1.2 }.eval_nodes(s, q, angle, curv);
+        for c in curv.iter_mut() {
+            c.1[1] = -c.1[1];
+        }
+    }
+}
+
+/// A wrong batched curvature gradient fails the batched line and the report names the
+/// component, `phi_eps` (cargo-mutants survivor: its key `kphi + 1 + i` -> `kphi * 1 + i`,
+/// which files it under `phi_mu`).
+#[test]
+fn a_wrong_batched_gradient_is_named() {
+    let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
+    let r = check_ansatz(&WrongBatchedEpsGradient, &b);
+    let l = r
+        .line("batched: eval_nodes vs single-point (shuffled, padded)")
+        .unwrap();
+    assert!(!l.passed, "{r}");
+    assert_eq!(l.at.as_ref().unwrap().2, "phi_eps", "{r}");
+    assert!(
+        r.line("batched: eval_nodes_soa vs single-point (shuffled, padded)")
+            .unwrap()
+            .passed
+    );
 }
