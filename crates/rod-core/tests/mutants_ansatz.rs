@@ -311,3 +311,61 @@ fn a_wrong_batched_gradient_is_named() {
             .passed
     );
 }
+
+/// `NodeJets::new(n)` holds n zeroed nodes in every array; zero nodes is empty (cargo-mutants
+/// survivor: `is_empty -> false`).
+#[test]
+fn node_jets_have_the_size_they_were_built_with() {
+    let e = rod_core::ansatz::NodeJets::<2>::new(0);
+    assert!(e.is_empty());
+    assert_eq!(e.len(), 0);
+    let j = rod_core::ansatz::NodeJets::<2>::new(5);
+    assert!(!j.is_empty() && j.len() == 5);
+    for v in [
+        &j.theta,
+        &j.phi,
+        &j.theta_q[1],
+        &j.phi_q[0],
+        &j.theta_qq[0][1],
+    ] {
+        assert_eq!(v, &vec![0.0; 5]);
+    }
+}
+
+/// The Lorentzian with a curvature gradient that is wrong only on the last 5 % of the arm.
+struct WrongNearTheTip {
+    l0: f64,
+}
+impl CurvatureAnsatz<2> for WrongNearTheTip {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        let mut j = Lorentzian { k: 1.2 }.curvature_jet(s, q);
+        if s > 0.95 * self.l0 {
+            j.grad[1] *= 1.1;
+        }
+        j
+    }
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Lorentzian { k: 1.2 }.angle_jet(s, q)
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+}
+
+/// The single-point checks run on s_points arc lengths spread over the whole of [0, L0], tip
+/// included, so a defect confined to the tip is caught (cargo-mutants survivor: the grid
+/// `L j / (n - 1)` -> `L j / (n + 1)`, which stops short of the tip).
+#[test]
+fn the_checks_reach_the_tip() {
+    let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
+    let r = check_ansatz(&WrongNearTheTip { l0: 0.2 }, &b);
+    let l = r
+        .line("curvature: gradient vs finite differences of phi")
+        .unwrap();
+    assert!(!l.passed, "{r}");
+    let (_, s, what) = l.at.as_ref().unwrap();
+    assert!(*s > 0.95 * 0.2 && what == "phi_eps", "{r}");
+}
