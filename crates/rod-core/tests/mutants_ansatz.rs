@@ -369,3 +369,85 @@ fn the_checks_reach_the_tip() {
     let (_, s, what) = l.at.as_ref().unwrap();
     assert!(*s > 0.95 * 0.2 && what == "phi_eps", "{r}");
 }
+
+/// The Lorentzian recording the parameter points its batched method is asked at (once per
+/// checked point of the box).
+struct Recording {
+    seen: std::sync::Mutex<Vec<[f64; 2]>>,
+}
+impl CurvatureAnsatz<2> for Recording {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Lorentzian { k: 1.2 }.curvature_jet(s, q)
+    }
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Lorentzian { k: 1.2 }.angle_jet(s, q)
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+    fn eval_nodes(
+        &self,
+        s: &[f64],
+        q: &[f64; 2],
+        angle: &mut [Jet<2>],
+        curv: &mut [(f64, [f64; 2])],
+    ) {
+        self.seen.lock().unwrap().push(*q);
+        Lorentzian { k: 1.2 }.eval_nodes(s, q, angle, curv);
+    }
+}
+
+/// The checked parameter points are q_points points of the box [q_min, q_max] (a Halton set
+/// mapped onto it), spread over it (cargo-mutants survivor: the map's `q_max - q_min` ->
+/// `q_max + q_min`, which leaves the box).
+#[test]
+fn the_checked_points_fill_the_box() {
+    let b = AnsatzRanges::new([0.02, 5.0], [0.2, 300.0], 0.2).unwrap();
+    let a = Recording {
+        seen: std::sync::Mutex::new(Vec::new()),
+    };
+    assert!(check_ansatz(&a, &b).passed());
+    let seen = a.seen.into_inner().unwrap();
+    assert_eq!(seen.len(), b.q_points);
+    for d in 0..2 {
+        let (lo, hi) = (b.q_min[d], b.q_max[d]);
+        assert!(seen.iter().all(|q| q[d] >= lo && q[d] <= hi), "{seen:?}");
+        // A Halton set of 12 points reaches both halves of every side.
+        let mid = 0.5 * (lo + hi);
+        assert!(seen.iter().any(|q| q[d] < mid) && seen.iter().any(|q| q[d] > mid));
+    }
+}
+
+/// Non-finite bounds and an empty interval give the zero jet, as documented; b < a gives minus
+/// the integral over [b, a] (cargo-mutants survivor: the guard's `||` -> `&&`).
+#[test]
+fn adaptive_jet_quadrature_of_degenerate_intervals() {
+    let q = [0.1, 40.0];
+    let f = |s: f64| Lorentzian { k: 1.2 }.curvature_jet(s, &q);
+    for (a, b) in [
+        (0.0, f64::INFINITY),
+        (0.0, f64::NAN),
+        (f64::NAN, 0.1),
+        (f64::NEG_INFINITY, 0.1),
+        (0.05, 0.05),
+    ] {
+        let j = integrate_jet_adaptive(f, a, b, 1e-10);
+        assert_eq!(j.value, 0.0, "[{a}, {b}]");
+        assert_eq!(j.grad, [0.0; 2], "[{a}, {b}]");
+        assert_eq!(j.hess, [[0.0; 2]; 2], "[{a}, {b}]");
+    }
+    let fwd = integrate_jet_adaptive(f, 0.02, 0.15, 1e-10);
+    let back = integrate_jet_adaptive(f, 0.15, 0.02, 1e-10);
+    assert_eq!(back.value, -fwd.value);
+}
+
+/// The built-in families' parameter names (the labels of every report and CLI message).
+#[test]
+fn built_in_families_name_their_parameters() {
+    assert_eq!(Lorentzian { k: 1.2 }.names(), ["mu", "eps"]);
+    assert_eq!(AffineCurvature.names(), ["kappa0", "kappa1"]);
+    assert_eq!(rod_core::ansatz::ConstantCurvature.names(), ["kappa0"]);
+}
