@@ -1247,7 +1247,7 @@ pub fn check_ansatz<A: CurvatureAnsatz<N> + ?Sized, const N: usize>(
             if n_s == 1 {
                 ranges.length
             } else {
-                ranges.length * j as f64 / (n_s - 1) as f64
+                ranges.length * (j as f64 / (n_s - 1) as f64)
             }
         })
         .collect();

@@ -374,6 +374,7 @@ fn the_checks_reach_the_tip() {
 /// checked point of the box).
 struct Recording {
     seen: std::sync::Mutex<Vec<[f64; 2]>>,
+    arcs: std::sync::Mutex<Vec<f64>>,
 }
 impl CurvatureAnsatz<2> for Recording {
     fn names(&self) -> [&'static str; 2] {
@@ -396,20 +397,26 @@ impl CurvatureAnsatz<2> for Recording {
         curv: &mut [(f64, [f64; 2])],
     ) {
         self.seen.lock().unwrap().push(*q);
+        self.arcs.lock().unwrap().extend_from_slice(s);
         Lorentzian { k: 1.2 }.eval_nodes(s, q, angle, curv);
     }
 }
 
 /// The checked parameter points are q_points points of the box [q_min, q_max] (a Halton set
-/// mapped onto it), spread over it (cargo-mutants survivor: the map's `q_max - q_min` ->
-/// `q_max + q_min`, which leaves the box).
+/// mapped onto it), spread over it, and every arc length checked lies on the arm [0, L0],
+/// both ends included (cargo-mutants survivors: the map's `q_max - q_min` -> `q_max + q_min`,
+/// which leaves the box; the grid's `L j` -> `L + j`, which leaves the arm).
 #[test]
 fn the_checked_points_fill_the_box() {
     let b = AnsatzRanges::new([0.02, 5.0], [0.2, 300.0], 0.2).unwrap();
     let a = Recording {
         seen: std::sync::Mutex::new(Vec::new()),
+        arcs: std::sync::Mutex::new(Vec::new()),
     };
     assert!(check_ansatz(&a, &b).passed());
+    let arcs = a.arcs.into_inner().unwrap();
+    assert!(arcs.iter().all(|&s| (0.0..=0.2).contains(&s)), "{arcs:?}");
+    assert!(arcs.contains(&0.0) && arcs.contains(&0.2));
     let seen = a.seen.into_inner().unwrap();
     assert_eq!(seen.len(), b.q_points);
     for d in 0..2 {
@@ -442,6 +449,37 @@ fn adaptive_jet_quadrature_of_degenerate_intervals() {
     let fwd = integrate_jet_adaptive(f, 0.02, 0.15, 1e-10);
     let back = integrate_jet_adaptive(f, 0.15, 0.02, 1e-10);
     assert_eq!(back.value, -fwd.value);
+    // An interval symmetric about 0 is not empty (the guard tests b - a, not b + a): the
+    // integral is the closed-form angle difference Theta(0.05) - Theta(-0.05).
+    let l = Lorentzian { k: 1.2 };
+    let g = |s: f64| l.curvature_jet(s, &[0.0, 40.0]);
+    let want = l.angle(0.05, &[0.0, 40.0]) - l.angle(-0.05, &[0.0, 40.0]);
+    let got = integrate_jet_adaptive(g, -0.05, 0.05, 1e-10).value;
+    assert!(
+        want > 1.0 && (got - want).abs() < 1e-9 * want,
+        "{got} vs {want}"
+    );
+}
+
+/// `failures` lists exactly the lines that failed; a box of zero width in a coordinate (a
+/// fixed parameter) is a valid box (cargo-mutants survivors: `failures -> vec![]`, its `!`
+/// deleted; `q_min > q_max` -> `>=` in `AnsatzRanges::validate`).
+#[test]
+fn failures_are_the_failed_lines_and_a_flat_box_is_valid() {
+    let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
+    let r = check_ansatz(&WrongNearTheTip { l0: 0.2 }, &b);
+    let failed: Vec<&str> = r.failures().iter().map(|l| l.name).collect();
+    let want: Vec<&str> = r
+        .lines
+        .iter()
+        .filter(|l| !l.passed)
+        .map(|l| l.name)
+        .collect();
+    assert!(!want.is_empty() && want.len() < r.lines.len(), "{r}");
+    assert_eq!(failed, want);
+    let flat = AnsatzRanges::new([0.1, 40.0], [0.1, 40.0], 0.2).unwrap();
+    let r = check_ansatz(&Lorentzian { k: 1.2 }, &flat);
+    assert!(r.passed() && r.failures().is_empty(), "{r}");
 }
 
 /// The built-in families' parameter names (the labels of every report and CLI message).
