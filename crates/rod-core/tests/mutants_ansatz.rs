@@ -489,3 +489,64 @@ fn built_in_families_name_their_parameters() {
     assert_eq!(AffineCurvature.names(), ["kappa0", "kappa1"]);
     assert_eq!(rod_core::ansatz::ConstantCurvature.names(), ["kappa0"]);
 }
+
+/// The Lorentzian with one derivative off by a relative 1e-5 (ten times the finite-difference
+/// tolerance 1e-6): `which` picks the curvature gradient, the curvature Hessian, the angle
+/// gradient or the angle Hessian, always the eps component.
+struct SlightlyOff {
+    which: usize,
+}
+impl CurvatureAnsatz<2> for SlightlyOff {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        let mut j = Lorentzian { k: 1.2 }.curvature_jet(s, q);
+        match self.which {
+            0 => j.grad[1] *= 1.0 + 1e-5,
+            1 => j.hess[1][1] *= 1.0 + 1e-5,
+            _ => {}
+        }
+        j
+    }
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        let mut j = Lorentzian { k: 1.2 }.angle_jet(s, q);
+        match self.which {
+            2 => j.grad[1] *= 1.0 + 1e-5,
+            3 => j.hess[1][1] *= 1.0 + 1e-5,
+            _ => {}
+        }
+        j
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+}
+
+/// The checker resolves a relative error of 1e-5 in any derivative it checks against finite
+/// differences: the relative-error floors (1e-3 of a scale built from the value over the box
+/// width) do not hide it (cargo-mutants survivors: the gradient floors' `value / width` ->
+/// `value * width`, which for eps's box width of 295 1/m raises the floor 87,000-fold).
+#[test]
+fn a_relative_error_of_1e_5_in_a_derivative_is_resolved() {
+    let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
+    let lines = [
+        "curvature: gradient vs finite differences of phi",
+        "curvature: Hessian vs finite differences of the gradient",
+        "angle: gradient vs finite differences of Theta",
+        "angle: Hessian vs finite differences of the gradient",
+    ];
+    for (which, name) in lines.iter().enumerate() {
+        let r = check_ansatz(&SlightlyOff { which }, &b);
+        let l = r.line(name).unwrap();
+        assert!(!l.passed, "{name}: {r}");
+        assert!(l.at.as_ref().unwrap().2.ends_with("eps"), "{name}: {r}");
+        // The value checks pass (a wrong gradient also fails the Hessian line, whose
+        // reference is the finite differences of that gradient).
+        assert!(
+            r.line("angle: Theta(s) vs adaptive quadrature of phi on [0, s]")
+                .unwrap()
+                .passed
+        );
+    }
+}
