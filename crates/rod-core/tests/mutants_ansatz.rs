@@ -482,12 +482,52 @@ fn failures_are_the_failed_lines_and_a_flat_box_is_valid() {
     assert!(r.passed() && r.failures().is_empty(), "{r}");
 }
 
-/// The built-in families' parameter names (the labels of every report and CLI message).
+/// The built-in families' parameter names (the labels of every report and CLI message), and
+/// each has its angle in closed form (which routes the ROM to the closed-form Theta path).
 #[test]
 fn built_in_families_name_their_parameters() {
+    use rod_core::ansatz::{ConstantCurvature, LorentzianGain};
     assert_eq!(Lorentzian { k: 1.2 }.names(), ["mu", "eps"]);
     assert_eq!(AffineCurvature.names(), ["kappa0", "kappa1"]);
-    assert_eq!(rod_core::ansatz::ConstantCurvature.names(), ["kappa0"]);
+    assert_eq!(ConstantCurvature.names(), ["kappa0"]);
+    assert_eq!(LorentzianGain.names(), ["mu", "eps", "k"]);
+    assert!(Lorentzian { k: 1.2 }.has_closed_form_angle());
+    assert!(AffineCurvature.has_closed_form_angle());
+    assert!(ConstantCurvature.has_closed_form_angle());
+    assert!(LorentzianGain.has_closed_form_angle());
+}
+
+/// The Lorentzian reporting d phi / d eps as exactly zero (a derivative left out).
+struct MissingEpsDerivative;
+impl CurvatureAnsatz<2> for MissingEpsDerivative {
+    fn names(&self) -> [&'static str; 2] {
+        ["mu", "eps"]
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        let mut j = Lorentzian { k: 1.2 }.curvature_jet(s, q);
+        j.grad[1] = 0.0;
+        j
+    }
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        Lorentzian { k: 1.2 }.angle_jet(s, q)
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+}
+
+/// A derivative reported as exactly zero where the finite differences are not zero fails:
+/// only both sides exactly zero is agreement (cargo-mutants survivor: the references' `r ==
+/// 0.0` -> `r != 0.0` in `Comparison::finish`).
+#[test]
+fn a_derivative_left_out_is_caught() {
+    let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
+    let r = check_ansatz(&MissingEpsDerivative, &b);
+    let l = r
+        .line("curvature: gradient vs finite differences of phi")
+        .unwrap();
+    assert!(!l.passed && l.worst > 0.5, "{r}");
+    assert_eq!(l.at.as_ref().unwrap().2, "phi_eps", "{r}");
 }
 
 /// The Lorentzian with one derivative off by a relative 1e-5 (ten times the finite-difference
