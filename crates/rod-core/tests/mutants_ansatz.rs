@@ -426,6 +426,9 @@ fn the_checked_points_fill_the_box() {
         let mid = 0.5 * (lo + hi);
         assert!(seen.iter().any(|q| q[d] < mid) && seen.iter().any(|q| q[d] > mid));
     }
+    // A point set, not a line: the two coordinates, mapped back to [0, 1], differ.
+    let unit = |q: &[f64; 2], d: usize| (q[d] - b.q_min[d]) / (b.q_max[d] - b.q_min[d]);
+    assert!(seen.iter().any(|q| (unit(q, 0) - unit(q, 1)).abs() > 0.1));
 }
 
 /// Non-finite bounds and an empty interval give the zero jet, as documented; b < a gives minus
@@ -449,6 +452,10 @@ fn adaptive_jet_quadrature_of_degenerate_intervals() {
     let fwd = integrate_jet_adaptive(f, 0.02, 0.15, 1e-10);
     let back = integrate_jet_adaptive(f, 0.15, 0.02, 1e-10);
     assert_eq!(back.value, -fwd.value);
+    // Reversed onto 0 (the guard tests b - a, not b / a).
+    let back0 = integrate_jet_adaptive(f, 0.15, 0.0, 1e-10);
+    let fwd0 = integrate_jet_adaptive(f, 0.0, 0.15, 1e-10);
+    assert!(fwd0.value > 1.0 && back0.value == -fwd0.value);
     // An interval symmetric about 0 is not empty (the guard tests b - a, not b + a): the
     // integral is the closed-form angle difference Theta(0.05) - Theta(-0.05).
     let l = Lorentzian { k: 1.2 };
@@ -580,7 +587,8 @@ fn a_relative_error_of_1e_5_in_a_derivative_is_resolved() {
         let r = check_ansatz(&SlightlyOff { which }, &b);
         let l = r.line(name).unwrap();
         assert!(!l.passed, "{name}: {r}");
-        assert!(l.at.as_ref().unwrap().2.ends_with("eps"), "{name}: {r}");
+        let want = ["phi_eps", "phi_epseps", "Theta_eps", "Theta_epseps"][which];
+        assert_eq!(l.at.as_ref().unwrap().2, want, "{name}: {r}");
         // The value checks pass (a wrong gradient also fails the Hessian line, whose
         // reference is the finite differences of that gradient).
         assert!(
