@@ -179,6 +179,68 @@ fn affine_box() -> AnsatzRanges<2> {
     AnsatzRanges::new([-10.0, -50.0], [10.0, 50.0], 0.2).unwrap()
 }
 
+/// The paper's Lorentzian (k = 1.2, closed-form angle) with a defect planted by a test:
+/// `curv` and `angle` edit the single-point curvature and angle jets at s, `nodes` replaces
+/// the batched `eval_nodes` (the Lorentzian's own when `None`).
+#[derive(Default)]
+struct Planted {
+    curv: Option<fn(f64, &mut Jet<2>)>,
+    angle: Option<fn(f64, &mut Jet<2>)>,
+    nodes: Option<NodesFn>,
+}
+
+type NodesFn = fn(&[f64], &[f64; 2], &mut [Jet<2>], &mut [(f64, [f64; 2])]);
+
+const LOR: Lorentzian = Lorentzian { k: 1.2 };
+
+impl CurvatureAnsatz<2> for Planted {
+    fn names(&self) -> [&'static str; 2] {
+        LOR.names()
+    }
+    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        let mut j = LOR.curvature_jet(s, q);
+        if let Some(f) = self.curv {
+            f(s, &mut j);
+        }
+        j
+    }
+    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+        let mut j = LOR.angle_jet(s, q);
+        if let Some(f) = self.angle {
+            f(s, &mut j);
+        }
+        j
+    }
+    fn has_closed_form_angle(&self) -> bool {
+        true
+    }
+    fn eval_nodes(
+        &self,
+        s: &[f64],
+        q: &[f64; 2],
+        angle: &mut [Jet<2>],
+        curv: &mut [(f64, [f64; 2])],
+    ) {
+        match self.nodes {
+            Some(f) => f(s, q, angle, curv),
+            None => LOR.eval_nodes(s, q, angle, curv),
+        }
+    }
+}
+
+/// A Lorentzian whose curvature gradient is wrong (by 10 % in eps) only on the last 5 % of
+/// the 0.2 m arm.
+fn wrong_near_the_tip() -> Planted {
+    Planted {
+        curv: Some(|s, j| {
+            if s > 0.95 * 0.2 {
+                j.grad[1] *= 1.1;
+            }
+        }),
+        ..Planted::default()
+    }
+}
+
 /// The affine family with a Hessian that claims d2 phi / d kappa0^2 = 1e-3 where the truth is
 /// identically zero (the finite differences of its gradient are exactly 0).
 struct WrongZeroHessian;
@@ -217,42 +279,23 @@ fn a_nonzero_hessian_where_the_truth_is_zero_is_caught() {
     assert!(ok.closed_form_angle && AffineCurvature.has_closed_form_angle());
 }
 
-/// The Lorentzian with a batched `eval_nodes` that fills at most 32 entries (a fixed-capacity
+/// A Lorentzian with a batched `eval_nodes` that fills at most 32 entries (a fixed-capacity
 /// buffer): the checker's node set (2 x 13 nodes padded with s = 0 to a multiple of 8, plus 8:
 /// 40 entries) reaches beyond it, and the unwritten entries stay NaN and fail (cargo-mutants
 /// survivors: the padding `div_ceil(8) * 8 + 8` -> `div_ceil(8) + 8 + 8` and `* 8 - 8`, which
 /// check fewer entries than the nodes themselves).
-struct ThirtyTwoAtMost;
-impl CurvatureAnsatz<2> for ThirtyTwoAtMost {
-    fn names(&self) -> [&'static str; 2] {
-        ["mu", "eps"]
-    }
-    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        Lorentzian { k: 1.2 }.curvature_jet(s, q)
-    }
-    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        Lorentzian { k: 1.2 }.angle_jet(s, q)
-    }
-    fn has_closed_form_angle(&self) -> bool {
-        true
-    }
-    fn eval_nodes(
-        &self,
-        s: &[f64],
-        q: &[f64; 2],
-        angle: &mut [Jet<2>],
-        curv: &mut [(f64, [f64; 2])],
-    ) {
-        let m = s.len().min(32);
-        Lorentzian { k: 1.2 }.eval_nodes(&s[..m], q, &mut angle[..m], &mut curv[..m]);
-    }
-}
-
 #[test]
 fn batched_entries_left_unwritten_are_caught() {
     let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
     assert_eq!(b.s_points, 13);
-    let r = check_ansatz(&ThirtyTwoAtMost, &b);
+    let thirty_two_at_most = Planted {
+        nodes: Some(|s, q, angle, curv| {
+            let m = s.len().min(32);
+            LOR.eval_nodes(&s[..m], q, &mut angle[..m], &mut curv[..m]);
+        }),
+        ..Planted::default()
+    };
+    let r = check_ansatz(&thirty_two_at_most, &b);
     let l = r
         .line("batched: eval_nodes vs single-point (shuffled, padded)")
         .unwrap();
@@ -260,37 +303,8 @@ fn batched_entries_left_unwritten_are_caught() {
     // The same method on at most 32 nodes is right: the defect is only the capacity.
     let mut small = b.clone();
     small.s_points = 8;
-    let r = check_ansatz(&ThirtyTwoAtMost, &small);
+    let r = check_ansatz(&thirty_two_at_most, &small);
     assert!(r.passed(), "{r}");
-}
-
-/// The Lorentzian with the sign of d phi / d eps flipped in its batched `eval_nodes` only.
-struct WrongBatchedEpsGradient;
-impl CurvatureAnsatz<2> for WrongBatchedEpsGradient {
-    fn names(&self) -> [&'static str; 2] {
-        ["mu", "eps"]
-    }
-    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        Lorentzian { k: 1.2 }.curvature_jet(s, q)
-    }
-    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        Lorentzian { k: 1.2 }.angle_jet(s, q)
-    }
-    fn has_closed_form_angle(&self) -> bool {
-        true
-    }
-    fn eval_nodes(
-        &self,
-        s: &[f64],
-        q: &[f64; 2],
-        angle: &mut [Jet<2>],
-        curv: &mut [(f64, [f64; 2])],
-    ) {
-        Lorentzian { k: 1.2 }.eval_nodes(s, q, angle, curv);
-        for c in curv.iter_mut() {
-            c.1[1] = -c.1[1];
-        }
-    }
 }
 
 /// A wrong batched curvature gradient fails the batched line and the report names the
@@ -299,7 +313,17 @@ impl CurvatureAnsatz<2> for WrongBatchedEpsGradient {
 #[test]
 fn a_wrong_batched_gradient_is_named() {
     let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
-    let r = check_ansatz(&WrongBatchedEpsGradient, &b);
+    // The sign of d phi / d eps flipped in the batched `eval_nodes` only.
+    let flipped = Planted {
+        nodes: Some(|s, q, angle, curv| {
+            LOR.eval_nodes(s, q, angle, curv);
+            for c in curv.iter_mut() {
+                c.1[1] = -c.1[1];
+            }
+        }),
+        ..Planted::default()
+    };
+    let r = check_ansatz(&flipped, &b);
     let l = r
         .line("batched: eval_nodes vs single-point (shuffled, padded)")
         .unwrap();
@@ -332,36 +356,13 @@ fn node_jets_have_the_size_they_were_built_with() {
     }
 }
 
-/// The Lorentzian with a curvature gradient that is wrong only on the last 5 % of the arm.
-struct WrongNearTheTip {
-    l0: f64,
-}
-impl CurvatureAnsatz<2> for WrongNearTheTip {
-    fn names(&self) -> [&'static str; 2] {
-        ["mu", "eps"]
-    }
-    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        let mut j = Lorentzian { k: 1.2 }.curvature_jet(s, q);
-        if s > 0.95 * self.l0 {
-            j.grad[1] *= 1.1;
-        }
-        j
-    }
-    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        Lorentzian { k: 1.2 }.angle_jet(s, q)
-    }
-    fn has_closed_form_angle(&self) -> bool {
-        true
-    }
-}
-
 /// The single-point checks run on s_points arc lengths spread over the whole of [0, L0], tip
 /// included, so a defect confined to the tip is caught (cargo-mutants survivor: the grid
 /// `L j / (n - 1)` -> `L j / (n + 1)`, which stops short of the tip).
 #[test]
 fn the_checks_reach_the_tip() {
     let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
-    let r = check_ansatz(&WrongNearTheTip { l0: 0.2 }, &b);
+    let r = check_ansatz(&wrong_near_the_tip(), &b);
     let l = r
         .line("curvature: gradient vs finite differences of phi")
         .unwrap();
@@ -474,7 +475,7 @@ fn adaptive_jet_quadrature_of_degenerate_intervals() {
 #[test]
 fn failures_are_the_failed_lines_and_a_flat_box_is_valid() {
     let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
-    let r = check_ansatz(&WrongNearTheTip { l0: 0.2 }, &b);
+    let r = check_ansatz(&wrong_near_the_tip(), &b);
     let failed: Vec<&str> = r.failures().iter().map(|l| l.name).collect();
     let want: Vec<&str> = r
         .lines
@@ -504,70 +505,23 @@ fn built_in_families_name_their_parameters() {
     assert!(LorentzianGain.has_closed_form_angle());
 }
 
-/// The Lorentzian reporting d phi / d eps as exactly zero (a derivative left out).
-struct MissingEpsDerivative;
-impl CurvatureAnsatz<2> for MissingEpsDerivative {
-    fn names(&self) -> [&'static str; 2] {
-        ["mu", "eps"]
-    }
-    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        let mut j = Lorentzian { k: 1.2 }.curvature_jet(s, q);
-        j.grad[1] = 0.0;
-        j
-    }
-    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        Lorentzian { k: 1.2 }.angle_jet(s, q)
-    }
-    fn has_closed_form_angle(&self) -> bool {
-        true
-    }
-}
-
 /// A derivative reported as exactly zero where the finite differences are not zero fails:
 /// only both sides exactly zero is agreement (cargo-mutants survivor: the references' `r ==
 /// 0.0` -> `r != 0.0` in `Comparison::finish`).
 #[test]
 fn a_derivative_left_out_is_caught() {
     let b = AnsatzRanges::new([0.0, 5.0], [0.2, 300.0], 0.2).unwrap();
-    let r = check_ansatz(&MissingEpsDerivative, &b);
+    // d phi / d eps reported as exactly zero (a derivative left out).
+    let missing = Planted {
+        curv: Some(|_, j| j.grad[1] = 0.0),
+        ..Planted::default()
+    };
+    let r = check_ansatz(&missing, &b);
     let l = r
         .line("curvature: gradient vs finite differences of phi")
         .unwrap();
     assert!(!l.passed && l.worst > 0.5, "{r}");
     assert_eq!(l.at.as_ref().unwrap().2, "phi_eps", "{r}");
-}
-
-/// The Lorentzian with one derivative off by a relative 1e-5 (ten times the finite-difference
-/// tolerance 1e-6): `which` picks the curvature gradient, the curvature Hessian, the angle
-/// gradient or the angle Hessian, always the eps component.
-struct SlightlyOff {
-    which: usize,
-}
-impl CurvatureAnsatz<2> for SlightlyOff {
-    fn names(&self) -> [&'static str; 2] {
-        ["mu", "eps"]
-    }
-    fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        let mut j = Lorentzian { k: 1.2 }.curvature_jet(s, q);
-        match self.which {
-            0 => j.grad[1] *= 1.0 + 1e-5,
-            1 => j.hess[1][1] *= 1.0 + 1e-5,
-            _ => {}
-        }
-        j
-    }
-    fn angle_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
-        let mut j = Lorentzian { k: 1.2 }.angle_jet(s, q);
-        match self.which {
-            2 => j.grad[1] *= 1.0 + 1e-5,
-            3 => j.hess[1][1] *= 1.0 + 1e-5,
-            _ => {}
-        }
-        j
-    }
-    fn has_closed_form_angle(&self) -> bool {
-        true
-    }
 }
 
 /// The checker resolves a relative error of 1e-5 in any derivative it checks against finite
@@ -583,8 +537,28 @@ fn a_relative_error_of_1e_5_in_a_derivative_is_resolved() {
         "angle: gradient vs finite differences of Theta",
         "angle: Hessian vs finite differences of the gradient",
     ];
+    // One derivative off by a relative 1e-5 (ten times the finite-difference tolerance 1e-6),
+    // always its eps component.
+    let off: [Planted; 4] = [
+        Planted {
+            curv: Some(|_, j| j.grad[1] *= 1.0 + 1e-5),
+            ..Planted::default()
+        },
+        Planted {
+            curv: Some(|_, j| j.hess[1][1] *= 1.0 + 1e-5),
+            ..Planted::default()
+        },
+        Planted {
+            angle: Some(|_, j| j.grad[1] *= 1.0 + 1e-5),
+            ..Planted::default()
+        },
+        Planted {
+            angle: Some(|_, j| j.hess[1][1] *= 1.0 + 1e-5),
+            ..Planted::default()
+        },
+    ];
     for (which, name) in lines.iter().enumerate() {
-        let r = check_ansatz(&SlightlyOff { which }, &b);
+        let r = check_ansatz(&off[which], &b);
         let l = r.line(name).unwrap();
         assert!(!l.passed, "{name}: {r}");
         let want = ["phi_eps", "phi_epseps", "Theta_eps", "Theta_epseps"][which];
