@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN};
 use crate::{signals, FigArgs, ScenarioArgs};
-use scenario::write::{json_bytes, json_num, write_atomic, write_run_dir, Staging, WriteOptions};
+use scenario::write::{write_run_dir, Staging, WriteOptions};
 use scenario::{Comparison, Model, ModelRun, RunOptions, Scenario};
 use std::path::{Path, PathBuf};
 
@@ -189,34 +189,7 @@ pub fn compare_into(sc: &Scenario, dir: &Path, wo: WriteOptions) -> CliResult<Co
 fn compare_staged(sc: &Scenario, dir: &Path, wo: WriteOptions) -> CliResult<Comparison> {
     signals::install();
     let c = scenario::compare(sc, &RunOptions::with_cancel(signals::token().clone()))?;
-    for (run, sub) in [(&c.rom, "rom"), (&c.full, "full")] {
-        write_run_dir(&dir.join(sub), sc, run, wo)?;
-    }
-    let d = &c.diff;
-    let stop = |r: &ModelRun| {
-        serde_json::json!({"stop_reason": r.stop.id(), "t_reached": json_num(r.t_reached),
-            "wall_seconds": json_num(r.stats.wall_seconds)})
-    };
-    let mut full = stop(&c.full);
-    full["projection_seconds"] = json_num(c.full.projection_seconds);
-    let j = serde_json::json!({
-        "scenario": sc.name,
-        "t_common_end": json_num(d.t_common),
-        "samples_compared": d.n,
-        "samples_minimum": scenario::schema::limits::MIN_COMPARE_SAMPLES,
-        "agreement": d.enough(),
-        "mu_rms": json_num(d.mu_rms),
-        "mu_max_abs": json_num(d.mu_max),
-        "eps_rms": json_num(d.eps_rms),
-        "eps_max_abs": json_num(d.eps_max),
-        "units": {"mu": "m", "eps": "1/m"},
-        "rom": stop(&c.rom),
-        "full": full,
-    });
-    if wo.figures {
-        scenario::figures::write_compare_figures(dir, sc, &c, wo.png)?;
-    }
-    write_atomic(&dir.join("comparison.json"), &json_bytes(&j))?;
+    c.write(dir, sc, wo)?;
     Ok(c)
 }
 
