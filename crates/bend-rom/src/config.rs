@@ -104,8 +104,10 @@ pub enum IntegratorConfig {
         max_steps: usize,
     },
     /// Adaptive Dormand-Prince 8(5,3) with its seventh-order dense output (same settings and
-    /// meaning as `Dopri5`): at tight tolerances (rtol <= 1e-8) it needs about 2.5x fewer
-    /// right-hand sides than Dopri5 on the paper's runs (docs/benchmarks.md).
+    /// meaning as `Dopri5`). On the paper's bend-propagation run it does not pay: with output
+    /// every 1 ms every step needs the three extra dense-output stages, so at rtol = atol =
+    /// 1e-9 it takes 338 steps and 5333 right-hand sides against Dopri5's 800 and 4814, for an
+    /// error about 17x larger (docs/benchmarks.md 5.3); it is cheapest at loose tolerances.
     Dop853 {
         /// Relative tolerance.
         rtol: f64,

@@ -105,6 +105,29 @@ fn combine(acc: &B) -> f64 {
     ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
+/// Adds one block's mass-matrix terms w rho A P_qa . P_qb + w rho I Theta_qa Theta_qb
+/// (a <= b; `wa` = w rho A, `wi` = w rho I, P_q = (px, py)) to the lane sums `acc`. The lane
+/// loop is innermost, so that each (a, b) is one vector expression; every lane sum gets the
+/// same operations in the same order whatever the loop order.
+#[inline(always)]
+fn add_mass_block<const N: usize>(
+    acc: &mut [[B; N]; N],
+    wa: &B,
+    wi: &B,
+    px: &[B; N],
+    py: &[B; N],
+    thq: &[B; N],
+) {
+    for a in 0..N {
+        for b in a..N {
+            for l in 0..L {
+                acc[a][b][l] += wa[l] * (px[a][l] * px[b][l] + py[a][l] * py[b][l])
+                    + wi[l] * thq[a][l] * thq[b][l];
+            }
+        }
+    }
+}
+
 /// Per-node constants in the kernel's layout: s [m], w, w rho A, w rho I, w EI, w c1..w c4.
 #[derive(Debug, Clone)]
 struct Consts {
@@ -427,6 +450,49 @@ impl<const N: usize> Fused<N> {
     }
 }
 
+impl<const N: usize> Fused<N> {
+    /// The configuration-only integrals of an output sample at (t, q): M(q) and the
+    /// [`SampleTerms`] (V^e, V^r, the tip), without the velocity channels, the drag, the
+    /// damping and the force sums of [`Fused::eval`]. Same nodes, formulas and summation
+    /// order as `eval::<_, true>`, so the same bits (tested in `tests/fused.rs`).
+    pub(crate) fn eval_sample<A: CurvatureAnsatz<N>>(
+        &mut self,
+        ansatz: &A,
+        t: f64,
+        theta0: f64,
+        zeta2: f64,
+        q: &[f64; N],
+    ) -> (SMatrix<f64, N, N>, SampleTerms) {
+        let Self {
+            arch,
+            order,
+            pp,
+            cum,
+            consts,
+            act,
+            e_buf,
+            closed_form,
+            work,
+            ..
+        } = self;
+        let arch = *arch;
+        let u = node_activation(act, e_buf, t);
+        arch.dispatch(SampleOp::<A, N> {
+            work,
+            consts,
+            cum,
+            order: *order,
+            pp: *pp,
+            closed_form: *closed_form,
+            u,
+            ansatz,
+            theta0,
+            zeta2,
+            q,
+        })
+    }
+}
+
 impl<const N: usize> Work<N> {
     /// The kernel body (inlined into each instruction-set variant of [`Op`]).
     #[inline(always)]
@@ -534,7 +600,176 @@ impl<const N: usize> Work<N> {
         }
     }
 
-    /// The output-sample integrals from the buffers of the last `body::<true>`.
+    /// The body of [`Fused::eval_sample`] (inlined into each instruction-set variant of
+    /// [`SampleOp`]): the angle jets, the frames and the 2N channels of P_q, their cumulative
+    /// integrals (the first 2N channels of the motion's cumulative buffers), then M and the
+    /// sample integrals.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn sample_body<A: CurvatureAnsatz<N>>(
+        &mut self,
+        consts: &Consts,
+        cum: &PanelCumulator,
+        (order, pp, closed_form): (usize, usize, bool),
+        u: NodeU<'_>,
+        ansatz: &A,
+        theta0: f64,
+        zeta2: f64,
+        q: &[f64; N],
+    ) -> (SMatrix<f64, N, N>, SampleTerms) {
+        if closed_form {
+            ansatz.eval_nodes_soa(&consts.s, q, &mut self.jets);
+        } else {
+            self.angle_by_quadrature(ansatz, cum, order, pp, &consts.s, q);
+        }
+        if self.frames_for_sample(consts, u, theta0, zeta2) {
+            // Also rewrites the two velocity channels from stale buffers; this path does not
+            // read them.
+            self.fix_large_angles(theta0);
+        }
+        let slots = self.sn.len();
+        let k = 2 * N;
+        if self.chan.len() >= k * slots && self.tot.len() >= k * pp {
+            cumulate_channels(
+                cum,
+                order,
+                pp,
+                k,
+                &self.chan[..k * slots],
+                &mut self.cum[..k * slots],
+                &mut self.tot[..k * pp],
+                &mut self.base[..k * pp],
+            );
+        }
+        let m = self.mass_sums(consts);
+        (
+            SMatrix::<f64, N, N>::from_fn(|a, b| m[a][b]),
+            self.sample_terms(consts),
+        )
+    }
+
+    /// The configuration part of [`Work::frames_and_channels`]: frames, the 2N channels of
+    /// P_q, V^e and V^r per node (the same expressions, so the same bits). Returns true if
+    /// some angle needs libm.
+    #[inline(always)]
+    fn frames_for_sample(
+        &mut self,
+        consts: &Consts,
+        u: NodeU<'_>,
+        theta0: f64,
+        zeta2: f64,
+    ) -> bool {
+        let Self {
+            jets,
+            sn,
+            cs,
+            ve,
+            vr,
+            chan,
+            ..
+        } = self;
+        let nb = blocks(&jets.theta).len();
+        let th = &blocks(&jets.theta)[..nb];
+        let phi = blocks(&jets.phi);
+        let thq: [&[B]; N] = std::array::from_fn(|i| blocks(&jets.theta_q[i]));
+        let wei = blocks(&consts.wei);
+        let ub = u.blocks();
+        let (sn, cs) = (blocks_mut(sn), blocks_mut(cs));
+        let (ve, vr) = (blocks_mut(ve), blocks_mut(vr));
+        let chan = blocks_mut(chan);
+        let ok = phi.len() == nb
+            && wei.len() == nb
+            && ub.has(nb)
+            && [sn.len(), cs.len(), ve.len(), vr.len()]
+                .iter()
+                .all(|&l| l == nb)
+            && chan.len() >= 2 * N * nb
+            && thq.iter().all(|v| v.len() == nb);
+        debug_assert!(ok, "fused kernel buffers out of shape");
+        if !ok {
+            return false;
+        }
+        let mut fast = true;
+        for bi in 0..nb {
+            let (th, phi, wei) = (th[bi], phi[bi], wei[bi]);
+            let (u_b, _) = ub.block(bi);
+            let mut thq_b = [[0.0; L]; N];
+            for a in 0..N {
+                thq_b[a] = thq[a][bi];
+            }
+            let (mut s_b, mut c_b) = ([0.0; L], [0.0; L]);
+            let (mut tq, mut nq) = ([[0.0; L]; N], [[0.0; L]; N]);
+            let (mut e_b, mut r_b) = ([0.0; L], [0.0; L]);
+            for l in 0..L {
+                let x = theta0 + th[l];
+                // False for |x| > FAST_LIMIT and for NaN.
+                fast &= x.abs() < FAST_LIMIT;
+                (s_b[l], c_b[l]) = sin_cos_reduced(x);
+            }
+            for i in 0..N {
+                for l in 0..L {
+                    tq[i][l] = -s_b[l] * thq_b[i][l];
+                    nq[i][l] = c_b[l] * thq_b[i][l];
+                }
+            }
+            for l in 0..L {
+                let half = 0.5 * wei[l] * phi[l] * phi[l];
+                e_b[l] = half;
+                r_b[l] = zeta2 * u_b[l] * half;
+            }
+            ve[bi] = e_b;
+            vr[bi] = r_b;
+            sn[bi] = s_b;
+            cs[bi] = c_b;
+            for i in 0..N {
+                chan[2 * i * nb + bi] = tq[i];
+                chan[(2 * i + 1) * nb + bi] = nq[i];
+            }
+        }
+        !fast
+    }
+
+    /// M(q) = sum_j w_j (rho A P_qa . P_qb + rho I Theta_qa Theta_qb) from the cumulative
+    /// P_q (the mass sums of [`Work::node_terms`], the same expression and lane order).
+    #[inline(always)]
+    fn mass_sums(&self, consts: &Consts) -> [[f64; N]; N] {
+        let jets = &self.jets;
+        let cum = blocks(&self.cum);
+        let nb = blocks(&self.sn).len();
+        let thq: [&[B]; N] = std::array::from_fn(|i| blocks(&jets.theta_q[i]));
+        let (wa, wi) = (blocks(&consts.wa), blocks(&consts.wi));
+        let mut acc_m = [[[0.0; L]; N]; N];
+        let ok = cum.len() >= 2 * N * nb
+            && wa.len() == nb
+            && wi.len() == nb
+            && thq.iter().all(|v| v.len() == nb);
+        debug_assert!(ok, "fused kernel buffers out of shape");
+        if ok {
+            for bi in 0..nb {
+                let (wa_b, wi_b) = (wa[bi], wi[bi]);
+                let mut thq_b = [[0.0; L]; N];
+                let mut px = [[0.0; L]; N];
+                let mut py = [[0.0; L]; N];
+                for i in 0..N {
+                    thq_b[i] = thq[i][bi];
+                    px[i] = cum[2 * i * nb + bi];
+                    py[i] = cum[(2 * i + 1) * nb + bi];
+                }
+                add_mass_block(&mut acc_m, &wa_b, &wi_b, &px, &py, &thq_b);
+            }
+        }
+        let mut mass = [[0.0; N]; N];
+        for a in 0..N {
+            for b in a..N {
+                mass[a][b] = combine(&acc_m[a][b]);
+                mass[b][a] = mass[a][b];
+            }
+        }
+        mass
+    }
+
+    /// The output-sample integrals from the buffers of the last `body::<true>` or
+    /// `sample_body`.
     #[inline(always)]
     fn sample_terms(&self, consts: &Consts) -> SampleTerms {
         let (ve, vr, w) = (blocks(&self.ve), blocks(&self.vr), blocks(&consts.w));
@@ -620,7 +855,7 @@ impl<const N: usize> Work<N> {
         if !ok {
             return false;
         }
-        let mut bad = false;
+        let mut fast = true;
         for bi in 0..nb {
             let (th, phi, wei) = (th[bi], phi[bi], wei[bi]);
             let (u_b, ut_b) = ub.block(bi);
@@ -638,8 +873,8 @@ impl<const N: usize> Work<N> {
             let (mut e_b, mut r_b) = ([0.0; L], [0.0; L]);
             for l in 0..L {
                 let x = theta0 + th[l];
-                // True for |x| > FAST_LIMIT and for NaN.
-                bad |= x.abs().partial_cmp(&FAST_LIMIT) != Some(std::cmp::Ordering::Less);
+                // False for |x| > FAST_LIMIT and for NaN.
+                fast &= x.abs() < FAST_LIMIT;
                 let (s, c) = sin_cos_reduced(x);
                 s_b[l] = s;
                 c_b[l] = c;
@@ -687,7 +922,7 @@ impl<const N: usize> Work<N> {
             chan[2 * N * nb + bi] = ax;
             chan[(2 * N + 1) * nb + bi] = ay;
         }
-        bad
+        !fast
     }
 
     /// Angles the fast reduction does not cover (|theta| > FAST_LIMIT, NaN): libm's sin/cos,
@@ -792,14 +1027,9 @@ impl<const N: usize> Work<N> {
                         + f2 * v2
                         + c3[l] * (ptx * ptx + pty * pty)
                         + c4[l] * t_b[l] * t_b[l];
-                    for a in 0..N {
-                        for b in a..N {
-                            acc_m[a][b][l] += wa_b[l] * (px[a][l] * px[b][l] + py[a][l] * py[b][l])
-                                + wi_b[l] * thq_b[a][l] * thq_b[b][l];
-                        }
-                    }
                     acc_p[l] += m_b[l];
                 }
+                add_mass_block(&mut acc_m, &wa_b, &wi_b, &px, &py, &thq_b);
             }
         }
         let mut force = [0.0; N];
@@ -920,6 +1150,39 @@ impl<A: CurvatureAnsatz<N>, const N: usize, const E: bool> pulp::WithSimd for Op
     }
 }
 
+/// [`Work::sample_body`] as a [`pulp::WithSimd`] operation (see [`Op`]).
+struct SampleOp<'a, A, const N: usize> {
+    work: &'a mut Work<N>,
+    consts: &'a Consts,
+    cum: &'a PanelCumulator,
+    order: usize,
+    pp: usize,
+    closed_form: bool,
+    u: NodeU<'a>,
+    ansatz: &'a A,
+    theta0: f64,
+    zeta2: f64,
+    q: &'a [f64; N],
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> pulp::WithSimd for SampleOp<'_, A, N> {
+    type Output = (SMatrix<f64, N, N>, SampleTerms);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        self.work.sample_body::<A>(
+            self.consts,
+            self.cum,
+            (self.order, self.pp, self.closed_form),
+            self.u,
+            self.ansatz,
+            self.theta0,
+            self.zeta2,
+            self.q,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use crate::{RomConfig, RomModel};
@@ -946,7 +1209,11 @@ mod tests {
             let mut outs = Vec::new();
             for &a in &archs {
                 m.fused_mut().set_arch(a);
-                outs.push(format!("{:?}", m.lagrange_sample(t, &q, &qd)));
+                outs.push(format!(
+                    "{:?} {:?}",
+                    m.lagrange_sample(t, &q, &qd),
+                    m.sample_configuration(t, &q)
+                ));
             }
             for o in &outs[1..] {
                 assert_eq!(o, &outs[0], "instruction sets differ at q = {q:?}");

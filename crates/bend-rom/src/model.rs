@@ -617,6 +617,22 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
         (r, e)
     }
 
+    /// The configuration-only integrals of an output sample at (t, q): M(q) (eq. mass-2) and
+    /// the [`crate::kernel::SampleTerms`] (V^e = 1/2 int EI phi^2 ds, V^r = 1/2 int zeta2 EI
+    /// phi^2 u ds [J], the tip int_0^L0 (cos theta, sin theta) ds [m]), by the fused kernel
+    /// without its velocity, drag, damping and force terms: the same bits as the `mass` and
+    /// the sample terms of [`RomModel::lagrange_sample`] at any qdot, at about half its cost
+    /// (`examples/sample_cost.rs`). The output samples of a run use it (with T = 1/2 qdot^T M
+    /// qdot).
+    pub fn sample_configuration(
+        &mut self,
+        t: f64,
+        q: &[f64; N],
+    ) -> (SMatrix<f64, N, N>, crate::kernel::SampleTerms) {
+        self.fused
+            .eval_sample(&self.ansatz, t, self.phys.theta0, self.phys.zeta2, q)
+    }
+
     /// Instruction set of [`RomModel::lagrange_rhs`]: the best the CPU offers (`true`, the
     /// default; x86-64-v3 / AVX2 where available) or the portable baseline (`false`). Both give
     /// the same bits (no fused multiply-add is used); the switch is for tests and for

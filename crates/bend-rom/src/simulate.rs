@@ -431,20 +431,21 @@ pub fn sample_state<A: CurvatureAnsatz<N>, const N: usize>(
     y: &[f64],
 ) -> RomSample {
     let (dissipated, muscle_work) = sys.accumulators(y);
-    // Euler-Lagrange form: the fused kernel gives M, V^e, V^r and the tip in one sweep.
+    // Euler-Lagrange form: the fused kernel's configuration-only sweep gives M, V^e, V^r and
+    // the tip (the same bits as the full sweep's, without its velocity terms).
     if sys.form() == crate::config::EquationForm::EulerLagrange && y.len() >= 2 * N {
         let mut q = [0.0; N];
         let mut qd = [0.0; N];
         q.copy_from_slice(&y[..N]);
         qd.copy_from_slice(&y[N..2 * N]);
-        let (r, e) = sys.model_mut().lagrange_sample(t, &q, &qd);
+        let (mass, e) = sys.model_mut().sample_configuration(t, &q);
         let (peak_kappa, s_peak) = sys.model().peak_curvature(&q);
         return RomSample {
             t,
             q: q.to_vec(),
             qdot: qd.to_vec(),
-            det_mass: crate::linalg::determinant(&r.mass),
-            kinetic: kinetic_energy(&r.mass, &qd),
+            det_mass: crate::linalg::determinant(&mass),
+            kinetic: kinetic_energy(&mass, &qd),
             elastic: e.elastic,
             muscle: e.muscle,
             dissipated,

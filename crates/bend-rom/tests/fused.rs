@@ -96,6 +96,13 @@ fn deviation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
         format!("{:?}", f),
         "sample sweep differs"
     );
+    // The configuration-only sweep of the output samples: the same bits.
+    let (mass, e2) = m.sample_configuration(t, &q);
+    assert_eq!(
+        format!("{:?} {:?}", mass, e2),
+        format!("{:?} {:?}", fs.mass, e),
+        "configuration-only sample sweep differs"
+    );
     let escale = cfg.elastic.abs().max(f64::MIN_POSITIVE);
     worst = worst.max((e.elastic - cfg.elastic).abs() / escale);
     worst = worst.max((e.muscle - cfg.muscle).abs() / escale);
