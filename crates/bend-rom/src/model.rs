@@ -729,11 +729,22 @@ impl<A: CurvatureAnsatz<N>, const N: usize> RomModel<A, N> {
             .collect()
     }
 
-    /// Largest |phi(s; q)| over [0, L0] and where: the nodes and both ends are scanned, then the
-    /// best bracket is refined by golden-section search (to 1e-12 L0 in bracket width; s_peak
-    /// is as exact as the rounding of phi allows near a maximum, about sqrt(machine epsilon) /
-    /// eps for the Lorentzian). Returns (phi at the peak [1/m] (signed), s_peak [m]).
+    /// Largest |phi(s; q)| over [0, L0] and where: the ansatz's
+    /// [`CurvatureAnsatz::closed_form_peak`] where it has one (the Lorentzian families: s_peak =
+    /// mu clamped to the arm, exact), else [`RomModel::peak_curvature_search`]. Returns (phi at
+    /// the peak [1/m] (signed), s_peak [m]).
     pub fn peak_curvature(&self, q: &[f64; N]) -> (f64, f64) {
+        match self.ansatz.closed_form_peak(q, self.phys.rod.length) {
+            Some(p) => p,
+            None => self.peak_curvature_search(q),
+        }
+    }
+
+    /// [`RomModel::peak_curvature`] by search, for any ansatz (the reference path of the closed
+    /// forms): the nodes and both ends are scanned, then the best bracket is refined by
+    /// golden-section search (to 1e-12 L0 in bracket width; s_peak is as exact as the rounding
+    /// of phi allows near a maximum, about sqrt(machine epsilon) / eps for the Lorentzian).
+    pub fn peak_curvature_search(&self, q: &[f64; N]) -> (f64, f64) {
         let l = self.phys.rod.length;
         let nodes = self.quad.nodes();
         // The scan grid 0, s_1, .., s_n, L0 (without building it: no allocation per sample).

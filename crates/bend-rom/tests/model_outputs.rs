@@ -17,10 +17,11 @@ fn model() -> RomModel<Lorentzian, 2> {
 }
 
 /// The Lorentzian's peak is k eps at s = mu inside the arm; with mu beyond either end the
-/// largest |phi| over [0, L0] is at that end. The golden-section search resolves s_peak to
-/// 1e-10 L0 or, for a broad peak, to what the rounding of phi allows near a maximum
-/// (|phi| falls as (eps (s - mu))^2 there: sqrt(machine epsilon) / eps), wherever mu sits
-/// between nodes.
+/// largest |phi| over [0, L0] is at that end. Both paths: the closed form the model uses for
+/// the Lorentzian (`peak_curvature`, exact) and the search it uses for any other ansatz
+/// (`peak_curvature_search`), which resolves s_peak to 1e-10 L0 or, for a broad peak, to
+/// what the rounding of phi allows near a maximum (|phi| falls as (eps (s - mu))^2 there:
+/// sqrt(machine epsilon) / eps), wherever mu sits between nodes.
 #[test]
 fn peak_curvature_of_the_lorentzian() {
     let m = model();
@@ -28,7 +29,8 @@ fn peak_curvature_of_the_lorentzian() {
     let a = Lorentzian { k: 1.2 };
     for mu in [0.013, 0.05, 0.1, 0.1234567, 0.19] {
         for eps in [5.0, 40.0, 300.0] {
-            let (peak, s) = m.peak_curvature(&[mu, eps]);
+            assert_eq!(m.peak_curvature(&[mu, eps]), (1.2 * eps, mu));
+            let (peak, s) = m.peak_curvature_search(&[mu, eps]);
             let tol = 1e-10 * l + 2.0 * f64::EPSILON.sqrt() / eps;
             assert!((s - mu).abs() < tol, "mu {mu} eps {eps}: s_peak {s}");
             assert!(
@@ -38,9 +40,48 @@ fn peak_curvature_of_the_lorentzian() {
         }
     }
     for (mu, end) in [(-0.05, 0.0), (l + 0.05, l)] {
-        let (peak, s) = m.peak_curvature(&[mu, 40.0]);
-        assert_eq!(s, end, "mu {mu}");
-        assert_eq!(peak, a.value(end, &[mu, 40.0]));
+        for (peak, s) in [
+            m.peak_curvature(&[mu, 40.0]),
+            m.peak_curvature_search(&[mu, 40.0]),
+        ] {
+            assert_eq!(s, end, "mu {mu}");
+            assert_eq!(peak, a.value(end, &[mu, 40.0]));
+        }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// The closed-form peak of both Lorentzian families equals the search over the nodes to
+    /// the search's resolution, with mu inside and beyond the arm and the gain of either sign.
+    #[test]
+    fn closed_form_peaks_match_the_search(
+        mu in -0.1f64..0.3,
+        eps in 2.0f64..400.0,
+        k in proptest::prop_oneof![-3.0f64..-0.1, 0.1f64..3.0],
+    ) {
+        let c = config();
+        let l = c.rod.length;
+        let tol_s = 1e-10 * l + 2.0 * f64::EPSILON.sqrt() / eps;
+        let lz = RomModel::new(Lorentzian { k: k.abs() }, &c).unwrap();
+        let mut cg = c.clone();
+        cg.q0 = vec![cg.q0[0], cg.q0[1], 1.2];
+        cg.qdot0 = vec![];
+        let gain = RomModel::new(rod_core::ansatz::LorentzianGain, &cg).unwrap();
+        for ((p, s), (ps, ss)) in [
+            (lz.peak_curvature(&[mu, eps]), lz.peak_curvature_search(&[mu, eps])),
+            (
+                gain.peak_curvature(&[mu, eps, k]),
+                gain.peak_curvature_search(&[mu, eps, k]),
+            ),
+        ] {
+            proptest::prop_assert!((0.0..=l).contains(&s), "s_peak {} off the arm", s);
+            proptest::prop_assert!((s - ss).abs() <= tol_s, "closed {} search {}", s, ss);
+            // The closed form is the maximum: the search never beats it (beyond rounding).
+            proptest::prop_assert!(ps.abs() <= p.abs() * (1.0 + 4.0 * f64::EPSILON));
+            proptest::prop_assert!((p - ps).abs() <= 1e-9 * p.abs(), "closed {} search {}", p, ps);
+        }
     }
 }
 

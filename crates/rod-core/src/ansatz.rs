@@ -244,6 +244,17 @@ pub trait CurvatureAnsatz<const N: usize>: Send + Sync {
         self.angle_jet(s, q).value
     }
 
+    /// The curvature of largest magnitude on the arm [0, `length`] and where, when the family
+    /// knows it in closed form: `Some((phi(s*; q) [1/m] (signed), s* [m]))` with s* in
+    /// [0, length] and |phi(s*; q)| = max over [0, length] of |phi(s; q)|. Default `None`: a
+    /// model then searches numerically (the ROM scans its nodes and refines by golden section).
+    /// The Lorentzian families return s* = min(max(mu, 0), length), where |phi| = |k| eps /
+    /// (1 + (eps (s - mu))^2) is largest. [`check_ansatz`] compares it with a scan of |phi|.
+    fn closed_form_peak(&self, q: &[f64; N], length: f64) -> Option<(f64, f64)> {
+        let _ = (q, length);
+        None
+    }
+
     /// Batched evaluation at the nodes `s` [m] (for models that sweep a quadrature rule once
     /// per right-hand side): `angle[j]` = [`CurvatureAnsatz::angle_jet`] at `s[j]` (Theta
     /// [rad] and its q-derivatives) and `curv[j]` = [`CurvatureAnsatz::value_grad`] at `s[j]`
@@ -666,6 +677,11 @@ impl CurvatureAnsatz<2> for Lorentzian {
     fn has_closed_form_angle(&self) -> bool {
         true
     }
+
+    fn closed_form_peak(&self, q: &[f64; 2], length: f64) -> Option<(f64, f64)> {
+        let s = q[0].max(0.0).min(length);
+        Some((self.value(s, q), s))
+    }
 }
 
 /// The Lorentzian with its gain as a third parameter: q = (mu [m], eps [1/m], k [-]),
@@ -735,6 +751,11 @@ impl CurvatureAnsatz<3> for LorentzianGain {
 
     fn has_closed_form_angle(&self) -> bool {
         true
+    }
+
+    fn closed_form_peak(&self, q: &[f64; 3], length: f64) -> Option<(f64, f64)> {
+        let s = q[0].max(0.0).min(length);
+        Some((self.value(s, q), s))
     }
 
     /// The unit-gain Lorentzian's batched node values ([`Lorentzian::eval_nodes`]) lifted to
@@ -1198,7 +1219,10 @@ fn fd6<A: CurvatureAnsatz<N> + ?Sized, const N: usize, const M: usize>(
 /// - the angle gradient and Hessian against finite differences of Theta and dTheta/dq;
 /// - `eval_nodes` and `eval_nodes_soa` against the single-point methods on a shuffled node set
 ///   padded with s = 0 entries (the layout the ROM's fused kernel uses; the output buffers
-///   start as NaN, so an entry left unwritten fails).
+///   start as NaN, so an entry left unwritten fails);
+/// - `closed_form_peak`, where the family supplies one: the returned value is phi at the
+///   returned point, the point lies on [0, length], and no point of the arc grid has a larger
+///   |phi| (this line is reported only for such a family).
 ///
 /// Never panics: NaN or infinite values count as failures, points outside the domain are
 /// skipped (and counted).
@@ -1308,6 +1332,30 @@ pub fn check_ansatz<A: CurvatureAnsatz<N> + ?Sized, const N: usize>(
     c_nodes.floor = vec![0.0; c_nodes.labels.len()];
     c_soa.floor = vec![0.0; c_soa.labels.len()];
     let curv = |q: &[f64; N], s: f64| ansatz.curvature_jet(s, q);
+    // The closed-form peak (if the family has one): the signed value is phi at s*, s* lies on
+    // the arm, and no point of the arc grid has a larger |phi| (got = the larger of the two,
+    // reference = |phi(s*)|, so a grid point that beats s* is an error).
+    let mut c_peak = Comparison::new(
+        "peak: closed_form_peak vs phi(s*) and the largest |phi| on the arc grid",
+        et,
+        vec!["phi(s*)".to_string(), "max |phi|".to_string()],
+    );
+    for (iq, q) in qs.iter().enumerate() {
+        let Some((phi_p, s_p)) = ansatz.closed_form_peak(q, ranges.length) else {
+            continue;
+        };
+        let on_arm = (0.0..=ranges.length).contains(&s_p);
+        let at = if on_arm {
+            ansatz.value(s_p, q)
+        } else {
+            f64::NAN
+        };
+        c_peak.push(0, phi_p, &[at], iq, s_p);
+        let grid_max = ss
+            .iter()
+            .fold(0.0f64, |m, &s| m.max(ansatz.value(s, q).abs()));
+        c_peak.push(1, grid_max.max(at.abs()), &[at.abs()], iq, s_p);
+    }
     for (iq, q) in qs.iter().enumerate() {
         for &s in &ss {
             let j = curv(q, s);
@@ -1429,7 +1477,7 @@ pub fn check_ansatz<A: CurvatureAnsatz<N> + ?Sized, const N: usize>(
             }
         }
     }
-    let lines = vec![
+    let mut lines = vec![
         c_value.finish(&qs),
         c_vgrad.finish(&qs),
         c_grad.finish(&qs),
@@ -1441,6 +1489,9 @@ pub fn check_ansatz<A: CurvatureAnsatz<N> + ?Sized, const N: usize>(
         c_nodes.finish(&qs),
         c_soa.finish(&qs),
     ];
+    if !c_peak.entries.is_empty() {
+        lines.push(c_peak.finish(&qs));
+    }
     AnsatzReport {
         names: names.to_vec(),
         closed_form_angle: ansatz.has_closed_form_angle(),

@@ -486,6 +486,59 @@ mod checker {
         }
     }
 
+    /// The Lorentzian with a planted closed-form peak: `shift` moves s* off mu, `scale`
+    /// misreports phi there.
+    struct WrongPeak {
+        shift: f64,
+        scale: f64,
+    }
+    impl CurvatureAnsatz<2> for WrongPeak {
+        fn names(&self) -> [&'static str; 2] {
+            ["mu", "eps"]
+        }
+        fn curvature_jet(&self, s: f64, q: &[f64; 2]) -> Jet<2> {
+            Lorentzian { k: 1.2 }.curvature_jet(s, q)
+        }
+        fn check(&self, q: &[f64; 2]) -> Result<(), rod_core::RodError> {
+            Lorentzian { k: 1.2 }.check(q)
+        }
+        fn closed_form_peak(&self, q: &[f64; 2], _length: f64) -> Option<(f64, f64)> {
+            let s = q[0] + self.shift;
+            Some((self.scale * self.value(s, q), s))
+        }
+    }
+
+    /// The peak line: reported for the families with a closed-form peak (the built-in
+    /// Lorentzians pass it), absent for the others, and failed by a peak that is not the
+    /// maximum, a value that is not phi there, or a point off the arm.
+    #[test]
+    fn closed_form_peak_is_checked() {
+        let name = "peak: closed_form_peak vs phi(s*) and the largest |phi| on the arc grid";
+        let r = check_ansatz(&Lorentzian::new(1.2).unwrap(), &lorentz_box());
+        let line = r.line(name).expect("the peak line");
+        assert!(line.passed && line.compared > 0, "{r}");
+        let r = check_ansatz(&Minimal, &lorentz_box());
+        assert!(r.line(name).is_none(), "{r}");
+        // mu in [0.05, 0.15]: a shift of 5 mm keeps s* on the arm, but nodes near mu beat it.
+        let mut b = lorentz_box();
+        b.q_min = [0.05, 50.0];
+        b.q_max = [0.15, 300.0];
+        for (shift, scale) in [(5e-3, 1.0), (0.0, 1.0 + 1e-6), (0.0, -1.0), (0.3, 1.0)] {
+            let r = check_ansatz(&WrongPeak { shift, scale }, &b);
+            let line = r.line(name).expect("the peak line");
+            assert!(!line.passed, "shift {shift}, scale {scale}: {r}");
+            assert!(!r.passed());
+        }
+        let r = check_ansatz(
+            &WrongPeak {
+                shift: 0.0,
+                scale: 1.0,
+            },
+            &b,
+        );
+        assert!(r.passed(), "{r}");
+    }
+
     #[test]
     fn minimal_user_ansatz_passes() {
         let mut b = lorentz_box();
