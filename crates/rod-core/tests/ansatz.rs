@@ -517,6 +517,10 @@ mod checker {
         let r = check_ansatz(&Lorentzian::new(1.2).unwrap(), &lorentz_box());
         let line = r.line(name).expect("the peak line");
         assert!(line.passed && line.compared > 0, "{r}");
+        let g = AnsatzRanges::new([0.0, 5.0, -2.0], [0.2, 300.0, 2.0], 0.2).unwrap();
+        let r = check_ansatz(&LorentzianGain, &g);
+        let line = r.line(name).expect("the gain Lorentzian's peak line");
+        assert!(line.passed && line.compared > 0, "{r}");
         let r = check_ansatz(&Minimal, &lorentz_box());
         assert!(r.line(name).is_none(), "{r}");
         // mu in [0.05, 0.15]: a shift of 5 mm keeps s* on the arm, but nodes near mu beat it.
