@@ -2,7 +2,9 @@
 //! Euler-Lagrange form through the fused kernel (`bend_rom::kernel`) with the default
 //! quadrature (16 x 8 nodes), the same on the portable baseline instruction set (to show what
 //! the vector path gains), 16 x 10 nodes, the 64 x 10 rule of the numpy peer, and the
-//! Hamiltonian form (two-pass reference path).
+//! Hamiltonian form (two-pass reference path). Beside them, what one output sample costs on the
+//! default rule: the configuration-only sweep (`sample_configuration`), the full sweep it
+//! replaced (`lagrange_sample`), and the peak curvature by closed form and by search.
 //!
 //! Peer (issue 4): an accurate numpy/scipy implementation, 64 panels x 10 nodes, ~430 us per
 //! right-hand side on this machine.
@@ -48,5 +50,24 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+fn bench_sample(c: &mut Criterion) {
+    let cfg = RomConfig::paper_bend_propagation();
+    let (mut sys, _) = build_system(Lorentzian::new(1.2).unwrap(), &cfg).unwrap();
+    let (q, qd) = ([0.118, 56.6], [0.05, -20.0]);
+    c.bench_function("rom_sample/configuration_16x8", |b| {
+        b.iter(|| black_box(sys.model_mut().sample_configuration(0.5, black_box(&q))))
+    });
+    c.bench_function("rom_sample/full_sweep_16x8", |b| {
+        b.iter(|| black_box(sys.model_mut().lagrange_sample(0.5, black_box(&q), &qd)))
+    });
+    let m = sys.model();
+    c.bench_function("rom_sample/peak_closed_form", |b| {
+        b.iter(|| black_box(m.peak_curvature(black_box(&q))))
+    });
+    c.bench_function("rom_sample/peak_search", |b| {
+        b.iter(|| black_box(m.peak_curvature_search(black_box(&q))))
+    });
+}
+
+criterion_group!(benches, bench, bench_sample);
 criterion_main!(benches);
