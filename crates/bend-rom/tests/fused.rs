@@ -54,7 +54,7 @@ fn deviation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     c.q0 = q.to_vec();
     c.qdot0 = vec![];
     let c = &c;
-    let mut m = RomModel::new(a, c).unwrap();
+    let mut m = RomModel::new(a.clone(), c).unwrap();
     let cfg = m.configuration_pass(t, &q);
     let vel = m.velocity_pass(&qd);
     let f = m.lagrange_rhs(t, &q, &qd);
@@ -96,12 +96,26 @@ fn deviation<A: CurvatureAnsatz<N> + Clone, const N: usize>(
         format!("{:?}", f),
         "sample sweep differs"
     );
-    // The configuration-only sweep of the output samples: the same bits.
+    // The configuration-only sweep of the output samples: the same bits, on this model, on a
+    // fresh one, and on one whose last sweep was at another state (so that no buffer left by
+    // an earlier sweep at this state can stand in for one the sample sweep must fill).
+    let want = format!("{:?} {:?}", fs.mass, e);
     let (mass, e2) = m.sample_configuration(t, &q);
+    assert_eq!(format!("{:?} {:?}", mass, e2), want, "sample sweep differs");
+    let mut fresh = RomModel::new(a.clone(), c).unwrap();
+    let (mass, e2) = fresh.sample_configuration(t, &q);
     assert_eq!(
         format!("{:?} {:?}", mass, e2),
-        format!("{:?} {:?}", fs.mass, e),
-        "configuration-only sample sweep differs"
+        want,
+        "fresh sample sweep differs"
+    );
+    let elsewhere = q.map(|v| 1.001 * v);
+    let _ = fresh.lagrange_sample(t, &elsewhere, &qd);
+    let (mass, e2) = fresh.sample_configuration(t, &q);
+    assert_eq!(
+        format!("{:?} {:?}", mass, e2),
+        want,
+        "sample sweep after another state differs"
     );
     let escale = cfg.elastic.abs().max(f64::MIN_POSITIVE);
     worst = worst.max((e.elastic - cfg.elastic).abs() / escale);
