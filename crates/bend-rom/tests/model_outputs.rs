@@ -253,3 +253,49 @@ fn both_velocity_passes_agree_on_their_shared_integrals() {
         }
     }
 }
+
+/// `sample_state` is public: a state shorter than (q, qdot) gives a NaN sample, never a
+/// panic, in both forms and for 2 and 3 coordinates (a guard of `2 / N` or `2 + N` instead of
+/// `2 N` would slice past the end: y of length 3 for N = 2, 5 for N = 3). A whole state gives
+/// the finite sample, with q and qdot copied from it.
+#[test]
+fn sample_state_of_a_short_state_is_a_nan_sample() {
+    use bend_rom::simulate::sample_state;
+    use bend_rom::{EquationForm, RomSystem};
+    use rod_core::ansatz::LorentzianGain;
+    fn check<A: CurvatureAnsatz<N> + Clone, const N: usize>(a: A, whole: &[f64]) {
+        for form in [EquationForm::EulerLagrange, EquationForm::Hamiltonian] {
+            let mut c = config();
+            c.q0 = whole[..N].to_vec();
+            c.qdot0 = whole[N..2 * N].to_vec();
+            let model = RomModel::new(a.clone(), &c).unwrap();
+            let mut sys = RomSystem::new(model, form, 1.0);
+            for len in 0..2 * N {
+                let y = &whole[..len];
+                let s = sample_state(&mut sys, 0.3, y);
+                assert_eq!(s.t, 0.3);
+                assert_eq!(s.q, y.iter().take(N).copied().collect::<Vec<_>>());
+                assert!(s.qdot.len() == N && s.qdot.iter().all(|v| v.is_nan()));
+                assert!(s.kinetic.is_nan() && s.elastic.is_nan() && s.muscle.is_nan());
+                assert!(s.peak_kappa.is_nan() && s.s_peak.is_nan());
+                assert!(s.dissipated.is_nan() && s.muscle_work.is_nan());
+            }
+            let s = sample_state(&mut sys, 0.3, whole);
+            assert_eq!(s.q, whole[..N].to_vec());
+            assert!(s.kinetic.is_finite() && s.elastic > 0.0 && s.det_mass > 0.0);
+            assert!(s.tip.iter().all(|x| x.is_finite()));
+            assert_eq!(
+                (s.dissipated, s.muscle_work),
+                (whole[2 * N], whole[2 * N + 1])
+            );
+            if form == EquationForm::EulerLagrange {
+                assert_eq!(s.qdot, whole[N..2 * N].to_vec());
+            }
+        }
+    }
+    check(Lorentzian { k: 1.2 }, &[0.08, 30.0, 0.1, -2.0, 0.25, 0.5]);
+    check(
+        LorentzianGain,
+        &[0.08, 30.0, 1.1, 0.1, -2.0, 0.01, 0.25, 0.5],
+    );
+}
