@@ -224,6 +224,24 @@ fn huge_angles_fall_back_to_libm() {
     assert!(d < 1e-12, "deviation {d:e}");
 }
 
+/// A base angle beyond the fast range puts every node there (no node in the fast range at
+/// all): both the full sweep and the sample sweep must still take libm's sin/cos. The fast
+/// reduction is inexact this far out (n pi/2 is exact only for |n| < 2^20), so a sweep that
+/// kept it would be off by far more than round-off.
+#[test]
+fn a_huge_base_angle_at_every_node_falls_back_to_libm() {
+    let mut c = config(16, 8);
+    c.theta0 = 1.0e12;
+    let d = deviation(
+        Lorentzian::new(1.2).unwrap(),
+        &c,
+        0.4,
+        [0.1, 30.0],
+        [0.1, -2.0],
+    );
+    assert!(d < 1e-12, "deviation {d:e}");
+}
+
 /// The model takes Theta from the ansatz exactly when the ansatz says it has a closed form.
 #[test]
 fn angle_source_follows_the_ansatz() {
