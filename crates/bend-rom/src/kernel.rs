@@ -105,6 +105,45 @@ fn combine(acc: &B) -> f64 {
     ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
+/// One block's frames: (sin theta, cos theta) of theta = theta0 + Theta at each lane and the
+/// 2N integrand channels of P_q, (-sin theta Theta_qi, cos theta Theta_qi). The flag is false
+/// if some lane is outside the fast sin/cos range or NaN (then [`Work::fix_large_angles`]).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn frame_block<const N: usize>(theta0: f64, th: &B, thq: &[B; N]) -> (bool, B, B, [B; N], [B; N]) {
+    let mut fast = true;
+    let (mut s_b, mut c_b) = ([0.0; L], [0.0; L]);
+    for l in 0..L {
+        let x = theta0 + th[l];
+        // False for |x| > FAST_LIMIT and for NaN.
+        fast &= x.abs() < FAST_LIMIT;
+        (s_b[l], c_b[l]) = sin_cos_reduced(x);
+    }
+    let (mut tq, mut nq) = ([[0.0; L]; N], [[0.0; L]; N]);
+    for i in 0..N {
+        for l in 0..L {
+            tq[i][l] = -s_b[l] * thq[i][l];
+            nq[i][l] = c_b[l] * thq[i][l];
+        }
+    }
+    (fast, s_b, c_b, tq, nq)
+}
+
+/// One block's weighted elastic energy density 1/2 w EI phi^2 [J] (`wei` = w EI).
+#[inline(always)]
+fn half_block(wei: &B, phi: &B) -> B {
+    std::array::from_fn(|l| 0.5 * wei[l] * phi[l] * phi[l])
+}
+
+/// Stores block `bi` of the 2N P_q channels (channel-major, `nb` blocks per channel).
+#[inline(always)]
+fn store_frame<const N: usize>(chan: &mut [B], nb: usize, bi: usize, tq: &[B; N], nq: &[B; N]) {
+    for i in 0..N {
+        chan[2 * i * nb + bi] = tq[i];
+        chan[(2 * i + 1) * nb + bi] = nq[i];
+    }
+}
+
 /// Adds one block's mass-matrix terms w rho A P_qa . P_qb + w rho I Theta_qa Theta_qb
 /// (a <= b; `wa` = w rho A, `wi` = w rho I, P_q = (px, py)) to the lane sums `acc`. The lane
 /// loop is innermost, so that each (a, b) is one vector expression; every lane sum gets the
@@ -418,39 +457,10 @@ impl<const N: usize> Fused<N> {
         q: &[f64; N],
         qd: &[f64; N],
     ) -> (LagrangeRhs<N>, Option<SampleTerms>) {
-        let Self {
-            arch,
-            order,
-            pp,
-            cum,
-            consts,
-            act,
-            e_buf,
-            closed_form,
-            work,
-            ..
-        } = self;
-        let arch = *arch;
-        // The activation's per-time factors (schedules, one exp) outside the dispatched body.
-        let u = node_activation(act, e_buf, t);
-        arch.dispatch(Op::<A, N, E> {
-            work,
-            consts,
-            cum,
-            order: *order,
-            pp: *pp,
-            closed_form: *closed_form,
-            u,
-            ansatz,
-            theta0,
-            zeta2,
-            q,
-            qd,
-        })
+        let (arch, work, inputs) = self.inputs(ansatz, t, theta0, zeta2, q);
+        arch.dispatch(Op::<A, N, E> { work, inputs, qd })
     }
-}
 
-impl<const N: usize> Fused<N> {
     /// The configuration-only integrals of an output sample at (t, q): M(q) and the
     /// [`SampleTerms`] (V^e, V^r, the tip), without the velocity channels, the drag, the
     /// damping and the force sums of [`Fused::eval`]. Same nodes, formulas and summation
@@ -463,6 +473,21 @@ impl<const N: usize> Fused<N> {
         zeta2: f64,
         q: &[f64; N],
     ) -> (SMatrix<f64, N, N>, SampleTerms) {
+        let (arch, work, inputs) = self.inputs(ansatz, t, theta0, zeta2, q);
+        arch.dispatch(SampleOp { work, inputs })
+    }
+
+    /// The instruction set, the scratch and the [`Inputs`] of one sweep at (t, q): the
+    /// activation's per-time factors (schedules, one exp) are computed here, outside the
+    /// dispatched body.
+    fn inputs<'a, A>(
+        &'a mut self,
+        ansatz: &'a A,
+        t: f64,
+        theta0: f64,
+        zeta2: f64,
+        q: &'a [f64; N],
+    ) -> (pulp::Arch, &'a mut Work<N>, Inputs<'a, A, N>) {
         let Self {
             arch,
             order,
@@ -475,10 +500,8 @@ impl<const N: usize> Fused<N> {
             work,
             ..
         } = self;
-        let arch = *arch;
         let u = node_activation(act, e_buf, t);
-        arch.dispatch(SampleOp::<A, N> {
-            work,
+        let inputs = Inputs {
             consts,
             cum,
             order: *order,
@@ -489,53 +512,79 @@ impl<const N: usize> Fused<N> {
             theta0,
             zeta2,
             q,
-        })
+        };
+        (*arch, work, inputs)
+    }
+}
+
+/// What a sweep at (t, q) reads besides its scratch: the permuted constants, the rule's
+/// cumulative kernel and shape, the activation at t, the ansatz, theta0 [rad], zeta2 and q.
+#[derive(Clone, Copy)]
+struct Inputs<'a, A, const N: usize> {
+    consts: &'a Consts,
+    cum: &'a PanelCumulator,
+    order: usize,
+    pp: usize,
+    closed_form: bool,
+    u: NodeU<'a>,
+    ansatz: &'a A,
+    theta0: f64,
+    zeta2: f64,
+    q: &'a [f64; N],
+}
+
+impl<A: CurvatureAnsatz<N>, const N: usize> Inputs<'_, A, N> {
+    /// Theta and its q-derivatives at every slot into `work.jets`: the ansatz's closed form,
+    /// or the cumulative quadrature of its curvature jets.
+    #[inline(always)]
+    fn angle_jets(&self, work: &mut Work<N>) {
+        if self.closed_form {
+            self.ansatz
+                .eval_nodes_soa(&self.consts.s, self.q, &mut work.jets);
+        } else {
+            work.angle_by_quadrature(
+                self.ansatz,
+                self.cum,
+                self.order,
+                self.pp,
+                &self.consts.s,
+                self.q,
+            );
+        }
     }
 }
 
 impl<const N: usize> Work<N> {
     /// The kernel body (inlined into each instruction-set variant of [`Op`]).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn body<A: CurvatureAnsatz<N>, const E: bool>(
         &mut self,
-        consts: &Consts,
-        cum: &PanelCumulator,
-        (order, pp, closed_form): (usize, usize, bool),
-        u: NodeU<'_>,
-        ansatz: &A,
-        theta0: f64,
-        zeta2: f64,
-        q: &[f64; N],
+        inp: &Inputs<'_, A, N>,
         qd: &[f64; N],
     ) -> (LagrangeRhs<N>, Option<SampleTerms>) {
-        if closed_form {
-            ansatz.eval_nodes_soa(&consts.s, q, &mut self.jets);
-        } else {
-            self.angle_by_quadrature(ansatz, cum, order, pp, &consts.s, q);
-        }
-        let bad = self.frames_and_channels::<E>(consts, u, theta0, zeta2, qd);
+        inp.angle_jets(self);
+        let bad = self.frames_and_channels::<E>(inp.consts, inp.u, inp.theta0, inp.zeta2, qd);
         if bad {
-            self.fix_large_angles(theta0);
+            self.fix_large_angles(inp.theta0);
         }
         cumulate_channels(
-            cum,
-            order,
-            pp,
+            inp.cum,
+            inp.order,
+            inp.pp,
             Fused::<N>::K,
             &self.chan,
             &mut self.cum,
             &mut self.tot,
             &mut self.base,
         );
-        let (force, dissipated_power, m, muscle_power) = self.node_terms(consts, qd);
+        let (force, dissipated_power, m, muscle_power) = self.node_terms(inp.consts, qd);
         let rhs = LagrangeRhs {
             mass: SMatrix::<f64, N, N>::from_fn(|a, b| m[a][b]),
             force,
             dissipated_power,
             muscle_power,
         };
-        (rhs, E.then(|| self.sample_terms(consts)))
+        (rhs, E.then(|| self.sample_terms(inp.consts)))
     }
 
     /// Theta and its q-derivatives by cumulative quadrature of the curvature jets (an ansatz
@@ -605,46 +654,34 @@ impl<const N: usize> Work<N> {
     /// integrals (the first 2N channels of the motion's cumulative buffers), then M and the
     /// sample integrals.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn sample_body<A: CurvatureAnsatz<N>>(
         &mut self,
-        consts: &Consts,
-        cum: &PanelCumulator,
-        (order, pp, closed_form): (usize, usize, bool),
-        u: NodeU<'_>,
-        ansatz: &A,
-        theta0: f64,
-        zeta2: f64,
-        q: &[f64; N],
+        inp: &Inputs<'_, A, N>,
     ) -> (SMatrix<f64, N, N>, SampleTerms) {
-        if closed_form {
-            ansatz.eval_nodes_soa(&consts.s, q, &mut self.jets);
-        } else {
-            self.angle_by_quadrature(ansatz, cum, order, pp, &consts.s, q);
-        }
-        if self.frames_for_sample(consts, u, theta0, zeta2) {
+        inp.angle_jets(self);
+        if self.frames_for_sample(inp.consts, inp.u, inp.theta0, inp.zeta2) {
             // Also rewrites the two velocity channels from stale buffers; this path does not
             // read them.
-            self.fix_large_angles(theta0);
+            self.fix_large_angles(inp.theta0);
         }
         let slots = self.sn.len();
         let k = 2 * N;
-        if self.chan.len() >= k * slots && self.tot.len() >= k * pp {
+        if self.chan.len() >= k * slots && self.tot.len() >= k * inp.pp {
             cumulate_channels(
-                cum,
-                order,
-                pp,
+                inp.cum,
+                inp.order,
+                inp.pp,
                 k,
                 &self.chan[..k * slots],
                 &mut self.cum[..k * slots],
-                &mut self.tot[..k * pp],
-                &mut self.base[..k * pp],
+                &mut self.tot[..k * inp.pp],
+                &mut self.base[..k * inp.pp],
             );
         }
-        let m = self.mass_sums(consts);
+        let m = self.mass_sums(inp.consts);
         (
             SMatrix::<f64, N, N>::from_fn(|a, b| m[a][b]),
-            self.sample_terms(consts),
+            self.sample_terms(inp.consts),
         )
     }
 
@@ -691,40 +728,20 @@ impl<const N: usize> Work<N> {
         }
         let mut fast = true;
         for bi in 0..nb {
-            let (th, phi, wei) = (th[bi], phi[bi], wei[bi]);
             let (u_b, _) = ub.block(bi);
-            let mut thq_b = [[0.0; L]; N];
-            for a in 0..N {
-                thq_b[a] = thq[a][bi];
-            }
-            let (mut s_b, mut c_b) = ([0.0; L], [0.0; L]);
-            let (mut tq, mut nq) = ([[0.0; L]; N], [[0.0; L]; N]);
-            let (mut e_b, mut r_b) = ([0.0; L], [0.0; L]);
+            let thq_b: [B; N] = std::array::from_fn(|a| thq[a][bi]);
+            let (f, s_b, c_b, tq, nq) = frame_block(theta0, &th[bi], &thq_b);
+            fast &= f;
+            let half = half_block(&wei[bi], &phi[bi]);
+            let mut r_b = [0.0; L];
             for l in 0..L {
-                let x = theta0 + th[l];
-                // False for |x| > FAST_LIMIT and for NaN.
-                fast &= x.abs() < FAST_LIMIT;
-                (s_b[l], c_b[l]) = sin_cos_reduced(x);
+                r_b[l] = zeta2 * u_b[l] * half[l];
             }
-            for i in 0..N {
-                for l in 0..L {
-                    tq[i][l] = -s_b[l] * thq_b[i][l];
-                    nq[i][l] = c_b[l] * thq_b[i][l];
-                }
-            }
-            for l in 0..L {
-                let half = 0.5 * wei[l] * phi[l] * phi[l];
-                e_b[l] = half;
-                r_b[l] = zeta2 * u_b[l] * half;
-            }
-            ve[bi] = e_b;
+            ve[bi] = half;
             vr[bi] = r_b;
             sn[bi] = s_b;
             cs[bi] = c_b;
-            for i in 0..N {
-                chan[2 * i * nb + bi] = tq[i];
-                chan[(2 * i + 1) * nb + bi] = nq[i];
-            }
+            store_frame(chan, nb, bi, &tq, &nq);
         }
         !fast
     }
@@ -857,27 +874,19 @@ impl<const N: usize> Work<N> {
         }
         let mut fast = true;
         for bi in 0..nb {
-            let (th, phi, wei) = (th[bi], phi[bi], wei[bi]);
             let (u_b, ut_b) = ub.block(bi);
-            let mut thq_b = [[0.0; L]; N];
-            let mut thqq_b = [[[0.0; L]; N]; N];
-            for a in 0..N {
-                thq_b[a] = thq[a][bi];
-                for c in 0..N {
-                    thqq_b[a][c] = thqq[a][c][bi];
-                }
-            }
-            let (mut s_b, mut c_b, mut t_b, mut v_b) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
-            let (mut tq, mut nq) = ([[0.0; L]; N], [[0.0; L]; N]);
+            let thq_b: [B; N] = std::array::from_fn(|a| thq[a][bi]);
+            let thqq_b: [[B; N]; N] =
+                std::array::from_fn(|a| std::array::from_fn(|c| thqq[a][c][bi]));
+            let (f, s_b, c_b, tq, nq) = frame_block(theta0, &th[bi], &thq_b);
+            fast &= f;
+            let half = half_block(&wei[bi], &phi[bi]);
+            let (phi, wei) = (phi[bi], wei[bi]);
+            let (mut t_b, mut v_b) = ([0.0; L], [0.0; L]);
             let (mut ax, mut ay, mut g_b, mut m_b) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
-            let (mut e_b, mut r_b) = ([0.0; L], [0.0; L]);
+            let mut r_b = [0.0; L];
             for l in 0..L {
-                let x = theta0 + th[l];
-                // False for |x| > FAST_LIMIT and for NaN.
-                fast &= x.abs() < FAST_LIMIT;
-                let (s, c) = sin_cos_reduced(x);
-                s_b[l] = s;
-                c_b[l] = c;
+                let (s, c) = (s_b[l], c_b[l]);
                 let mut t = 0.0;
                 let mut v = 0.0;
                 for a in 0..N {
@@ -890,23 +899,17 @@ impl<const N: usize> Work<N> {
                 }
                 t_b[l] = t;
                 v_b[l] = v;
-                for i in 0..N {
-                    tq[i][l] = -s * thq_b[i][l];
-                    nq[i][l] = c * thq_b[i][l];
-                }
                 ax[l] = -c * t * t - s * v;
                 ay[l] = -s * t * t + c * v;
                 let (u, ut) = (u_b[l], ut_b[l]);
                 g_b[l] = wei[l] * phi[l] * (1.0 + zeta2 * u);
-                let half = 0.5 * wei[l] * phi[l] * phi[l];
-                m_b[l] = zeta2 * ut * half;
+                m_b[l] = zeta2 * ut * half[l];
                 if E {
-                    e_b[l] = half;
-                    r_b[l] = zeta2 * u * half;
+                    r_b[l] = zeta2 * u * half[l];
                 }
             }
             if E {
-                ve[bi] = e_b;
+                ve[bi] = half;
                 vr[bi] = r_b;
             }
             sn[bi] = s_b;
@@ -915,10 +918,7 @@ impl<const N: usize> Work<N> {
             q2[bi] = v_b;
             gfac[bi] = g_b;
             mp[bi] = m_b;
-            for i in 0..N {
-                chan[2 * i * nb + bi] = tq[i];
-                chan[(2 * i + 1) * nb + bi] = nq[i];
-            }
+            store_frame(chan, nb, bi, &tq, &nq);
             chan[2 * N * nb + bi] = ax;
             chan[(2 * N + 1) * nb + bi] = ay;
         }
@@ -1118,16 +1118,7 @@ fn cumulate_channels(
 /// [`Work::body`] once per instruction set.
 struct Op<'a, A, const N: usize, const E: bool> {
     work: &'a mut Work<N>,
-    consts: &'a Consts,
-    cum: &'a PanelCumulator,
-    order: usize,
-    pp: usize,
-    closed_form: bool,
-    u: NodeU<'a>,
-    ansatz: &'a A,
-    theta0: f64,
-    zeta2: f64,
-    q: &'a [f64; N],
+    inputs: Inputs<'a, A, N>,
     qd: &'a [f64; N],
 }
 
@@ -1136,33 +1127,14 @@ impl<A: CurvatureAnsatz<N>, const N: usize, const E: bool> pulp::WithSimd for Op
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        self.work.body::<A, E>(
-            self.consts,
-            self.cum,
-            (self.order, self.pp, self.closed_form),
-            self.u,
-            self.ansatz,
-            self.theta0,
-            self.zeta2,
-            self.q,
-            self.qd,
-        )
+        self.work.body::<A, E>(&self.inputs, self.qd)
     }
 }
 
 /// [`Work::sample_body`] as a [`pulp::WithSimd`] operation (see [`Op`]).
 struct SampleOp<'a, A, const N: usize> {
     work: &'a mut Work<N>,
-    consts: &'a Consts,
-    cum: &'a PanelCumulator,
-    order: usize,
-    pp: usize,
-    closed_form: bool,
-    u: NodeU<'a>,
-    ansatz: &'a A,
-    theta0: f64,
-    zeta2: f64,
-    q: &'a [f64; N],
+    inputs: Inputs<'a, A, N>,
 }
 
 impl<A: CurvatureAnsatz<N>, const N: usize> pulp::WithSimd for SampleOp<'_, A, N> {
@@ -1170,16 +1142,7 @@ impl<A: CurvatureAnsatz<N>, const N: usize> pulp::WithSimd for SampleOp<'_, A, N
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        self.work.sample_body::<A>(
-            self.consts,
-            self.cum,
-            (self.order, self.pp, self.closed_form),
-            self.u,
-            self.ansatz,
-            self.theta0,
-            self.zeta2,
-            self.q,
-        )
+        self.work.sample_body::<A>(&self.inputs)
     }
 }
 
