@@ -19,9 +19,15 @@ State y = (mu, eps, mu', eps', W_d/E0, W_m/E0); per right-hand side:
 
 Usage (not run by CI; numpy and scipy in a venv under /tmp, e.g. the PyElastica one):
   /tmp/bendprop-pyelastica-venv/bin/python benches/peers/rom_numpy.py [--rtol 1e-9]
-      [--rounds 3] [--check FILE.csv]
+      [--rounds 3] [--check FILE.csv] [--method DOP853|LSODA|RK45] [--rule PANELS ORDER]
+      [--accuracy]
 Prints the wall time of each solve_ivp call, the evaluation count, and (mu, eps) at 1.25 s;
 `--check` compares the trajectory with a bendprop ROM states.csv on the same grid.
+`--method` picks another scipy method (the peer of the speed ratio is DOP853; LSODA is
+ODEPACK's variable-order Adams for this non-stiff run, the multistep comparison of
+docs/benchmarks.md), `--rule` another Gauss rule (16 8 is bendprop's default), and
+`--accuracy` adds the largest error in mu (relative to mu0) and eps (relative) on the 1 ms
+grid against a DOP853 run at rtol 1e-13 on the same rule.
 """
 
 import argparse
@@ -145,7 +151,7 @@ class Rom:
         return np.sum(0.5 * self.wei * phi * phi * (1.0 + ZETA2 * u))
 
 
-def run(rtol, panels=64, order=10):
+def run(rtol, panels=64, order=10, method="DOP853"):
     rom = Rom(panels, order)
     q0 = np.array([0.2 * L0, 20.0 / L0])
     y0 = np.array([q0[0], q0[1], 0.0, 0.0, 0.0, 0.0])
@@ -154,7 +160,7 @@ def run(rtol, panels=64, order=10):
     t_eval = np.arange(1251) * DT_OUT
     t_eval[-1] = T_END
     start = time.perf_counter()
-    sol = solve_ivp(rom.rhs, (0.0, T_END), y0, method="DOP853", t_eval=t_eval, rtol=rtol,
+    sol = solve_ivp(rom.rhs, (0.0, T_END), y0, method=method, t_eval=t_eval, rtol=rtol,
                     atol=atol, args=(e0,))
     wall = time.perf_counter() - start
     return wall, sol, rom.nfev
@@ -165,12 +171,23 @@ def main():
     ap.add_argument("--rtol", type=float, default=1e-9)
     ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("--check", help="a bendprop ROM states.csv to compare with")
+    ap.add_argument("--method", default="DOP853", choices=["DOP853", "LSODA", "RK45"])
+    ap.add_argument("--rule", type=int, nargs=2, default=[64, 10], metavar=("PANELS", "ORDER"))
+    ap.add_argument("--accuracy", action="store_true")
     a = ap.parse_args()
+    panels, order = a.rule
+    ref = run(1e-13, panels, order)[1] if a.accuracy else None
     for _ in range(a.rounds):
-        wall, sol, nfev = run(a.rtol)
-        print(f"numpy/scipy DOP853 rtol {a.rtol:g}: {wall:.4f} s, {nfev} rhs, "
-              f"{sol.t.size} samples, status {sol.status}; mu(1.25) = {sol.y[0, -1]:.12e}, "
-              f"eps(1.25) = {sol.y[1, -1]:.12e}", flush=True)
+        wall, sol, nfev = run(a.rtol, panels, order, a.method)
+        line = (f"numpy/scipy {a.method} rtol {a.rtol:g} ({panels} x {order}): {wall:.4f} s, "
+                f"{nfev} rhs, {sol.t.size} samples, status {sol.status}; "
+                f"mu(1.25) = {sol.y[0, -1]:.12e}, eps(1.25) = {sol.y[1, -1]:.12e}")
+        if ref is not None:
+            n = min(ref.t.size, sol.t.size)
+            dmu = np.max(np.abs(sol.y[0, :n] - ref.y[0, :n])) / abs(ref.y[0, 0])
+            deps = np.max(np.abs(sol.y[1, :n] - ref.y[1, :n]) / np.abs(ref.y[1, :n]))
+            line += f"; max |d mu|/mu0 = {dmu:.2e}, max |d eps|/eps = {deps:.2e}"
+        print(line, flush=True)
     if a.check:
         ref = np.genfromtxt(a.check, delimiter=",", names=True)
         n = min(ref.size, sol.t.size)
