@@ -171,28 +171,17 @@ pub fn run(a: &SweepArgs) -> CliResult<i32> {
     })
 }
 
-/// True when `a` and `b` name the same folder (compared canonically when both exist).
-fn same_folder(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => a == b,
-    }
-}
-
 /// `bendprop sweep-merge DIR... --out DIR`.
 pub fn merge(dirs: &[PathBuf], out: &Path, eps_bend: f64, png: bool) -> CliResult<i32> {
     scenario::figures::check_png(png)?;
     check_eps_bend(eps_bend)?;
-    for d in dirs {
-        if same_folder(d, out) {
-            return Err(CliError::usage(
-                "--out",
-                format!(
-                    "`{}` is one of the shards to merge; write the merged map elsewhere",
-                    out.display()
-                ),
-            ));
+    // Before staging: the merged map is written into a staging folder, which is never a
+    // shard, and then moved to `out`.
+    match scenario::sweep::check_merge_target(dirs, out) {
+        Err(scenario::ScenarioError::Input { msg, .. }) => {
+            return Err(CliError::usage("--out", msg))
         }
+        r => r?,
     }
     let staging = Staging::begin(out)?;
     let m = scenario::sweep::merge(dirs, eps_bend)?;

@@ -548,16 +548,6 @@ pub fn merge(dirs: &[PathBuf], eps_bend: f64) -> Result<Merged> {
     let Some(first) = shards.first() else {
         return Err(ScenarioError::field("sweep-merge", "no shard folder given"));
     };
-    let key = |s: &serde_json::Value| {
-        serde_json::json!([
-            s["scenario"],
-            s["damping"],
-            s["v0_over_L0"],
-            s["beta0"],
-            s["t_end"]
-        ])
-    };
-    let _ = key;
     let base_of = |s: &Shard| -> Result<Option<Scenario>> {
         let p = s.dir.join("scenario.toml");
         if !p.exists() {
@@ -767,9 +757,55 @@ pub fn merge(dirs: &[PathBuf], eps_bend: f64) -> Result<Merged> {
     })
 }
 
+/// True when `a` and `b` name the same folder: compared canonically when both exist (so
+/// `shard0`, `./shard0` and a symlink to it are one folder), else as given.
+fn same_folder(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// Refuses `out` as the folder of a merged map when it is one of the `shards` it is merged
+/// from: writing there would replace that shard's phase.csv and summary.json by the map read
+/// from them. An input error on the field `out` that names the folder.
+///
+/// ```
+/// use scenario::sweep::check_merge_target;
+/// use std::path::{Path, PathBuf};
+/// let shards = [PathBuf::from("shard0"), PathBuf::from("shard1")];
+/// assert!(check_merge_target(&shards, Path::new("merged")).is_ok());
+/// assert!(check_merge_target(&shards, Path::new("shard1")).is_err());
+/// ```
+pub fn check_merge_target(shards: &[PathBuf], out: &Path) -> Result<()> {
+    match shards.iter().find(|d| same_folder(d, out)) {
+        Some(_) => Err(ScenarioError::field(
+            "out",
+            format!(
+                "`{}` is one of the shards to merge; write the merged map elsewhere",
+                out.display()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 impl Merged {
     /// Writes the merged map into `dir` (phase.csv, phase.svg with `figures`, summary.json).
+    /// Refuses a `dir` that is one of the shard folders the map was merged from
+    /// ([`check_merge_target`], by the folders its summary's `merged_from` lists), before
+    /// writing anything.
     pub fn write(&self, dir: &Path, eps_bend: f64, figures: bool, png: bool) -> Result<()> {
+        let sources: Vec<PathBuf> = self.summary["merged_from"]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|v| v.as_str())
+                    .map(PathBuf::from)
+                    .collect()
+            })
+            .unwrap_or_default();
+        check_merge_target(&sources, dir)?;
         crate::write::ensure_dir(dir)?;
         if let Some(sc) = &self.scenario {
             write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
@@ -889,5 +925,78 @@ mod tests {
             .to_string();
         assert!(e.contains("1002001") && e.contains("cells"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The library refuses what the CLI refused (`sweep-merge --out SHARD`): a merged map
+    /// written into one of its own shard folders, under any spelling of that folder, is an
+    /// input error on `out` before anything is written; any other folder takes the map.
+    #[test]
+    fn a_merged_map_is_never_written_into_one_of_its_shards() {
+        let sc = Scenario::builtin(crate::BUILTIN_NAMES[0]).unwrap();
+        let spec = |k| SweepSpec {
+            v0: Grid {
+                a: 0.5,
+                b: 1.0,
+                n: 2,
+            },
+            beta0: Grid {
+                a: 0.2,
+                b: 0.2,
+                n: 1,
+            },
+            t_end: Some(0.002),
+            shard: (k, 2),
+            jobs: Some(1),
+        };
+        let root =
+            std::env::temp_dir().join(format!("bendprop-merge-target-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let dirs: Vec<PathBuf> = (0..2).map(|k| root.join(format!("shard{k}"))).collect();
+        for (k, d) in dirs.iter().enumerate() {
+            let map = sweep(&sc, &spec(k), &CancelToken::new(), &|_, _| {}).unwrap();
+            map.write(d, 57.0, false, false).unwrap();
+        }
+        let files = |d: &Path| -> Vec<(String, Vec<u8>)> {
+            let mut v: Vec<_> = std::fs::read_dir(d)
+                .unwrap()
+                .map(|e| {
+                    let p = e.unwrap().path();
+                    (p.display().to_string(), std::fs::read(&p).unwrap())
+                })
+                .collect();
+            v.sort();
+            v
+        };
+        let before = files(&dirs[1]);
+        let m = merge(&dirs, 57.0).unwrap();
+        assert_eq!(m.cells.len(), 2);
+        for target in [
+            dirs[1].clone(),
+            root.join(".").join("shard1"),
+            root.join("shard0").join("..").join("shard1"),
+        ] {
+            for e in [
+                check_merge_target(&dirs, &target).unwrap_err(),
+                m.write(&target, 57.0, false, false).unwrap_err(),
+            ] {
+                match &e {
+                    ScenarioError::Input {
+                        field: Some(f),
+                        msg,
+                        ..
+                    } => {
+                        assert_eq!(f, "out");
+                        assert!(msg.contains("one of the shards"), "{msg}");
+                    }
+                    other => panic!("{}: {other:?}", target.display()),
+                }
+            }
+            assert_eq!(files(&dirs[1]), before, "{}", target.display());
+        }
+        let out = root.join("merged");
+        check_merge_target(&dirs, &out).unwrap();
+        m.write(&out, 57.0, false, false).unwrap();
+        assert!(out.join("phase.csv").is_file());
+        let _ = std::fs::remove_dir_all(&root);
     }
 }
