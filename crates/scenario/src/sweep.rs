@@ -929,7 +929,8 @@ mod tests {
 
     /// The library refuses what the CLI refused (`sweep-merge --out SHARD`): a merged map
     /// written into one of its own shard folders, under any spelling of that folder, is an
-    /// input error on `out` before anything is written; any other folder takes the map.
+    /// input error on `out` before anything is written; any other folder, existing or not, takes
+    /// the map.
     #[test]
     fn a_merged_map_is_never_written_into_one_of_its_shards() {
         let sc = Scenario::builtin(crate::BUILTIN_NAMES[0]).unwrap();
@@ -993,7 +994,10 @@ mod tests {
             }
             assert_eq!(files(&dirs[1]), before, "{}", target.display());
         }
+        // Another folder, whether it exists yet or not (both paths of the comparison).
         let out = root.join("merged");
+        check_merge_target(&dirs, &out).unwrap();
+        std::fs::create_dir_all(&out).unwrap();
         check_merge_target(&dirs, &out).unwrap();
         m.write(&out, 57.0, false, false).unwrap();
         assert!(out.join("phase.csv").is_file());
