@@ -519,7 +519,6 @@ impl<const N: usize> Fused<N> {
 
 /// What a sweep at (t, q) reads besides its scratch: the permuted constants, the rule's
 /// cumulative kernel and shape, the activation at t, the ansatz, theta0 [rad], zeta2 and q.
-#[derive(Clone, Copy)]
 struct Inputs<'a, A, const N: usize> {
     consts: &'a Consts,
     cum: &'a PanelCumulator,

@@ -232,6 +232,8 @@ fn huge_angles_fall_back_to_libm() {
 fn a_huge_base_angle_at_every_node_falls_back_to_libm() {
     let mut c = config(16, 8);
     c.theta0 = 1.0e12;
+    // Every node is beyond the range: |Theta| <= k pi (< 4) is nothing against theta0.
+    assert!(c.theta0 - 4.0 > 10.0 * bend_rom::fastmath::FAST_LIMIT);
     let d = deviation(
         Lorentzian::new(1.2).unwrap(),
         &c,

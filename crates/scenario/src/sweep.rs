@@ -533,6 +533,9 @@ pub struct Merged {
     pub summary: serde_json::Value,
     /// The base scenario of the shards (from their scenario.toml, when they have one).
     pub scenario: Option<Scenario>,
+    /// The shard folders merged (canonical when they could be resolved): [`Merged::write`]
+    /// refuses them as its folder.
+    pub shards: Vec<PathBuf>,
 }
 
 /// Joins shard folders into one map; refuses shards of different grids, horizons or
@@ -754,6 +757,10 @@ pub fn merge(dirs: &[PathBuf], eps_bend: f64) -> Result<Merged> {
         cells,
         summary,
         scenario: sc0,
+        shards: dirs
+            .iter()
+            .map(|d| d.canonicalize().unwrap_or_else(|_| d.clone()))
+            .collect(),
     })
 }
 
@@ -793,19 +800,9 @@ pub fn check_merge_target(shards: &[PathBuf], out: &Path) -> Result<()> {
 impl Merged {
     /// Writes the merged map into `dir` (phase.csv, phase.svg with `figures`, summary.json).
     /// Refuses a `dir` that is one of the shard folders the map was merged from
-    /// ([`check_merge_target`], by the folders its summary's `merged_from` lists), before
-    /// writing anything.
+    /// ([`check_merge_target`] on [`Merged::shards`]), before writing anything.
     pub fn write(&self, dir: &Path, eps_bend: f64, figures: bool, png: bool) -> Result<()> {
-        let sources: Vec<PathBuf> = self.summary["merged_from"]
-            .as_array()
-            .map(|a| {
-                a.iter()
-                    .filter_map(|v| v.as_str())
-                    .map(PathBuf::from)
-                    .collect()
-            })
-            .unwrap_or_default();
-        check_merge_target(&sources, dir)?;
+        check_merge_target(&self.shards, dir)?;
         crate::write::ensure_dir(dir)?;
         if let Some(sc) = &self.scenario {
             write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
@@ -872,10 +869,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn merge_refuses_shard_grids_beyond_the_cell_limit() {
-        let sc = Scenario::builtin(crate::BUILTIN_NAMES[0]).unwrap();
-        let spec = SweepSpec {
+    /// A two-cell map (v0/L0 = 0.5, 1.0; beta0 = 0.2) over 2 ms, shard `shard` = (k, n).
+    fn tiny_spec(shard: (usize, usize)) -> SweepSpec {
+        SweepSpec {
             v0: Grid {
                 a: 0.5,
                 b: 1.0,
@@ -887,10 +883,15 @@ mod tests {
                 n: 1,
             },
             t_end: Some(0.002),
-            shard: (0, 1),
+            shard,
             jobs: Some(1),
-        };
-        let map = sweep(&sc, &spec, &CancelToken::new(), &|_, _| {}).unwrap();
+        }
+    }
+
+    #[test]
+    fn merge_refuses_shard_grids_beyond_the_cell_limit() {
+        let sc = Scenario::builtin(crate::BUILTIN_NAMES[0]).unwrap();
+        let map = sweep(&sc, &tiny_spec((0, 1)), &CancelToken::new(), &|_, _| {}).unwrap();
         let dir = std::env::temp_dir().join(format!("bendprop-merge-grid-{}", std::process::id()));
         map.write(&dir, 57.0, false, false).unwrap();
         assert!(merge(std::slice::from_ref(&dir), 57.0).is_ok());
@@ -934,27 +935,12 @@ mod tests {
     #[test]
     fn a_merged_map_is_never_written_into_one_of_its_shards() {
         let sc = Scenario::builtin(crate::BUILTIN_NAMES[0]).unwrap();
-        let spec = |k| SweepSpec {
-            v0: Grid {
-                a: 0.5,
-                b: 1.0,
-                n: 2,
-            },
-            beta0: Grid {
-                a: 0.2,
-                b: 0.2,
-                n: 1,
-            },
-            t_end: Some(0.002),
-            shard: (k, 2),
-            jobs: Some(1),
-        };
         let root =
             std::env::temp_dir().join(format!("bendprop-merge-target-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&root);
         let dirs: Vec<PathBuf> = (0..2).map(|k| root.join(format!("shard{k}"))).collect();
         for (k, d) in dirs.iter().enumerate() {
-            let map = sweep(&sc, &spec(k), &CancelToken::new(), &|_, _| {}).unwrap();
+            let map = sweep(&sc, &tiny_spec((k, 2)), &CancelToken::new(), &|_, _| {}).unwrap();
             map.write(d, 57.0, false, false).unwrap();
         }
         let files = |d: &Path| -> Vec<(String, Vec<u8>)> {
