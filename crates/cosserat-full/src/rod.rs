@@ -143,7 +143,7 @@ pub struct RodCoefficients {
     drag_c1: Vec<f64>,
     drag_c2: Vec<f64>,
     pub(crate) elem_inertia: Vec<f64>,
-    elem_damp: Vec<f64>,
+    pub(crate) elem_damp: Vec<f64>,
     // Node coefficients (N + 1); ei / zeta2_ei used at internal nodes 1..N-1 only.
     pub(crate) node_mass: Vec<f64>,
     node_damp: Vec<f64>,

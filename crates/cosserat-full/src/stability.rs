@@ -36,7 +36,11 @@
 //! Not in the estimate: the quadratic drag (explicit in the kick, a rate
 //! 2 c2 dl0 |v| / m_i ~ 3000 |v| 1/s per m/s of tip speed at the tip, which does not limit the
 //! paper's runs at these steps) and the geometric stiffness of strained, bent states (O(strain)
-//! shifts of the frequencies), which [`AUTO_SAFETY`] covers. PEFRL has a different stability
+//! shifts of the frequencies), which [`AUTO_SAFETY`] covers when the rotations are damped.
+//! Without rotational damping they are not covered: a strongly activated arm then diverges
+//! well below the estimate, so `auto` uses [`AUTO_SAFETY_UNDAMPED_ROTATION`] for a rod whose
+//! smallest rotational damping rate is below [`DAMPED_ROTATION_RATE`]
+//! ([`RodCoefficients::auto_safety`]). PEFRL has a different stability
 //! interval and, with a strong damping, backward kicks that grow: the estimate is for position
 //! Verlet only.
 
@@ -49,6 +53,23 @@ use crate::rod::RodCoefficients;
 /// 2.2e-4 s); the margin keeps every built-in scenario at least 20 % below its measured limit
 /// (docs/full-model.md section 4).
 pub const AUTO_SAFETY: f64 = 0.9;
+
+/// Safety factor of the `auto` time step for a rod whose rotations are undamped or nearly so
+/// (smallest rotational damping rate below [`DAMPED_ROTATION_RATE`]). The linear estimate does
+/// not bound such a rod: with c_t = c_r = 0 the bend-propagation arm at beta = 0.8-1 diverges
+/// at 1.25e-4 s (0.83 x the estimate) in 8 of 16 activation variants whose 1e-5 s run
+/// completes, at 1e-3/12 s (0.55 x) in 2, and at 1e-3/14 s (0.47 x) in none (strain growth
+/// of the thin tip's undamped shear-rotation modes once the front reaches it; see
+/// docs/full-model.md section 4). 0.4 gives 1e-3/17 s there, 18 % below the smallest step that
+/// failed nowhere.
+pub const AUTO_SAFETY_UNDAMPED_ROTATION: f64 = 0.4;
+
+/// Smallest rotational damping rate c_r,e / J_e [1/s] over the free elements for which `auto`
+/// uses [`AUTO_SAFETY`]; below it, [`AUTO_SAFETY_UNDAMPED_ROTATION`]. Every damping preset of
+/// the paper's arm has 1.22e3 1/s (Table I literal and mass-proportional at the base,
+/// elastica-octopus everywhere); a custom c_r(s) = c0 (r/r_base)^4 with rate 122 1/s kept
+/// `auto` stable on 18 of 18 variants and one with 12 1/s failed 1 (docs/full-model.md).
+pub const DAMPED_ROTATION_RATE: f64 = 500.0;
 
 impl RodCoefficients {
     /// Upper bound omega_bound [rad/s] on the angular frequencies of the undamped rod linearised
@@ -100,6 +121,30 @@ impl RodCoefficients {
     /// stable for every linearised mode with the activation `u_max`.
     pub fn stable_dt(&self, u_max: f64) -> f64 {
         2.0 / self.frequency_bound(u_max)
+    }
+
+    /// Smallest rotational damping rate min_e c_r,e / J_e [1/s] over the free elements (the
+    /// rate at which the kick's exact damping factor exp(-c_r,e h / J_e) relaxes element e's
+    /// spin); 0 for an undamped rod, +inf for a rod without free elements.
+    pub fn min_rotational_damping_rate(&self) -> f64 {
+        self.elem_damp
+            .iter()
+            .zip(&self.elem_inertia)
+            .skip(1)
+            .filter(|(_, j)| **j > 0.0)
+            .map(|(c, j)| c / j)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The safety factor of the `auto` step for this rod: [`AUTO_SAFETY`] when every free
+    /// element's rotational damping rate reaches [`DAMPED_ROTATION_RATE`], else
+    /// [`AUTO_SAFETY_UNDAMPED_ROTATION`].
+    pub fn auto_safety(&self) -> f64 {
+        if self.min_rotational_damping_rate() >= DAMPED_ROTATION_RATE {
+            AUTO_SAFETY
+        } else {
+            AUTO_SAFETY_UNDAMPED_ROTATION
+        }
     }
 }
 

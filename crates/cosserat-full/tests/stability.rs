@@ -5,7 +5,9 @@
 // Exact comparisons are intended here (the estimate's own formula, steps that divide 1 ms).
 #![allow(clippy::float_cmp)]
 
-use cosserat_full::stability::{grid_dt, AUTO_SAFETY};
+use cosserat_full::stability::{
+    grid_dt, AUTO_SAFETY, AUTO_SAFETY_UNDAMPED_ROTATION, DAMPED_ROTATION_RATE,
+};
 use cosserat_full::{simulate, FullModelConfig, FullRod, InitialCurvature, StepperId};
 use drag_muscle::{Schedule, StiffeningWave};
 use rod_core::params::{DampingParams, DragParams};
@@ -158,4 +160,97 @@ fn the_grid_step_divides_the_output_interval_below_the_safe_step() {
     }
     assert_eq!(grid_dt(1.511e-4, 1e-3, AUTO_SAFETY), 1e-3 / 8.0);
     assert_eq!(grid_dt(3.618e-4, 1e-3, AUTO_SAFETY), 1e-3 / 4.0);
+}
+
+/// The rotational damping rate c_r / (rho I) of every preset, from the preset's own profile
+/// c_r(s) = c0 (r/r_base)^p and I = pi r^4 / 4, against `min_rotational_damping_rate`; each
+/// preset keeps the 0.9 factor, an undamped rod and one just below the threshold get 0.4.
+#[test]
+fn auto_safety_follows_the_rotational_damping_rate() {
+    let rod_params = FullModelConfig::bend_propagation().rod;
+    let rate_at = |d: &DampingParams, s: f64| {
+        let r = rod_params.base_radius
+            + (rod_params.tip_radius - rod_params.base_radius) * s / rod_params.length;
+        let c = d.rotational * (r / rod_params.base_radius).powf(d.rotational_exponent);
+        c / (rod_params.density * std::f64::consts::PI * r.powi(4) / 4.0)
+    };
+    for d in [
+        DampingParams::table_i_literal(),
+        DampingParams::elastica_octopus(),
+        DampingParams::mass_proportional(0.0306, &rod_params),
+    ] {
+        let cfg = FullModelConfig::bend_propagation().with_damping(d);
+        let rod = FullRod::new(&cfg).unwrap();
+        let coef = rod.coefficients();
+        let n = rod.n_elements();
+        let expected = rod
+            .element_arc_lengths()
+            .iter()
+            .skip(1)
+            .map(|&s| rate_at(&d, s))
+            .fold(f64::INFINITY, f64::min);
+        let got = coef.min_rotational_damping_rate();
+        assert!(
+            (got - expected).abs() < 1e-9 * expected,
+            "{d:?}: {got} vs {expected}"
+        );
+        // Every preset is far above the threshold (1.22e3-1.29e3 1/s).
+        assert!(got > 2.0 * DAMPED_ROTATION_RATE, "{d:?}: {got}");
+        assert_eq!(coef.auto_safety(), AUTO_SAFETY, "{d:?}");
+        assert!(n > 1);
+    }
+    let undamped = FullModelConfig::bend_propagation().with_damping(DampingParams::none());
+    let coef = FullRod::new(&undamped).unwrap().coefficients().clone();
+    assert_eq!(coef.min_rotational_damping_rate(), 0.0);
+    assert_eq!(coef.auto_safety(), AUTO_SAFETY_UNDAMPED_ROTATION);
+    // Uniform rates (p = 4 makes c_r / (rho I) the same on every element) on either side of
+    // the threshold.
+    let c0_for = |rate: f64| {
+        rate * rod_params.density * std::f64::consts::PI * rod_params.base_radius.powi(4) / 4.0
+    };
+    for (rate, safety) in [
+        (1.01 * DAMPED_ROTATION_RATE, AUTO_SAFETY),
+        (0.99 * DAMPED_ROTATION_RATE, AUTO_SAFETY_UNDAMPED_ROTATION),
+    ] {
+        let d = DampingParams::new(0.0, 0.0, c0_for(rate), 4.0).unwrap();
+        let cfg = FullModelConfig::bend_propagation().with_damping(d);
+        let rod = FullRod::new(&cfg).unwrap();
+        let got = rod.coefficients().min_rotational_damping_rate();
+        assert!((got - rate).abs() < 1e-9 * rate, "{got} vs {rate}");
+        assert_eq!(rod.coefficients().auto_safety(), safety, "rate {rate}");
+    }
+}
+
+/// The case the undamped factor is for: bend propagation with beta = 1 and no linear damping
+/// completes at dt = 1e-5 s, but diverges at the 0.9 factor's step (1e-3/8 s, strain blow-up
+/// once the front reaches the tip, t ~ 1.03 s) and completes at `auto`'s 0.4 factor
+/// (1e-3/17 s). Its agreement with the 1e-5 s run in (mu, eps) is tested where the projection
+/// is (scenario's `auto_is_stable_and_agrees_on_an_undamped_strongly_activated_arm`).
+#[test]
+fn undamped_rotations_get_a_step_that_completes() {
+    let wave = StiffeningWave::new(
+        Schedule::Affine {
+            intercept: 0.04,
+            slope: 0.16,
+        },
+        Schedule::Constant { value: 1.0 },
+        200.0,
+    )
+    .unwrap();
+    let cfg = FullModelConfig::bend_propagation()
+        .with_damping(DampingParams::none())
+        .with_activation(wave);
+    let rod = FullRod::new(&cfg).unwrap();
+    let (est, safety) = (rod.stable_dt(), rod.coefficients().auto_safety());
+    assert_eq!(safety, AUTO_SAFETY_UNDAMPED_ROTATION);
+    let run = |dt: f64| {
+        let c = cfg.clone().with_stepper(StepperId::PositionVerlet, dt);
+        simulate(&c, &mut Never, &CancelToken::new()).unwrap().stop
+    };
+    let old = grid_dt(est, cfg.output_interval, AUTO_SAFETY);
+    let auto = grid_dt(est, cfg.output_interval, safety);
+    assert_eq!((old, auto), (1e-3 / 8.0, 1e-3 / 17.0));
+    assert_eq!(run(old).id(), "diverged", "dt = {old}");
+    assert_eq!(run(auto).id(), "completed", "dt = {auto}");
+    assert_eq!(run(1e-5).id(), "completed");
 }

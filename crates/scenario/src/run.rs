@@ -13,7 +13,7 @@ use crate::error::{Result, ScenarioError};
 use crate::schema::{limits, FullStepper, RomIntegrator, Scenario, TimeStep};
 use crate::snapshot::{ansatz_snapshot, SNAPSHOT_POINTS};
 use bend_rom::{EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
-use cosserat_full::stability::{grid_dt, AUTO_SAFETY};
+use cosserat_full::stability::grid_dt;
 use cosserat_full::{DivergenceBounds, FullModelConfig, FullRod, InitialCurvature, StepperId};
 use drag_muscle::ActivationLaw;
 use rod_core::run::{CancelToken, RunStats, StopReason};
@@ -225,12 +225,14 @@ impl Scenario {
 }
 
 /// The `auto` time step of a full-rod configuration [s]: output_interval /
-/// ceil(output_interval / (AUTO_SAFETY x stable_dt)), stable_dt the estimate
+/// ceil(output_interval / (safety x stable_dt)), stable_dt the estimate
 /// [`cosserat_full::FullRod::stable_dt`] of the rod `cfg` builds (its activation, rigidities,
-/// masses; see [`crate::schema::TimeStep::Auto`]).
+/// masses) and safety its [`cosserat_full::RodCoefficients::auto_safety`] (0.9, or 0.4 for
+/// undamped rotations; see [`crate::schema::TimeStep::Auto`]).
 pub fn resolve_auto_dt(cfg: &FullModelConfig) -> Result<f64> {
     let rod = FullRod::new(cfg).map_err(|e| ScenarioError::run("full-model time step", e))?;
-    Ok(grid_dt(rod.stable_dt(), cfg.output_interval, AUTO_SAFETY))
+    let safety = rod.coefficients().auto_safety();
+    Ok(grid_dt(rod.stable_dt(), cfg.output_interval, safety))
 }
 
 /// Runs `model` on `sc`.
@@ -616,6 +618,39 @@ mod tests {
             assert!(dmu < 1e-4, "{name}: mu differs by {dmu} m");
             assert!(deps < 5e-3, "{name}: eps differs by {deps}");
         }
+    }
+
+    /// The case of `AUTO_SAFETY_UNDAMPED_ROTATION` through the scenario layer: bend propagation
+    /// at beta = 1 without linear damping (its 0.9-factor step, 1e-3/8 s, diverges near
+    /// t = 1.03 s: cosserat-full's tests/stability.rs) resolves to 1e-3/17 s and completes
+    /// the whole horizon, as the 1e-5 s run does. Its curvature is far from a Lorentzian (the
+    /// projection fails on 1245 of the 1251 samples at either step), so (mu, eps) are not
+    /// compared here.
+    #[test]
+    fn auto_is_stable_on_an_undamped_strongly_activated_arm() {
+        let mut sc = Scenario::builtin("bend-propagation").unwrap();
+        sc.damping = crate::schema::DampingSpec {
+            preset: crate::schema::DampingPreset::Custom,
+            nu: None,
+            translational: Some(0.0),
+            translational_exponent: Some(0.0),
+            rotational: Some(0.0),
+            rotational_exponent: Some(0.0),
+        };
+        let wave = sc.activation.clone().unwrap();
+        sc.activation = Some(
+            drag_muscle::StiffeningWave::new(
+                wave.alpha,
+                drag_muscle::Schedule::Constant { value: 1.0 },
+                wave.steepness,
+            )
+            .unwrap(),
+        );
+        sc.numerics.dt_full = TimeStep::Auto;
+        let r = run_full(&sc, &RunOptions::default()).unwrap();
+        assert_eq!(r.extra_value("dt"), Some(1e-3 / 17.0));
+        assert_eq!(r.stop.id(), "completed", "{}", r.stop.detail());
+        assert_eq!(r.samples.len(), 1251);
     }
 
     #[test]

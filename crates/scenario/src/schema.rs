@@ -264,10 +264,12 @@ pub struct Numerics {
 /// The full model's time step `numerics.dt_full`: a number [s] or the string `"auto"`.
 ///
 /// In TOML: `dt_full = 1e-5` or `dt_full = "auto"`. Auto is the largest step that divides the
-/// output interval and stays below [`cosserat_full::stability::AUTO_SAFETY`] (0.9) times the
-/// rod's stable-step estimate [`cosserat_full::FullRod::stable_dt`]:
+/// output interval and stays below a safety factor times the rod's stable-step estimate
+/// [`cosserat_full::FullRod::stable_dt`]: [`cosserat_full::stability::AUTO_SAFETY`] (0.9), or
+/// [`cosserat_full::stability::AUTO_SAFETY_UNDAMPED_ROTATION`] (0.4) for a rod whose rotations
+/// are (nearly) undamped ([`cosserat_full::RodCoefficients::auto_safety`]):
 ///
-/// dt = output_interval / ceil(output_interval / (0.9 stable_dt)),
+/// dt = output_interval / ceil(output_interval / (safety stable_dt)),
 ///
 /// so every output sample lands on a step ([`cosserat_full::stability::grid_dt`]). On the paper's
 /// arm with 1 ms samples: 1e-3/8 s with an activation, 1e-3/4 s for the passive unfolding. The
