@@ -125,13 +125,13 @@ impl RodCoefficients {
 
     /// Smallest rotational damping rate min_e c_r,e / J_e [1/s] over the free elements (the
     /// rate at which the kick's exact damping factor exp(-c_r,e h / J_e) relaxes element e's
-    /// spin); 0 for an undamped rod, +inf for a rod without free elements.
+    /// spin; J_e > 0 on every free element of a validated rod); 0 for an undamped rod, +inf for
+    /// a rod without free elements.
     pub fn min_rotational_damping_rate(&self) -> f64 {
         self.elem_damp
             .iter()
             .zip(&self.elem_inertia)
             .skip(1)
-            .filter(|(_, j)| **j > 0.0)
             .map(|(c, j)| c / j)
             .fold(f64::INFINITY, f64::min)
     }

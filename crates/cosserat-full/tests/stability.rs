@@ -224,8 +224,10 @@ fn auto_safety_follows_the_rotational_damping_rate() {
 /// The case the undamped factor is for: bend propagation with beta = 1 and no linear damping
 /// completes at dt = 1e-5 s, but diverges at the 0.9 factor's step (1e-3/8 s, strain blow-up
 /// once the front reaches the tip, t ~ 1.03 s) and completes at `auto`'s 0.4 factor
-/// (1e-3/17 s). Its agreement with the 1e-5 s run in (mu, eps) is tested where the projection
-/// is (scenario's `auto_is_stable_and_agrees_on_an_undamped_strongly_activated_arm`).
+/// (1e-3/17 s). The arm's stretch comes near the divergence bound in the first 15 ms at every
+/// step (a 2.5e-6 s run meets it, at 0.92 > 0.9), so what this guards is the late blow-up
+/// (stretch strain 218 at t = 1.03 s at 1e-3/8 s), not that first transient
+/// (docs/full-model.md, "Undamped rotations").
 #[test]
 fn undamped_rotations_get_a_step_that_completes() {
     let wave = StiffeningWave::new(
