@@ -4,7 +4,7 @@ mod common;
 
 use common::{grid, Rng};
 use fit::{
-    parameter_covariance, project, project_batch, project_series, FitError, NotABend,
+    parameter_covariance, project, project_batch, project_series, project_warm, FitError, NotABend,
     ProjectOptions, Samples,
 };
 use proptest::prelude::*;
@@ -49,17 +49,67 @@ proptest! {
         prop_assert!(rel(r.params[2], k) < 1e-8, "k {} vs {k}", r.params[2]);
     }
 
-    /// A warm start anywhere within a factor 2 in eps and 0.05 m in mu also recovers.
+    /// A warm start within three bend widths in mu (|dmu| <= 3 / eps, at most 0.05 m) and a
+    /// factor 2 in eps recovers the bend. (Farther away, plain Levenberg-Marquardt can stop in
+    /// a local minimum: `a_far_warm_start_can_miss_and_project_warm_falls_back`.) xtol 1e-12
+    /// so that the check is the basin, not the default termination precision (with the
+    /// default 1e-10, 1 start in 231,000 of a grid over this box ends at 1.4e-8).
     #[test]
     fn exact_recovery_from_warm_start(
-        mu in 0.02..0.18f64, eps in 5.0..200.0f64, dmu in -0.05..0.05f64, feps in 0.5..2.0f64
+        mu in 0.02..0.18f64, eps in 5.0..200.0f64, widths in -3.0..3.0f64, feps in 0.5..2.0f64
     ) {
         let smp = lorentz_samples(100, mu, eps, 1.2);
-        let r = project(&Lorentzian { k: 1.2 }, &smp, &ProjectOptions::default(),
+        let dmu = (widths / eps).clamp(-0.05, 0.05);
+        let r = project(&Lorentzian { k: 1.2 }, &smp, &tight(),
             Some([mu + dmu, eps * feps])).unwrap();
         prop_assert!(r.converged);
         prop_assert!(rel(r.params[0], mu) < 1e-8 && rel(r.params[1], eps) < 1e-8, "{r:?}");
     }
+
+    /// `project_warm` (a warm start with the cold-start fallback, what `project_series` and
+    /// the full-run projection use) recovers from anywhere within 0.05 m in mu and a factor 2
+    /// in eps, up to ten widths of the sharpest bend here.
+    #[test]
+    fn project_warm_recovers_from_anywhere_in_the_box(
+        mu in 0.02..0.18f64, eps in 5.0..200.0f64, dmu in -0.05..0.05f64, feps in 0.5..2.0f64
+    ) {
+        let smp = lorentz_samples(100, mu, eps, 1.2);
+        let r = project_warm(&Lorentzian { k: 1.2 }, &smp, &tight(),
+            Some([mu + dmu, eps * feps])).unwrap();
+        prop_assert!(r.converged);
+        prop_assert!(rel(r.params[0], mu) < 1e-8 && rel(r.params[1], eps) < 1e-8, "{r:?}");
+    }
+}
+
+/// Default options with LM's step tolerance at 1e-12 (default 1e-10).
+fn tight() -> ProjectOptions {
+    let mut o = ProjectOptions::default();
+    o.lm.xtol = 1e-12;
+    o
+}
+
+/// The case a CI run's proptest found (2026-12-18): a sharp bend (eps = 180.3 1/m, width
+/// 5.5 mm) started 7.9 widths away, outside the arm (mu0 = -0.008 m, eps0 = 322 1/m). Plain
+/// `project` stops in a local minimum that explains a third of the profile and says so
+/// (`NotABend::Unexplained`); `project_warm` refits from the automatic guess and recovers it.
+#[test]
+fn a_far_warm_start_can_miss_and_project_warm_falls_back() {
+    let (mu, eps) = (0.035897288389906364, 180.2837597610706);
+    let start = [mu - 0.04386001568676962, eps * 1.787960026342393];
+    let smp = lorentz_samples(100, mu, eps, 1.2);
+    let a = Lorentzian { k: 1.2 };
+    match project(&a, &smp, &ProjectOptions::default(), Some(start)) {
+        Err(FitError::NotABend(NotABend::Unexplained { explained })) => {
+            assert!(explained < 0.5, "explained {explained}");
+        }
+        other => panic!("expected the local minimum, got {other:?}"),
+    }
+    let r = project_warm(&a, &smp, &ProjectOptions::default(), Some(start)).unwrap();
+    assert!(r.converged);
+    assert!(
+        rel(r.params[0], mu) < 1e-8 && rel(r.params[1], eps) < 1e-8,
+        "{r:?}"
+    );
 }
 
 /// Gauss nodes with Gauss weights: the discrete objective is the integral, recovery is exact.
