@@ -104,13 +104,17 @@ proptest! {
             let fd = -(v[0] - v[1]) / (2.0 * ht);
             prop_assert!((tau[e] - fd).abs() <= 1e-6 * tscale, "element {e}: {} vs {fd}", tau[e]);
         }
-        // dV^r/dt at fixed q.
+        // dV^r/dt at fixed q. The central difference of V carries V's own round-off, a few
+        // eps |V| per evaluation, i.e. up to ~eps |V| / dt ~ 1.5e-13 W here (measured: 0.8-3.4
+        // eps |V| / dt): that is the floor, for states whose power nearly cancels (a proptest
+        // case with power -1.0e-9 W differed from its difference by 6.4e-14 W).
         let dt = 1e-5;
         let vp = r.potential(t + dt);
         let vm = r.potential(t - dt);
         let fd = (vp - vm) / (2.0 * dt);
-        prop_assert!((power - fd).abs() <= 1e-6 * (power.abs() + fd.abs()) + 1e-15,
-            "muscle power {power} vs {fd}");
+        let floor = 16.0 * f64::EPSILON * r.potential(t).abs() / dt;
+        prop_assert!((power - fd).abs() <= 1e-6 * (power.abs() + fd.abs()) + floor,
+            "muscle power {power} vs {fd} (round-off floor {floor:e})");
     }
 }
 
