@@ -16,6 +16,9 @@
 use bendprop::bend_rom::simulate::build_system;
 use bendprop::bend_rom::{simulate, IntegratorConfig, RomConfig};
 use bendprop::rod_core::ansatz::Lorentzian;
+// The literature's limit-cycle period at mu = 1 (6.66328685932313... s), and rod-core's own
+// Van der Pol, which the system written below must reproduce bit for bit.
+use bendprop::rod_core::integrate::test_models::{self, VAN_DER_POL_PERIOD_MU_1};
 use bendprop::rod_core::integrate::work_precision::{
     run_suite, Method, Ode, OdeProblem, Options, Problem, Reference, WorkPrecisionError,
 };
@@ -25,10 +28,6 @@ use bendprop::rod_core::integrate::{
 };
 use bendprop::rod_core::run::{CancelToken, Never};
 use std::error::Error;
-
-/// Period of the Van der Pol limit cycle at mu = 1 [s], from the literature
-/// (6.6632868593231301896996820305...); the reference the event study is measured against.
-const PERIOD_MU_1: f64 = 6.663_286_859_323_130;
 
 /// The user's system: y = [x, x'], y' = [x', mu (1 - x^2) x' - x], one event g = x, reported
 /// on each upward crossing without stopping the run.
@@ -58,12 +57,15 @@ impl OdeSystem for VanDerPol {
     }
 }
 
-/// Upward crossings of x = 0 over [0, t_end] from (2, 0), stepped one accepted step at a
-/// time, and the right-hand sides spent.
-fn crossings<M: SolverMethod>(method: M, t_end: f64) -> Result<(Vec<f64>, usize), Box<dyn Error>> {
-    let mut vdp = VanDerPol { mu: 1.0 };
+/// Upward crossings of x = 0 of `sys` over [0, t_end] from (2, 0), stepped one accepted step
+/// at a time, and the right-hand sides spent.
+fn crossings_of<M: SolverMethod, S: OdeSystem>(
+    method: M,
+    mut sys: S,
+    t_end: f64,
+) -> Result<(Vec<f64>, usize), Box<dyn Error>> {
     let id = method.id();
-    let mut solver = method.solver(&mut vdp, 0.0, &[2.0, 0.0])?;
+    let mut solver = method.solver(&mut sys, 0.0, &[2.0, 0.0])?;
     solver.set_stop_time(t_end)?;
     let mut times = Vec::new();
     loop {
@@ -81,14 +83,22 @@ fn crossings<M: SolverMethod>(method: M, t_end: f64) -> Result<(Vec<f64>, usize)
 /// The largest |T_k - T| over the periods after the first three (the orbit has reached the
 /// limit cycle by then), from the crossings of `method`.
 fn period_error<M: SolverMethod>(method: M) -> Result<(f64, usize), Box<dyn Error>> {
-    let (times, rhs) = crossings(method, 80.0)?;
+    let (times, rhs) = crossings_of(method.clone(), VanDerPol { mu: 1.0 }, 80.0)?;
+    // The same crossings, to the bit, from rod-core's built-in model.
+    let (builtin, _) = crossings_of(method, test_models::VanDerPol::new(1.0)?, 80.0)?;
+    let bits = |v: &[f64]| v.iter().map(|t| t.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        bits(&times),
+        bits(&builtin),
+        "the system written here is rod-core's"
+    );
     let periods: Vec<f64> = times.windows(2).skip(3).map(|w| w[1] - w[0]).collect();
     if periods.len() < 6 {
         return Err(format!("only {} periods", periods.len()).into());
     }
     let worst = periods
         .iter()
-        .map(|p| (p - PERIOD_MU_1).abs())
+        .map(|p| (p - VAN_DER_POL_PERIOD_MU_1).abs())
         .fold(0.0, f64::max);
     Ok((worst, rhs))
 }

@@ -143,7 +143,7 @@ pub struct RodCoefficients {
     drag_c1: Vec<f64>,
     drag_c2: Vec<f64>,
     pub(crate) elem_inertia: Vec<f64>,
-    pub(crate) elem_damp: Vec<f64>,
+    elem_damp: Vec<f64>,
     // Node coefficients (N + 1); ei / zeta2_ei used at internal nodes 1..N-1 only.
     pub(crate) node_mass: Vec<f64>,
     node_damp: Vec<f64>,
@@ -152,6 +152,15 @@ pub struct RodCoefficients {
     // Reference arc lengths of the nodes (N + 1) and element centres (N).
     s_node: Vec<f64>,
     s_elem: Vec<f64>,
+}
+
+/// c_k / m_k over the entries with m_k > 0 (the clamped node and element are reported with zero
+/// mass and inertia, so they drop out) [1/s].
+fn damping_rates<'a>(c: &'a [f64], m: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
+    c.iter()
+        .zip(m)
+        .filter(|(_, m)| **m > 0.0)
+        .map(|(c, m)| c / m)
 }
 
 impl RodCoefficients {
@@ -264,17 +273,18 @@ impl RodCoefficients {
 
     /// Largest damping rates (max_i c_i / m_i over nodes, max_e c_e / J_e over elements) [1/s].
     pub fn max_damping_rates(&self) -> [f64; 2] {
-        let rate = |c: &[f64], m: &[f64]| {
-            c.iter()
-                .zip(m)
-                .filter(|(_, m)| **m > 0.0)
-                .map(|(c, m)| c / m)
-                .fold(0.0, f64::max)
-        };
         [
-            rate(&self.node_damp, &self.node_mass),
-            rate(&self.elem_damp, &self.elem_inertia),
+            damping_rates(&self.node_damp, &self.node_mass).fold(0.0, f64::max),
+            damping_rates(&self.elem_damp, &self.elem_inertia).fold(0.0, f64::max),
         ]
+    }
+
+    /// Smallest rotational damping rate min_e c_r,e / J_e [1/s] over the free elements (the
+    /// rate at which the kick's exact damping factor exp(-c_r,e h / J_e) relaxes element e's
+    /// spin); 0 for an undamped rod, +inf for a rod without free elements. It decides the
+    /// safety factor of the `auto` step ([`RodCoefficients::auto_safety`]).
+    pub fn min_rotational_damping_rate(&self) -> f64 {
+        damping_rates(&self.elem_damp, &self.elem_inertia).fold(f64::INFINITY, f64::min)
     }
 
     /// Kinetic energy T = sum_i 1/2 m_i |v_i|^2 + sum_e 1/2 J_e omega_e^2 [J] of `st`.
@@ -554,6 +564,15 @@ impl FullRod {
     pub fn stable_dt(&self) -> f64 {
         let u_max = if self.activation.is_none() { 0.0 } else { 1.0 };
         self.coef.stable_dt(u_max)
+    }
+
+    /// The `auto` time step of this rod for samples every `output_interval` [s]:
+    /// [`crate::stability::grid_dt`] of [`FullRod::stable_dt`] with the rod's safety factor
+    /// [`RodCoefficients::auto_safety`] (0.9; 0.4 for undamped rotations), the largest step
+    /// below safety x stable_dt that divides the interval. Paper arm, 1 ms samples: 1e-3/8 s
+    /// active, 1e-3/4 s passive. `output_interval` positive and finite (validated by callers).
+    pub fn auto_dt(&self, output_interval: f64) -> f64 {
+        crate::stability::grid_dt(self.stable_dt(), output_interval, self.coef.auto_safety())
     }
 
     /// The activation law.

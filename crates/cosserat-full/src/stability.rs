@@ -123,19 +123,6 @@ impl RodCoefficients {
         2.0 / self.frequency_bound(u_max)
     }
 
-    /// Smallest rotational damping rate min_e c_r,e / J_e [1/s] over the free elements (the
-    /// rate at which the kick's exact damping factor exp(-c_r,e h / J_e) relaxes element e's
-    /// spin; J_e > 0 on every free element of a validated rod); 0 for an undamped rod, +inf for
-    /// a rod without free elements.
-    pub fn min_rotational_damping_rate(&self) -> f64 {
-        self.elem_damp
-            .iter()
-            .zip(&self.elem_inertia)
-            .skip(1)
-            .map(|(c, j)| c / j)
-            .fold(f64::INFINITY, f64::min)
-    }
-
     /// The safety factor of the `auto` step for this rod: [`AUTO_SAFETY`] when every free
     /// element's rotational damping rate reaches [`DAMPED_ROTATION_RATE`], else
     /// [`AUTO_SAFETY_UNDAMPED_ROTATION`].

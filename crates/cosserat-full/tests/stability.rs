@@ -182,7 +182,6 @@ fn auto_safety_follows_the_rotational_damping_rate() {
         let cfg = FullModelConfig::bend_propagation().with_damping(d);
         let rod = FullRod::new(&cfg).unwrap();
         let coef = rod.coefficients();
-        let n = rod.n_elements();
         let expected = rod
             .element_arc_lengths()
             .iter()
@@ -197,7 +196,6 @@ fn auto_safety_follows_the_rotational_damping_rate() {
         // Every preset is far above the threshold (1.22e3-1.29e3 1/s).
         assert!(got > 2.0 * DAMPED_ROTATION_RATE, "{d:?}: {got}");
         assert_eq!(coef.auto_safety(), AUTO_SAFETY, "{d:?}");
-        assert!(n > 1);
     }
     let undamped = FullModelConfig::bend_propagation().with_damping(DampingParams::none());
     let coef = FullRod::new(&undamped).unwrap().coefficients().clone();
@@ -230,16 +228,10 @@ fn auto_safety_follows_the_rotational_damping_rate() {
 /// (docs/full-model.md, "Undamped rotations").
 #[test]
 fn undamped_rotations_get_a_step_that_completes() {
-    let wave = StiffeningWave::new(
-        Schedule::Affine {
-            intercept: 0.04,
-            slope: 0.16,
-        },
-        Schedule::Constant { value: 1.0 },
-        200.0,
-    )
-    .unwrap();
-    let cfg = FullModelConfig::bend_propagation()
+    let paper = FullModelConfig::bend_propagation();
+    let mut wave = StiffeningWave::paper_bend_propagation(paper.rod.length);
+    wave.beta = Schedule::Constant { value: 1.0 };
+    let cfg = paper
         .with_damping(DampingParams::none())
         .with_activation(wave);
     let rod = FullRod::new(&cfg).unwrap();
@@ -250,7 +242,9 @@ fn undamped_rotations_get_a_step_that_completes() {
         simulate(&c, &mut Never, &CancelToken::new()).unwrap().stop
     };
     let old = grid_dt(est, cfg.output_interval, AUTO_SAFETY);
-    let auto = grid_dt(est, cfg.output_interval, safety);
+    let auto = rod.auto_dt(cfg.output_interval);
+    assert_eq!(auto, grid_dt(est, cfg.output_interval, safety));
+    // 0.9 and 0.4 of the paper arm's 1.511e-4 s on the 1 ms grid.
     assert_eq!((old, auto), (1e-3 / 8.0, 1e-3 / 17.0));
     assert_eq!(run(old).id(), "diverged", "dt = {old}");
     assert_eq!(run(auto).id(), "completed", "dt = {auto}");

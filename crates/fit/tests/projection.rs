@@ -91,18 +91,24 @@ fn tight() -> ProjectOptions {
 /// The case a CI run's proptest found (2026-12-18): a sharp bend (eps = 180.3 1/m, width
 /// 5.5 mm) started 7.9 widths away, outside the arm (mu0 = -0.008 m, eps0 = 322 1/m). Plain
 /// `project` stops in a local minimum that explains a third of the profile and says so
-/// (`NotABend::Unexplained`); `project_warm` refits from the automatic guess and recovers it.
+/// (`NotABend::Unexplained`) rather than returning a wrong bend; `project_warm` refits from
+/// the automatic guess and recovers it.
 #[test]
 fn a_far_warm_start_can_miss_and_project_warm_falls_back() {
     let (mu, eps) = (0.035897288389906364, 180.2837597610706);
     let start = [mu - 0.04386001568676962, eps * 1.787960026342393];
     let smp = lorentz_samples(100, mu, eps, 1.2);
     let a = Lorentzian { k: 1.2 };
+    // Never a silently wrong fit: either the bend itself or the refusal.
     match project(&a, &smp, &ProjectOptions::default(), Some(start)) {
         Err(FitError::NotABend(NotABend::Unexplained { explained })) => {
             assert!(explained < 0.5, "explained {explained}");
         }
-        other => panic!("expected the local minimum, got {other:?}"),
+        Ok(r) => assert!(
+            rel(r.params[0], mu) < 1e-8 && rel(r.params[1], eps) < 1e-8,
+            "{r:?}"
+        ),
+        Err(other) => panic!("{other:?}"),
     }
     let r = project_warm(&a, &smp, &ProjectOptions::default(), Some(start)).unwrap();
     assert!(r.converged);

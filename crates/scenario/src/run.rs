@@ -13,7 +13,6 @@ use crate::error::{Result, ScenarioError};
 use crate::schema::{limits, FullStepper, RomIntegrator, Scenario, TimeStep};
 use crate::snapshot::{ansatz_snapshot, SNAPSHOT_POINTS};
 use bend_rom::{EquationForm, IntegratorConfig, QuadratureConfig, RomConfig};
-use cosserat_full::stability::grid_dt;
 use cosserat_full::{DivergenceBounds, FullModelConfig, FullRod, InitialCurvature, StepperId};
 use drag_muscle::ActivationLaw;
 use rod_core::run::{CancelToken, RunStats, StopReason};
@@ -224,15 +223,12 @@ impl Scenario {
     }
 }
 
-/// The `auto` time step of a full-rod configuration [s]: output_interval /
-/// ceil(output_interval / (safety x stable_dt)), stable_dt the estimate
-/// [`cosserat_full::FullRod::stable_dt`] of the rod `cfg` builds (its activation, rigidities,
-/// masses) and safety its [`cosserat_full::RodCoefficients::auto_safety`] (0.9, or 0.4 for
-/// undamped rotations; see [`crate::schema::TimeStep::Auto`]).
+/// The `auto` time step of a full-rod configuration [s]: [`cosserat_full::FullRod::auto_dt`]
+/// of the rod `cfg` builds (its activation, rigidities, masses, damping; see
+/// [`crate::schema::TimeStep::Auto`]).
 pub fn resolve_auto_dt(cfg: &FullModelConfig) -> Result<f64> {
     let rod = FullRod::new(cfg).map_err(|e| ScenarioError::run("full-model time step", e))?;
-    let safety = rod.coefficients().auto_safety();
-    Ok(grid_dt(rod.stable_dt(), cfg.output_interval, safety))
+    Ok(rod.auto_dt(cfg.output_interval))
 }
 
 /// Runs `model` on `sc`.
