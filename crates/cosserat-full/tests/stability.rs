@@ -193,6 +193,18 @@ fn auto_safety_follows_the_rotational_damping_rate() {
             (got - expected).abs() < 1e-9 * expected,
             "{d:?}: {got} vs {expected}"
         );
+        // And the largest, from the same per-element rates.
+        let largest = rod
+            .element_arc_lengths()
+            .iter()
+            .skip(1)
+            .map(|&s| rate_at(&d, s))
+            .fold(0.0, f64::max);
+        let max = coef.max_damping_rates()[1];
+        assert!(
+            (max - largest).abs() < 1e-9 * largest,
+            "{d:?}: {max} vs {largest}"
+        );
         // Every preset is far above the threshold (1.22e3-1.29e3 1/s).
         assert!(got > 2.0 * DAMPED_ROTATION_RATE, "{d:?}: {got}");
         assert_eq!(coef.auto_safety(), AUTO_SAFETY, "{d:?}");
