@@ -237,10 +237,17 @@ fn check_coriolis<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     for i in 0..N {
         let mut mdot_qd = 0.0;
         let mut quad_i = 0.0;
+        // The largest single term of quad_i: its terms can cancel (a CI-seeded run drew the
+        // gain family at eps = 205 1/m, where quad_1 = -5.2e-12 came out 1.9e-10 apart
+        // between the two paths, relative to itself), and each path is accurate relative to
+        // them.
+        let mut quad_terms = 0.0f64;
         for k in 0..N {
             for j in 0..N {
                 mdot_qd += dm[k][(i, j)] * qd[j] * qd[k];
-                quad_i += 0.5 * qd[k] * dm[i][(k, j)] * qd[j];
+                let x = 0.5 * qd[k] * dm[i][(k, j)] * qd[j];
+                quad_i += x;
+                quad_terms = quad_terms.max(x.abs());
             }
         }
         let h = mdot_qd - quad_i;
@@ -252,7 +259,11 @@ fn check_coriolis<A: CurvatureAnsatz<N> + Clone, const N: usize>(
             h
         );
         prop_assert!(
-            rel(vh.dt_dq[i], quad_i, quad_i.abs().max(1e-300)) < 1e-10,
+            rel(
+                vh.dt_dq[i],
+                quad_i,
+                quad_i.abs().max(quad_terms).max(1e-300)
+            ) < 1e-10,
             "dT/dq{i} {} vs {}",
             vh.dt_dq[i],
             quad_i
@@ -264,7 +275,8 @@ fn check_coriolis<A: CurvatureAnsatz<N> + Clone, const N: usize>(
 /// The independent EOM check: with M, T, V, D assembled by the reference (FD Jacobians of an
 /// independently integrated centreline, drag-muscle's laws), the Euler-Lagrange residual
 /// d/dt (M qd) - dT/dq + dV/dq + dD/dqd, with qdd from the model's right-hand side and every
-/// derivative by sixth-order FD, vanishes to 1e-8 relative to its largest term.
+/// derivative by sixth-order FD, vanishes to 1e-8 relative to its largest term (each product
+/// M_ij qdd_j counted as a term of its own).
 fn check_eom<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     a: A,
     q: [f64; N],
@@ -314,6 +326,10 @@ fn check_eom<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     let drag_abs = r.drag_force_abs(&q, &qd, &g, &th);
     for i in 0..N {
         let m_qdd: f64 = (0..N).map(|j| m[i][j] * qdd[j]).sum();
+        // The products M_ij qdd_j can cancel (a CI run drew the gain family at eps = 250 1/m,
+        // where the eps row's products are 8e-4 and their sum 1.1e-7): the FD M is accurate
+        // relative to them, so they join the scale.
+        let m_parts = (0..N).fold(0.0f64, |s, j| s.max((m[i][j] * qdd[j]).abs()));
         let dt_dq = d1(|x| r.kinetic(&with(&q, i, x), &qd), q[i], outer[i]);
         let dv_dq = d1(|x| r.potential(t, &with(&q, i, x)), q[i], steps[i]);
         let hq = r.velocity_steps(&qd)[i];
@@ -323,7 +339,7 @@ fn check_eom<A: CurvatureAnsatz<N> + Clone, const N: usize>(
         };
         let dd = d1v(&mut ray, qd[i], hq)[0] + d1v(&mut ray, qd[i], 1e3 * hq)[1];
         let res = m_qdd + mdot_qd[i] - dt_dq + dv_dq + dd;
-        let scale = [m_qdd, mdot_qd[i], dt_dq, dv_dq, dd, drag_abs[i]]
+        let scale = [m_qdd, m_parts, mdot_qd[i], dt_dq, dv_dq, dd, drag_abs[i]]
             .iter()
             .fold(0.0f64, |s, x| s.max(x.abs()));
         prop_assert!(

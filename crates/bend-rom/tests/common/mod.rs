@@ -185,9 +185,11 @@ impl<'a, A: CurvatureAnsatz<N>, const N: usize> Reference<'a, A, N> {
 
     /// FD steps in qdot: each component's step is 1e-5 of its size (small, because |v|^3 has a
     /// third-derivative jump where a velocity component changes sign, which limits any
-    /// stencil to O(h^2) there), but at least 1e-7 of the
-    /// velocity scale v_i = R steps_i, R = max_k |qd_k| / steps_k (the coordinates' natural
-    /// units), so a vanishing component does not get a round-off-dominated step.
+    /// stencil to O(h^2) there), but at least 1e-5 of the velocity scale v_i = R steps_i,
+    /// R = max_k |qd_k| / steps_k (the coordinates' natural units), so a vanishing component
+    /// does not get a round-off-dominated step. (The floor was 1e-7 until a CI run drew
+    /// qd_mu = 0 at eps = 5.2 1/m: the stencil's round-off, ~1e-16 D / h, made an EL residual
+    /// of 1.03e-8 of its scale; at 1e-5 it is 4.7e-11. The regressions file keeps the case.)
     pub fn velocity_steps(&self, qd: &[f64; N]) -> [f64; N] {
         let r = (0..N)
             .map(|k| qd[k].abs() / self.steps[k])
@@ -195,7 +197,7 @@ impl<'a, A: CurvatureAnsatz<N>, const N: usize> Reference<'a, A, N> {
             .max(1e-300);
         let mut h = [0.0; N];
         for i in 0..N {
-            h[i] = (1e-5 * qd[i].abs()).max(1e-7 * r * self.steps[i]);
+            h[i] = 1e-5 * qd[i].abs().max(r * self.steps[i]);
         }
         h
     }
