@@ -130,10 +130,11 @@ pub struct RawRun {
 /// ([`StopReason::Interrupted`]). Maps the integrator's stop to a [`StopReason`].
 ///
 /// **Breakpoints.** The activation's [`Activation::breakpoints`] inside (0, t_end) (the knots
-/// of a table schedule, where the muscle rate jumps) are handed to the solver as tstops, so
-/// that every step ends exactly on them and no step straddles a kink of the right-hand side
-/// (a smooth activation has none, and the run is then step for step the one-call
-/// [`OdeStepper::integrate`] path).
+/// of a table schedule, where the muscle rate jumps) end the intervals that the driver
+/// integrates one by one, so that every step ends exactly on them, no step straddles a kink
+/// of the right-hand side and no stage sees the rate of the wrong side; a knot on t_end
+/// itself keeps the last step's stages on the rate before it (a smooth activation has none,
+/// and the run is then step for step the one-call [`OdeStepper::integrate`] path).
 pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     sys: &mut RomSystem<A, N>,
     y0: &[f64],
@@ -146,14 +147,18 @@ pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
     let mut domain: Option<(String, f64)> = None;
     sys.clear_fault();
     sys.set_cancel(Some(cancel.clone()));
-    let tstops: Vec<f64> = sys
-        .model()
-        .physics()
-        .activation
-        .breakpoints()
-        .into_iter()
+    let kinks = sys.model().physics().activation.breakpoints();
+    let tstops: Vec<f64> = kinks
+        .iter()
+        .copied()
         .filter(|&t| t > 0.0 && t < t_end)
         .collect();
+    // A knot at t_end itself: the last step's stages at t_end see the rate before it.
+    let last_hi = if kinks.contains(&t_end) {
+        t_end.next_down()
+    } else {
+        f64::INFINITY
+    };
     let start = Instant::now();
     let rep: Option<OdeReport> = {
         let ansatz = sys.model().ansatz().clone();
@@ -184,6 +189,7 @@ pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
                 t_end,
                 dt_out,
                 &tstops,
+                last_hi,
                 &mut obs,
             ),
             IntegratorConfig::Dop853 {
@@ -203,6 +209,7 @@ pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
                 t_end,
                 dt_out,
                 &tstops,
+                last_hi,
                 &mut obs,
             ),
             IntegratorConfig::Rk4 { dt } => drive(
@@ -212,6 +219,7 @@ pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
                 t_end,
                 dt_out,
                 &tstops,
+                last_hi,
                 &mut obs,
             ),
         }
@@ -268,7 +276,8 @@ pub fn integrate_system<A: CurvatureAnsatz<N> + Clone, const N: usize>(
 /// prev_float(b_{k+1}) ([`RomSystem::set_activation_window`]) and the next interval started
 /// afresh at b_{k+1} (its first stage at the right-hand limit, its first step the last
 /// step size, `make(Some(h))`): so no stage of a step sees the rate of the wrong side of a
-/// kink. `obs` gets t = 0, the grid samples k dt_out from the dense output of each step (they
+/// kink. `last_hi` is the window's end on the last interval: prev_float(t_end) when a knot
+/// falls on t_end itself, else infinite. `obs` gets t = 0, the grid samples k dt_out from the dense output of each step (they
 /// never force a step; a grid time on a breakpoint is the step-end state there) and the
 /// final state; the terminal det M event ends the run at its root. None: the method or the
 /// span refused the settings.
@@ -280,6 +289,7 @@ fn drive<M, A, O, const N: usize>(
     t_end: f64,
     dt_out: f64,
     tstops: &[f64],
+    last_hi: f64,
     obs: &mut O,
 ) -> Option<OdeReport>
 where
@@ -289,6 +299,7 @@ where
 {
     if tstops.is_empty() {
         // Exactly the one-call path.
+        sys.set_activation_window(f64::NEG_INFINITY, last_hi);
         return Some(make(None).integrate(sys, 0.0, y0, t_end, dt_out, obs))
             .filter(|r| r.stop != OdeStop::InvalidInput);
     }
@@ -321,7 +332,7 @@ where
     let mut h_next = None;
     for (k, &b) in ends.iter().enumerate() {
         let last = k + 1 == ends.len();
-        let hi = if last { f64::INFINITY } else { b.next_down() };
+        let hi = if last { last_hi } else { b.next_down() };
         sys.set_activation_window(f64::NEG_INFINITY, hi);
         let mut solver = Solver::new(make(h_next), &mut *sys, t0, &y).ok()?;
         solver.set_stop_time(b).ok()?;

@@ -13,8 +13,9 @@
 //! kernel's sweep, tested against the dual-number [`bend_rom::RomJacobian::state`] and
 //! [`bend_rom::RomJacobian::wave_inputs`]), dw/dp the family's
 //! [`Controls::input_derivative`]. The augmented system (dimension (2N + 2)(1 + P)) is
-//! integrated by an adaptive explicit pair (`dopri5` or `dop853`), landing exactly on the pwl
-//! knots (where alpha', beta' jump), and the samples come from the method's dense output.
+//! integrated by an adaptive explicit pair (`dopri5` or `dop853`), one solver per interval
+//! between the pwl knots (where alpha', beta' jump), each stage seeing its own interval's
+//! rates, and the samples come from the method's dense output.
 //!
 //! **Which steps** ([`Integration::sensitivity_error_control`]). By default the steps are
 //! the state's (CVODES's default `errconS = false`): the augmented run takes exactly the
@@ -371,35 +372,60 @@ impl<A: ThirdOrderAnsatz<N> + Clone, const N: usize> RomProblem<A, N> {
             np,
             pscale,
             all_controlled: integ.sensitivity_error_control,
+            input_hi: f64::INFINITY,
         };
         aug.sys.set_cancel(self.cancel.clone());
         let mut y0 = vec![0.0; d * (1 + np)];
         let st = aug.sys.initial_state(&self.q0, &self.qd0);
         y0[..d].copy_from_slice(&st);
         let opts = integ.options(t_end)?;
-        let stops: Vec<f64> = c
-            .breakpoints()
-            .into_iter()
+        let knots = c.breakpoints();
+        let stops: Vec<f64> = knots
+            .iter()
+            .copied()
             .filter(|&b| b > 0.0 && b < t_end)
             .collect();
+        // A knot at t_end itself: the last step's stages at t_end see the rate before it.
+        let last_hi = if knots.contains(&t_end) {
+            t_end.next_down()
+        } else {
+            f64::INFINITY
+        };
+        // Each interval between knots is a solver of its own: adaptive runs start the next
+        // interval with the last step size proposed, frozen runs with their step.
+        let frozen = integ.fixed_step.is_some();
+        let with = |h: Option<f64>, budget: usize| {
+            let mut o = opts;
+            if let (Some(h), false) = (h, frozen) {
+                o.h_init = Some(h.clamp(o.h_min, o.h_max));
+            }
+            o.max_steps = budget;
+            o
+        };
         let out = match integ.method {
             Method::Dopri5 => drive(
-                Dopri5::with_options(opts)?,
+                &|h, budget| Ok(Dopri5::with_options(with(h, budget))?),
+                opts.max_steps,
                 &mut aug,
                 &y0,
                 &stops,
+                last_hi,
                 times,
                 t_end,
-            )?,
+            ),
             Method::Dop853 => drive(
-                Dop853::with_options(opts)?,
+                &|h, budget| Ok(Dop853::with_options(with(h, budget))?),
+                opts.max_steps,
                 &mut aug,
                 &y0,
                 &stops,
+                last_hi,
                 times,
                 t_end,
-            )?,
+            ),
         };
+        aug.set_window(f64::INFINITY);
+        let out = out?;
         let fault = aug.sys.fault().map(|f| f.divergence());
         let stop = match out.stop {
             End::Completed => StopReason::Completed,
@@ -505,6 +531,19 @@ struct Augmented<A: ThirdOrderAnsatz<N>, const N: usize> {
     pscale: Vec<f64>,
     /// Whether every component enters the error norm (else the state's D only).
     all_controlled: bool,
+    /// The latest time at which the inputs are evaluated (see [`Augmented::set_window`]).
+    input_hi: f64,
+}
+
+impl<A: ThirdOrderAnsatz<N>, const N: usize> Augmented<A, N> {
+    /// Evaluates the activation and the inputs' parameter derivatives at t clamped to at most
+    /// `hi` (bend-rom's activation window): on an interval [b_k, b_{k+1}] between two pwl
+    /// knots the driver sets hi = prev_float(b_{k+1}), so the stages at the step that lands
+    /// on b_{k+1} see this interval's alpha', beta' and their derivatives, not the next one's.
+    fn set_window(&mut self, hi: f64) {
+        self.sys.set_activation_window(f64::NEG_INFINITY, hi);
+        self.input_hi = hi;
+    }
 }
 
 impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
@@ -540,7 +579,8 @@ impl<A: ThirdOrderAnsatz<N>, const N: usize> OdeSystem for Augmented<A, N> {
                 self.jd[i * d + k] = self.jm.get(i, k);
             }
         }
-        self.controls.input_derivative(t, &mut self.dwdp);
+        self.controls
+            .input_derivative(t.min(self.input_hi), &mut self.dwdp);
         for j in 0..self.np {
             let s = &y[d + j * d..d + (j + 1) * d];
             let wj = self.dwdp[j];
@@ -605,12 +645,23 @@ struct Driven {
     rhs_evals: usize,
 }
 
-/// Steps `sys` from 0 to t_end with breakpoints `stops`, sampling the dense output at `times`.
-fn drive<M: SolverMethod, S: OdeSystem>(
-    method: M,
-    sys: &mut S,
+/// Steps `sys` from 0 to t_end with breakpoints `stops` (sorted, inside (0, t_end)),
+/// sampling the dense output at `times`. Each interval [b_k, b_{k+1}] is integrated by a
+/// solver of its own (`make(h_init, step budget left)`) that stops on b_{k+1}, with the inputs
+/// evaluated at most at prev_float(b_{k+1}) ([`Augmented::set_window`]); the next interval
+/// starts afresh at b_{k+1}, its first stage at the right-hand limit (`last_hi`: the window's
+/// end on the last interval, prev_float(t_end) when a knot falls on t_end). One solver with
+/// `add_tstops` would land on the knots too, but its stages at c = 1 of the step that ends on
+/// a knot would see the next segment's alpha', beta' (the muscle-work rate jumps there): an
+/// error of O(h) in W_m and in its sensitivities (measured: 5e-4 of the muscle-work gradient
+/// on a pwl control, docs/control.md).
+fn drive<M: SolverMethod, A: ThirdOrderAnsatz<N>, const N: usize>(
+    make: &dyn Fn(Option<f64>, usize) -> Result<M>,
+    max_steps: usize,
+    sys: &mut Augmented<A, N>,
     y0: &[f64],
     stops: &[f64],
+    last_hi: f64,
     times: &[f64],
     t_end: f64,
 ) -> Result<Driven> {
@@ -621,36 +672,76 @@ fn drive<M: SolverMethod, S: OdeSystem>(
         samples[next] = Some(y0.to_vec());
         next += 1;
     }
-    let mut solver = method.solver(sys, 0.0, y0)?;
-    solver.add_tstops(stops)?;
-    solver.set_stop_time(t_end)?;
     let mut buf = vec![0.0; n];
-    let stop = loop {
-        let outcome = solver.step();
-        let (t_hi, end) = match outcome {
-            StepOutcome::Stepped { t } | StepOutcome::Breakpoint { t } => (t, None),
-            StepOutcome::StopTime { t } => (t, Some(End::Completed)),
-            StepOutcome::Event(ev) if ev.terminal => (ev.t, Some(End::Event)),
-            StepOutcome::Event(_) => continue,
-            StepOutcome::Failed(s) => break End::Failed(s),
-            _ => continue,
+    let mut ends: Vec<f64> = stops.to_vec();
+    ends.push(t_end);
+    let (mut t0, mut y) = (0.0, y0.to_vec());
+    let (mut steps, mut rejected, mut rhs_evals) = (0usize, 0usize, 0usize);
+    let mut h_next = None;
+    for (k, &b) in ends.iter().enumerate() {
+        let last = k + 1 == ends.len();
+        sys.set_window(if last { last_hi } else { b.next_down() });
+        let budget = max_steps.saturating_sub(steps + rejected);
+        if budget == 0 {
+            return Ok(Driven {
+                stop: End::Failed(OdeStop::MaxSteps),
+                t_reached: t0,
+                y_final: y,
+                samples,
+                steps,
+                rhs_evals,
+            });
+        }
+        let mut solver = make(h_next, budget)?.solver(&mut *sys, t0, &y)?;
+        solver.set_stop_time(b)?;
+        let stop = loop {
+            let outcome = solver.step();
+            let (t_hi, end) = match outcome {
+                StepOutcome::Stepped { t } | StepOutcome::Breakpoint { t } => (t, None),
+                StepOutcome::StopTime { t } if last => (t, Some(End::Completed)),
+                StepOutcome::StopTime { t } => (t, None),
+                StepOutcome::Event(ev) if ev.terminal => (ev.t, Some(End::Event)),
+                StepOutcome::Event(_) => continue,
+                StepOutcome::Failed(s) => break Some(End::Failed(s)),
+                _ => continue,
+            };
+            while next < times.len() && times[next] <= t_hi {
+                solver.interpolate(times[next], &mut buf)?;
+                samples[next] = Some(buf.clone());
+                next += 1;
+            }
+            if end.is_some() {
+                break end;
+            }
+            if matches!(outcome, StepOutcome::StopTime { .. }) {
+                break None;
+            }
         };
-        while next < times.len() && times[next] <= t_hi {
-            solver.interpolate(times[next], &mut buf)?;
-            samples[next] = Some(buf.clone());
-            next += 1;
+        let stats = solver.stats();
+        steps += stats.steps;
+        rejected += stats.rejected;
+        rhs_evals += stats.rhs_evals;
+        h_next = Some(solver.step_size());
+        t0 = solver.t();
+        y.copy_from_slice(solver.state());
+        if let Some(stop) = stop {
+            return Ok(Driven {
+                stop,
+                t_reached: t0,
+                y_final: y,
+                samples,
+                steps,
+                rhs_evals,
+            });
         }
-        if let Some(e) = end {
-            break e;
-        }
-    };
-    let stats = solver.stats();
+    }
+    // Unreachable: the last interval ends in a stop (completed, an event or a failure).
     Ok(Driven {
-        stop,
-        t_reached: solver.t(),
-        y_final: solver.state().to_vec(),
+        stop: End::Completed,
+        t_reached: t0,
+        y_final: y,
         samples,
-        steps: stats.steps,
-        rhs_evals: stats.rhs_evals,
+        steps,
+        rhs_evals,
     })
 }
