@@ -179,15 +179,33 @@ fn constant_family_run_ending_at_det_m() {
     assert!(err < 1e-6, "worst relative error {err:e}");
 }
 
+/// The difference step of the frozen-step drag checks, as a fraction of each parameter's
+/// scale. The discrete map is only C^1 in p where the drag's |v| v kinks fall inside the
+/// stencil, so its error falls steeply with the step: on the pwl case a seeded run drew
+/// (`random_pwl_controls_with_drag_frozen`, kept in the regressions file) 1.7e-6, 1.1e-6,
+/// 1.3e-6, 1.9e-7, 2.1e-8, 6.1e-9 at 4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1e-5 (the 1e-6
+/// criterion failed at 1e-4, the step used until then); the differences' round-off at
+/// 2.5e-5 is at most 1.7e-10 over ten random pwl cases whose kinks stay outside.
+const FROZEN_DRAG_STEP: f64 = 2.5e-5;
+
 /// Table I's drag on, dopri5 with its step sequence frozen at 2e-4 s (500 steps; within
-/// 8e-9 of the adaptive rtol 1e-12 run). Measured worst 2e-7 of the norm (eps' after
-/// t = 0.07 s, where the drag's C^1 kinks fall inside the stencil: it halves the error ~8x
-/// when the time step is halved), 1e-11 before the first velocity sign changes.
+/// 8e-9 of the adaptive rtol 1e-12 run). Measured worst 2.6e-8 of the norm at the
+/// difference step 2.5e-5 (1.9e-7 at 1e-4; eps' after t = 0.07 s, where the drag's C^1 kinks
+/// fall inside the stencil: it halves the error ~8x when the time step is halved), 1e-11
+/// before the first velocity sign changes.
 #[test]
 fn with_drag_frozen_steps() {
     let c = Controls::new(Family::Constant, vec![0.04, 0.16, 0.5]).unwrap();
     let integ = Integration::frozen(Method::Dopri5, 2e-4);
-    let (err, stop) = check_integ(&c, &[0.05, 0.075, 0.1], 0.1, false, true, 1e-4, &integ);
+    let (err, stop) = check_integ(
+        &c,
+        &[0.05, 0.075, 0.1],
+        0.1,
+        false,
+        true,
+        FROZEN_DRAG_STEP,
+        &integ,
+    );
     assert_eq!(stop, StopReason::Completed);
     eprintln!("with drag, frozen steps: worst relative error {err:e}");
     assert!(err < 1e-6, "worst relative error {err:e}");
@@ -286,13 +304,18 @@ fn check_both_settings(
 proptest! {
     #![proptest_config(ProptestConfig { cases: 4, .. ProptestConfig::default() })]
 
-    /// Random pwl controls (monotone front, beta in [0.2, 1]) on a short horizon, in both
+    // beta stays below 0.99 in every property here: the wave clamps beta to [0, 1], so the
+    // run is not differentiable in a beta knot at 1, and a knot within the stencil's reach
+    // of it (2 x 1e-4 of the scale) fails the check for the differences' sake (a seeded run
+    // drew beta = 0.99999: 1.3e-2 of the norm).
+
+    /// Random pwl controls (monotone front, beta in [0.2, 0.99]) on a short horizon, in both
     /// step-control settings.
     #[test]
     fn random_pwl_controls(
         a0 in 0.0..0.06f64,
         inc in proptest::collection::vec(0.0..0.06f64, 2),
-        b in proptest::collection::vec(0.2..1.0f64, 3),
+        b in proptest::collection::vec(0.2..0.99f64, 3),
     ) {
         let fam = Family::pwl_uniform(3, 0.2).unwrap();
         let p = vec![a0, a0 + inc[0], a0 + inc[0] + inc[1], b[0], b[1], b[2]];
@@ -304,7 +327,7 @@ proptest! {
     #[test]
     fn random_bell_controls(
         a0 in 0.0..0.05f64, vp in 0.05..0.5f64, tp in 0.0..0.2f64, w in 0.03..0.2f64,
-        b0 in 0.2..1.0f64,
+        b0 in 0.2..0.99f64,
     ) {
         let c = Controls::new(Family::Bell, vec![a0, vp, tp, w, b0]).unwrap();
         check_both_settings(&c, &[0.1, 0.2], 0.2)?;
@@ -312,7 +335,7 @@ proptest! {
 
     /// Random constant-speed controls.
     #[test]
-    fn random_constant_controls(a0 in 0.0..0.05f64, v0 in 0.02..0.4f64, b0 in 0.1..1.0f64) {
+    fn random_constant_controls(a0 in 0.0..0.05f64, v0 in 0.02..0.4f64, b0 in 0.1..0.99f64) {
         let c = Controls::new(Family::Constant, vec![a0, v0, b0]).unwrap();
         let (err, _) = check(&c, &[0.1, 0.2], 0.2);
         prop_assert!(err < 1e-6, "worst relative error {:e}", err);
@@ -359,13 +382,13 @@ proptest! {
     fn random_pwl_controls_with_drag_frozen(
         a0 in 0.0..0.06f64,
         inc in proptest::collection::vec(0.0..0.06f64, 2),
-        b in proptest::collection::vec(0.2..1.0f64, 3),
+        b in proptest::collection::vec(0.2..0.99f64, 3),
     ) {
         let fam = Family::pwl_uniform(3, 0.1).unwrap();
         let p = vec![a0, a0 + inc[0], a0 + inc[0] + inc[1], b[0], b[1], b[2]];
         let c = Controls::new(fam, p).unwrap();
         let integ = Integration::frozen(Method::Dopri5, 2e-4);
-        let (err, _) = check_integ(&c, &[0.05, 0.1], 0.1, false, true, 1e-4, &integ);
+        let (err, _) = check_integ(&c, &[0.05, 0.1], 0.1, false, true, FROZEN_DRAG_STEP, &integ);
         prop_assert!(err < 1e-6, "worst relative error {:e}", err);
     }
 }
