@@ -65,7 +65,8 @@ fn compare(exact: &[Vec<f64>], fd: &[Vec<f64>], s: &[f64]) -> (f64, f64) {
     (worst_row, worst_norm)
 }
 
-/// df/dy exactly and by central differences (step 1e-5 s_j in component j) at (q, qd, t).
+/// df/dy exactly and by central differences (steps 2e-6 s_j in the coordinates, 2e-7 s_j in the
+/// rates and accumulators) at (q, qd, t).
 fn state_check<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
     ansatz: A,
     q: [f64; N],
@@ -101,7 +102,12 @@ fn state_check<A: ThirdOrderAnsatz<N> + Clone, const N: usize>(
         // steps (rounding stays below 1e-9 relative).
         // Fourth order (steps h and 2h): at sharp bends (eps ~ 300 1/m) the second-order
         // stencil's truncation reached 2.5e-6 of the matrix's largest entry.
-        let h = if j < N { 1e-6 } else { 1e-7 } * s[j];
+        // The steps sit between rounding and truncation: at 1e-6 / 1e-7 of s_j a seeded run drew
+        // the gain family at eps = 31 1/m, eps' = 159 1/(m s) where the differences were 1.1e-6
+        // of the largest entry off (2.8e-7 at twice the step, 7.5e-8 at four times: rounding);
+        // at four times the step two of 150 seeded runs failed by truncation at eps = 259-288
+        // 1/m; at twice the step none of 150 did.
+        let h = if j < N { 2e-6 } else { 2e-7 } * s[j];
         let at = |sys: &mut RomSystem<A, N>, x: f64| {
             let mut yy = y.clone();
             yy[j] += x;
@@ -219,18 +225,26 @@ proptest! {
         let exact: Vec<Vec<f64>> = out.iter().map(|r| r.to_vec()).collect();
         // Column sizes: alpha 0.05 m, alpha' 0.2 m/s, beta 0.5, beta' 0.5 1/s.
         let sizes = [0.05, 0.2, 0.5, 0.5];
-        let (_, norm) = compare(&exact, &fd, &sizes);
-        prop_assert!(norm <= 1e-6, "norm {norm:e} at {q:?} {qd:?} {t}");
-        // Each entry within 1e-6 of its row's size (in the columns' sizes) plus the rounding
-        // the differences carry (the chain rule's d/da1 = ... - t d/da0 adds the d/da0
-        // column's rounding times t): a row that is small beside its own large accelerations
-        // (a front far from the bend) is resolved only to that rounding.
+        // Each entry within 1e-6 of its row's size (in the columns' sizes), and within 1e-6
+        // of the matrix's largest entry, plus the rounding the differences carry (the chain
+        // rule's d/da1 = ... - t d/da0 adds the d/da0 column's rounding times t): a row that
+        // is small beside its own large accelerations (a front far from the bend) is resolved
+        // only to that rounding. (The second bound had no rounding term until a seeded run
+        // drew qd_eps = -478 1/(m s) at eps = 9.4 1/m: an exact zero in the eps acceleration's
+        // d/da1 came out 5.8e-5 by differences, 1.4e-6 of the largest entry, against a
+        // rounding of 1.5e-4 in differences of accelerations of 2.4e6 1/(m s^2).)
+        let norm = exact.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
         for i in 0..6 {
             let rowsize = exact[i].iter().zip(&sizes).fold(0.0f64, |m, (v, sj)| m.max((v * sj).abs()));
             let r = rounding[i];
             let round = [r[0], r[1] + t * r[0], r[2], r[3] + t * r[2]];
             for k in 0..4 {
                 let d = (exact[i][k] - fd[i][k]).abs();
+                prop_assert!(
+                    d <= 1e-6 * norm + 10.0 * round[k],
+                    "row {i}, column {k}: exact {:e}, differences {:e} (largest entry {norm:e}, rounding {:e}) at {q:?} {qd:?} {t}, wave {:?}",
+                    exact[i][k], fd[i][k], round[k], [a0, a1, b0, b1]
+                );
                 prop_assert!(
                     d <= 1e-6 * rowsize / sizes[k] + 10.0 * round[k],
                     "row {i}, column {k}: exact {:e}, differences {:e} (row size {rowsize:e}, rounding {:e}) at {q:?} {qd:?} {t}, wave {:?}",
@@ -618,4 +632,47 @@ fn batched_hessians_and_thirds_equal_the_scalar_methods() {
             );
         }
     }
+}
+
+/// The case a seeded run of `fast_path_jacobian_equals_the_dual_reference` drew
+/// (2026-12-18): the gain family with the bend at the base (mu = 5.2 mm, eps = 211 1/m), at
+/// rest, beta = 0 (the clamp's edge), where the fast path and the dual reference differ by
+/// 1.4e-10 row-relative against the property's 1e-10. Not yet explained (rounding in a row
+/// that is small beside the matrix, or the clamp's one-sided derivative at beta = 0): open,
+/// `cargo test --release -p bend-rom --test jacobian -- --ignored known_fast_path_case`.
+#[test]
+#[ignore = "open: 1.4e-10 against 1e-10, cause not isolated"]
+fn known_fast_path_case() {
+    let (q, qd, t) = (
+        [0.005238387523294571, 210.74360431755795],
+        [0.0, 0.0],
+        0.9804845399837812,
+    );
+    let (kq, kd) = (1.9788597141443864, 0.0);
+    let mut cfg = config(&q, &qd);
+    cfg.activation = StiffeningWave {
+        alpha: Schedule::Affine {
+            intercept: 0.0,
+            slope: 0.20737716236828424,
+        },
+        beta: Schedule::Affine {
+            intercept: 0.0,
+            slope: 0.0,
+        },
+        steepness: 50.0,
+    }
+    .into();
+    let mut c3 = cfg.clone();
+    c3.q0.push(kq);
+    c3.qdot0.push(kd);
+    let g = fast_path_check(
+        LorentzianGain,
+        &c3,
+        [q[0], q[1], kq],
+        [qd[0], qd[1], kd],
+        t,
+        [0.05, 50.0, 1.0],
+    )
+    .unwrap();
+    assert!(g <= 1e-10, "gain: {g:e}");
 }
