@@ -28,8 +28,15 @@ proptest! {
         prop_assert!(rel(p.radius(p.length), p.tip_radius));
         let s = x * p.length;
         let r = p.tip_radius * x + p.base_radius * (1.0 - x);
-        prop_assert!(rel(p.radius(s), r));
-        prop_assert!(rel(p.radius_ratio(s), r / p.base_radius));
+        // radius(s) recomputes x = s / L, off by a rounding unit of x, which moves r by
+        // eps |r_tip - r_base|: against a thin tip that is more than eps r (a seeded run drew
+        // r_base = 0.041 m, r_tip = 1e-4 m at x = 0.996: 1.8e-14 of r), so the interpolation
+        // is held to the size of its end values.
+        let ends = p.base_radius.max(p.tip_radius);
+        prop_assert!((p.radius(s) - r).abs() <= 1e-14 * ends, "{} vs {r}", p.radius(s));
+        prop_assert!(
+            (p.radius_ratio(s) - r / p.base_radius).abs() <= 1e-14 * ends / p.base_radius
+        );
         prop_assert!(rel(p.radius_ratio(0.0), 1.0));
     }
 

@@ -100,9 +100,16 @@ proptest! {
         let exact: f64 = (0..=deg)
             .map(|d| coeffs[d] * (b.powi(d as i32 + 1) - a.powi(d as i32 + 1)) / (d as f64 + 1.0))
             .sum();
+        // The closed form's terms cancel (b up to 3, degree up to 13: terms of 1e5 for an
+        // integral of 1), so it is exact only to rounding of its terms: the bound is
+        // relative to them (a seeded run drew len = 1.6, degree 13: 3.3e-13 of the integral,
+        // 2.1e-16 of the terms, 2.1e3).
+        let terms: f64 = (0..=deg)
+            .map(|d| coeffs[d].abs() * (b.abs().powi(d as i32 + 1) + a.abs().powi(d as i32 + 1)) / (d as f64 + 1.0))
+            .sum();
         let q = rule.integrate(p);
         let vals: Vec<f64> = rule.nodes().iter().map(|&x| p(x)).collect();
-        prop_assert!((q - exact).abs() <= 1e-13 * (1.0 + exact.abs()), "{q} vs {exact}");
+        prop_assert!((q - exact).abs() <= 1e-13 * (1.0 + exact.abs().max(terms)), "{q} vs {exact}");
         prop_assert!((rule.integrate_values(&vals) - q).abs() <= 1e-15 * (1.0 + q.abs()));
         let wsum: f64 = rule.weights().iter().sum();
         prop_assert!((wsum - len).abs() <= 1e-14 * (1.0 + len));
