@@ -682,8 +682,9 @@ impl<const N: usize> WarmStart<N> {
 /// Projects a time series of equally spaced profiles in order, warm-starting each frame from
 /// the previous frames' results ([`WarmStart`], the frame index as time; the full model is
 /// projected at every output sample, where consecutive profiles differ little). A frame whose
-/// warm-started fit does not converge or ends on a bound is refitted from the automatic guess
-/// and the lower cost kept; a frame that fails (e.g. not a bend) does not break the chain: the
+/// warm-started fit does not converge, ends on a bound or explains less than
+/// (1 + `min_explained`) / 2 of the profile is refitted from the automatic guess and the lower
+/// cost kept; a frame that fails (e.g. not a bend) does not break the chain: the
 /// next frame warm-starts from the last good results.
 pub fn project_series<A: FitAnsatz<N>, const N: usize>(
     ansatz: &A,
@@ -704,7 +705,10 @@ pub fn project_series<A: FitAnsatz<N>, const N: usize>(
     out
 }
 
-/// One warm-started projection with a cold-start fallback (see [`project_series`]).
+/// One warm-started projection with a cold-start fallback (see [`project_series`]): the
+/// profile is refitted from the automatic guess when the warm fit fails, does not converge,
+/// ends on a bound or explains less than (1 + `min_explained`) / 2 of the profile (0.75 by
+/// default), and the lower cost is kept.
 pub fn project_warm<A: FitAnsatz<N>, const N: usize>(
     ansatz: &A,
     samples: &Samples,
@@ -715,8 +719,13 @@ pub fn project_warm<A: FitAnsatz<N>, const N: usize>(
         return project(ansatz, samples, opts, None);
     };
     let r = project(ansatz, samples, opts, Some(q));
+    // A warm fit that explains little more than the refusal threshold is suspect: a far warm
+    // start can converge to a spike that explains half the profile (eps ~ 5000 1/m explaining
+    // 0.50-0.57 of a 190 1/m bend). Below halfway between `min_explained` and 1 the cold
+    // start is tried too (the built-in scenarios' full-run frames explain 0.86-0.99: none).
+    let suspect = (1.0 + opts.min_explained) / 2.0;
     match &r {
-        Ok(fr) if fr.converged && !fr.at_bound.iter().any(|&b| b) => r,
+        Ok(fr) if fr.converged && !fr.at_bound.iter().any(|&b| b) && fr.explained >= suspect => r,
         _ => {
             let cold = project(ansatz, samples, opts, None);
             match (&r, &cold) {

@@ -65,10 +65,15 @@ proptest! {
         prop_assert!(r.converged);
         prop_assert!(rel(r.params[0], mu) < 1e-8 && rel(r.params[1], eps) < 1e-8, "{r:?}");
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
 
     /// `project_warm` (a warm start with the cold-start fallback, what `project_series` and
     /// the full-run projection use) recovers from anywhere within 0.05 m in mu and a factor 2
-    /// in eps, up to ten widths of the sharpest bend here.
+    /// in eps, up to ten widths of the sharpest bend here (the cases that used to converge to
+    /// a spike: `warm_starts_that_converged_to_a_spike`).
     #[test]
     fn project_warm_recovers_from_anywhere_in_the_box(
         mu in 0.02..0.18f64, eps in 5.0..200.0f64, dmu in -0.05..0.05f64, feps in 0.5..2.0f64
@@ -425,4 +430,48 @@ proptest! {
         prop_assert!((r.params[0] - mu).abs() < 1e-8 * L0, "mu {} vs {mu}", r.params[0]);
         prop_assert!(rel(r.params[1], eps) < 1e-7, "eps {} vs {eps}", r.params[1]);
     }
+}
+
+/// The warm starts random seeds of `project_warm_recovers_from_anywhere_in_the_box` found
+/// (2026-12-18, 3 in about 1100 runs of 200 cases): plain LM from them converges to a spike
+/// (eps ~ 5000 1/m) that explains 0.50-0.57 of the profile, just above `min_explained`, and
+/// `project_warm` used to return it. It now refits from the automatic guess below
+/// (1 + min_explained) / 2 explained, and recovers the bend.
+#[test]
+fn warm_starts_that_converged_to_a_spike() {
+    let cases = [
+        (
+            0.026765363391589487,
+            191.2067656680157,
+            -0.032881968043353554,
+            1.4330591459201363,
+        ),
+        (
+            0.16352188062464795,
+            167.7338072573178,
+            0.04460003715802404,
+            1.2689614627764063,
+        ),
+        (
+            0.1782177745152102,
+            188.53856072593044,
+            -0.039190139778405506,
+            1.3354511911428901,
+        ),
+    ];
+    let mut misses = Vec::new();
+    for (mu, eps, dmu, feps) in cases {
+        let smp = lorentz_samples(100, mu, eps, 1.2);
+        let r = project_warm(
+            &Lorentzian { k: 1.2 },
+            &smp,
+            &tight(),
+            Some([mu + dmu, eps * feps]),
+        )
+        .unwrap();
+        if !(r.converged && rel(r.params[0], mu) < 1e-8 && rel(r.params[1], eps) < 1e-8) {
+            misses.push((mu, eps, r.params));
+        }
+    }
+    assert!(misses.is_empty(), "{misses:?}");
 }
