@@ -113,6 +113,49 @@ fn kinks_outside_the_run_and_smooth_schedules_change_nothing() {
     assert!((ya.q[0] - yb.q[0]).abs() < 1e-12 && (ya.q[1] - yb.q[1]).abs() < 1e-9);
 }
 
+/// A knot on t_end itself: the last step's stages at t_end must see the rate before it, so
+/// what the schedule does after t_end cannot matter. beta ramps 0 -> 0.5 over [0, 0.1 s] and
+/// holds to t_end = 0.2 s; one table ends there (constant after), the other jumps to 1 by
+/// 0.21 s (rate 50 1/s after t_end). Both runs are the same to the bit. Until 2026-12-18 the
+/// last interval evaluated the activation at t_end itself, with the next segment's rate, and
+/// W_m differed (1.1e-9 relative at rtol 1e-10 on a pwl wave: control's tests/knots.rs).
+#[test]
+fn a_knot_on_t_end_sees_the_rate_before_it() {
+    let mut base = RomConfig::paper_bend_propagation();
+    base.t_end = 0.2;
+    base.integrator = IntegratorConfig::dopri5(1e-8, 1e-8);
+    let l = base.rod.length;
+    let wave = |t: Vec<f64>, value: Vec<f64>| {
+        ActivationLaw::Wave(
+            StiffeningWave::new(
+                Schedule::Affine {
+                    intercept: 0.2 * l,
+                    slope: 0.8 * l,
+                },
+                Schedule::Table { t, value },
+                200.0,
+            )
+            .unwrap(),
+        )
+    };
+    let mut ends = base.clone();
+    ends.activation = wave(vec![0.0, 0.1, 0.2], vec![0.0, 0.5, 0.5]);
+    let mut goes_on = base.clone();
+    goes_on.activation = wave(vec![0.0, 0.1, 0.2, 0.21], vec![0.0, 0.5, 0.5, 1.0]);
+    let (a, b) = (run(&ends), run(&goes_on));
+    assert_eq!(a.stop, StopReason::Completed);
+    let (ya, yb) = (a.samples.last().unwrap(), b.samples.last().unwrap());
+    assert_eq!(ya.t, 0.2);
+    assert!(
+        ya.muscle_work > 1e-4,
+        "the ramp does work: {}",
+        ya.muscle_work
+    );
+    assert_eq!(ya.muscle_work.to_bits(), yb.muscle_work.to_bits());
+    assert_eq!(ya.q, yb.q);
+    assert_eq!(a.stats.steps, b.stats.steps);
+}
+
 #[test]
 fn tolerance_sizes_come_from_the_problem_and_keep_the_paper_scales() {
     let c = RomConfig::paper_bend_propagation();
