@@ -85,7 +85,7 @@ pub struct Integration {
     /// default `errconS = false`) and the sensitivities follow that step sequence: the
     /// augmented run takes the plain run's steps and its state equals the plain run's bit for
     /// bit, so the gradient is the exact derivative of the discrete map that the optimiser's
-    /// plain trial runs evaluate (on the gradient bench 523 steps with dopri5, against 920
+    /// plain trial runs evaluate (on the gradient bench 525 steps with dopri5, against 829
     /// with `true`). `true` holds every component of the augmented system to `rtol`, `atol`
     /// (the sensitivities' absolute tolerance scaled by each parameter's size): a gradient
     /// closer to the continuous derivative (worst 3e-6 against 1e-5 relative at rtol 1e-8 on
