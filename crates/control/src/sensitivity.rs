@@ -697,12 +697,12 @@ fn drive<M: SolverMethod, A: ThirdOrderAnsatz<N>, const N: usize>(
         let stop = loop {
             let outcome = solver.step();
             let (t_hi, end) = match outcome {
-                StepOutcome::Stepped { t } | StepOutcome::Breakpoint { t } => (t, None),
-                StepOutcome::StopTime { t } if last => (t, Some(End::Completed)),
-                StepOutcome::StopTime { t } => (t, None),
+                StepOutcome::Stepped { t }
+                | StepOutcome::Breakpoint { t }
+                | StepOutcome::StopTime { t } => (t, None),
                 StepOutcome::Event(ev) if ev.terminal => (ev.t, Some(End::Event)),
-                StepOutcome::Event(_) => continue,
                 StepOutcome::Failed(s) => break Some(End::Failed(s)),
+                // Non-terminal events (the det M event is terminal) and future kinds.
                 _ => continue,
             };
             while next < times.len() && times[next] <= t_hi {
@@ -735,7 +735,7 @@ fn drive<M: SolverMethod, A: ThirdOrderAnsatz<N>, const N: usize>(
             });
         }
     }
-    // Unreachable: the last interval ends in a stop (completed, an event or a failure).
+    // Every interval reached its end: t_end.
     Ok(Driven {
         stop: End::Completed,
         t_reached: t0,

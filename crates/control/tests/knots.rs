@@ -14,7 +14,7 @@ use bend_rom::{IntegratorConfig, RomSample};
 use control::family::{Controls, Family};
 use control::sensitivity::{Integration, Method, RomProblem};
 use rod_core::ansatz::Lorentzian;
-use rod_core::run::{CancelToken, Never};
+use rod_core::run::{CancelToken, Divergence, Never, StopReason};
 
 fn problem(t_end: f64) -> (RomProblem<Lorentzian, 2>, bend_rom::RomConfig, f64) {
     let mut sc = scenario::Scenario::builtin("bend-propagation").unwrap();
@@ -185,4 +185,45 @@ fn a_knot_after_t_end_has_no_effect() {
             }
         }
     }
+}
+
+/// The step budget (`Integration::max_steps`, accepted + rejected) is one budget for the whole
+/// run, not one per interval between knots: a 3-knot run at rtol 1e-12 that needs about 200
+/// steps stops at MaxSteps within a budget of 40, having taken at most 40, with its samples up
+/// to the stop; with the budget it needs it completes, the same run with or without the
+/// sensitivities.
+#[test]
+fn the_step_budget_is_shared_across_intervals() {
+    let t_end = 0.2;
+    let (prob, _, _) = problem(t_end);
+    let c = Controls::new(
+        Family::pwl_uniform(5, t_end).unwrap(),
+        vec![0.02, 0.03, 0.05, 0.08, 0.12, 0.3, 0.8, 0.5, 0.6, 0.4],
+    )
+    .unwrap();
+    let full = prob
+        .run(&c, &[0.1, t_end], t_end, true, &Integration::at(1e-12))
+        .unwrap();
+    assert!(full.ok(), "{:?}", full.stop);
+    assert!(full.steps > 100, "{}", full.steps);
+    let plain = prob
+        .run(&c, &[0.1, t_end], t_end, false, &Integration::at(1e-12))
+        .unwrap();
+    assert_eq!(plain.steps, full.steps);
+    let tight = Integration {
+        max_steps: 40,
+        ..Integration::at(1e-12)
+    };
+    let ev = prob.run(&c, &[0.1, t_end], t_end, true, &tight).unwrap();
+    assert!(
+        matches!(ev.stop, StopReason::Diverged(Divergence::MaxSteps { .. })),
+        "{:?}",
+        ev.stop
+    );
+    assert!(ev.steps <= 40, "{} steps", ev.steps);
+    assert!(
+        ev.t_reached > 0.0 && ev.t_reached < t_end,
+        "{}",
+        ev.t_reached
+    );
 }
