@@ -244,6 +244,31 @@ fn integration_constructors_set_method_mode_and_tolerance() {
     }
 }
 
+/// A flat pwl control (every front knot at 0, beta = 0.2 throughout; knots at 0, 0.1 and
+/// t_end = 0.2 s) with the default settings at rtol 1e-12. A seeded `random_pwl_controls` run
+/// drew it: the muscle work's row was 5.1e-4 of its norm off, whatever the difference step,
+/// while the stages of the steps landing on the knots saw the next segment's rates (now
+/// 1.3e-10; crates/control/tests/knots.rs has the rest).
+#[test]
+fn flat_pwl_across_knots_default_settings() {
+    let c = Controls::new(
+        Family::pwl_uniform(3, 0.2).unwrap(),
+        vec![0.0, 0.0, 0.0, 0.2, 0.2, 0.2],
+    )
+    .unwrap();
+    let (err, stop) = check_integ(
+        &c,
+        &[0.07, 0.2],
+        0.2,
+        false,
+        false,
+        1e-4,
+        &Integration::at(1e-12),
+    );
+    assert_eq!(stop, StopReason::Completed);
+    assert!(err < 1e-6, "worst relative error {err:e}");
+}
+
 /// The default settings (dopri5, the sensitivities out of the step control,
 /// `sensitivity_error_control = false`): the augmented run takes exactly the plain run's
 /// steps (fewer than with them in the norm), and at rtol 1e-12 the gradient agrees with the

@@ -5,7 +5,8 @@
 //! landed on the knots, but the stages at c = 1 of the step ending on a knot (and on t_end,
 //! when it is a knot) saw the next segment's rates, an O(h) error in W_m and in its
 //! sensitivities that the differences of the plain runs did not share (a seeded proptest
-//! run drew the control of `flat_pwl_gradient_across_knots`: 5.1e-4 of the gradient's norm).
+//! run drew the flat control of gradient.rs's `flat_pwl_across_knots_default_settings`: 5.1e-4 of
+//! the gradient's norm).
 
 // Exact comparisons are intended: a derivative that must vanish, a grid time hit exactly.
 #![allow(clippy::float_cmp)]
@@ -16,17 +17,18 @@ use control::sensitivity::{Integration, Method, RomProblem};
 use rod_core::ansatz::Lorentzian;
 use rod_core::run::{CancelToken, Divergence, Never, StopReason};
 
-fn problem(t_end: f64) -> (RomProblem<Lorentzian, 2>, bend_rom::RomConfig, f64) {
+fn problem(t_end: f64) -> (RomProblem<Lorentzian, 2>, bend_rom::RomConfig) {
     let mut sc = scenario::Scenario::builtin("bend-propagation").unwrap();
     sc.drag.c_tan = 0.0;
     sc.drag.c_per = 0.0;
     sc.set_t_end(t_end).unwrap();
     let cfg = sc.rom_config().unwrap();
-    (
-        RomProblem::new(sc.ansatz().unwrap(), &cfg).unwrap(),
-        cfg,
-        sc.rod.length,
-    )
+    (RomProblem::new(sc.ansatz().unwrap(), &cfg).unwrap(), cfg)
+}
+
+/// A pwl control on `k` knots uniform over [0, horizon]: front values, then beta values.
+fn pwl(k: usize, horizon: f64, p: Vec<f64>) -> Controls {
+    Controls::new(Family::pwl_uniform(k, horizon).unwrap(), p).unwrap()
 }
 
 /// The muscle work of a pwl run (knots at 0, 0.1, 0.2 s = t_end, a slope change at each)
@@ -40,12 +42,8 @@ fn problem(t_end: f64) -> (RomProblem<Lorentzian, 2>, bend_rom::RomConfig, f64) 
 #[test]
 fn muscle_work_across_knots_matches_bend_rom() {
     let t_end = 0.2;
-    let (prob, cfg, _) = problem(t_end);
-    let c = Controls::new(
-        Family::pwl_uniform(3, t_end).unwrap(),
-        vec![0.02, 0.05, 0.12, 0.3, 0.8, 0.5],
-    )
-    .unwrap();
+    let (prob, cfg) = problem(t_end);
+    let c = pwl(3, t_end, vec![0.02, 0.05, 0.12, 0.3, 0.8, 0.5]);
     let mut rc = cfg.clone();
     rc.activation = c.wave().unwrap().into();
     rc.t_end = t_end;
@@ -83,77 +81,6 @@ fn muscle_work_across_knots_matches_bend_rom() {
     }
 }
 
-/// The gradient of a flat pwl control (every knot of the front at 0, beta = 0.2 throughout;
-/// knots at 0, 0.1 and t_end = 0.2 s) with the default settings at rtol 1e-12 against
-/// fourth-order differences of plain runs (step 1e-4 of each parameter's scale): the muscle
-/// work's row was 5.1e-4 of its norm off when the knots' stages saw the next segment; now
-/// 1.3e-10 (measured). Whole-run outputs: mu, eps at 0.07 and 0.2 s and W_m at the end.
-#[test]
-fn flat_pwl_gradient_across_knots() {
-    let t_end = 0.2;
-    let (prob, _, length) = problem(t_end);
-    let c = Controls::new(
-        Family::pwl_uniform(3, t_end).unwrap(),
-        vec![0.0, 0.0, 0.0, 0.2, 0.2, 0.2],
-    )
-    .unwrap();
-    let integ = Integration::at(1e-12);
-    let times = [0.07, t_end];
-    let outputs = |ev: &control::sensitivity::Evaluation| {
-        vec![
-            ev.y_at(0, 0),
-            ev.y_at(0, 1),
-            ev.y_at(1, 0),
-            ev.y_at(1, 1),
-            ev.muscle_work_final().0,
-        ]
-    };
-    let ev = prob.run(&c, &times, t_end, true, &integ).unwrap();
-    assert!(ev.ok(), "{:?}", ev.stop);
-    let exact: Vec<Vec<f64>> = vec![
-        ev.s_at(0, 0).to_vec(),
-        ev.s_at(0, 1).to_vec(),
-        ev.s_at(1, 0).to_vec(),
-        ev.s_at(1, 1).to_vec(),
-        ev.muscle_work_final().1,
-    ];
-    let scales = c.param_scales(length, t_end);
-    let np = c.p.len();
-    let mut fd = vec![vec![0.0; np]; exact.len()];
-    for j in 0..np {
-        let h = 1e-4 * scales[j];
-        let at = |m: f64| {
-            let mut cc = c.clone();
-            cc.p[j] += m * h;
-            outputs(&prob.run(&cc, &times, t_end, false, &integ).unwrap())
-        };
-        let (o2, o1, m1, m2) = (at(2.0), at(1.0), at(-1.0), at(-2.0));
-        for r in 0..exact.len() {
-            fd[r][j] = (8.0 * (o1[r] - m1[r]) - (o2[r] - m2[r])) / (12.0 * h);
-        }
-    }
-    for (r, (e, f)) in exact.iter().zip(&fd).enumerate() {
-        let norm = e
-            .iter()
-            .zip(&scales)
-            .map(|(v, s)| (v * s).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let err = e
-            .iter()
-            .zip(f)
-            .zip(&scales)
-            .map(|((a, b), s)| ((a - b) * s).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        assert!(norm > 0.0, "row {r}");
-        assert!(
-            err <= 1e-6 * norm,
-            "row {r}: gradient {e:?} against differences {f:?}"
-        );
-    }
-}
-
 /// Knots at 0, 0.1, 0.2 s and the run ending on the middle one, t_end = 0.1 s: the last
 /// knot's values (front and magnitude at 0.2 s) act only after t_end, so every derivative
 /// with respect to them is exactly zero. The stages at t_end used to see the segment after
@@ -162,12 +89,8 @@ fn flat_pwl_gradient_across_knots() {
 #[test]
 fn a_knot_after_t_end_has_no_effect() {
     let t_end = 0.1;
-    let (prob, _, _) = problem(t_end);
-    let c = Controls::new(
-        Family::pwl_uniform(3, 0.2).unwrap(),
-        vec![0.0, 0.0, 0.0, 0.2, 0.2, 0.2],
-    )
-    .unwrap();
+    let (prob, _) = problem(t_end);
+    let c = pwl(3, 0.2, vec![0.0, 0.0, 0.0, 0.2, 0.2, 0.2]);
     for integ in [
         Integration::at(1e-12),
         Integration::controlled(Method::Dop853, 1e-10),
@@ -195,12 +118,12 @@ fn a_knot_after_t_end_has_no_effect() {
 #[test]
 fn the_step_budget_is_shared_across_intervals() {
     let t_end = 0.2;
-    let (prob, _, _) = problem(t_end);
-    let c = Controls::new(
-        Family::pwl_uniform(5, t_end).unwrap(),
+    let (prob, _) = problem(t_end);
+    let c = pwl(
+        5,
+        t_end,
         vec![0.02, 0.03, 0.05, 0.08, 0.12, 0.3, 0.8, 0.5, 0.6, 0.4],
-    )
-    .unwrap();
+    );
     let full = prob
         .run(&c, &[0.1, t_end], t_end, true, &Integration::at(1e-12))
         .unwrap();
